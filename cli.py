@@ -1,0 +1,96 @@
+"""The ``corrsim`` command line: parse, call one library function, print. Input errors exit with code 2."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import click
+
+from contact.errors import InputError
+
+
+class _Group(click.Group):
+    """Turns every input error raised below into one line on stderr and exit code 2."""
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except InputError as exc:
+            click.echo(f"error: {exc}", err=True)
+            sys.exit(2)
+
+
+def _json(obj) -> None:
+    click.echo(json.dumps(obj, indent=2, default=float))
+
+
+@click.group(cls=_Group)
+@click.version_option(package_name="corrsim")
+def main():
+    """corrsim: rail corrugation growth on curves (SI units everywhere)."""
+
+
+@main.group(cls=_Group)
+def contact():
+    """Single contact problems and wheel-rail contact geometry."""
+
+
+@contact.command("solve")
+@click.argument("case", type=click.Path(dir_okay=False))
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+def contact_solve(case, as_json):
+    """Solve the contact problem described in CASE.toml."""
+    from corrsim.contact_case import solve_case_file
+
+    res = solve_case_file(case)
+    if as_json:
+        _json(res)
+        return
+    a, b = res["semi_axes"]
+    click.echo(f"method        {res['method']}")
+    click.echo(f"normal force  {res['normal_force']:.6g} N")
+    click.echo(f"semi-axes     a = {a * 1e3:.4f} mm, b = {b * 1e3:.4f} mm")
+    click.echo(f"max pressure  {res['max_pressure'] / 1e6:.2f} MPa")
+    click.echo(f"approach      {res['approach'] * 1e3:.5f} mm")
+    if res["fx"] is not None:
+        click.echo(f"forces        Fx = {res['fx']:.6g} N, Fy = {res['fy']:.6g} N, Mz = {res['mz']:.6g} N m")
+    if res["n_contact"] is not None:
+        click.echo(f"elements      {res['n_contact']} in contact: {res['n_adhesion']} adhesion, {res['n_slip']} slip")
+
+
+@contact.command("geometry")
+@click.option("--rail", type=click.Path(dir_okay=False), help="Rail profile (.prr, .ban, .csv); default 50E3.")
+@click.option("--wheel", type=click.Path(dir_okay=False), help="Wheel profile (.prw, .csv); default S1002.")
+@click.option("--inclination", type=float, default=0.025, show_default=True, help="Rail inclination (slope).")
+@click.option("--gauge", type=float, default=1.435, show_default=True, help="Track gauge (m).")
+@click.option("--flange-back", type=float, default=1.360, show_default=True, help="Flange back distance (m).")
+@click.option("--nominal-radius", type=float, default=0.4125, show_default=True, help="Nominal rolling radius (m).")
+@click.option("--shifts", default="-0.010:0.010:0.001", show_default=True,
+              help="Lateral shifts START:STOP:STEP (m), + towards the right rail.")
+@click.option("--yaw", type=float, default=0.0, show_default=True, help="Wheelset yaw angle (rad).")
+@click.option("--json", "as_json", is_flag=True, help="Print a JSON list of rows.")
+def contact_geometry(rail, wheel, inclination, gauge, flange_back, nominal_radius, shifts, yaw, as_json):
+    """Contact points, rolling radii and contact angles of a wheelset over lateral shift."""
+    from corrsim.geometry_report import format_table, geometry_report
+
+    rows, conicity = geometry_report(rail, wheel, inclination, gauge, flange_back, nominal_radius, shifts, yaw)
+    if as_json:
+        _json(rows)
+    else:
+        click.echo(format_table(rows, conicity))
+
+
+@main.command("bench")
+@click.option("--json", "as_json", is_flag=True, help="Print machine-readable figures.")
+@click.option("--quick", is_flag=True, help="Fewer repeats (for a smoke test).")
+def bench(as_json, quick):
+    """Benchmarks of the kernels on this machine."""
+    from corrsim.bench import format_benchmarks, run_benchmarks
+
+    res = run_benchmarks(quick)
+    click.echo(json.dumps(res, indent=2) if as_json else format_benchmarks(res))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,417 @@
+"""Rigid contact geometry of a wheelset on a track: contact points, rolling radii, contact angles, curvatures.
+
+Frames and conventions
+----------------------
+The track cross-section is described in (Y, Z): Y lateral from the track centre, positive to the **right**
+(looking in the running direction), Z upwards, the top of both rails at Z = 0. A positive ``lateral_shift``
+moves the wheelset towards the right rail. The wheelset roll angle is positive when the right wheel rises.
+The yaw angle is a rotation about the upward vertical, positive when the right wheel moves forward.
+
+Each wheel-rail pair is reported in its own side's terms, so left and right read alike: ``wheel_lateral`` is
+the wheel profile coordinate S (from the taping line, negative towards the flange), ``rail_lateral`` the rail
+profile coordinate u (from the rail head centre line for the built-in rails, from the file's origin for a
+profile file; positive towards the field side), ``contact_angle`` the angle (rad) of the common tangent plane to
+the track plane, positive where the contact normal on the rail leans towards the track centre (tread about
++0.03 rad, flange up to about +1.2 rad).
+
+Track build (EN 13848-1 gauge definition): each rail profile is inclined by ``atan(inclination)`` towards the
+track centre and placed so that its gauge point, the innermost point within ``gauge_depth`` (14 mm) below
+the top of rail, lies at Y = +/- gauge / 2. The wheel profile's taping line lies ``taping_line_offset``
+(70 mm for S1002) outside the flange back, and the flange backs lie at Y = +/- flange_back / 2.
+
+Method
+------
+For a given lateral shift and yaw, the wheelset's vertical position and roll are found so that each wheel
+touches its rail with zero gap (rigid bodies). The gap is the vertical distance between the wheel surface and
+the rail at each wheel profile sample (every 0.05 mm of S), refined by a parabola through the three samples
+around each minimum; the roll follows from a bracketed root of "left gap = right gap". Local minima of the gap
+with a distinct hump between them give the second (tread / flange) contact candidate; its remaining gap is
+kept, so a penetration-based force element can load it when the wheel comes close enough.
+
+Yaw is handled with the equivalent-profile approximation: on the wheel circle at S the contact point lies at
+the angle theta with tan(theta) = (wheel slope) * sin(yaw), which moves it longitudinally by r sin(theta)
+(the "contact point lead") and lowers the effective profile by r (1 - cos theta). This is first-order exact for
+a rail of constant cross-section and small yaw; the curvatures are those of the unyawed wheel.
+
+Curvatures for Hertz (h = A x^2 + B y^2): A = cos(delta_w) / (2 r), with delta_w the wheel profile angle to the
+axle and r the rolling radius (the wheel's rolling-direction radius is r / cos(delta_w)); the straight rail adds
+nothing; B = (kappa_wheel + kappa_rail) / 2 with the signed profile curvatures (convex > 0).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq
+from scipy.signal import find_peaks
+
+from .errors import ContactGeometryError, InputError
+from .profiles import Profile, rail_50e3, wheel_s1002
+
+SIDES = ("left", "right")
+_POINT_KEYS = ("gap", "wheel_lateral", "rail_lateral", "rolling_radius", "contact_angle", "curvature_a",
+               "curvature_b", "track_lateral", "track_vertical", "longitudinal")
+_BIG_GAP = 1.0  # m, stands for "no rail below this wheel sample"
+
+
+@dataclass(frozen=True)
+class TrackSetup:
+    """Wheel and rail profiles and the track / wheelset dimensions (SI units).
+
+    ``inclination`` is the rail cant towards the track centre as a slope (1:40 -> 0.025; 0 for profiles that
+    are already canted). ``wheel_spacing`` is the spacing (m) of the wheel samples used in the contact search.
+    """
+
+    wheel: Profile = field(default_factory=wheel_s1002)
+    rail: Profile = field(default_factory=rail_50e3)
+    gauge: float = 1.435
+    inclination: float = 0.025
+    flange_back: float = 1.360
+    nominal_radius: float = 0.4125
+    taping_line_offset: float = 0.070
+    gauge_depth: float = 0.014
+    wheel_spacing: float = 5.0e-5
+
+    def __post_init__(self):
+        if self.wheel.kind != "wheel":
+            raise InputError(f"wheel profile {self.wheel.name!r} is a {self.wheel.kind} profile")
+        if self.rail.kind != "rail":
+            raise InputError(f"rail profile {self.rail.name!r} is a {self.rail.kind} profile")
+        for name in ("gauge", "flange_back", "nominal_radius", "taping_line_offset", "gauge_depth",
+                     "wheel_spacing"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise InputError(f"{name} must be positive, got {value}")
+        if not (math.isfinite(self.inclination) and abs(self.inclination) < 0.2):
+            raise InputError(f"inclination must be a small slope (e.g. 0.025 for 1:40), got {self.inclination}")
+        if self.flange_back >= self.gauge:
+            raise InputError(f"flange_back ({self.flange_back} m) must be smaller than gauge ({self.gauge} m)")
+
+
+@dataclass(frozen=True)
+class ContactPoint:
+    """One wheel-rail contact point (SI units; conventions in the module docstring)."""
+
+    wheel_lateral: float
+    rail_lateral: float
+    rolling_radius: float
+    contact_angle: float
+    curvatures: tuple  # (A, B) 1/m
+    gap: float
+    track_lateral: float
+    track_vertical: float
+    longitudinal: float
+
+    def to_dict(self) -> dict:
+        return {"rail_lateral": self.rail_lateral, "wheel_lateral": self.wheel_lateral,
+                "rolling_radius": self.rolling_radius, "contact_angle": self.contact_angle,
+                "curvatures": list(self.curvatures), "gap": self.gap, "track_lateral": self.track_lateral,
+                "track_vertical": self.track_vertical, "longitudinal": self.longitudinal}
+
+
+@dataclass(frozen=True)
+class WheelsetContact:
+    """Contact state of a wheelset at one lateral shift and yaw.
+
+    ``left`` / ``right`` hold the contact points in contact (gap <= tolerance), ordered from the tread towards
+    the flange; ``candidates`` holds, per side, the up to two candidates including those with a small gap.
+    ``vertical`` (m) is the height of the axle centre above the top-of-rail plane, ``roll`` (rad) the roll
+    angle. A point's ``longitudinal`` (m) is its position along the track relative to the axle centre.
+    """
+
+    lateral_shift: float
+    yaw: float
+    roll: float
+    vertical: float
+    left: list
+    right: list
+    candidates: dict
+
+    @property
+    def rolling_radius_difference(self) -> float:
+        """r_right - r_left (m) of the points that carry the wheelset (smallest gap on each side)."""
+        rr = min(self.candidates["right"], key=lambda p: p.gap).rolling_radius
+        rl = min(self.candidates["left"], key=lambda p: p.gap).rolling_radius
+        return rr - rl
+
+    def to_dict(self) -> dict:
+        return {"lateral_shift": self.lateral_shift, "yaw": self.yaw, "roll": self.roll,
+                "vertical": self.vertical, "left": [p.to_dict() for p in self.left],
+                "right": [p.to_dict() for p in self.right]}
+
+
+class _SideGeometry:
+    """Precomputed rail placement and wheel samples for one (right-hand, local) wheel-rail pair."""
+
+    def __init__(self, setup: TrackSetup):
+        self.setup = setup
+        self.beta = math.atan(setup.inclination)
+        rail_rot = setup.rail.transformed(angle=self.beta)
+        y_tab, z_tab = rail_rot.sample(2.0e-6)
+        top = float(np.max(z_tab))
+        i_top = int(np.argmax(z_tab))
+        target = top - setup.gauge_depth
+        if z_tab[0] >= target:
+            raise ContactGeometryError(f"rail profile {setup.rail.name!r} does not reach {setup.gauge_depth * 1e3:g}"
+                                       " mm below the top on its gauge side: cannot place the gauge point")
+        k = int(np.flatnonzero(z_tab[:i_top] < target)[-1])
+        gauge_y = brentq(lambda y: rail_rot.height(y) - target, y_tab[k], y_tab[k + 1], xtol=1e-12)
+        self.rail_rot = rail_rot
+        self.rail_offset_y = setup.gauge / 2.0 - gauge_y   # track Y of the rail profile origin
+        self.rail_offset_z = -top
+        self.rail_y = y_tab + self.rail_offset_y
+        self.rail_z = z_tab + self.rail_offset_z
+        wheel = setup.wheel
+        n = int(math.ceil((wheel.lateral_max - wheel.lateral_min) / setup.wheel_spacing)) + 1
+        self.s = np.linspace(wheel.lateral_min, wheel.lateral_max, n)
+        self.f, self.df, _ = wheel.evaluate(self.s)
+        self.taping_y = setup.flange_back / 2.0 + setup.taping_line_offset
+        self.radius = setup.nominal_radius + self.f
+
+    def wheel_points(self, roll, yaw, idx=None):
+        """Wheel samples in the local track frame (Y, Z without the wheelset's vertical offset), and X."""
+        s = self.s if idx is None else self.s[idx]
+        r = self.radius if idx is None else self.radius[idx]
+        axial = self.taping_y + s
+        if yaw != 0.0:
+            df = self.df if idx is None else self.df[idx]
+            theta = np.arctan(-df * math.sin(yaw))
+            y_eff = r * np.sin(theta) * math.sin(yaw) + axial * math.cos(yaw)
+            z_eff = -r * np.cos(theta)
+            x_eff = r * np.sin(theta) * math.cos(yaw) - axial * math.sin(yaw)
+        else:
+            y_eff, z_eff, x_eff = axial, -r, np.zeros_like(axial)
+        c, sn = math.cos(roll), math.sin(roll)
+        return c * y_eff - sn * z_eff, sn * y_eff + c * z_eff, x_eff
+
+    def gaps(self, shift, roll, yaw):
+        """Vertical gap (m) at every wheel sample for the axle at nominal height (add the vertical offset)."""
+        y, z, _ = self.wheel_points(roll, yaw)
+        zr = np.interp(y + shift, self.rail_y, self.rail_z, left=np.nan, right=np.nan)
+        g = z - zr
+        return np.where(np.isnan(g), _BIG_GAP, g)
+
+    @staticmethod
+    def refine(g, k):
+        """Parabolic refinement of a sampled minimum at index k: (fractional index, gap)."""
+        if 0 < k < g.size - 1:
+            gm, g0, gp = g[k - 1], g[k], g[k + 1]
+            den = gm - 2.0 * g0 + gp
+            if den > 0:
+                t = 0.5 * (gm - gp) / den
+                return k + t, g0 - 0.25 * (gm - gp) * t
+        return float(k), g[k]
+
+    def min_gap(self, shift, roll, yaw):
+        g = self.gaps(shift, roll, yaw)
+        return self.refine(g, int(np.argmin(g)))[1]
+
+
+class ContactGeometry:
+    """Solver of the rigid wheelset-track contact geometry for one :class:`TrackSetup`."""
+
+    def __init__(self, setup: TrackSetup | None = None, contact_tolerance: float = 1.0e-6,
+                 separation: float = 2.0e-3):
+        self.setup = setup or TrackSetup()
+        self.side = _SideGeometry(self.setup)
+        self.contact_tolerance = contact_tolerance
+        self.separation = separation
+
+    # local (right-like) arguments of each side: the left pair is mirrored
+    @staticmethod
+    def _local(side, shift, roll, yaw):
+        return (shift, roll, -yaw) if side == "right" else (-shift, -roll, yaw)
+
+    def solve(self, lateral_shift: float, yaw: float = 0.0) -> WheelsetContact:
+        """Contact points for a wheelset shifted by ``lateral_shift`` (m, + to the right) and yawed by ``yaw``."""
+        if not (math.isfinite(lateral_shift) and math.isfinite(yaw)):
+            raise InputError("lateral shift and yaw must be finite")
+        if abs(yaw) > 0.1:
+            raise InputError(f"yaw {yaw} rad is beyond the small-angle contact geometry (|yaw| <= 0.1)")
+        sg = self.side
+
+        def imbalance(roll):
+            return (sg.min_gap(*self._local("right", lateral_shift, roll, yaw))
+                    - sg.min_gap(*self._local("left", lateral_shift, roll, yaw)))
+
+        lo, hi = -0.05, 0.05
+        f_lo, f_hi = imbalance(lo), imbalance(hi)
+        if not (f_lo < 0 < f_hi):
+            raise ContactGeometryError(
+                f"no rigid contact on both rails at lateral shift {lateral_shift * 1e3:.3f} mm "
+                "(profiles do not overlap or the wheelset has climbed the rail)")
+        roll = brentq(imbalance, lo, hi, xtol=1e-13, rtol=1e-12)
+        vertical = -sg.min_gap(*self._local("right", lateral_shift, roll, yaw))
+        candidates = {side: self._candidates(side, lateral_shift, roll, yaw, vertical) for side in SIDES}
+        in_contact = {side: [p for p in candidates[side] if p.gap <= self.contact_tolerance] for side in SIDES}
+        return WheelsetContact(float(lateral_shift), float(yaw), float(roll), float(vertical),
+                               in_contact["left"], in_contact["right"], candidates)
+
+    def _candidates(self, side, shift, roll, yaw, vertical):
+        sg = self.side
+        shift_l, roll_l, yaw_l = self._local(side, shift, roll, yaw)
+        g = sg.gaps(shift_l, roll_l, yaw_l) + vertical
+        k0 = int(np.argmin(g))
+        picks = [k0]
+        peaks, props = find_peaks(-g, prominence=1.0e-7)
+        min_sep = self.separation / self.setup.wheel_spacing
+        others = [(g[p], p) for p in peaks if abs(p - k0) > min_sep and g[p] < 0.5 * _BIG_GAP]
+        if others:
+            picks.append(min(others)[1])
+        points = []
+        for k in picks:
+            t, gap = sg.refine(g, k)
+            points.append(self._point(side, shift_l, roll_l, yaw_l, vertical, t, max(gap, 0.0)))
+        points.sort(key=lambda p: -p.wheel_lateral)
+        return points
+
+    def _point(self, side, shift_l, roll_l, yaw_l, vertical, index, gap) -> ContactPoint:
+        sg = self.side
+        setup = self.setup
+        s_c = float(np.interp(index, np.arange(sg.s.size), sg.s))
+        f, df, kappa_w = (float(v[0]) for v in setup.wheel.evaluate(np.array([s_c])))
+        radius = setup.nominal_radius + f
+        axial = sg.taping_y + s_c
+        if yaw_l != 0.0:
+            theta = math.atan(-df * math.sin(yaw_l))
+            y_eff = radius * math.sin(theta) * math.sin(yaw_l) + axial * math.cos(yaw_l)
+            z_eff = -radius * math.cos(theta)
+            x_eff = radius * math.sin(theta) * math.cos(yaw_l) - axial * math.sin(yaw_l)
+        else:
+            y_eff, z_eff, x_eff = axial, -radius, 0.0
+        c, sn = math.cos(roll_l), math.sin(roll_l)
+        y_c = c * y_eff - sn * z_eff + shift_l
+        z_c = sn * y_eff + c * z_eff + vertical
+        # back to the (unrotated) rail profile coordinate
+        y_rot = y_c - sg.rail_offset_y
+        z_rot = float(sg.rail_rot.height(np.array([y_rot]))[0])
+        u = math.cos(sg.beta) * y_rot + math.sin(sg.beta) * z_rot
+        _, dv, kappa_r = (float(v[0]) for v in setup.rail.evaluate(np.array([u])))
+        contact_angle = math.atan(dv) + sg.beta
+        wheel_angle = math.atan(-df)
+        curv_a = math.cos(wheel_angle) / (2.0 * radius)
+        curv_b = 0.5 * (kappa_w + kappa_r)
+        track_lateral = y_c if side == "right" else -y_c
+        return ContactPoint(s_c, u, radius, contact_angle, (curv_a, curv_b), float(gap), track_lateral, z_c,
+                            float(x_eff))
+
+    def table(self, shifts, yaw: float = 0.0) -> "ContactTable":
+        """A :class:`ContactTable` over the lateral shifts (m) at one yaw angle (rad)."""
+        shifts = np.asarray(shifts, dtype=float).ravel()
+        n = shifts.size
+        data = {k: np.full((n, 2, 2), np.nan) for k in _POINT_KEYS}
+        roll = np.empty(n)
+        vertical = np.empty(n)
+        for i, y in enumerate(shifts):
+            wc = self.solve(float(y), yaw)
+            roll[i], vertical[i] = wc.roll, wc.vertical
+            for j, side in enumerate(SIDES):
+                for slot, p in enumerate(wc.candidates[side]):
+                    d = p.to_dict()
+                    for key in _POINT_KEYS:
+                        if key == "curvature_a":
+                            data[key][i, j, slot] = p.curvatures[0]
+                        elif key == "curvature_b":
+                            data[key][i, j, slot] = p.curvatures[1]
+                        else:
+                            data[key][i, j, slot] = d[key]
+        return ContactTable(shifts, float(yaw), roll, vertical, data, self.contact_tolerance)
+
+
+@dataclass
+class ContactTable:
+    """Contact geometry over lateral shift, for look-up in the time integration.
+
+    Arrays in ``data`` have shape (n_shift, 2 sides [left, right], 2 slots [tread-side, flange-side]); a slot
+    without a candidate holds NaN. ``gap`` (m) is zero for the points that carry the rigid wheelset.
+    """
+
+    lateral_shift: np.ndarray
+    yaw: float
+    roll: np.ndarray
+    vertical: np.ndarray
+    data: dict
+    contact_tolerance: float = 1.0e-6
+
+    def primary(self, key: str) -> np.ndarray:
+        """``key`` of the point with the smallest gap on each side: array (n_shift, 2)."""
+        gap = np.where(np.isnan(self.data["gap"]), np.inf, self.data["gap"])
+        slot = np.argmin(gap, axis=2)
+        return np.take_along_axis(self.data[key], slot[:, :, None], axis=2)[:, :, 0]
+
+    @property
+    def rolling_radius_difference(self) -> np.ndarray:
+        """r_right - r_left (m) at each shift."""
+        r = self.primary("rolling_radius")
+        return r[:, 1] - r[:, 0]
+
+    def n_contact(self) -> np.ndarray:
+        """Number of points in contact (gap <= tolerance) per shift and side: (n_shift, 2)."""
+        return np.sum(self.data["gap"] <= self.contact_tolerance, axis=2)
+
+    def to_pandas(self):
+        """Long table: one row per shift, side and candidate slot (SI units)."""
+        import pandas as pd
+
+        n = self.lateral_shift.size
+        rows = {"lateral_shift": np.repeat(self.lateral_shift, 4),
+                "side": np.tile(np.repeat(np.array(SIDES), 2), n),
+                "slot": np.tile([0, 1], 2 * n),
+                "roll": np.repeat(self.roll, 4), "vertical": np.repeat(self.vertical, 4)}
+        for key, arr in self.data.items():
+            rows[key] = arr.reshape(-1)
+        df = pd.DataFrame(rows)
+        return df[df["gap"].notna()].reset_index(drop=True)
+
+    def save(self, path) -> None:
+        """Write the table to an ``.npz`` file."""
+        np.savez(path, lateral_shift=self.lateral_shift, yaw=self.yaw, roll=self.roll, vertical=self.vertical,
+                 contact_tolerance=self.contact_tolerance, **{f"data_{k}": v for k, v in self.data.items()})
+
+    @classmethod
+    def load(cls, path) -> "ContactTable":
+        with np.load(path) as z:
+            data = {k[5:]: z[k] for k in z.files if k.startswith("data_")}
+            return cls(z["lateral_shift"], float(z["yaw"]), z["roll"], z["vertical"], data,
+                       float(z["contact_tolerance"]))
+
+    def plot(self, ax=None):
+        """Rolling radius difference (mm) over lateral shift (mm)."""
+        import matplotlib.pyplot as plt
+
+        ax = ax or plt.subplots()[1]
+        ax.plot(self.lateral_shift * 1e3, self.rolling_radius_difference * 1e3, ".-")
+        ax.set_xlabel("lateral shift (mm)")
+        ax.set_ylabel("r_right - r_left (mm)")
+        ax.grid(True)
+        return ax
+
+
+def wheelset_contact(setup: TrackSetup | None = None, lateral_shift: float = 0.0, yaw: float = 0.0) -> WheelsetContact:
+    """Contact points of a rigid wheelset at one lateral shift (m) and yaw (rad)."""
+    return ContactGeometry(setup).solve(lateral_shift, yaw)
+
+
+def contact_table(setup: TrackSetup | None = None, shifts=None, yaw: float = 0.0) -> ContactTable:
+    """Contact geometry table over lateral shifts (m; default -10 ... 10 mm every 0.1 mm)."""
+    if shifts is None:
+        shifts = np.round(np.arange(-100, 101) * 1e-4, 10)
+    return ContactGeometry(setup).table(shifts, yaw)
+
+
+def equivalent_conicity(geometry: ContactGeometry, amplitude: float = 0.003, n: int = 64) -> dict:
+    """Equivalent conicity at a lateral amplitude (m).
+
+    ``harmonic``: first-harmonic (describing function) linearisation of the rolling radius difference over a
+    sinusoidal lateral motion y = A sin(t): lambda = 1/(pi A) * integral_0^2pi (dr(A sin t) / 2) sin t dt.
+    ``secant``: dr(A) / (2 A).
+    """
+    if not amplitude > 0:
+        raise InputError(f"amplitude must be positive, got {amplitude}")
+    t = (np.arange(n) + 0.5) * 2.0 * math.pi / n
+    dr = np.array([geometry.solve(amplitude * math.sin(ti)).rolling_radius_difference for ti in t])
+    harmonic = float(np.sum(0.5 * dr * np.sin(t)) * (2.0 * math.pi / n) / (math.pi * amplitude))
+    secant = geometry.solve(amplitude).rolling_radius_difference / (2.0 * amplitude)
+    return {"amplitude": amplitude, "harmonic": harmonic, "secant": float(secant)}

@@ -1,0 +1,454 @@
+"""Wheel and rail cross-section profiles: analytic S1002 and 50E3, and readers for profile files.
+
+Conventions (SI inside, millimetres only in files):
+
+* rail profile: ``lateral`` u (m) from the rail head centre line, positive towards the field side; ``height``
+  (m) upwards, the crown top of an upright rail at 0;
+* wheel profile: ``lateral`` S (m) from the taping line, negative towards the flange, positive towards the
+  field (outer) side; ``height`` F(S) (m) is the increase of radius over the nominal rolling radius, so the
+  rolling radius at S is r0 + F(S) and the height points away from the axle, towards the rail.
+
+With these conventions both profiles point their ``height`` towards the partner body, and the signed
+``curvature`` is positive where a profile is convex towards the partner (rail crown, wheel flange tip) and
+negative where it is concave (wheel flange root).
+
+A :class:`Profile` is an interpolating (or smoothing) cubic spline in arc length through the points, so steep
+parts such as the rail gauge face or the flange flank are represented without overshoot; it must be strictly
+monotone in its lateral coordinate.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import CubicSpline, make_smoothing_spline
+
+from .errors import ProfileError
+
+KINDS = ("wheel", "rail")
+
+# Dense arc-length table spacing used for inverting lateral -> arc length before Newton polishing (m).
+_TABLE_SPACING = 2.0e-5
+
+
+class Profile:
+    """A smooth profile curve z(y), stored as a parametric cubic spline in arc length.
+
+    Parameters
+    ----------
+    lateral, height : array_like
+        Profile points (m), ordered either way along the lateral coordinate; must be strictly monotone.
+    kind : {"wheel", "rail"}
+        Sets the meaning of the coordinates (module docstring).
+    name : str
+        Label used in messages and tables.
+    smoothing : float
+        0 interpolates the points; > 0 is the ``lam`` of ``scipy.interpolate.make_smoothing_spline`` applied
+        to y(s) and z(s) (units m^3; useful for measured profiles, e.g. 1e-9).
+    """
+
+    def __init__(self, lateral, height, kind: str, name: str = "", smoothing: float = 0.0):
+        if kind not in KINDS:
+            raise ProfileError(f"profile kind must be one of {KINDS}, got {kind!r}")
+        y = np.asarray(lateral, dtype=float).ravel()
+        z = np.asarray(height, dtype=float).ravel()
+        label = name or kind
+        if y.shape != z.shape:
+            raise ProfileError(f"profile {label}: lateral and height have different lengths ({y.size}, {z.size})")
+        if y.size < 4:
+            raise ProfileError(f"profile {label}: needs at least 4 points, got {y.size}")
+        if not (np.all(np.isfinite(y)) and np.all(np.isfinite(z))):
+            raise ProfileError(f"profile {label}: contains NaN or infinite coordinates")
+        if smoothing < 0 or not math.isfinite(smoothing):
+            raise ProfileError(f"profile {label}: smoothing must be >= 0, got {smoothing}")
+        if y[-1] < y[0]:
+            y, z = y[::-1].copy(), z[::-1].copy()
+        step = np.diff(y)
+        bad = np.flatnonzero(step <= 0.0)
+        if bad.size:
+            k = int(bad[0])
+            raise ProfileError(
+                f"profile {label}: lateral coordinate is not strictly monotone at point {k + 1} "
+                f"(y = {y[k] * 1e3:.6g} mm then {y[k + 1] * 1e3:.6g} mm)")
+        self.kind = kind
+        self.name = label
+        self.smoothing = float(smoothing)
+        self.points_lateral = y
+        self.points_height = z
+        arc = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(y), np.diff(z)))))
+        if smoothing > 0:
+            self._ys = make_smoothing_spline(arc, y, lam=smoothing)
+            self._zs = make_smoothing_spline(arc, z, lam=smoothing)
+        else:
+            self._ys = CubicSpline(arc, y)
+            self._zs = CubicSpline(arc, z)
+        self._dys, self._dzs = self._ys.derivative(1), self._zs.derivative(1)
+        self._ddys, self._ddzs = self._ys.derivative(2), self._zs.derivative(2)
+        self.arc_length = float(arc[-1])
+        n_table = max(2001, int(math.ceil(self.arc_length / _TABLE_SPACING)) + 1)
+        self._s_table = np.linspace(0.0, self.arc_length, n_table)
+        self._y_table = self._ys(self._s_table)
+        turn = np.flatnonzero(np.diff(self._y_table) <= 0.0)
+        if turn.size:
+            yk = self._y_table[turn[0]]
+            raise ProfileError(
+                f"profile {label}: the spline through the points turns back near y = {yk * 1e3:.4g} mm; "
+                "the points are too irregular there (try smoothing)")
+
+    # ------------------------------------------------------------------ queries
+    @property
+    def lateral_min(self) -> float:
+        """Smallest lateral coordinate (m)."""
+        return float(self._y_table[0])
+
+    @property
+    def lateral_max(self) -> float:
+        """Largest lateral coordinate (m)."""
+        return float(self._y_table[-1])
+
+    def _arc_of(self, lateral):
+        """Arc length s (m) at lateral coordinate y: table look-up, then two Newton steps on y(s) = y."""
+        y = np.asarray(lateral, dtype=float)
+        s = np.interp(y, self._y_table, self._s_table)
+        for _ in range(2):
+            s = np.clip(s - (self._ys(s) - y) / self._dys(s), 0.0, self.arc_length)
+        return s
+
+    def evaluate(self, lateral):
+        """Height (m), slope dz/dy (-) and signed curvature (1/m, convex towards the partner > 0) at ``lateral``.
+
+        Points outside [lateral_min, lateral_max] give NaN.
+        """
+        y = np.asarray(lateral, dtype=float)
+        s = self._arc_of(y)
+        dy, dz = self._dys(s), self._dzs(s)
+        ddy, ddz = self._ddys(s), self._ddzs(s)
+        height = self._zs(s)
+        slope = dz / dy
+        curvature = -(dy * ddz - dz * ddy) / np.power(dy * dy + dz * dz, 1.5)
+        outside = (y < self.lateral_min) | (y > self.lateral_max)
+        if np.any(outside):
+            height = np.where(outside, np.nan, height)
+            slope = np.where(outside, np.nan, slope)
+            curvature = np.where(outside, np.nan, curvature)
+        return height, slope, curvature
+
+    def height(self, lateral):
+        """Height (m) at the lateral coordinate(s) (m); NaN outside the profile."""
+        return self.evaluate(lateral)[0]
+
+    def slope(self, lateral):
+        """Slope dz/dy (-) at the lateral coordinate(s) (m); NaN outside the profile."""
+        return self.evaluate(lateral)[1]
+
+    def curvature(self, lateral):
+        """Signed curvature (1/m), positive where convex towards the partner body; NaN outside."""
+        return self.evaluate(lateral)[2]
+
+    def sample(self, spacing: float = 1.0e-5):
+        """Uniformly spaced lateral coordinates (m) and heights (m) over the whole profile, for fast
+        ``np.interp`` look-ups (linear interpolation error about spacing^2 * curvature / 8)."""
+        n = max(2, int(math.ceil((self.lateral_max - self.lateral_min) / spacing)) + 1)
+        lateral = np.linspace(self.lateral_min, self.lateral_max, n)
+        return lateral, self.height(lateral)
+
+    def transformed(self, angle: float = 0.0, lateral_shift: float = 0.0, height_shift: float = 0.0,
+                    mirror: bool = False, name: str | None = None) -> "Profile":
+        """A new profile: points mirrored (y -> -y) if asked, rotated by ``angle`` (rad, counter-clockwise in
+        the (y, z) plane, i.e. points at +y rise), then shifted (m)."""
+        y, z = self.points_lateral.copy(), self.points_height.copy()
+        if mirror:
+            y = -y
+        c, s = math.cos(angle), math.sin(angle)
+        y, z = c * y - s * z + lateral_shift, s * y + c * z + height_shift
+        return Profile(y, z, self.kind, name or self.name, self.smoothing)
+
+    def to_pandas(self):
+        """The profile points with spline slope and curvature, as a DataFrame (SI units)."""
+        import pandas as pd
+
+        h, sl, cu = self.evaluate(self.points_lateral)
+        return pd.DataFrame({"lateral": self.points_lateral, "height": h, "slope": sl, "curvature": cu})
+
+    def __repr__(self) -> str:
+        return (f"Profile({self.name!r}, kind={self.kind!r}, lateral=[{self.lateral_min * 1e3:.3f}, "
+                f"{self.lateral_max * 1e3:.3f}] mm, {self.points_lateral.size} points)")
+
+
+# ---------------------------------------------------------------------- S1002 (EN 13715)
+# Coefficients of the analytic S1002 definition (mm), from EN 13715 as collected in
+# ../shared/reference/s1002.md (checked there against the Manchester benchmark table).
+_S1002_B = (0.0, 3.358537058e-2, 1.565681624e-3, 2.810427944e-5, 5.844240864e-8, 1.562379023e-8,
+            5.309217349e-15, 5.957839843e-12, 2.646656573e-13)
+_S1002_C = (4.320221063e3, 1.038384026e3, 1.065501873e2, 6.051367875, 2.054332446e-1, 4.169739389e-3,
+            4.687195829e-5, 2.252755540e-7)
+_S1002_LIMITS = (60.0, 32.15796, -26.0, -35.0, -38.426669071, -39.764473993, -49.662510381, -62.764705882, -70.0)
+
+
+def s1002_height_mm(S):
+    """S1002 radial height F(S) (mm) above the taping line at lateral S (mm, negative towards the flange).
+
+    Source: EN 13715 analytic definition, sections A-H (``../shared/reference/s1002.md``). Valid for
+    -70 <= S <= 60; NaN outside.
+    """
+    S = np.asarray(S, dtype=float)
+    out = np.full(S.shape, np.nan)
+    b, c = _S1002_B, _S1002_C
+    # section A: straight chamfer on the field side
+    m = (S >= 32.15796) & (S <= 60.0)
+    out[m] = 1.364323640 - 0.066666667 * S[m]
+    # section B: tread polynomial, alternating signs as in EN 13715
+    m = (S >= -26.0) & (S < 32.15796)
+    x = S[m]
+    out[m] = (b[0] - b[1] * x + b[2] * x**2 - b[3] * x**3 + b[4] * x**4 - b[5] * x**5 + b[6] * x**6
+              - b[7] * x**7 + b[8] * x**8)
+    # section C: flange root polynomial
+    m = (S >= -35.0) & (S < -26.0)
+    x = S[m]
+    out[m] = -sum(c[k] * x**k for k in range(8))
+    # sections D-H: arcs and a straight flank
+    m = (S >= -38.426669071) & (S < -35.0)
+    out[m] = 16.446 - np.sqrt(13.0**2 - (S[m] + 26.210665) ** 2)
+    m = (S >= -39.764473993) & (S < -38.426669071)
+    out[m] = -93.576667419 - 2.747477419 * S[m]
+    m = (S >= -49.662510381) & (S < -39.764473993)
+    out[m] = 8.834924130 + np.sqrt(20.0**2 - (S[m] + 58.558326413) ** 2)
+    m = (S >= -62.764705882) & (S < -49.662510381)
+    out[m] = 16.0 + np.sqrt(12.0**2 - (S[m] + 55.0) ** 2)
+    m = (S >= -70.0) & (S < -62.764705882)
+    out[m] = 9.519259302 + np.sqrt(np.maximum(20.5**2 - (S[m] + 49.5) ** 2, 0.0))
+    return out
+
+
+def wheel_s1002(lateral_min: float = -0.0695, lateral_max: float = 0.060, spacing: float = 5.0e-5) -> Profile:
+    """The S1002 wheel profile (EN 13715) as a :class:`Profile` (kind ``"wheel"``).
+
+    The analytic definition is sampled every ``spacing`` metres of S; the flange back face (S < -69.5 mm,
+    where the flank turns vertical) is left out because no wheel-rail contact occurs there.
+    """
+    n = int(round((lateral_max - lateral_min) / spacing)) + 1
+    S = np.linspace(lateral_min, lateral_max, n)
+    F = s1002_height_mm(S * 1e3) * 1e-3
+    return Profile(S, F, "wheel", "S1002")
+
+
+# ---------------------------------------------------------------------- rails from arcs
+@dataclass(frozen=True)
+class RailHeadArcs:
+    """Symmetric rail head made of a crown arc, a second arc, a gauge-corner arc and a straight side (m).
+
+    ``crown_half_width`` and ``second_half_width`` are the lateral coordinates where the crown and the second
+    arc end; ``side_slope`` is the side inclination to the vertical (1:20 -> 0.05); the side runs down to
+    ``depth`` below the crown top.
+    """
+
+    crown_radius: float
+    crown_half_width: float
+    second_radius: float
+    second_half_width: float
+    corner_radius: float
+    side_slope: float = 1.0 / 20.0
+    depth: float = 0.030
+
+
+# EN 13674-1 head geometry (../shared/reference/rail_50E3.md)
+HEAD_50E3 = RailHeadArcs(0.300, 0.0091165, 0.080, 0.024991, 0.013)
+HEAD_60E1 = RailHeadArcs(0.300, 0.010228, 0.080, 0.0260265, 0.013)
+
+
+def rail_head_points(head: RailHeadArcs, spacing: float = 5.0e-5):
+    """Points (u, v) (m) of a symmetric rail head built from tangent-continuous arcs, ordered by u."""
+    def arc(centre, radius, a0, a1):
+        n = max(3, int(math.ceil(abs(a1 - a0) * radius / spacing)) + 1)
+        t = np.linspace(a0, a1, n)
+        return centre[0] + radius * np.cos(t), centre[1] + radius * np.sin(t)
+
+    # crown arc centred below the top; angles measured from +u axis
+    c1 = np.array([0.0, -head.crown_radius])
+    t1 = math.asin(head.crown_half_width / head.crown_radius)
+    a_top = math.pi / 2
+    a1 = a_top - t1
+    p1 = c1 + head.crown_radius * np.array([math.cos(a1), math.sin(a1)])
+    # second arc: same normal at p1, smaller radius
+    n1 = (p1 - c1) / head.crown_radius
+    c2 = p1 - head.second_radius * n1
+    a2 = math.acos(np.clip((head.second_half_width - c2[0]) / head.second_radius, -1.0, 1.0))
+    p2 = c2 + head.second_radius * np.array([math.cos(a2), math.sin(a2)])
+    n2 = (p2 - c2) / head.second_radius
+    c3 = p2 - head.corner_radius * n2
+    # corner arc ends where its outward normal is perpendicular to the side (direction (slope, -1))
+    a3 = math.atan2(head.side_slope, 1.0)  # normal of the side points outward and slightly up
+    p3 = c3 + head.corner_radius * np.array([math.cos(a3), math.sin(a3)])
+    segments = [arc(c1, head.crown_radius, a_top, a1), arc(c2, head.second_radius, a1, a2),
+                arc(c3, head.corner_radius, a2, a3)]
+    side_length = (p3[1] + head.depth) * math.sqrt(1.0 + head.side_slope**2)
+    n_side = max(3, int(math.ceil(side_length / spacing)) + 1)
+    v_side = np.linspace(p3[1], -head.depth, n_side)
+    segments.append((p3[0] + (p3[1] - v_side) * head.side_slope, v_side))
+    u = np.concatenate([seg[0][1:] if k else seg[0] for k, seg in enumerate(segments)])
+    v = np.concatenate([seg[1][1:] if k else seg[1] for k, seg in enumerate(segments)])
+    return np.concatenate((-u[:0:-1], u)), np.concatenate((v[:0:-1], v))
+
+
+def rail_50e3() -> Profile:
+    """The 50E3 (Swedish BV50) rail head, upright, lateral from the head centre line (kind ``"rail"``).
+
+    Source: EN 13674-1 head arcs R300 / R80 / R13 and 1:20 sides (``../shared/reference/rail_50E3.md``).
+    """
+    u, v = rail_head_points(HEAD_50E3)
+    return Profile(u, v, "rail", "50E3")
+
+
+def rail_60e1() -> Profile:
+    """The 60E1 (UIC60) rail head from its arcs, for comparison (kind ``"rail"``)."""
+    u, v = rail_head_points(HEAD_60E1)
+    return Profile(u, v, "rail", "60E1")
+
+
+# ---------------------------------------------------------------------- readers
+_NUMBER_ROW = re.compile(r"^[\s\"']*([-+]?[\d.]+(?:[eE][-+]?\d+)?)[\s,;]+([-+]?[\d.]+(?:[eE][-+]?\d+)?)")
+
+
+def _read_text(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8", errors="replace")
+    except OSError as exc:
+        raise ProfileError(f"cannot read profile file {path}: {exc.strerror or exc}") from None
+
+
+def _simpack(path: Path):
+    """Parse a SIMPACK .prr/.prw file: returns (points y, z in file units, settings dict)."""
+    settings: dict[str, float] = {}
+    rows = []
+    in_points = False
+    block = ""
+    for raw in _read_text(path).splitlines():
+        line = raw.split("!", 1)[0].strip()
+        if not line:
+            continue
+        if line.endswith(".begin") and line != "point.begin":
+            block = line[: -len(".begin")]
+            continue
+        if line == "point.begin":
+            in_points = True
+            continue
+        if line == "point.end":
+            in_points = False
+            continue
+        if in_points:
+            parts = line.replace(",", " ").split()
+            try:
+                rows.append((float(parts[0]), float(parts[1])))
+            except (ValueError, IndexError):
+                raise ProfileError(f"{path.name}: unreadable point line {raw.strip()!r}") from None
+        elif "=" in line:
+            key, value = (t.strip() for t in line.split("=", 1))
+            try:
+                settings[f"{block}.{key}" if block == "header" else key] = float(value)
+            except ValueError:
+                pass
+    if not rows:
+        raise ProfileError(f"{path.name}: no point.begin ... point.end block with profile points")
+    pts = np.array(rows)
+    return pts[:, 0], pts[:, 1], settings
+
+
+def _apply_simpack_settings(y, z, st):
+    """SIMPACK's preprocessing order: shift, rotate, bounds, mirror; then convert lengths to metres."""
+    y = y + st.get("shift.y", 0.0)
+    z = z + st.get("shift.z", 0.0)
+    angle = st.get("rotate", 0.0) / st.get("units.ang.f", 1.0)
+    if angle:
+        c, s = math.cos(angle), math.sin(angle)
+        y, z = c * y - s * z, s * y + c * z
+    for axis, arr in (("y", y), ("z", z)):
+        lo, hi = st.get(f"bound.{axis}.min", 1.0), st.get(f"bound.{axis}.max", 0.0)
+        if lo < hi:
+            keep = (arr >= lo) & (arr <= hi)
+            y, z = y[keep], z[keep]
+    if st.get("mirror.y", 0.0) == 1.0:
+        y = -y
+    if st.get("mirror.z", 0.0) == 1.0:
+        z = -z
+    factor = st.get("units.len.f", 1000.0)
+    if factor <= 0:
+        raise ProfileError("units.len.f must be positive")
+    return y / factor, z / factor
+
+
+def _miniprof(path: Path):
+    rows = []
+    for raw in _read_text(path).splitlines():
+        if "=" in raw:
+            continue
+        m = _NUMBER_ROW.match(raw)
+        if m:
+            rows.append((float(m.group(1)), float(m.group(2))))
+    if not rows:
+        raise ProfileError(f"{path.name}: no X,Y points found in MiniProf file")
+    pts = np.array(rows)
+    return pts[:, 0] * 1e-3, pts[:, 1] * 1e-3
+
+
+def _csv(path: Path):
+    rows = []
+    for number, raw in enumerate(_read_text(path).splitlines(), start=1):
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        m = _NUMBER_ROW.match(line)
+        if m is None:
+            if rows:
+                raise ProfileError(f"{path.name}: line {number} is not two numbers: {raw.strip()!r}")
+            continue  # header line
+        rows.append((float(m.group(1)), float(m.group(2))))
+    if not rows:
+        raise ProfileError(f"{path.name}: no numeric rows (expected two columns: lateral, height in mm)")
+    pts = np.array(rows)
+    return pts[:, 0] * 1e-3, pts[:, 1] * 1e-3
+
+
+def read_profile(path, kind: str | None = None, mirror: bool = False, smoothing: float = 0.0) -> Profile:
+    """Read a profile file into a :class:`Profile` (metres inside, the module's conventions).
+
+    Formats, chosen by suffix:
+
+    * ``.prr`` / ``.prw`` (SIMPACK rail / wheel): header settings shift, rotate, bounds, mirror and unit
+      factor are applied; SIMPACK's z axis points down, so a rail's height is -z and a wheel's height
+      (radius increase) is +z. The kind comes from the header ``type`` (0 rail, 1 wheel).
+    * ``.ban`` (MiniProf): X, Y in mm, Y downwards; X is taken to run from the gauge side to the field side
+      reversed (as in the Manchester benchmark file), so lateral = -X; a rail's height is -Y, a wheel's +Y.
+    * ``.csv`` / ``.txt`` / ``.dat``: two columns lateral, height in mm in the module's conventions, optional
+      header line, ``#`` comments, separated by commas, semicolons or blanks.
+
+    ``mirror=True`` flips the lateral coordinate after reading (profiles of the other side of the track).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ProfileError(f"profile file not found: {path}")
+    suffix = path.suffix.lower()
+    if suffix in (".prr", ".prw"):
+        y, z, st = _simpack(path)
+        y, z = _apply_simpack_settings(y, z, st)
+        file_kind = {0.0: "rail", 1.0: "wheel"}.get(st.get("header.type"), "rail" if suffix == ".prr" else "wheel")
+        if kind is not None and kind != file_kind:
+            raise ProfileError(f"{path.name}: expected a {kind} profile, the file holds a {file_kind} profile")
+        kind = file_kind
+        lateral, height = y, (-z if kind == "rail" else z)
+    elif suffix == ".ban":
+        kind = kind or "rail"
+        x, yv = _miniprof(path)
+        lateral, height = -x, (-yv if kind == "rail" else yv)
+    elif suffix in (".csv", ".txt", ".dat"):
+        if kind is None:
+            raise ProfileError(f"{path.name}: say whether this is a wheel or a rail profile")
+        lateral, height = _csv(path)
+    else:
+        raise ProfileError(f"{path.name}: unknown profile format {suffix!r} (use .prr, .prw, .ban or .csv)")
+    if mirror:
+        lateral = -lateral
+    return Profile(lateral, height, kind, path.stem, smoothing)
