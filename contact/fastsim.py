@@ -86,9 +86,10 @@ def _fastsim_kernel(a, b, xi, eta, phi, l1, l2, l3, mu, normal_force, nx, ny, el
                 out_px[j, k] = nx_
                 out_py[j, k] = ny_
                 if slipping:
-                    # s = w - du/dx with u = L p, du/dx ~ L (p_k - p_prev) / (x_k - x_prev)
-                    out_sx[j, k] = (xi - phi * y) + l1 * (nx_ - px) / step
-                    # spin acts through L3 (Kalker 1982), so its rigid slip is weighted by L2 / L3
+                    # s = w - du/dx with u = L p, du/dx ~ L (p_k - p_prev) / (x_k - x_prev); spin acts
+                    # through L3 (Kalker 1982), so its rigid slip is weighted by L1/L3 and L2/L3. This equals
+                    # L (p_k - p_H) / step: opposite to the traction only where L1 = L2 (a FASTSIM property).
+                    out_sx[j, k] = xi - phi * y * l1 / l3 + l1 * (nx_ - px) / step
                     out_sy[j, k] = eta + phi * 0.5 * (x_prev + x) * l2 / l3 + l2 * (ny_ - py) / step
                 else:
                     out_sx[j, k] = 0.0

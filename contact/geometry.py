@@ -169,6 +169,7 @@ class _SideGeometry:
         self.f, self.df, _ = wheel.evaluate(self.s)
         self.taping_y = setup.flange_back / 2.0 + setup.taping_line_offset
         self.radius = setup.nominal_radius + self.f
+        self.flange_tip = float(self.s[np.argmax(self.f)])  # S of the largest radius
 
     def wheel_points(self, roll, yaw, idx=None):
         """Wheel samples in the local track frame (Y, Z without the wheelset's vertical offset), and X."""
@@ -245,6 +246,12 @@ class ContactGeometry:
         roll = brentq(imbalance, lo, hi, xtol=1e-13, rtol=1e-12)
         vertical = -sg.min_gap(*self._local("right", lateral_shift, roll, yaw))
         candidates = {side: self._candidates(side, lateral_shift, roll, yaw, vertical) for side in SIDES}
+        for side in SIDES:
+            carrying = min(candidates[side], key=lambda p: p.gap)
+            if carrying.wheel_lateral < sg.flange_tip:
+                raise ContactGeometryError(
+                    f"{side} wheel derailed at lateral shift {lateral_shift * 1e3:.3f} mm "
+                    f"(contact at S = {carrying.wheel_lateral * 1e3:.2f} mm, beyond the flange tip)")
         in_contact = {side: [p for p in candidates[side] if p.gap <= self.contact_tolerance] for side in SIDES}
         return WheelsetContact(float(lateral_shift), float(yaw), float(roll), float(vertical),
                                in_contact["left"], in_contact["right"], candidates)

@@ -1,0 +1,165 @@
+"""The corrsim command line: contact solve, contact geometry, bench; bad input exits with code 2."""
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from cli import main
+from contact import fastsim, hertz_from_curvatures, linear_creep_forces
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "contact_case.toml"
+KEYS = {"method", "normal_force", "fx", "fy", "mz", "semi_axes", "max_pressure", "approach", "n_contact",
+        "n_adhesion", "n_slip"}
+
+
+def run(*args):
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def write_case(tmp_path, text):
+    path = tmp_path / "case.toml"
+    path.write_text(text)
+    return path
+
+
+BASE = """
+[material]
+shear_modulus = 8.2e10
+poisson_ratio = 0.28
+[friction]
+coefficient = 0.3
+[geometry]
+{geometry}
+[load]
+normal_force = {force}
+[kinematics]
+creepages = [0.0, -6.25e-4, 0.625]
+[solver]
+method = "{method}"
+grid = [40, 40]
+"""
+
+
+def case_text(geometry="semi_axes = [0.008, 0.004]", force="82000.0", method="fastsim"):
+    return BASE.format(geometry=geometry, force=force, method=method)
+
+
+def test_contact_solve_example_json():
+    res = run("contact", "solve", EXAMPLE, "--json")
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.output)
+    assert KEYS <= set(out)
+    ref = fastsim(0.008, 0.004, 82e3, (0.0, -6.25e-4, 0.625), 0.3, 8.2e10, 0.28, (40, 40))
+    assert out["fy"] == pytest.approx(ref.fy) and out["mz"] == pytest.approx(ref.mz)
+    assert out["n_contact"] == 1600 and out["n_adhesion"] + out["n_slip"] == 1600
+    # CONTACT's FASTSIM (parabolic bound) gives Fy / (mu N) between -0.61 and -0.64 for this case
+    assert -0.66 < out["fy"] / (0.3 * 82e3) < -0.60
+
+
+def test_contact_solve_hertz_from_curvatures(tmp_path):
+    path = write_case(tmp_path, case_text("curvatures = [1.0, 3.0]", "50000.0", "hertz"))
+    out = json.loads(run("contact", "solve", path, "--json").output)
+    ref = hertz_from_curvatures(1.0, 3.0, 5e4, 8.2e10, 0.28)
+    assert out["semi_axes"] == pytest.approx(list(ref.semi_axes))
+    assert out["max_pressure"] == pytest.approx(ref.max_pressure)
+    assert out["fx"] is None and out["n_slip"] is None
+
+
+def test_contact_solve_linear_and_text(tmp_path):
+    path = write_case(tmp_path, case_text(method="linear"))
+    out = json.loads(run("contact", "solve", path, "--json").output)
+    ref = linear_creep_forces(0.008, 0.004, (0.0, -6.25e-4, 0.625), 8.2e10, 0.28)
+    assert out["fy"] == pytest.approx(ref.fy)
+    text = run("contact", "solve", path)
+    assert text.exit_code == 0 and "Fy =" in text.output
+
+
+@pytest.mark.parametrize("text, message", [
+    (case_text().replace("poisson_ratio = 0.28", "poisson_ratio = 0.5"), "poisson_ratio"),
+    (case_text(force="-5.0"), "normal_force must be positive"),
+    (case_text().replace("coefficient = 0.3", "coefficient = -0.1"), "friction.coefficient"),
+    (case_text().replace("[load]", "[load]\nspeed = 3"), "unknown key 'speed' in [load]"),
+    (case_text() + "\n[extra]\na = 1\n", "unknown section [extra]"),
+    (case_text().replace("[material]\nshear_modulus = 8.2e10\npoisson_ratio = 0.28\n", ""), "missing section [material]"),
+    (case_text(method="kalkr"), "solver.method"),
+    (case_text("semi_axes = [0.008]"), "semi_axes must be a list of 2"),
+    (case_text("semi_axes = [0.008, 0.004]\ncurvatures = [1.0, 2.0]"), "exactly one of"),
+    ("[material\nshear_modulus = 1", "malformed TOML"),
+])
+def test_contact_solve_bad_input(tmp_path, text, message):
+    res = run("contact", "solve", write_case(tmp_path, text), "--json")
+    assert res.exit_code == 2
+    assert message in res.output
+    assert len(res.output.strip().splitlines()) == 1
+
+
+def test_contact_solve_missing_file(tmp_path):
+    res = run("contact", "solve", tmp_path / "absent.toml")
+    assert res.exit_code == 2 and "cannot read" in res.output
+
+
+def test_geometry_json_rows():
+    res = run("contact", "geometry", "--shifts", "-0.002:0.008:0.002", "--json")
+    assert res.exit_code == 0, res.output
+    rows = json.loads(res.output)
+    assert [round(r["lateral_shift"], 6) for r in rows] == [-0.002, 0.0, 0.002, 0.004, 0.006, 0.008]
+    for row in rows:
+        for side in ("left", "right"):
+            assert 1 <= len(row[side]) <= 2
+            assert {"rail_lateral", "wheel_lateral", "rolling_radius", "contact_angle", "curvatures"} <= set(row[side][0])
+    # at +8 mm the right (approaching) wheel runs on its flange
+    assert rows[-1]["right"][-1]["contact_angle"] > 0.85  # about 57 deg
+    assert rows[-1]["right"][-1]["wheel_lateral"] < -0.035
+
+
+def test_geometry_table_text():
+    res = run("contact", "geometry")
+    assert res.exit_code == 0, res.output
+    assert "equivalent conicity at 3 mm amplitude" in res.output
+    assert len(res.output.splitlines()) == 2 + 21 + 2
+
+
+def test_geometry_with_benchmark_files(profiles_dir):
+    res = run("contact", "geometry", "--rail", profiles_dir / "MBench_UIC60_v3.prr", "--wheel",
+              profiles_dir / "MBench_S1002_v3.prw", "--inclination", "0", "--nominal-radius", "0.46",
+              "--shifts", "0.006", "--json")
+    assert res.exit_code == 0, res.output
+    right = json.loads(res.output)[0]["right"][0]
+    assert right["track_lateral"] == pytest.approx(0.7249, abs=3e-4)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--shifts", "0:1"], "START:STOP:STEP"),
+    (["--shifts", "0.01:0:0.001"], "STOP >= START"),
+    (["--gauge", "-1"], "gauge must be positive"),
+    (["--shifts", "0.2"], "no rigid contact"),
+])
+def test_geometry_bad_options(args, message):
+    res = run("contact", "geometry", *args)
+    assert res.exit_code == 2
+    assert message in res.output
+
+
+def test_geometry_bad_profile_file(tmp_path):
+    bad = tmp_path / "rail.csv"
+    bad.write_text("0,0\n2,1\n1,2\n3,3\n4,4\n")
+    res = run("contact", "geometry", "--rail", bad)
+    assert res.exit_code == 2 and "not strictly monotone" in res.output
+
+
+def test_bench_quick_json():
+    res = run("bench", "--quick", "--json")
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.output)
+    assert out["fastsim_solves_per_s"] > 0 and out["geometry_table_build_s"] > 0
+
+
+def test_console_script_installed():
+    exe = shutil.which("corrsim") or str(Path(sys.executable).parent / "corrsim")
+    proc = subprocess.run([exe, "--help"], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0 and "contact" in proc.stdout

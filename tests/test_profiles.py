@@ -1,0 +1,132 @@
+"""Profiles: analytic S1002 and 50E3, readers, spline quality, bad files."""
+
+import math
+
+import numpy as np
+import pytest
+
+from contact import ProfileError, Profile, rail_50e3, read_profile, wheel_s1002
+from contact.profiles import HEAD_50E3, rail_60e1, rail_head_points, s1002_height_mm
+
+
+def test_s1002_matches_manchester_table_within_0p01_mm(profiles_dir):
+    table = read_profile(profiles_dir / "MBench_S1002_v3.prw")
+    wheel = wheel_s1002()
+    assert table.kind == "wheel"
+    inside = (table.points_lateral >= wheel.lateral_min) & (table.points_lateral <= wheel.lateral_max)
+    assert inside.sum() >= 395
+    diff = wheel.height(table.points_lateral[inside]) - table.points_height[inside]
+    assert np.max(np.abs(diff)) < 1e-5  # 0.01 mm
+
+
+def test_s1002_landmarks():
+    # EN 13715: F(0) = 0 on the taping line, flange tip F(-55) = 28 mm, sections join continuously
+    assert s1002_height_mm(np.array([0.0]))[0] == pytest.approx(0.0, abs=1e-12)
+    assert s1002_height_mm(np.array([-55.0]))[0] == pytest.approx(28.0, abs=1e-6)
+    joins = np.array([32.15796, -26.0, -35.0, -38.426669071, -39.764473993, -49.662510381, -62.764705882])
+    eps = 1e-9
+    jump = s1002_height_mm(joins + eps) - s1002_height_mm(joins - eps)
+    assert np.max(np.abs(jump)) < 2e-4  # mm, as stated in s1002.md
+
+
+def test_readers_read_shipped_files_and_agree(profiles_dir):
+    prr = read_profile(profiles_dir / "MBench_UIC60_v3.prr")
+    ban = read_profile(profiles_dir / "MBench_UIC60_v3.ban")
+    assert prr.kind == "rail" and ban.kind == "rail"
+    assert prr.points_lateral.size == 495 and ban.points_lateral.size == 495
+    np.testing.assert_allclose(ban.points_lateral, prr.points_lateral, atol=1e-9)
+    np.testing.assert_allclose(ban.points_height, prr.points_height, atol=1e-9)
+    # canted UIC60: top of rail at the file origin, the gauge side (-y) steeper than the field side
+    assert prr.height(np.array([0.0]))[0] == pytest.approx(0.0, abs=5e-6)
+    assert abs(prr.slope(np.array([-0.0432]))[0]) > abs(prr.slope(np.array([0.0295]))[0])
+
+
+def test_prw_read_as_rail_is_refused(profiles_dir):
+    with pytest.raises(ProfileError, match="wheel profile"):
+        read_profile(profiles_dir / "MBench_S1002_v3.prw", kind="rail")
+
+
+def test_50e3_head_geometry():
+    rail = rail_50e3()
+    # crown, second arc and corner radii
+    for u, radius in ((0.0, 0.300), (0.005, 0.300), (0.015, 0.080), (-0.020, 0.080), (0.030, 0.013)):
+        assert rail.curvature(np.array([u]))[0] == pytest.approx(1.0 / radius, rel=1e-4)
+    # the 1:20 side begins about 14.2 mm below the crown at half-width about 35.0 mm (rail_50E3.md)
+    u, v = rail_head_points(HEAD_50E3)
+    side = (u > 0) & (np.abs(np.gradient(v, u) + 20.0) < 1e-6)
+    assert u[side][0] == pytest.approx(0.0350, abs=2e-4)
+    assert -v[side][0] == pytest.approx(0.0142, abs=2e-4)
+
+
+@pytest.mark.parametrize("make", [rail_50e3, rail_60e1])
+def test_rail_heads_continuous_in_slope(make):
+    rail = make()
+    head = HEAD_50E3 if make is rail_50e3 else None
+    joins = [HEAD_50E3.crown_half_width, HEAD_50E3.second_half_width] if head else [0.010228, 0.0260265]
+    for uj in joins:
+        for sign in (1.0, -1.0):
+            y = sign * uj
+            left, right = rail.slope(np.array([y - 1e-6, y + 1e-6]))
+            assert abs(left - right) < 1e-4
+    # and nowhere on the head a slope jump between neighbouring samples
+    y = np.linspace(-0.034, 0.034, 20001)
+    slope = rail.slope(y)
+    assert np.max(np.abs(np.diff(slope))) < 0.02
+
+
+def test_csv_round_trip(tmp_path):
+    wheel = wheel_s1002()
+    s = np.linspace(-0.06, 0.05, 600)
+    path = tmp_path / "wheel.csv"
+    path.write_text("lateral_mm,height_mm\n" + "\n".join(f"{a * 1e3:.6f},{b * 1e3:.6f}"
+                                                       for a, b in zip(s, wheel.height(s))))
+    back = read_profile(path, kind="wheel")
+    probe = np.linspace(-0.055, 0.045, 97)
+    np.testing.assert_allclose(back.height(probe), wheel.height(probe), atol=2e-6)
+
+
+def test_mirror_and_rotation():
+    rail = rail_50e3()
+    mirrored = rail.transformed(mirror=True)
+    y = np.linspace(-0.03, 0.03, 31)
+    np.testing.assert_allclose(mirrored.height(y), rail.height(-y), atol=1e-9)
+    rotated = rail.transformed(angle=math.atan(1 / 40))
+    # a rotation leaves the curvature at the crown top unchanged
+    top = rotated.points_lateral[np.argmax(rotated.points_height)]
+    assert rotated.curvature(np.array([top]))[0] == pytest.approx(1 / 0.3, rel=1e-3)
+
+
+def test_outside_profile_gives_nan():
+    rail = rail_50e3()
+    assert np.isnan(rail.height(np.array([0.05]))[0])
+
+
+@pytest.mark.parametrize("text, match", [
+    ("0,0\n1,0.1\n0.5,0.2\n2,0.3\n3,0.4\n", "not strictly monotone"),
+    ("0,0\n1,1\n", "at least 4 points"),
+    ("lateral,height\n", "no numeric rows"),
+    ("0,0\n1,0\nabc\n2,0\n3,0\n", "not two numbers"),
+])
+def test_bad_csv_files(tmp_path, text, match):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    with pytest.raises(ProfileError, match=match):
+        read_profile(path, kind="rail")
+
+
+def test_missing_and_unknown_files(tmp_path):
+    with pytest.raises(ProfileError, match="not found"):
+        read_profile(tmp_path / "nope.prr")
+    other = tmp_path / "p.xyz"
+    other.write_text("1 2\n")
+    with pytest.raises(ProfileError, match="unknown profile format"):
+        read_profile(other)
+    empty = tmp_path / "e.prr"
+    empty.write_text("header.begin\n type = 0\nheader.end\n")
+    with pytest.raises(ProfileError, match="no point.begin"):
+        read_profile(empty)
+
+
+def test_profile_rejects_nan():
+    with pytest.raises(ProfileError, match="NaN"):
+        Profile([0, 1, 2, np.nan], [0, 0, 0, 0], "rail")
