@@ -315,7 +315,7 @@ class ContactGeometry:
             wc = self.solve(float(y), yaw)
             roll[i], vertical[i] = wc.roll, wc.vertical
             for j, side in enumerate(SIDES):
-                for slot, p in enumerate(wc.candidates[side]):
+                for slot, p in enumerate(sorted(wc.candidates[side], key=lambda q: q.gap)):
                     d = p.to_dict()
                     for key in _POINT_KEYS:
                         if key == "curvature_a":
@@ -331,8 +331,10 @@ class ContactGeometry:
 class ContactTable:
     """Contact geometry over lateral shift, for look-up in the time integration.
 
-    Arrays in ``data`` have shape (n_shift, 2 sides [left, right], 2 slots [tread-side, flange-side]); a slot
-    without a candidate holds NaN. ``gap`` (m) is zero for the points that carry the rigid wheelset.
+    Arrays in ``data`` have shape (n_shift, 2 sides [left, right], 2 slots); slot 0 holds the point that
+    carries the rigid wheelset (gap 0), slot 1 the second candidate (tread or flange) with its remaining gap
+    (m), or NaN where there is none. ``at`` interpolates linearly in shift, so the table spacing must resolve
+    the contact jumps (0.1 mm or finer near the flange).
     """
 
     lateral_shift: np.ndarray
@@ -343,10 +345,25 @@ class ContactTable:
     contact_tolerance: float = 1.0e-6
 
     def primary(self, key: str) -> np.ndarray:
-        """``key`` of the point with the smallest gap on each side: array (n_shift, 2)."""
-        gap = np.where(np.isnan(self.data["gap"]), np.inf, self.data["gap"])
-        slot = np.argmin(gap, axis=2)
-        return np.take_along_axis(self.data[key], slot[:, :, None], axis=2)[:, :, 0]
+        """``key`` of the carrying point (slot 0) on each side: array (n_shift, 2)."""
+        return self.data[key][:, :, 0]
+
+    def at(self, lateral_shift) -> dict:
+        """All quantities interpolated linearly at the given shift(s) (m): arrays (..., 2 sides, 2 slots),
+        plus ``roll`` and ``vertical``. Shifts outside the table raise :class:`InputError`."""
+        y = np.asarray(lateral_shift, dtype=float)
+        lo, hi = self.lateral_shift[0], self.lateral_shift[-1]
+        if np.any((y < lo) | (y > hi)) or not np.all(np.isfinite(y)):
+            raise InputError(f"lateral shift outside the table range [{lo * 1e3:g}, {hi * 1e3:g}] mm")
+        pos = np.interp(y, self.lateral_shift, np.arange(self.lateral_shift.size))
+        i0 = np.clip(np.floor(pos).astype(int), 0, self.lateral_shift.size - 2)
+        w = (pos - i0)[..., None, None]
+        # exact at the nodes, so a NaN slot next to a node does not leak into it
+        out = {k: np.where(w == 0.0, v[i0], np.where(w == 1.0, v[i0 + 1], (1.0 - w) * v[i0] + w * v[i0 + 1]))
+               for k, v in self.data.items()}
+        out["roll"] = np.interp(y, self.lateral_shift, self.roll)
+        out["vertical"] = np.interp(y, self.lateral_shift, self.vertical)
+        return out
 
     @property
     def rolling_radius_difference(self) -> np.ndarray:

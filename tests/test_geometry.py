@@ -125,6 +125,17 @@ def test_yaw_moves_contact_longitudinally():
         geo.solve(0.002).rolling_radius_difference, rel=1e-3)
 
 
+def test_table_interpolation(reference):
+    tab = reference.table(np.arange(0, 31) * 1e-4)
+    mid = tab.at(0.00125)
+    exact = reference.solve(0.00125)
+    assert mid["rolling_radius"][1, 0] == pytest.approx(exact.right[0].rolling_radius, abs=2e-7)
+    assert mid["roll"] == pytest.approx(exact.roll, rel=2e-2)
+    np.testing.assert_allclose(tab.at(tab.lateral_shift)["gap"], tab.data["gap"], atol=0, equal_nan=True)
+    with pytest.raises(InputError, match="outside the table"):
+        tab.at(0.01)
+
+
 def test_table_round_trip(tmp_path, reference):
     tab = reference.table([0.0, 0.004, 0.007])
     path = tmp_path / "table.npz"

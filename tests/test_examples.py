@@ -1,0 +1,33 @@
+"""The examples run and show what they claim."""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def load(name):
+    spec = importlib.util.spec_from_file_location(name, EXAMPLES / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_reference_geometry_example(tmp_path):
+    res = load("reference_geometry").main(tmp_path)
+    assert (tmp_path / "reference_geometry.png").stat().st_size > 10_000
+    # the flange jump of the approaching wheel: several mm of dr within 0.1 mm of shift, beyond 6 mm
+    assert res["dr_jump"] > 5e-3 and abs(res["largest_dr_jump_at_shift"]) > 0.006
+
+
+def test_creep_curves_example(tmp_path):
+    res = load("creep_curves").main(tmp_path)
+    assert (tmp_path / "creep_curves.png").exists()
+    for bound in ("parabolic", "elliptic"):
+        f = res[bound]
+        assert np.all(np.diff(f) > -1e-12)          # monotone in creepage
+        assert f[0] == pytest.approx(res["linear"][0], rel=0.02)  # linear theory at small creepage
+        assert f[-1] >= 0.98                        # saturation at mu N
