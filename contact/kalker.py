@@ -1,0 +1,854 @@
+"""Kalker's variational method for non-Hertzian, non-steady rolling contact (boundary elements, numba).
+
+Model (Kalker 1990, *Three-dimensional elastic bodies in rolling contact*, ch. 2 and 5; CONTACT user guide):
+
+* half-space bodies of quasi-identical material (shear modulus G, Poisson ratio nu), so the normal and the
+  tangential problems decouple;
+* a rectangular potential contact area of nx x ny elements of size dx x dy (m), x the rolling direction, with
+  piecewise constant pressure p and tangential traction q = (qx, qy) on each element (traction on the upper
+  body, Pa);
+* influence coefficients of uniform loads on rectangles from the Boussinesq-Cerruti solutions in closed form
+  (Love 1929 for the normal part; Johnson 1985, eq. 3.86 for the tangential part), for the two bodies together:
+
+      u_n  = (1 - nu) / (pi G)  * I[1/r] p
+      u_x  = 1 / (pi G) * ((1 - nu) I[1/r] + nu I[s^2/r^3]) qx + nu / (pi G) * I[s t/r^3] qy
+
+  with I[.] the integral over the loaded rectangle, s, t the offsets of the field point in x and y;
+* normal problem: complementarity p >= 0, e = h + u_n - delta >= 0, p e = 0 on the potential contact area,
+  with either the approach delta or the total force sum(p) dx dy prescribed, solved by the conjugate-gradient
+  method of Polonsky & Keer (Wear 231, 1999) with force control;
+* tangential problem per time step of travelled distance dq (one element, dq = dx): the shift (slip distance)
+  of element I is S_I = W_I + u_I - u'_I, where W = dq (xi - phi y, eta + phi x) is the rigid shift from the
+  creepages and u' the displacement of the same material particles one step earlier, i.e. the previous
+  traction field seen from x + dq (Kalker 1990, ch. 5). Coulomb friction: |q| <= mu p; where |q| < mu p the
+  element adheres (S = 0), where S != 0 the traction lies on the bound and opposes S. Steady rolling is the
+  limit of equal steps (u' from the current traction); a shift problem (Cattaneo) has u' = 0 and no rolling;
+* tangential solver: block Gauss-Seidel over the elements in contact, marching from the leading edge, with the
+  exact local 2 x 2 Coulomb problem per element (the scheme of Kalker's TANG / CONTACT's ConvexGS family).
+
+Sign conventions follow Kalker: the linear theory limit is Fx = -G a b C11 xi. All quantities are SI.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from .errors import InputError
+from .hertz import check_material
+
+EXTERIOR, ADHESION, SLIP = 0, 1, 2
+
+
+# ------------------------------------------------------------------------------------------------ grid
+@dataclass(frozen=True)
+class Grid:
+    """Rectangular potential contact area: element centres ``x`` (nx,), ``y`` (ny,), sizes dx, dy (m).
+
+    Fields on the grid are arrays of shape (nx, ny), index [i, j] for x[i], y[j]; x[nx - 1] is the leading
+    edge (rolling direction +x).
+    """
+
+    x0: float
+    y0: float
+    dx: float
+    dy: float
+    nx: int
+    ny: int
+
+    def __post_init__(self):
+        if not (math.isfinite(self.dx) and math.isfinite(self.dy) and self.dx > 0 and self.dy > 0):
+            raise InputError(f"element sizes must be positive, got dx={self.dx}, dy={self.dy} m")
+        if self.nx < 1 or self.ny < 1:
+            raise InputError(f"grid needs at least one element each way, got {self.nx} x {self.ny}")
+        if self.nx * self.ny > 200_000:
+            raise InputError(f"grid of {self.nx} x {self.ny} elements is too large")
+
+    @classmethod
+    def covering(cls, x_min, x_max, y_min, y_max, dx, dy=None) -> "Grid":
+        """Grid of elements dx x dy (m) covering [x_min, x_max] x [y_min, y_max], centred on that box."""
+        dy = dx if dy is None else dy
+        for name, v in (("dx", dx), ("dy", dy)):
+            if not (math.isfinite(v) and v > 0):
+                raise InputError(f"element size {name} must be positive, got {v}")
+        if not (x_max > x_min and y_max > y_min):
+            raise InputError("potential contact area must have positive extent")
+        nx = max(1, int(math.ceil((x_max - x_min) / dx - 1e-9)))
+        ny = max(1, int(math.ceil((y_max - y_min) / dy - 1e-9)))
+        xc, yc = 0.5 * (x_min + x_max), 0.5 * (y_min + y_max)
+        return cls(xc - 0.5 * (nx - 1) * dx, yc - 0.5 * (ny - 1) * dy, float(dx), float(dy), nx, ny)
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.x0 + self.dx * np.arange(self.nx)
+
+    @property
+    def y(self) -> np.ndarray:
+        return self.y0 + self.dy * np.arange(self.ny)
+
+    @property
+    def area(self) -> float:
+        """Element area (m^2)."""
+        return self.dx * self.dy
+
+    def mesh(self):
+        """Element centre coordinates (X, Y), arrays (nx, ny)."""
+        return np.meshgrid(self.x, self.y, indexing="ij")
+
+
+# ------------------------------------------------------------------------------------ influence numbers
+@njit(cache=True)
+def _xlog(s, t, rho):
+    """s * ln(t + rho), stable for t < 0 (t + rho = s^2 / (rho - t)) and 0 for s = 0."""
+    if s == 0.0:
+        return 0.0
+    if t >= 0.0:
+        return s * math.log(t + rho)
+    return s * (2.0 * math.log(abs(s)) - math.log(rho - t))
+
+
+@njit(cache=True)
+def _rect_integrals(s1, s2, t1, t2):
+    """Integrals over [s1, s2] x [t1, t2] of 1/r, s^2/r^3, t^2/r^3, s t/r^3 (r = sqrt(s^2 + t^2))."""
+    out = np.zeros(4)
+    for s, t, sign in ((s2, t2, 1.0), (s1, t2, -1.0), (s2, t1, -1.0), (s1, t1, 1.0)):
+        rho = math.sqrt(s * s + t * t)
+        a = _xlog(s, t, rho)   # s ln(t + r): antiderivative of t^2 / r^3
+        b = _xlog(t, s, rho)   # t ln(s + r): antiderivative of s^2 / r^3
+        out[0] += sign * (a + b)
+        out[1] += sign * b
+        out[2] += sign * a
+        out[3] += sign * (-rho)
+    return out
+
+
+@njit(cache=True)
+def _influence_tables(dx, dy, nx, ny, shear_modulus, nu):
+    """Toeplitz tables over offsets di in [-nx, nx], dj in [-(ny - 1), ny - 1]: normal, xx, xy, yy."""
+    mi, mj = 2 * nx + 1, 2 * ny - 1
+    an = np.empty((mi, mj))
+    axx = np.empty((mi, mj))
+    axy = np.empty((mi, mj))
+    ayy = np.empty((mi, mj))
+    c = 1.0 / (math.pi * shear_modulus)
+    for a in range(mi):
+        sx = (a - nx) * dx
+        for b in range(mj):
+            ty = (b - (ny - 1)) * dy
+            r = _rect_integrals(sx - 0.5 * dx, sx + 0.5 * dx, ty - 0.5 * dy, ty + 0.5 * dy)
+            an[a, b] = c * (1.0 - nu) * r[0]
+            axx[a, b] = c * ((1.0 - nu) * r[0] + nu * r[1])
+            ayy[a, b] = c * ((1.0 - nu) * r[0] + nu * r[2])
+            axy[a, b] = c * nu * r[3]
+    return an, axx, axy, ayy
+
+
+class Influence:
+    """Influence coefficients of one grid (computed once, reused for every step on that grid)."""
+
+    def __init__(self, grid: Grid, shear_modulus: float, poisson_ratio: float):
+        check_material(shear_modulus, poisson_ratio)
+        self.grid = grid
+        self.shear_modulus = float(shear_modulus)
+        self.poisson_ratio = float(poisson_ratio)
+        self.normal, self.xx, self.xy, self.yy = _influence_tables(grid.dx, grid.dy, grid.nx, grid.ny,
+                                                                   self.shear_modulus, self.poisson_ratio)
+
+    @property
+    def nbytes(self) -> int:
+        return self.normal.nbytes * 4
+
+
+# ------------------------------------------------------------------------------------------- normal
+@njit(cache=True)
+def _normal_apply(an, nx, ny, src, val, nsrc, out):
+    """out[I] = sum_J an[I - J] val[J] over the listed sources J (flat index i * ny + j)."""
+    for k in range(nx * ny):
+        out[k] = 0.0
+    for s in range(nsrc):
+        jj = src[s]
+        v = val[jj]
+        if v == 0.0:
+            continue
+        i0, j0 = jj // ny, jj % ny
+        for i in range(nx):
+            row = an[i - i0 + nx]
+            base = i * ny
+            off = ny - 1 - j0
+            for j in range(ny):
+                out[base + j] += row[j + off] * v
+
+
+@njit(cache=True)
+def _normal_solve(h, an, nx, ny, area, force, approach, force_control, p, tol, maxit):
+    """Polonsky-Keer conjugate gradients. Returns (p, approach, iterations, converged).
+
+    force_control: total force prescribed (approach is an output); otherwise the approach is prescribed and
+    h - approach is the gap to close.
+    """
+    n = nx * ny
+    src = np.empty(n, dtype=np.int64)
+    u = np.empty(n)
+    r = np.empty(n)
+    t = np.zeros(n)
+    g = np.empty(n)
+    hh = h.copy()
+    if not force_control:
+        for k in range(n):
+            hh[k] = h[k] - approach
+    # starting point: the given p if it carries load, else uniform pressure where h is smallest
+    total = 0.0
+    for k in range(n):
+        total += p[k]
+    if total <= 0.0:
+        hmin = hh.min()
+        span = max(hh.max() - hmin, 1e-30)
+        cnt = 0
+        for k in range(n):
+            if hh[k] <= hmin + 0.2 * span:
+                cnt += 1
+        for k in range(n):
+            p[k] = (1.0 if hh[k] <= hmin + 0.2 * span else 0.0)
+        scale0 = (force / (area * cnt)) if force_control else 1e6
+        for k in range(n):
+            p[k] *= scale0
+    g_old = 1.0
+    delta_flag = 0
+    converged = False
+    it = 0
+    gbar = 0.0
+    for it in range(1, maxit + 1):
+        nsrc = 0
+        for k in range(n):
+            if p[k] > 0.0:
+                src[nsrc] = k
+                nsrc += 1
+        _normal_apply(an, nx, ny, src, p, nsrc, u)
+        gbar = 0.0
+        for s in range(nsrc):
+            k = src[s]
+            gbar += u[k] + hh[k]
+        if nsrc > 0:
+            gbar /= nsrc
+        for k in range(n):
+            g[k] = u[k] + hh[k] - (gbar if force_control else 0.0)
+        G = 0.0
+        for s in range(nsrc):
+            G += g[src[s]] ** 2
+        ratio = G / g_old if delta_flag else 0.0
+        for k in range(n):
+            if p[k] > 0.0:
+                t[k] = g[k] + ratio * t[k]
+            else:
+                t[k] = 0.0
+        g_old = G
+        _normal_apply(an, nx, ny, src, t, nsrc, r)
+        rbar = 0.0
+        if force_control:
+            for s in range(nsrc):
+                rbar += r[src[s]]
+            if nsrc > 0:
+                rbar /= nsrc
+        num = 0.0
+        den = 0.0
+        for s in range(nsrc):
+            k = src[s]
+            num += g[k] * t[k]
+            den += (r[k] - rbar) * t[k]
+        tau = num / den if den != 0.0 else 0.0
+        ptot = 0.0
+        delta_flag = 1
+        for k in range(n):
+            pold = p[k]
+            if pold > 0.0:
+                pk = pold - tau * t[k]
+                if pk < 0.0:
+                    pk = 0.0
+            else:
+                pk = 0.0
+                if g[k] < 0.0:
+                    pk = -tau * g[k]
+                    delta_flag = 0
+            p[k] = pk
+        if force_control:
+            for k in range(n):
+                ptot += p[k]
+            if ptot <= 0.0:
+                break
+            scale = force / (area * ptot)
+            for k in range(n):
+                p[k] *= scale
+        # converged when the gap on the contact set is zero to within tol times the deformation scale and
+        # the contact set did not grow in this iteration
+        res = 0.0
+        hscale = 0.0
+        for s in range(nsrc):
+            k = src[s]
+            res = max(res, abs(g[k]))
+            hscale = max(hscale, abs(u[k]))
+        if it > 1 and delta_flag and res <= tol * max(hscale, 1e-30):
+            converged = True
+            break
+    # approach: mean of h + u over the contact set (force control), else the prescribed one
+    nsrc = 0
+    for k in range(n):
+        if p[k] > 0.0:
+            src[nsrc] = k
+            nsrc += 1
+    _normal_apply(an, nx, ny, src, p, nsrc, u)
+    if force_control:
+        acc = 0.0
+        for s in range(nsrc):
+            acc += u[src[s]] + h[src[s]]
+        approach = acc / max(nsrc, 1)
+    return p, approach, it, converged
+
+
+# --------------------------------------------------------------------------------------- tangential
+@njit(cache=True)
+def _contact_list(p, nx, ny):
+    """Flat indices of the elements with p > 0, ordered from the leading edge (largest i) backwards."""
+    out = np.empty(nx * ny, dtype=np.int64)
+    m = 0
+    for i in range(nx - 1, -1, -1):
+        for j in range(ny):
+            k = i * ny + j
+            if p[k] > 0.0:
+                out[m] = k
+                m += 1
+    return out[:m]
+
+
+@njit(cache=True)
+def _shifted_displacement(qx, qy, axx, axy, ayy, nx, ny, shift_i, targets, ux, uy):
+    """Tangential displacement at the target elements seen from x + shift_i * dx, due to traction (qx, qy)."""
+    for t in range(targets.size):
+        ux[targets[t]] = 0.0
+        uy[targets[t]] = 0.0
+    for src in range(nx * ny):
+        vx, vy = qx[src], qy[src]
+        if vx == 0.0 and vy == 0.0:
+            continue
+        i0, j0 = src // ny, src % ny
+        for t in range(targets.size):
+            k = targets[t]
+            a = k // ny - i0 + shift_i + nx
+            b = k % ny - j0 + ny - 1
+            ux[k] += axx[a, b] * vx + axy[a, b] * vy
+            uy[k] += axy[a, b] * vx + ayy[a, b] * vy
+
+
+@njit(cache=True)
+def _local_slip_direction(rx, ry, g, cxx, cyy):
+    """Angle of the slip direction for the local Coulomb problem S = r + C q, q = -g e(theta), S || e."""
+    th = math.atan2(ry, rx)
+    d = g * (cyy - cxx)
+    for _ in range(6):
+        s, c = math.sin(th), math.cos(th)
+        f = rx * s - ry * c + d * s * c
+        fp = rx * c + ry * s + d * (c * c - s * s)
+        if fp == 0.0:
+            break
+        step = f / fp
+        th -= step
+        if abs(step) < 1e-14:
+            break
+    return th
+
+
+@njit(cache=True)
+def _tangential_gs(p, mu, wx, wy, upx, upy, axx, axy, ayy, nx, ny, steady, qx, qy, tol, maxit, omega):
+    """Block (projected, over-relaxed) Gauss-Seidel for the tangential problem on the elements in contact.
+
+    Shift S = w - u' + K q with K = A (transient / shift problem) or A - A(x + dx) (steady rolling). The
+    coupling blocks of the contact set are gathered once into dense arrays so that a sweep reads memory in
+    order. Returns (sx, sy, state, sweeps, converged); qx, qy are updated in place (warm start on entry).
+    """
+    n = nx * ny
+    sx = np.zeros(n)
+    sy = np.zeros(n)
+    state = np.zeros(n, dtype=np.int8)
+    idx = _contact_list(p, nx, ny)
+    m = idx.size
+    for k in range(n):
+        if p[k] <= 0.0:
+            qx[k] = 0.0
+            qy[k] = 0.0
+    ci = ny - 1
+    # column I of K (the influence of element I on all others), stored as row I
+    kxx = np.empty((m, m))
+    kxy = np.empty((m, m))
+    kyx = np.empty((m, m))
+    kyy = np.empty((m, m))
+    for b_ in range(m):
+        src = idx[b_]
+        i0, j0 = src // ny, src % ny
+        for a_ in range(m):
+            k = idx[a_]
+            di = k // ny - i0 + nx
+            dj = k % ny - j0 + ci
+            vxx, vxy, vyy = axx[di, dj], axy[di, dj], ayy[di, dj]
+            if steady:
+                vxx -= axx[di + 1, dj]
+                vxy -= axy[di + 1, dj]
+                vyy -= ayy[di + 1, dj]
+            kxx[b_, a_] = vxx
+            kxy[b_, a_] = vxy
+            kyx[b_, a_] = vxy
+            kyy[b_, a_] = vyy
+    qcx = np.empty(m)
+    qcy = np.empty(m)
+    scx = np.empty(m)
+    scy = np.empty(m)
+    g = np.empty(m)
+    for a_ in range(m):
+        k = idx[a_]
+        qcx[a_], qcy[a_] = qx[k], qy[k]
+        scx[a_] = wx[k] - upx[k]
+        scy[a_] = wy[k] - upy[k]
+        g[a_] = mu * p[k]
+    for b_ in range(m):
+        vx, vy = qcx[b_], qcy[b_]
+        if vx != 0.0 or vy != 0.0:
+            for a_ in range(m):
+                scx[a_] += kxx[b_, a_] * vx + kyx[b_, a_] * vy
+                scy[a_] += kxy[b_, a_] * vx + kyy[b_, a_] * vy
+    gmax = 0.0
+    for a_ in range(m):
+        gmax = max(gmax, g[a_])
+    slip = np.zeros(m, dtype=np.bool_)
+    converged = False
+    sweep = 0
+    for sweep in range(1, maxit + 1):
+        maxdq = 0.0
+        for step_ in range(m):
+            # steady rolling needs the sweep from the trailing edge forwards (the shifted operator
+            # A - A(x + dx) couples each element mostly to the one ahead of it)
+            a_ = m - 1 - step_ if steady else step_
+            cxx, cyy = kxx[a_, a_], kyy[a_, a_]
+            ga = g[a_]
+            rx = scx[a_] - cxx * qcx[a_]
+            ry = scy[a_] - cyy * qcy[a_]
+            tx = -rx / cxx
+            ty = -ry / cyy
+            if tx * tx + ty * ty <= ga * ga:
+                nqx, nqy = tx, ty
+                slip[a_] = False
+            else:
+                th = _local_slip_direction(rx, ry, ga, cxx, cyy)
+                nqx, nqy = -ga * math.cos(th), -ga * math.sin(th)
+                slip[a_] = True
+            if omega != 1.0:
+                nqx = qcx[a_] + omega * (nqx - qcx[a_])
+                nqy = qcy[a_] + omega * (nqy - qcy[a_])
+                mag = math.sqrt(nqx * nqx + nqy * nqy)
+                if mag > ga:
+                    nqx *= ga / mag
+                    nqy *= ga / mag
+            dqx, dqy = nqx - qcx[a_], nqy - qcy[a_]
+            if dqx != 0.0 or dqy != 0.0:
+                maxdq = max(maxdq, abs(dqx), abs(dqy))
+                rxx, rxy, ryx, ryy = kxx[a_], kxy[a_], kyx[a_], kyy[a_]
+                for b_ in range(m):
+                    scx[b_] += rxx[b_] * dqx + ryx[b_] * dqy
+                    scy[b_] += rxy[b_] * dqx + ryy[b_] * dqy
+                qcx[a_], qcy[a_] = nqx, nqy
+        if maxdq <= tol * max(gmax, 1e-300):
+            converged = True
+            break
+    for a_ in range(m):
+        k = idx[a_]
+        qx[k], qy[k] = qcx[a_], qcy[a_]
+        if slip[a_]:
+            state[k] = SLIP
+            sx[k], sy[k] = scx[a_], scy[a_]
+        else:
+            state[k] = ADHESION
+    return sx, sy, state, sweep, converged
+
+
+# ---------------------------------------------------------------------------------------- results
+MODES = ("normal", "shift", "steady", "transient")
+
+
+@dataclass
+class KalkerResult:
+    """Solution of one contact problem (or one transient step) on a grid; fields are arrays (nx, ny), SI.
+
+    ``shift_x``, ``shift_y`` are the slip distances of the step (m) over the travelled distance
+    ``step_length`` (rolling) or the local slip of the shift problem; ``state`` is 0 exterior, 1 adhesion,
+    2 slip. Forces act on the upper body (the wheel), Kalker's convention.
+    """
+
+    grid: Grid
+    mode: str
+    pressure: np.ndarray
+    traction_x: np.ndarray
+    traction_y: np.ndarray
+    shift_x: np.ndarray
+    shift_y: np.ndarray
+    state: np.ndarray
+    approach: float
+    friction: float
+    creepages: tuple = (0.0, 0.0, 0.0)
+    rigid_shift: tuple = (0.0, 0.0)
+    step_length: float = 0.0
+    speed: float | None = None
+    iterations: dict = field(default_factory=dict)
+
+    @property
+    def normal_force(self) -> float:
+        return float(self.pressure.sum() * self.grid.area)
+
+    @property
+    def fx(self) -> float:
+        return float(self.traction_x.sum() * self.grid.area)
+
+    @property
+    def fy(self) -> float:
+        return float(self.traction_y.sum() * self.grid.area)
+
+    @property
+    def mz(self) -> float:
+        X, Y = self.grid.mesh()
+        return float(np.sum(X * self.traction_y - Y * self.traction_x) * self.grid.area)
+
+    @property
+    def n_contact(self) -> int:
+        return int(np.count_nonzero(self.pressure > 0))
+
+    @property
+    def n_adhesion(self) -> int:
+        return int(np.count_nonzero(self.state == ADHESION))
+
+    @property
+    def n_slip(self) -> int:
+        return int(np.count_nonzero(self.state == SLIP))
+
+    @property
+    def max_pressure(self) -> float:
+        return float(self.pressure.max())
+
+    @property
+    def frictional_work_per_distance(self) -> float:
+        """Energy dissipated by friction per metre rolled (N = J/m); 0 for the shift and normal problems."""
+        if self.step_length <= 0:
+            return 0.0
+        work = -np.sum(self.traction_x * self.shift_x + self.traction_y * self.shift_y) * self.grid.area
+        return float(work / self.step_length)
+
+    @property
+    def frictional_power(self) -> float | None:
+        """Frictional power (W) at the rolling speed, if known."""
+        return None if self.speed is None else self.frictional_work_per_distance * self.speed
+
+    def slip_velocity(self):
+        """Local slip velocity (m/s) components, arrays (nx, ny); needs the rolling speed."""
+        if self.speed is None or self.step_length <= 0:
+            raise ValueError("slip velocity needs a rolling speed")
+        f = self.speed / self.step_length
+        return self.shift_x * f, self.shift_y * f
+
+    def summary(self) -> dict:
+        """Totals as a JSON-ready dict (SI units)."""
+        return {"mode": self.mode, "normal_force": self.normal_force, "fx": self.fx, "fy": self.fy,
+                "mz": self.mz, "approach": self.approach, "max_pressure": self.max_pressure,
+                "n_contact": self.n_contact, "n_adhesion": self.n_adhesion, "n_slip": self.n_slip,
+                "creepages": list(self.creepages), "shift": list(self.rigid_shift),
+                "frictional_power": self.frictional_power,
+                "frictional_work_per_distance": self.frictional_work_per_distance,
+                "element_size": [self.grid.dx, self.grid.dy], "grid": [self.grid.nx, self.grid.ny],
+                "iterations": dict(self.iterations)}
+
+    def fields(self) -> dict:
+        """Element fields (arrays (nx, ny)) and grid coordinates, for ``np.savez``."""
+        X, Y = self.grid.mesh()
+        return {"x": X, "y": Y, "pressure": self.pressure, "traction_x": self.traction_x,
+                "traction_y": self.traction_y, "shift_x": self.shift_x, "shift_y": self.shift_y,
+                "state": self.state}
+
+    def to_pandas(self):
+        """One row per element (SI units)."""
+        import pandas as pd
+
+        return pd.DataFrame({k: np.asarray(v).ravel() for k, v in self.fields().items()})
+
+    def plot(self, ax=None, quantity: str = "pressure"):
+        """Colour map of ``quantity`` ("pressure" or "traction") over the grid, slip elements hatched."""
+        import matplotlib.pyplot as plt
+
+        ax = ax or plt.subplots()[1]
+        g = self.grid
+        val = self.pressure if quantity == "pressure" else np.hypot(self.traction_x, self.traction_y)
+        ext = [(g.x0 - g.dx / 2) * 1e3, (g.x[-1] + g.dx / 2) * 1e3, (g.y0 - g.dy / 2) * 1e3,
+               (g.y[-1] + g.dy / 2) * 1e3]
+        im = ax.imshow(val.T / 1e6, origin="lower", extent=ext, aspect="equal", cmap="viridis")
+        ax.contour(g.x * 1e3, g.y * 1e3, (self.state == SLIP).T.astype(float), levels=[0.5], colors="r")
+        ax.figure.colorbar(im, ax=ax, label=f"{quantity} (MPa)")
+        ax.set_xlabel("x, rolling direction (mm)")
+        ax.set_ylabel("y (mm)")
+        return ax
+
+
+# ----------------------------------------------------------------------------------------- solver
+class KalkerSolver:
+    """Kalker's variational method on one grid (influence coefficients computed once and reused).
+
+    Parameters: ``grid`` (:class:`Grid`), shear modulus G (Pa), Poisson ratio nu, friction coefficient mu,
+    ``tol`` relative tolerance of the iterations.
+    """
+
+    def __init__(self, grid: Grid, shear_modulus: float, poisson_ratio: float, friction: float,
+                 tol: float = 1e-8, max_iterations: int = 5000, relaxation: float = 1.0):
+        if not (math.isfinite(friction) and friction >= 0):
+            raise InputError(f"friction coefficient must be >= 0, got {friction}")
+        self.grid = grid
+        self.influence = Influence(grid, shear_modulus, poisson_ratio)
+        self.friction = float(friction)
+        self.tol = tol
+        self.max_iterations = max_iterations
+        if not 0.0 < relaxation < 2.0:
+            raise InputError(f"relaxation must lie in (0, 2), got {relaxation}")
+        self.relaxation = relaxation
+
+    # ---------------------------------------------------------------- normal problem
+    def _check_h(self, h):
+        h = np.asarray(h, dtype=float)
+        g = self.grid
+        if h.shape != (g.nx, g.ny):
+            raise InputError(f"undeformed distance has shape {h.shape}, the grid needs ({g.nx}, {g.ny})")
+        if not np.all(np.isfinite(h)):
+            raise InputError("undeformed distance contains NaN or infinite values")
+        return np.ascontiguousarray(h)
+
+    def normal(self, h, normal_force: float | None = None, approach: float | None = None, warm=None):
+        """Pressure (Pa, (nx, ny)), approach (m) and iteration count for the undeformed distance h (m).
+
+        Exactly one of ``normal_force`` (N) and ``approach`` (m) is prescribed; ``warm`` is an optional
+        starting pressure (a previous step's).
+        """
+        h = self._check_h(h)
+        if (normal_force is None) == (approach is None):
+            raise InputError("prescribe exactly one of normal_force and approach")
+        if normal_force is not None and not (math.isfinite(normal_force) and normal_force > 0):
+            raise InputError(f"normal_force must be positive, got {normal_force}")
+        if approach is not None and not math.isfinite(approach):
+            raise InputError(f"approach must be finite, got {approach}")
+        g = self.grid
+        p = np.zeros(g.nx * g.ny) if warm is None else np.array(warm, dtype=float).ravel()
+        if p.size != g.nx * g.ny:
+            p = np.zeros(g.nx * g.ny)
+        force_control = normal_force is not None
+        p, delta, its, ok = _normal_solve(h.ravel(), self.influence.normal, g.nx, g.ny, g.area,
+                                          normal_force if force_control else 0.0,
+                                          0.0 if force_control else approach, force_control, p,
+                                          self.tol, self.max_iterations)
+        if not ok:
+            raise InputError(f"normal problem did not converge in {its} iterations")
+        p = p.reshape(g.nx, g.ny)
+        if not force_control and not np.any(p > 0):
+            raise InputError("no contact: the approach does not close the undeformed distance")
+        self._check_covered(p)
+        return p, float(delta), int(its)
+
+    def _check_covered(self, p):
+        edge = np.zeros_like(p, dtype=bool)
+        if p.shape[0] > 2:
+            edge[[0, -1], :] = True
+        if p.shape[1] > 2:
+            edge[:, [0, -1]] = True
+        if np.any(p[edge] > 0):
+            i, j = np.argwhere((p > 0) & edge)[0]
+            raise InputError(f"the grid does not cover the contact: pressure on the grid edge at "
+                             f"x = {self.grid.x[i] * 1e3:.3f} mm, y = {self.grid.y[j] * 1e3:.3f} mm")
+
+    # ---------------------------------------------------------------- tangential problem
+    def _tangential(self, p, w, uprev, steady, q):
+        g = self.grid
+        inf = self.influence
+        qx = np.ascontiguousarray(q[0].ravel(), dtype=float).copy()
+        qy = np.ascontiguousarray(q[1].ravel(), dtype=float).copy()
+        sx, sy, state, sweeps, ok = _tangential_gs(p.ravel(), self.friction, w[0].ravel(), w[1].ravel(),
+                                                   uprev[0].ravel(), uprev[1].ravel(), inf.xx, inf.xy,
+                                                   inf.yy, g.nx, g.ny, steady, qx, qy, self.tol,
+                                                   self.max_iterations, 1.0 if steady else self.relaxation)
+        if not ok:
+            raise InputError(f"tangential problem did not converge in {sweeps} sweeps")
+        shape = (g.nx, g.ny)
+        return (qx.reshape(shape), qy.reshape(shape), sx.reshape(shape), sy.reshape(shape),
+                state.reshape(shape), int(sweeps))
+
+    def _rigid_shift_field(self, creepages, step):
+        xi, eta, phi = creepages
+        X, Y = self.grid.mesh()
+        return np.stack([step * (xi - phi * Y), step * (eta + phi * X)])
+
+    def _shifted_displacement(self, q_prev, p):
+        g = self.grid
+        inf = self.influence
+        targets = _contact_list(p.ravel(), g.nx, g.ny)
+        ux = np.zeros(g.nx * g.ny)
+        uy = np.zeros(g.nx * g.ny)
+        _shifted_displacement(np.ascontiguousarray(q_prev[0].ravel()), np.ascontiguousarray(q_prev[1].ravel()),
+                              inf.xx, inf.xy, inf.yy, g.nx, g.ny, 1, targets, ux, uy)
+        return np.stack([ux.reshape(g.nx, g.ny), uy.reshape(g.nx, g.ny)])
+
+    def _check_force(self, tangential_force, normal_force):
+        fx, fy = (float(v) for v in tangential_force)
+        if not (math.isfinite(fx) and math.isfinite(fy)):
+            raise InputError("tangential_force must be finite")
+        if math.hypot(fx, fy) >= self.friction * normal_force:
+            raise InputError(f"prescribed tangential force {math.hypot(fx, fy):.6g} N is not below mu N = "
+                             f"{self.friction * normal_force:.6g} N")
+        return np.array([fx, fy])
+
+    def _match_force(self, solve_for, target, x0, jac0, tol_force):
+        """Find the 2-vector x (creepages xi, eta or a rigid shift) with solve_for(x) forces == target."""
+        x = np.array(x0, dtype=float)
+        res = solve_for(x)
+        f = np.array([res.fx, res.fy])
+        jac = np.array(jac0, dtype=float)
+        for _ in range(60):
+            err = f - target
+            if np.max(np.abs(err)) <= tol_force:
+                return res, x
+            step = np.linalg.solve(jac, -err)
+            lam = 1.0
+            for _ in range(30):
+                trial = solve_for(x + lam * step)
+                ft = np.array([trial.fx, trial.fy])
+                if np.linalg.norm(ft - target) < np.linalg.norm(err) or lam < 1e-6:
+                    break
+                lam *= 0.5
+            dx = lam * step
+            df = ft - f
+            if np.dot(dx, dx) > 0:
+                jac = jac + np.outer(df - jac @ dx, dx) / np.dot(dx, dx)  # Broyden update
+            x, f, res = x + dx, ft, trial
+        raise InputError("could not match the prescribed tangential force")
+
+    def _linear_stiffness(self, p):
+        """Rough dF/d(xi, eta) of the linear theory for a circle of the same contact area (Broyden start)."""
+        ab = np.count_nonzero(p > 0) * self.grid.area / math.pi
+        k = -self.influence.shear_modulus * ab * 4.0  # C11 = C22 of a circle is about 3.4 ... 4.1
+        return np.diag([k, k])
+
+    def solve(self, h, normal_force: float | None = None, mode: str = "steady", creepages=(0.0, 0.0, 0.0),
+              tangential_force=None, rigid_shift=None, approach: float | None = None,
+              speed: float | None = None) -> KalkerResult:
+        """Solve a normal, shift or steady rolling problem on the undeformed distance ``h`` (m, (nx, ny)).
+
+        Rolling ("steady"): ``creepages`` (xi, eta, phi [1/m]) or ``tangential_force`` (fx, fy) (N, the
+        longitudinal and lateral creepages are then found, phi kept). Shift ("shift", Cattaneo): a
+        ``rigid_shift`` (m, 2-vector) or ``tangential_force``. Transient problems: :meth:`transient`.
+        """
+        if mode not in ("normal", "shift", "steady"):
+            raise InputError(f"mode must be 'normal', 'shift' or 'steady' here (transient: use transient()), "
+                             f"got {mode!r}")
+        p, delta, its = self.normal(h, normal_force, approach)
+        g = self.grid
+        zero = np.zeros((2, g.nx, g.ny))
+        iterations = {"normal": its}
+        force_n = float(p.sum() * g.area)
+        if mode == "normal":
+            return KalkerResult(g, mode, p, zero[0], zero[1], zero[0], zero[1], np.zeros(p.shape, np.int8),
+                                delta, self.friction, iterations=iterations, speed=speed)
+        creep = tuple(float(c) for c in creepages)
+        if len(creep) != 3 or not all(math.isfinite(c) for c in creep):
+            raise InputError(f"creepages must be three finite numbers, got {creepages}")
+        steady = mode == "steady"
+        step = g.dx if steady else 0.0
+        state_q = [zero.copy()]
+
+        def run(w, label_creep, label_shift):
+            qx, qy, sx, sy, state, sweeps = self._tangential(p, w, zero, steady, state_q[0])
+            state_q[0] = np.stack([qx, qy])
+            iterations["tangential"] = iterations.get("tangential", 0) + sweeps
+            return KalkerResult(g, mode, p, qx, qy, sx, sy, state, delta, self.friction, label_creep,
+                                label_shift, step, speed, iterations)
+
+        if steady:
+            def solve_for(x):
+                c = (x[0], x[1], creep[2])
+                return run(self._rigid_shift_field(c, step), c, (0.0, 0.0))
+            if tangential_force is None:
+                return solve_for(np.array(creep[:2]))
+            target = self._check_force(tangential_force, force_n)
+            res, _ = self._match_force(solve_for, target, creep[:2], self._linear_stiffness(p),
+                                       1e-9 * self.friction * force_n)
+            return res
+        # shift problem
+        def solve_shift(x):
+            w = np.stack([np.full((g.nx, g.ny), x[0]), np.full((g.nx, g.ny), x[1])])
+            return run(w, (0.0, 0.0, 0.0), (float(x[0]), float(x[1])))
+        if tangential_force is None:
+            rs = (0.0, 0.0) if rigid_shift is None else tuple(float(v) for v in rigid_shift)
+            return solve_shift(np.array(rs))
+        target = self._check_force(tangential_force, force_n)
+        # Mindlin's initial stiffness of a circle of the same area: Q = 8 G a / (2 - nu) * shift
+        a_eq = math.sqrt(np.count_nonzero(p > 0) * g.area / math.pi)
+        k0 = -8.0 * self.influence.shear_modulus * a_eq / (2.0 - self.influence.poisson_ratio)
+        res, _ = self._match_force(solve_shift, target, (0.0, 0.0), np.diag([k0, k0]),
+                                   1e-9 * self.friction * force_n)
+        return res
+
+    def transient(self) -> "TransientRolling":
+        """A transient rolling run on this grid starting from rest (no tangential traction)."""
+        return TransientRolling(self)
+
+
+class TransientRolling:
+    """Transient rolling with a contact-fixed grid that moves one element (dq = dx) per step.
+
+    Each :meth:`step` solves the normal problem (force- or approach-controlled) and the tangential problem with
+    u' the previous step's traction field seen one element further on (Kalker 1990, ch. 5).
+    """
+
+    def __init__(self, solver: KalkerSolver):
+        self.solver = solver
+        g = solver.grid
+        self.q_prev = np.zeros((2, g.nx, g.ny))
+        self.p_prev = None
+        self.n_steps = 0
+
+    def step(self, h, normal_force: float | None = None, creepages=(0.0, 0.0, 0.0), tangential_force=None,
+             approach: float | None = None, speed: float | None = None) -> KalkerResult:
+        s = self.solver
+        g = s.grid
+        p, delta, its = s.normal(h, normal_force, approach, warm=self.p_prev)
+        creep = tuple(float(c) for c in creepages)
+        if len(creep) != 3 or not all(math.isfinite(c) for c in creep):
+            raise InputError(f"creepages must be three finite numbers, got {creepages}")
+        uprev = s._shifted_displacement(self.q_prev, p)
+        # warm start: the previous traction field on the contact-fixed grid (exact in steady state)
+        warm = self.q_prev
+        iterations = {"normal": its, "tangential": 0}
+
+        def solve_for(x):
+            c = (x[0], x[1], creep[2])
+            w = s._rigid_shift_field(c, g.dx)
+            qx, qy, sx, sy, state, sweeps = s._tangential(p, w, uprev, False, warm)
+            iterations["tangential"] += sweeps
+            return KalkerResult(g, "transient", p, qx, qy, sx, sy, state, delta, s.friction, c, (0.0, 0.0),
+                                g.dx, speed, iterations)
+
+        if tangential_force is None:
+            res = solve_for(np.array(creep[:2]))
+        else:
+            force_n = float(p.sum() * g.area)
+            target = s._check_force(tangential_force, force_n)
+            res, _ = s._match_force(solve_for, target, creep[:2], s._linear_stiffness(p),
+                                    1e-9 * s.friction * force_n)
+        self.q_prev = np.stack([res.traction_x, res.traction_y])
+        self.p_prev = p
+        self.n_steps += 1
+        return res
+
+
+def hertz_undeformed_distance(grid: Grid, curvature_a: float, curvature_b: float) -> np.ndarray:
+    """h = A x^2 + B y^2 (m) at the element centres of ``grid``."""
+    X, Y = grid.mesh()
+    return curvature_a * X**2 + curvature_b * Y**2
