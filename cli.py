@@ -20,9 +20,24 @@ class _Group(click.Group):
             click.echo(f"error: {exc}", err=True)
             sys.exit(2)
 
+    def main(self, *args, **kwargs):
+        # click's own usage errors (bad option values, missing arguments) as one line too
+        try:
+            return super().main(*args, standalone_mode=False, **kwargs)
+        except click.UsageError as exc:
+            if type(exc).__name__ == "NoArgsIsHelpError":  # bare `corrsim`: show the help
+                click.echo(exc.ctx.get_help())
+                sys.exit(0)
+            where = f" ({exc.ctx.command_path})" if exc.ctx else ""
+            click.echo(f"error: {exc.format_message()}{where}", err=True)
+            sys.exit(2)
+        except click.exceptions.Abort:
+            click.echo("error: aborted", err=True)
+            sys.exit(1)
+
 
 def _json(obj) -> None:
-    click.echo(json.dumps(obj, indent=2, default=float))
+    click.echo(json.dumps(obj, indent=2, default=float, allow_nan=False))
 
 
 @click.group(cls=_Group)
@@ -61,7 +76,7 @@ def contact_solve(case, as_json):
 
 @contact.command("geometry")
 @click.option("--rail", type=click.Path(dir_okay=False), help="Rail profile (.prr, .ban, .csv); default 50E3.")
-@click.option("--wheel", type=click.Path(dir_okay=False), help="Wheel profile (.prw, .csv); default S1002.")
+@click.option("--wheel", type=click.Path(dir_okay=False), help="Wheel profile (.prw, .ban, .csv); default S1002.")
 @click.option("--inclination", type=float, default=0.025, show_default=True, help="Rail inclination (slope).")
 @click.option("--gauge", type=float, default=1.435, show_default=True, help="Track gauge (m).")
 @click.option("--flange-back", type=float, default=1.360, show_default=True, help="Flange back distance (m).")
@@ -69,12 +84,16 @@ def contact_solve(case, as_json):
 @click.option("--shifts", default="-0.010:0.010:0.001", show_default=True,
               help="Lateral shifts START:STOP:STEP (m), + towards the right rail.")
 @click.option("--yaw", type=float, default=0.0, show_default=True, help="Wheelset yaw angle (rad).")
+@click.option("--mirror-rail", is_flag=True, help="Flip the rail file's lateral axis (field side must be +).")
+@click.option("--mirror-wheel", is_flag=True, help="Flip the wheel file's lateral axis (flange must be -).")
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON list of rows.")
-def contact_geometry(rail, wheel, inclination, gauge, flange_back, nominal_radius, shifts, yaw, as_json):
+def contact_geometry(rail, wheel, inclination, gauge, flange_back, nominal_radius, shifts, yaw, mirror_rail,
+                     mirror_wheel, as_json):
     """Contact points, rolling radii and contact angles of a wheelset over lateral shift."""
     from corrsim.geometry_report import format_table, geometry_report
 
-    rows, conicity = geometry_report(rail, wheel, inclination, gauge, flange_back, nominal_radius, shifts, yaw)
+    rows, conicity = geometry_report(rail, wheel, inclination, gauge, flange_back, nominal_radius, shifts, yaw,
+                                     mirror_rail, mirror_wheel)
     if as_json:
         _json(rows)
     else:

@@ -1,6 +1,7 @@
 """Contact kernels of corrsim: profiles, wheel-rail contact geometry, Hertz, creep coefficients, FASTSIM.
 
-This package depends on numpy, scipy and numba only; it never imports Exudyn or ``corrsim``.
+This package computes with numpy, scipy and numba only (pandas and matplotlib are imported lazily by the
+``to_pandas`` / ``plot`` helpers); it never imports Exudyn or ``corrsim``.
 All interfaces use SI units (m, N, Pa, rad; spin creepage in 1/m).
 """
 

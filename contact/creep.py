@@ -9,8 +9,9 @@ xi (longitudinal), eta (lateral) and spin phi (1/m):
     Mz =  G (ab)^1.5 C23 eta - G (ab)^2 C33 phi
 
 The coefficients C11, C22, C23 are Kalker's table E.3 (``../shared/reference/kalker_coefficients.csv``, also
-coded in the open CONTACT program, ``src/m_hertz.f90``, routine ``linrol``). They are interpolated linearly in
-g = min(a/b, b/a) and, as CONTACT does, parabolically in 1/C through nu = 0, 0.25, 0.5. For g < 0.1 Kalker's
+coded in the open CONTACT program, ``src/m_hertz.f90``, routine ``linrol``). Each table row is interpolated
+parabolically in 1/C through nu = 0, 0.25, 0.5 (CONTACT's choice for nu), then linearly in g = min(a/b, b/a);
+CONTACT takes the two steps in the other order, which differs by less than 0.05 %. For g < 0.1 Kalker's
 asymptotic expressions are used (as given in ``linrol``).
 
 C33 is Kalker's table E.3 too, transcribed from a secondary reproduction of the table; for a > b and

@@ -172,8 +172,8 @@ def _check_common(a, b, normal_force, friction, shear_modulus, poisson_ratio, gr
     if not (math.isfinite(friction) and friction >= 0):
         raise InputError(f"friction coefficient must be >= 0, got {friction}")
     nx, ny = (int(n) for n in grid)
-    if nx < 1 or ny < 1:
-        raise InputError(f"grid must have at least one element in each direction, got {grid}")
+    if not (1 <= nx <= 2000 and 1 <= ny <= 2000):
+        raise InputError(f"grid must have 1 to 2000 elements each way, got {grid}")
     if traction_bound not in TRACTION_BOUNDS:
         raise InputError(f"traction_bound must be one of {TRACTION_BOUNDS}, got {traction_bound!r}")
     return nx, ny
@@ -246,7 +246,13 @@ def fastsim_batch(a, b, normal_force, xi, eta, phi, friction, shear_modulus: flo
     arrs = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (a, b, normal_force, xi, eta, phi, friction)))
     arrs = [np.ascontiguousarray(v).ravel() for v in arrs]
     nx, ny = (int(n) for n in grid)
+    if not (1 <= nx <= 2000 and 1 <= ny <= 2000):
+        raise InputError(f"grid must have 1 to 2000 elements each way, got {grid}")
     if traction_bound not in TRACTION_BOUNDS:
         raise InputError(f"traction_bound must be one of {TRACTION_BOUNDS}, got {traction_bound!r}")
+    if not all(np.all(np.isfinite(v)) for v in arrs[3:]):
+        raise InputError("creepages and friction must be finite")
+    if np.any(arrs[6] < 0):
+        raise InputError("friction coefficient must be >= 0")
     return _fastsim_batch_kernel(*arrs, float(shear_modulus), float(poisson_ratio), nx, ny,
                                  traction_bound == "elliptic", _TABLE)

@@ -51,7 +51,7 @@ from .errors import ContactGeometryError, InputError
 from .profiles import Profile, rail_50e3, wheel_s1002
 
 SIDES = ("left", "right")
-_POINT_KEYS = ("gap", "wheel_lateral", "rail_lateral", "rolling_radius", "contact_angle", "curvature_a",
+_POINT_KEYS = ("gap", "normal_gap", "wheel_lateral", "rail_lateral", "rolling_radius", "contact_angle", "curvature_a",
                "curvature_b", "track_lateral", "track_vertical", "longitudinal")
 _BIG_GAP = 1.0  # m, stands for "no rail below this wheel sample"
 
@@ -84,10 +84,32 @@ class TrackSetup:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise InputError(f"{name} must be positive, got {value}")
-        if not (math.isfinite(self.inclination) and abs(self.inclination) < 0.2):
-            raise InputError(f"inclination must be a small slope (e.g. 0.025 for 1:40), got {self.inclination}")
+        if not (math.isfinite(self.inclination) and 0.0 <= self.inclination <= 0.1):
+            raise InputError(f"inclination must be a slope from 0 to 0.1 towards the track centre "
+                             f"(1:40 -> 0.025), got {self.inclination}")
         if self.flange_back >= self.gauge:
             raise InputError(f"flange_back ({self.flange_back} m) must be smaller than gauge ({self.gauge} m)")
+        s = np.linspace(self.wheel.lateral_min, self.wheel.lateral_max, 2001)
+        f = self.wheel.height(s)
+        if self.nominal_radius + np.min(f) <= 0.05:
+            raise InputError(f"nominal_radius {self.nominal_radius} m is too small for wheel profile "
+                             f"{self.wheel.name!r} (radius {self.nominal_radius + np.min(f):.4g} m somewhere)")
+
+
+def check_profile_orientation(setup: TrackSetup) -> None:
+    """Refuse profiles that cannot be a flanged wheel and a rail head in this module's orientation
+    (a mirrored file, or a rail file given as the wheel); raises :class:`InputError`."""
+    s = np.linspace(setup.wheel.lateral_min, setup.wheel.lateral_max, 2001)
+    f = setup.wheel.height(s)
+    tip = int(np.argmax(f))
+    if s[tip] > -0.02 or f[0] > f[tip] - 1e-3:
+        raise InputError(f"wheel profile {setup.wheel.name!r} has no flange on its negative (inner) side: "
+                         "is it mirrored, or a rail profile?")
+    u = np.linspace(setup.rail.lateral_min, setup.rail.lateral_max, 2001)
+    top = u[np.argmax(setup.rail.height(u))]
+    if not (setup.rail.lateral_min + 0.01 < top < setup.rail.lateral_max - 0.01):
+        raise InputError(f"rail profile {setup.rail.name!r} has its highest point at an edge: "
+                         "is it a wheel profile?")
 
 
 @dataclass(frozen=True)
@@ -99,15 +121,21 @@ class ContactPoint:
     rolling_radius: float
     contact_angle: float
     curvatures: tuple  # (A, B) 1/m
-    gap: float
+    gap: float         # vertical gap (m) left at this point by the rigid wheelset, 0 where it carries
     track_lateral: float
     track_vertical: float
     longitudinal: float
 
+    @property
+    def normal_gap(self) -> float:
+        """Gap along the contact normal (m): the vertical gap times cos(contact angle)."""
+        return self.gap * math.cos(self.contact_angle)
+
     def to_dict(self) -> dict:
         return {"rail_lateral": self.rail_lateral, "wheel_lateral": self.wheel_lateral,
                 "rolling_radius": self.rolling_radius, "contact_angle": self.contact_angle,
-                "curvatures": list(self.curvatures), "gap": self.gap, "track_lateral": self.track_lateral,
+                "curvatures": list(self.curvatures), "gap": self.gap, "normal_gap": self.normal_gap,
+                "track_lateral": self.track_lateral,
                 "track_vertical": self.track_vertical, "longitudinal": self.longitudinal}
 
 
@@ -151,13 +179,14 @@ class _SideGeometry:
         rail_rot = setup.rail.transformed(angle=self.beta)
         y_tab, z_tab = rail_rot.sample(2.0e-6)
         top = float(np.max(z_tab))
-        i_top = int(np.argmax(z_tab))
         target = top - setup.gauge_depth
         if z_tab[0] >= target:
             raise ContactGeometryError(f"rail profile {setup.rail.name!r} does not reach {setup.gauge_depth * 1e3:g}"
                                        " mm below the top on its gauge side: cannot place the gauge point")
-        k = int(np.flatnonzero(z_tab[:i_top] < target)[-1])
-        gauge_y = brentq(lambda y: rail_rot.height(y) - target, y_tab[k], y_tab[k + 1], xtol=1e-12)
+        # gauge point: the innermost point not more than gauge_depth below the top (EN 13848-1); for a profile
+        # single-valued in Y this is where the gauge side first rises to gauge_depth below the top
+        k = int(np.flatnonzero(z_tab >= target)[0])
+        gauge_y = brentq(lambda y: rail_rot.height(y) - target, y_tab[k - 1], y_tab[k], xtol=1e-12)
         self.rail_rot = rail_rot
         self.rail_offset_y = setup.gauge / 2.0 - gauge_y   # track Y of the rail profile origin
         self.rail_offset_z = -top
@@ -306,7 +335,9 @@ class ContactGeometry:
 
     def table(self, shifts, yaw: float = 0.0) -> "ContactTable":
         """A :class:`ContactTable` over the lateral shifts (m) at one yaw angle (rad)."""
-        shifts = np.asarray(shifts, dtype=float).ravel()
+        shifts = np.unique(np.asarray(shifts, dtype=float).ravel())  # sorted, as ``ContactTable.at`` needs
+        if shifts.size < 1 or not np.all(np.isfinite(shifts)):
+            raise InputError("table shifts must be finite numbers")
         n = shifts.size
         data = {k: np.full((n, 2, 2), np.nan) for k in _POINT_KEYS}
         roll = np.empty(n)
@@ -332,8 +363,8 @@ class ContactTable:
     """Contact geometry over lateral shift, for look-up in the time integration.
 
     Arrays in ``data`` have shape (n_shift, 2 sides [left, right], 2 slots); slot 0 holds the point that
-    carries the rigid wheelset (gap 0), slot 1 the second candidate (tread or flange) with its remaining gap
-    (m), or NaN where there is none. ``at`` interpolates linearly in shift, so the table spacing must resolve
+    carries the rigid wheelset (gap 0), slot 1 the second candidate (tread or flange) with its remaining vertical gap
+    (m; ``normal_gap`` along the contact normal), or NaN where there is none. ``at`` interpolates linearly in shift, so the table spacing must resolve
     the contact jumps (0.1 mm or finer near the flange).
     """
 

@@ -129,6 +129,8 @@ def hertz_from_semi_axes(a: float, b: float, normal_force: float, shear_modulus:
     if not (math.isfinite(a) and math.isfinite(b) and a > 0 and b > 0):
         raise InputError(f"semi_axes must be positive, got a={a}, b={b} m")
     long_axis, short_axis = max(a, b), min(a, b)
+    if long_axis / short_axis > 1e4:
+        raise InputError(f"semi-axis ratio {long_axis / short_axis:.3g} too extreme for Hertz")
     m = 1.0 - (short_axis / long_axis) ** 2
     a_small = 3.0 * normal_force * _k_minus_e_over_m(m) / (2.0 * math.pi * estar * long_axis**3)
     a_big = a_small * (_curvature_ratio(m) if m > _M_CIRCLE else 1.0)

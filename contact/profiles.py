@@ -89,6 +89,9 @@ class Profile:
         self._dys, self._dzs = self._ys.derivative(1), self._zs.derivative(1)
         self._ddys, self._ddzs = self._ys.derivative(2), self._zs.derivative(2)
         self.arc_length = float(arc[-1])
+        if self.arc_length > 1.0:
+            raise ProfileError(f"profile {label}: {self.arc_length:.3g} m long; a wheel or rail profile is "
+                               "well below 1 m (are the file's units mm?)")
         n_table = max(2001, int(math.ceil(self.arc_length / _TABLE_SPACING)) + 1)
         self._s_table = np.linspace(0.0, self.arc_length, n_table)
         self._y_table = self._ys(self._s_table)
@@ -260,31 +263,35 @@ HEAD_50E3 = RailHeadArcs(0.300, 0.0091165, 0.080, 0.024991, 0.013)
 HEAD_60E1 = RailHeadArcs(0.300, 0.010228, 0.080, 0.0260265, 0.013)
 
 
-def rail_head_points(head: RailHeadArcs, spacing: float = 5.0e-5):
-    """Points (u, v) (m) of a symmetric rail head built from tangent-continuous arcs, ordered by u."""
-    def arc(centre, radius, a0, a1):
-        n = max(3, int(math.ceil(abs(a1 - a0) * radius / spacing)) + 1)
-        t = np.linspace(a0, a1, n)
-        return centre[0] + radius * np.cos(t), centre[1] + radius * np.sin(t)
-
-    # crown arc centred below the top; angles measured from +u axis
+def rail_head_arcs(head: RailHeadArcs):
+    """The field half of a rail head: three arcs (centre (u, v), radius, start angle, end angle; angles from
+    the +u axis, in metres and radians) joined tangentially, and the start point of the straight side."""
+    # crown arc centred below the top
     c1 = np.array([0.0, -head.crown_radius])
-    t1 = math.asin(head.crown_half_width / head.crown_radius)
     a_top = math.pi / 2
-    a1 = a_top - t1
+    a1 = a_top - math.asin(head.crown_half_width / head.crown_radius)
     p1 = c1 + head.crown_radius * np.array([math.cos(a1), math.sin(a1)])
-    # second arc: same normal at p1, smaller radius
-    n1 = (p1 - c1) / head.crown_radius
-    c2 = p1 - head.second_radius * n1
+    # second arc: same normal at p1 (tangent continuity), smaller radius
+    c2 = p1 - head.second_radius * (p1 - c1) / head.crown_radius
     a2 = math.acos(np.clip((head.second_half_width - c2[0]) / head.second_radius, -1.0, 1.0))
     p2 = c2 + head.second_radius * np.array([math.cos(a2), math.sin(a2)])
-    n2 = (p2 - c2) / head.second_radius
-    c3 = p2 - head.corner_radius * n2
-    # corner arc ends where its outward normal is perpendicular to the side (direction (slope, -1))
-    a3 = math.atan2(head.side_slope, 1.0)  # normal of the side points outward and slightly up
+    c3 = p2 - head.corner_radius * (p2 - c2) / head.second_radius
+    # the corner arc ends where its outward normal is perpendicular to the side, direction (slope, -1)
+    a3 = math.atan2(head.side_slope, 1.0)
     p3 = c3 + head.corner_radius * np.array([math.cos(a3), math.sin(a3)])
-    segments = [arc(c1, head.crown_radius, a_top, a1), arc(c2, head.second_radius, a1, a2),
-                arc(c3, head.corner_radius, a2, a3)]
+    arcs = [(c1, head.crown_radius, a_top, a1), (c2, head.second_radius, a1, a2),
+            (c3, head.corner_radius, a2, a3)]
+    return arcs, p3
+
+
+def rail_head_points(head: RailHeadArcs, spacing: float = 5.0e-5):
+    """Points (u, v) (m) of a symmetric rail head built from tangent-continuous arcs, ordered by u."""
+    arcs, p3 = rail_head_arcs(head)
+    segments = []
+    for centre, radius, a0, a1 in arcs:
+        n = max(3, int(math.ceil(abs(a1 - a0) * radius / spacing)) + 1)
+        t = np.linspace(a0, a1, n)
+        segments.append((centre[0] + radius * np.cos(t), centre[1] + radius * np.sin(t)))
     side_length = (p3[1] + head.depth) * math.sqrt(1.0 + head.side_slope**2)
     n_side = max(3, int(math.ceil(side_length / spacing)) + 1)
     v_side = np.linspace(p3[1], -head.depth, n_side)
@@ -310,14 +317,18 @@ def rail_60e1() -> Profile:
 
 
 # ---------------------------------------------------------------------- readers
-_NUMBER_ROW = re.compile(r"^[\s\"']*([-+]?[\d.]+(?:[eE][-+]?\d+)?)[\s,;]+([-+]?[\d.]+(?:[eE][-+]?\d+)?)")
+_FLOAT = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+_NUMBER_ROW = re.compile(rf"^[\s\"']*({_FLOAT})[\s,;]+({_FLOAT})(?:[\s,;]|$)")
 
 
 def _read_text(path: Path) -> str:
     try:
-        return path.read_text(encoding="utf-8", errors="replace")
+        data = path.read_bytes()
     except OSError as exc:
         raise ProfileError(f"cannot read profile file {path}: {exc.strerror or exc}") from None
+    if b"\x00" in data:
+        raise ProfileError(f"{path.name}: not a text file")
+    return data.decode("utf-8", errors="replace")  # comments may hold other encodings
 
 
 def _simpack(path: Path):
@@ -361,6 +372,8 @@ def _apply_simpack_settings(y, z, st):
     """SIMPACK's preprocessing order: shift, rotate, bounds, mirror; then convert lengths to metres."""
     y = y + st.get("shift.y", 0.0)
     z = z + st.get("shift.z", 0.0)
+    if st.get("units.ang.f", 1.0) <= 0:
+        raise ProfileError("units.ang.f must be positive")
     angle = st.get("rotate", 0.0) / st.get("units.ang.f", 1.0)
     if angle:
         c, s = math.cos(angle), math.sin(angle)

@@ -25,6 +25,7 @@ from contact.errors import InputError
 from .errors import ConfigError
 
 METHODS = ("hertz", "linear", "fastsim")
+MAX_GRID = 2000
 
 _SCHEMA = {
     "material": {"shear_modulus", "poisson_ratio"},
@@ -56,7 +57,10 @@ class ContactCase:
 def _number(value, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(f"{where} must be a number, got {value!r}")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:
+        raise ConfigError(f"{where} is too large") from None
     if not math.isfinite(value):
         raise ConfigError(f"{where} must be finite, got {value}")
     return value
@@ -102,20 +106,23 @@ def parse_case(data: dict, source: str = "case") -> ContactCase:
     semi = curv = None
     if "semi_axes" in geo:
         semi = _vector(geo["semi_axes"], 2, "geometry.semi_axes")
-        if min(semi) <= 0:
-            raise ConfigError(f"{source}: geometry.semi_axes must be positive, got {list(semi)} m")
+        if not all(1e-6 <= v <= 0.5 for v in semi) or max(semi) / min(semi) > 1e3:
+            raise ConfigError(f"{source}: geometry.semi_axes must lie between 1e-6 and 0.5 m with a ratio "
+                              f"below 1000, got {list(semi)} m")
     else:
         curv = _vector(geo["curvatures"], 2, "geometry.curvatures")
-        if min(curv) <= 0:
-            raise ConfigError(f"{source}: geometry.curvatures must be positive, got {list(curv)} 1/m")
+        if not all(1e-3 <= v <= 1e7 for v in curv):
+            raise ConfigError(f"{source}: geometry.curvatures must lie between 1e-3 and 1e7 1/m, "
+                              f"got {list(curv)} 1/m")
     method = solver.get("method")
     if method not in METHODS:
         raise ConfigError(f"{source}: solver.method must be one of {', '.join(METHODS)}, got {method!r}")
     grid = (40, 40)
     if "grid" in solver:
         grid_v = _vector(solver["grid"], 2, "solver.grid")
-        if any(v < 1 or v != int(v) for v in grid_v):
-            raise ConfigError(f"{source}: solver.grid must be two positive integers, got {solver['grid']!r}")
+        if any(not 1 <= v <= MAX_GRID or v != int(v) for v in grid_v):
+            raise ConfigError(f"{source}: solver.grid must be two integers from 1 to {MAX_GRID}, "
+                              f"got {solver['grid']!r}")
         grid = (int(grid_v[0]), int(grid_v[1]))
     bound = solver.get("traction_bound", "parabolic")
     if bound not in ("parabolic", "elliptic"):
@@ -125,6 +132,9 @@ def parse_case(data: dict, source: str = "case") -> ContactCase:
         if "creepages" not in data.get("kinematics", {}):
             raise ConfigError(f"{source}: method {method!r} needs [kinematics] creepages = [xi, eta, phi]")
         creep = _vector(data["kinematics"]["creepages"], 3, "kinematics.creepages")
+        if max(abs(creep[0]), abs(creep[1])) > 1.0 or abs(creep[2]) > 1e4:
+            raise ConfigError(f"{source}: kinematics.creepages out of range (|xi|, |eta| <= 1, |phi| <= 1e4 1/m), "
+                              f"got {list(creep)}")
     if method == "fastsim":
         if "coefficient" not in data.get("friction", {}):
             raise ConfigError(f"{source}: method 'fastsim' needs [friction] coefficient")
@@ -141,6 +151,8 @@ def load_case(path) -> ContactCase:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ConfigError(f"cannot read {path}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path.name}: not a UTF-8 text file") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -174,6 +186,9 @@ def solve_case(case: ContactCase) -> dict:
                       case.poisson_ratio, case.grid, case.traction_bound)
         out.update(fx=res.fx, fy=res.fy, mz=res.mz, n_contact=res.n_contact, n_adhesion=res.n_adhesion,
                    n_slip=res.n_slip, traction_bound=res.traction_bound)
+    bad = [k for k, v in out.items() if isinstance(v, float) and not math.isfinite(v)]
+    if bad:
+        raise ConfigError(f"the case gives non-finite {', '.join(bad)}; check its inputs")
     return out
 
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from contact import TrackSetup, rail_50e3, read_profile, wheel_s1002
-from contact.geometry import SIDES, ContactGeometry, equivalent_conicity
+from contact.geometry import SIDES, ContactGeometry, check_profile_orientation, equivalent_conicity
 
 from .errors import ConfigError
 
@@ -28,19 +28,22 @@ def parse_range(text: str) -> np.ndarray:
     start, stop, step = values
     if step <= 0 or stop < start:
         raise ConfigError(f"shifts need STOP >= START and STEP > 0, got {text!r}")
-    n = int(math.floor((stop - start) / step + 1e-9)) + 1
-    if n > 100000:
-        raise ConfigError(f"shifts {text!r} give {n} values; use a larger step")
+    count = (stop - start) / step
+    if not math.isfinite(count) or count > 1e5:
+        raise ConfigError(f"shifts {text!r} give too many values; use a larger step")
+    n = int(math.floor(count + 1e-9)) + 1
     return start + step * np.arange(n)
 
 
 def build_setup(rail=None, wheel=None, inclination=0.025, gauge=1.435, flange_back=1.360,
-                nominal_radius=0.4125) -> TrackSetup:
+                nominal_radius=0.4125, mirror_rail=False, mirror_wheel=False) -> TrackSetup:
     """TrackSetup from optional profile files (default S1002 on 50E3) and track dimensions (m)."""
-    rail_p = read_profile(rail, kind="rail") if rail else rail_50e3()
-    wheel_p = read_profile(wheel, kind="wheel") if wheel else wheel_s1002()
-    return TrackSetup(wheel=wheel_p, rail=rail_p, gauge=gauge, inclination=inclination,
-                      flange_back=flange_back, nominal_radius=nominal_radius)
+    rail_p = read_profile(rail, kind="rail", mirror=mirror_rail) if rail else rail_50e3()
+    wheel_p = read_profile(wheel, kind="wheel", mirror=mirror_wheel) if wheel else wheel_s1002()
+    setup = TrackSetup(wheel=wheel_p, rail=rail_p, gauge=gauge, inclination=inclination,
+                       flange_back=flange_back, nominal_radius=nominal_radius)
+    check_profile_orientation(setup)
+    return setup
 
 
 def geometry_rows(setup: TrackSetup, shifts, yaw: float = 0.0):
@@ -77,8 +80,9 @@ def format_table(rows, conicity: dict | None = None) -> str:
 
 
 def geometry_report(rail=None, wheel=None, inclination=0.025, gauge=1.435, flange_back=1.360,
-                    nominal_radius=0.4125, shifts="-0.010:0.010:0.001", yaw=0.0):
+                    nominal_radius=0.4125, shifts="-0.010:0.010:0.001", yaw=0.0, mirror_rail=False,
+                    mirror_wheel=False):
     """Rows and equivalent conicity (3 mm) for the CLI."""
-    setup = build_setup(rail, wheel, inclination, gauge, flange_back, nominal_radius)
+    setup = build_setup(rail, wheel, inclination, gauge, flange_back, nominal_radius, mirror_rail, mirror_wheel)
     rows, geo = geometry_rows(setup, parse_range(shifts), yaw)
     return rows, equivalent_conicity(geo, 0.003)

@@ -94,8 +94,31 @@ def test_contact_solve_linear_and_text(tmp_path):
 def test_contact_solve_bad_input(tmp_path, text, message):
     res = run("contact", "solve", write_case(tmp_path, text), "--json")
     assert res.exit_code == 2
-    assert message in res.output
+    assert res.output.startswith("error: ") and message in res.output
     assert len(res.output.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("text, message", [
+    (case_text(force="1" + "0" * 400), "too large"),
+    (case_text().replace("grid = [40, 40]", "grid = [9223372036854775807, 1]"), "solver.grid"),
+    (case_text().replace("grid = [40, 40]", "grid = [1e300, 1]"), "solver.grid"),
+    (case_text().replace("grid = [40, 40]", "grid = [40.5, 40]"), "solver.grid"),
+    (case_text("semi_axes = [1e-300, 1e-300]"), "semi_axes must lie"),
+    (case_text("semi_axes = [1.0, 1e-9]"), "semi_axes must lie"),
+    (case_text().replace("creepages = [0.0, -6.25e-4, 0.625]", "creepages = [1e308, 1e308, 1e308]"), "creepages"),
+    (case_text(force="nan"), "must be finite"),
+    (case_text(force="true"), "must be a number"),
+])
+def test_contact_solve_extreme_values(tmp_path, text, message):
+    res = run("contact", "solve", write_case(tmp_path, text), "--json")
+    assert res.exit_code == 2 and res.output.startswith("error: ") and message in res.output
+
+
+def test_contact_solve_binary_file(tmp_path):
+    path = tmp_path / "bin.toml"
+    path.write_bytes(b"\xff\xfe x")
+    res = run("contact", "solve", path)
+    assert res.exit_code == 2 and "not a UTF-8 text file" in res.output
 
 
 def test_contact_solve_missing_file(tmp_path):
@@ -137,6 +160,9 @@ def test_geometry_with_benchmark_files(profiles_dir):
     (["--shifts", "0:1"], "START:STOP:STEP"),
     (["--shifts", "0.01:0:0.001"], "STOP >= START"),
     (["--gauge", "-1"], "gauge must be positive"),
+    (["--shifts", "0:1:1e-320"], "too many values"),
+    (["--inclination", "-0.1"], "inclination must be"),
+    (["--nominal-radius", "0.001"], "too small"),
     (["--shifts", "0.2"], "no rigid contact"),
 ])
 def test_geometry_bad_options(args, message):
@@ -145,11 +171,29 @@ def test_geometry_bad_options(args, message):
     assert message in res.output
 
 
-def test_geometry_bad_profile_file(tmp_path):
+@pytest.mark.parametrize("text, message", [
+    ("0,0\n2,1\n1,2\n3,3\n4,4\n", "not strictly monotone"),
+    ("0,0\n1,0\n. .\n2,0\n3,0\n", "not two numbers"),
+    ("0,0\n1,0\n1.2.3, 4\n2,0\n3,0\n", "not two numbers"),
+    ("0,0\n1e12,0\n2e12,0\n3e12,0\n", "units mm"),
+])
+def test_geometry_bad_profile_file(tmp_path, text, message):
     bad = tmp_path / "rail.csv"
-    bad.write_text("0,0\n2,1\n1,2\n3,3\n4,4\n")
+    bad.write_text(text)
     res = run("contact", "geometry", "--rail", bad)
-    assert res.exit_code == 2 and "not strictly monotone" in res.output
+    assert res.exit_code == 2 and res.output.startswith("error: ") and message in res.output
+
+
+def test_geometry_rail_file_as_wheel_refused(profiles_dir):
+    res = run("contact", "geometry", "--wheel", profiles_dir / "MBench_UIC60_v3.ban", "--shifts", "0")
+    assert res.exit_code == 2 and "no flange" in res.output
+
+
+def test_usage_errors_are_one_line():
+    for args in (["contact", "geometry", "--inclination", "abc"], ["contact", "solve"], ["nosuch"]):
+        res = run(*args)
+        assert res.exit_code == 2, args
+        assert res.output.startswith("error: ") and len(res.output.strip().splitlines()) == 1
 
 
 def test_bench_quick_json():

@@ -55,13 +55,18 @@ def test_asymptotes_join_table_at_g_0p1():
             assert getattr(below, name) == pytest.approx(getattr(at, name), rel=0.06)
 
 
-def test_linear_theory_formulas():
-    a, b, g = 0.006, 0.004, 8.2e10
-    lin = linear_creep_forces(a, b, (1e-4, 2e-4, 0.1), g, 0.28)
-    c = lin.coefficients
-    assert lin.fx == pytest.approx(-g * a * b * c.c11 * 1e-4)
-    assert lin.fy == pytest.approx(-g * a * b * c.c22 * 2e-4 - g * (a * b) ** 1.5 * c.c23 * 0.1)
-    assert lin.mz == pytest.approx(g * (a * b) ** 1.5 * c.c23 * 2e-4 - g * (a * b) ** 2 * c.c33 * 0.1)
+def test_linear_theory_circle_values():
+    # a = b = 5 mm, nu = 0.25, G = 82 GPa: Kalker's C11 = 4.12, C22 = 3.67, C23 = 1.47, C33 = 1.19
+    a = b = 0.005
+    g = 8.2e10
+    lin = linear_creep_forces(a, b, (1e-4, 0.0, 0.0), g, 0.25)
+    assert lin.fx == pytest.approx(-8.2e10 * 25e-6 * 4.12 * 1e-4, rel=1e-9)  # -844.6 N
+    lin = linear_creep_forces(a, b, (0.0, 1e-4, 0.0), g, 0.25)
+    assert lin.fy == pytest.approx(-752.35, rel=1e-4)
+    assert lin.mz == pytest.approx(8.2e10 * 1.25e-7 * 1.47 * 1e-4, rel=1e-9)  # spin moment from eta
+    lin = linear_creep_forces(a, b, (0.0, 0.0, 0.1), g, 0.25)
+    assert lin.fy == pytest.approx(-8.2e10 * 1.25e-7 * 1.47 * 0.1, rel=1e-9)
+    assert lin.mz == pytest.approx(-8.2e10 * 6.25e-10 * 1.19 * 0.1, rel=1e-9)
 
 
 def test_bad_input():

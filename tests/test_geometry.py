@@ -73,7 +73,7 @@ def test_reference_case_flange_contact_jump(reference_table):
     shift = reference_table.lateral_shift
     dr = reference_table.rolling_radius_difference
     angle = reference_table.primary("contact_angle")
-    # approaching (right) wheel for positive shifts: a jump of dr by > 8 mm within 0.1 mm of shift, onto the flange
+    # approaching (right) wheel for positive shifts: a jump of dr by > 5 mm within 0.1 mm of shift, onto the flange
     jumps = np.flatnonzero((np.diff(dr) > 5e-3) & (shift[1:] > 0))
     assert jumps.size == 1
     j = jumps[0]
@@ -123,6 +123,19 @@ def test_yaw_moves_contact_longitudinally():
     # first order: the rolling radius difference is unchanged by a small yaw
     assert geo.solve(0.002, yaw).rolling_radius_difference == pytest.approx(
         geo.solve(0.002).rolling_radius_difference, rel=1e-3)
+
+
+def test_normal_gap_of_second_candidate(reference):
+    wc = reference.solve(0.0045)  # tread contact with the gauge-corner candidate close by
+    second = max(wc.candidates["right"], key=lambda p: p.gap)
+    assert second.gap > 1e-6
+    assert second.normal_gap == pytest.approx(second.gap * math.cos(second.contact_angle), rel=1e-12)
+    assert second.to_dict()["normal_gap"] == second.normal_gap
+
+
+def test_table_sorts_shifts(reference):
+    tab = reference.table([0.002, 0.0, 0.001, 0.001])
+    np.testing.assert_array_equal(tab.lateral_shift, [0.0, 0.001, 0.002])
 
 
 def test_table_interpolation(reference):

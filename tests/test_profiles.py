@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from contact import ProfileError, Profile, rail_50e3, read_profile, wheel_s1002
-from contact.profiles import HEAD_50E3, rail_60e1, rail_head_points, s1002_height_mm
+from contact.profiles import HEAD_50E3, HEAD_60E1, rail_60e1, rail_head_arcs, rail_head_points, s1002_height_mm
 
 
 def test_s1002_matches_manchester_table_within_0p01_mm(profiles_dir):
@@ -58,20 +58,34 @@ def test_50e3_head_geometry():
     assert -v[side][0] == pytest.approx(0.0142, abs=2e-4)
 
 
-@pytest.mark.parametrize("make", [rail_50e3, rail_60e1])
-def test_rail_heads_continuous_in_slope(make):
-    rail = make()
-    head = HEAD_50E3 if make is rail_50e3 else None
-    joins = [HEAD_50E3.crown_half_width, HEAD_50E3.second_half_width] if head else [0.010228, 0.0260265]
-    for uj in joins:
+@pytest.mark.parametrize("head", [HEAD_50E3, HEAD_60E1])
+def test_rail_head_arcs_join_tangentially(head):
+    arcs, side_start = rail_head_arcs(head)
+    ends = [c + r * np.array([math.cos(a1), math.sin(a1)]) for c, r, a0, a1 in arcs]
+    starts = [c + r * np.array([math.cos(a0), math.sin(a0)]) for c, r, a0, a1 in arcs]
+    for k in range(2):
+        # the joint lies on both arcs and both centres lie on its normal: equal tangents
+        np.testing.assert_allclose(ends[k], starts[k + 1], atol=1e-12)
+        n1 = (ends[k] - arcs[k][0]) / arcs[k][1]
+        n2 = (starts[k + 1] - arcs[k + 1][0]) / arcs[k + 1][1]
+        np.testing.assert_allclose(n1, n2, atol=1e-12)
+    # the published joint positions: crown to second arc at crown_half_width, second to corner arc at
+    # second_half_width; the side starts with slope 1:20 where the corner arc ends
+    assert ends[0][0] == pytest.approx(head.crown_half_width, abs=1e-12)
+    assert ends[1][0] == pytest.approx(head.second_half_width, abs=1e-12)
+    c3, r3, _, a3 = arcs[2]
+    tangent = np.array([math.sin(a3), -math.cos(a3)])  # clockwise tangent, going down the side
+    assert tangent[0] / -tangent[1] == pytest.approx(head.side_slope, rel=1e-12)
+    np.testing.assert_allclose(side_start, ends[2], atol=1e-12)
+
+
+def test_50e3_profile_slope_continuous_across_joints():
+    rail = rail_50e3()
+    for uj in (HEAD_50E3.crown_half_width, HEAD_50E3.second_half_width, 0.0350026):
         for sign in (1.0, -1.0):
-            y = sign * uj
-            left, right = rail.slope(np.array([y - 1e-6, y + 1e-6]))
-            assert abs(left - right) < 1e-4
-    # and nowhere on the head a slope jump between neighbouring samples
-    y = np.linspace(-0.034, 0.034, 20001)
-    slope = rail.slope(y)
-    assert np.max(np.abs(np.diff(slope))) < 0.02
+            left, right = rail.slope(sign * np.array([uj - 1e-6, uj + 1e-6]))
+            # a tangent joint changes the slope only by curvature x 2 um (< 2e-4 for R13)
+            assert abs(left - right) < 2e-4 * (1 + abs(left)) ** 3
 
 
 def test_csv_round_trip(tmp_path):
