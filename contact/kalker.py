@@ -360,29 +360,69 @@ def _local_slip_direction(rx, ry, g, cxx, cyy):
 
 
 @njit(cache=True)
-def _tangential_gs(p, mu, wx, wy, upx, upy, axx, axy, ayy, nx, ny, steady, qx, qy, tol, maxit, omega):
-    """Block (projected, over-relaxed) Gauss-Seidel for the tangential problem on the elements in contact.
+def _tangential_gs(K, r0, g, q, tol, maxit):
+    """Block Gauss-Seidel with the exact local Coulomb problem, on the m elements in contact.
 
-    Shift S = w - u' + K q with K = A (transient / shift problem) or A - A(x + dx) (steady rolling). The
-    coupling blocks of the contact set are gathered once into dense arrays so that a sweep reads memory in
-    order. Returns (sx, sy, state, sweeps, converged); qx, qy are updated in place (warm start on entry).
+    K (2m, 2m) symmetric coupling [[xx, xy], [yx, yy]] of the contact set (transient and shift problems),
+    r0 (2m,) the shift without the unknown traction (w - u'), g (m,) the traction bound mu p, q (2m,) the
+    traction, updated in place (warm start on entry). Shift S = r0 + K q. Returns (S, slip mask, sweeps,
+    converged).
     """
-    n = nx * ny
-    sx = np.zeros(n)
-    sy = np.zeros(n)
-    state = np.zeros(n, dtype=np.int8)
-    idx = _contact_list(p, nx, ny)
+    m = g.size
+    S = r0.copy()
+    for b_ in range(2 * m):
+        v = q[b_]
+        if v != 0.0:
+            row = K[b_]
+            for a_ in range(2 * m):
+                S[a_] += row[a_] * v
+    gmax = 0.0
+    for a_ in range(m):
+        gmax = max(gmax, g[a_])
+    slip = np.zeros(m, dtype=np.bool_)
+    converged = False
+    sweep = 0
+    for sweep in range(1, maxit + 1):
+        maxdq = 0.0
+        for a_ in range(m):
+            cxx, cyy = K[a_, a_], K[m + a_, m + a_]
+            ga = g[a_]
+            rx = S[a_] - cxx * q[a_]
+            ry = S[m + a_] - cyy * q[m + a_]
+            tx = -rx / cxx
+            ty = -ry / cyy
+            if tx * tx + ty * ty <= ga * ga:
+                nqx, nqy = tx, ty
+                slip[a_] = False
+            else:
+                th = _local_slip_direction(rx, ry, ga, cxx, cyy)
+                nqx, nqy = -ga * math.cos(th), -ga * math.sin(th)
+                slip[a_] = True
+            dqx, dqy = nqx - q[a_], nqy - q[m + a_]
+            if dqx != 0.0 or dqy != 0.0:
+                maxdq = max(maxdq, abs(dqx), abs(dqy))
+                rowx = K[a_]
+                rowy = K[m + a_]
+                for b_ in range(2 * m):
+                    S[b_] += rowx[b_] * dqx + rowy[b_] * dqy
+                q[a_], q[m + a_] = nqx, nqy
+        if maxdq <= tol * max(gmax, 1e-300):
+            converged = True
+            break
+    for a_ in range(m):
+        if not slip[a_]:
+            S[a_] = 0.0
+            S[m + a_] = 0.0
+    return S, slip, sweep, converged
+
+
+@njit(cache=True)
+def _coupling_blocks(idx, axx, axy, ayy, nx, ny, steady):
+    """Dense coupling of the listed elements: K[t, s] = influence of source s on target t, as one
+    (2m, 2m) matrix [[xx, xy], [yx, yy]] (steady: A - A(x + dx))."""
     m = idx.size
-    for k in range(n):
-        if p[k] <= 0.0:
-            qx[k] = 0.0
-            qy[k] = 0.0
+    out = np.empty((2 * m, 2 * m))
     ci = ny - 1
-    # column I of K (the influence of element I on all others), stored as row I
-    kxx = np.empty((m, m))
-    kxy = np.empty((m, m))
-    kyx = np.empty((m, m))
-    kyy = np.empty((m, m))
     for b_ in range(m):
         src = idx[b_]
         i0, j0 = src // ny, src % ny
@@ -395,79 +435,72 @@ def _tangential_gs(p, mu, wx, wy, upx, upy, axx, axy, ayy, nx, ny, steady, qx, q
                 vxx -= axx[di + 1, dj]
                 vxy -= axy[di + 1, dj]
                 vyy -= ayy[di + 1, dj]
-            kxx[b_, a_] = vxx
-            kxy[b_, a_] = vxy
-            kyx[b_, a_] = vxy
-            kyy[b_, a_] = vyy
-    qcx = np.empty(m)
-    qcy = np.empty(m)
-    scx = np.empty(m)
-    scy = np.empty(m)
-    g = np.empty(m)
-    for a_ in range(m):
-        k = idx[a_]
-        qcx[a_], qcy[a_] = qx[k], qy[k]
-        scx[a_] = wx[k] - upx[k]
-        scy[a_] = wy[k] - upy[k]
-        g[a_] = mu * p[k]
-    for b_ in range(m):
-        vx, vy = qcx[b_], qcy[b_]
-        if vx != 0.0 or vy != 0.0:
-            for a_ in range(m):
-                scx[a_] += kxx[b_, a_] * vx + kyx[b_, a_] * vy
-                scy[a_] += kxy[b_, a_] * vx + kyy[b_, a_] * vy
-    gmax = 0.0
-    for a_ in range(m):
-        gmax = max(gmax, g[a_])
-    slip = np.zeros(m, dtype=np.bool_)
-    converged = False
-    sweep = 0
-    for sweep in range(1, maxit + 1):
-        maxdq = 0.0
-        for step_ in range(m):
-            # steady rolling needs the sweep from the trailing edge forwards (the shifted operator
-            # A - A(x + dx) couples each element mostly to the one ahead of it)
-            a_ = m - 1 - step_ if steady else step_
-            cxx, cyy = kxx[a_, a_], kyy[a_, a_]
-            ga = g[a_]
-            rx = scx[a_] - cxx * qcx[a_]
-            ry = scy[a_] - cyy * qcy[a_]
-            tx = -rx / cxx
-            ty = -ry / cyy
-            if tx * tx + ty * ty <= ga * ga:
-                nqx, nqy = tx, ty
-                slip[a_] = False
-            else:
-                th = _local_slip_direction(rx, ry, ga, cxx, cyy)
-                nqx, nqy = -ga * math.cos(th), -ga * math.sin(th)
-                slip[a_] = True
-            if omega != 1.0:
-                nqx = qcx[a_] + omega * (nqx - qcx[a_])
-                nqy = qcy[a_] + omega * (nqy - qcy[a_])
-                mag = math.sqrt(nqx * nqx + nqy * nqy)
-                if mag > ga:
-                    nqx *= ga / mag
-                    nqy *= ga / mag
-            dqx, dqy = nqx - qcx[a_], nqy - qcy[a_]
-            if dqx != 0.0 or dqy != 0.0:
-                maxdq = max(maxdq, abs(dqx), abs(dqy))
-                rxx, rxy, ryx, ryy = kxx[a_], kxy[a_], kyx[a_], kyy[a_]
-                for b_ in range(m):
-                    scx[b_] += rxx[b_] * dqx + ryx[b_] * dqy
-                    scy[b_] += rxy[b_] * dqx + ryy[b_] * dqy
-                qcx[a_], qcy[a_] = nqx, nqy
-        if maxdq <= tol * max(gmax, 1e-300):
-            converged = True
-            break
-    for a_ in range(m):
-        k = idx[a_]
-        qx[k], qy[k] = qcx[a_], qcy[a_]
-        if slip[a_]:
-            state[k] = SLIP
-            sx[k], sy[k] = scx[a_], scy[a_]
-        else:
-            state[k] = ADHESION
-    return sx, sy, state, sweep, converged
+            out[a_, b_] = vxx
+            out[a_, m + b_] = vxy
+            out[m + a_, b_] = vxy
+            out[m + a_, m + b_] = vyy
+    return out
+
+
+def _active_set_solve(K, w, g, q0=None, max_outer=200, tol=1e-10):
+    """Tangential problem S = w + K q with Coulomb friction by Kalker's active-set strategy.
+
+    K (2m, 2m), w (2m,) stacked [x..., y...], bound g (m,). Adhesion elements: S = 0 (linear solve); slip
+    elements: q = -g S/|S| with the slip direction iterated to a fixed point; elements move between the sets
+    until nothing changes. Works for the non-symmetric steady-rolling operator, where Gauss-Seidel does not
+    converge. Returns (q, S, slip mask, outer iterations).
+    """
+    m = g.size
+    q = np.zeros(2 * m) if q0 is None else q0.copy()
+    mag = np.hypot(q[:m], q[m:])
+    slip = mag >= g * (1 - 1e-12)
+    slip &= g > 0
+    e = np.zeros((2, m))
+    e[:, slip] = -np.stack([q[:m][slip], q[m:][slip]]) / np.maximum(mag[slip], 1e-300)
+    returns = np.zeros(m, dtype=np.int64)
+    for outer in range(1, max_outer + 1):
+        adh = ~slip & (g > 0)
+        q_slip = np.zeros(2 * m)
+        q_slip[:m][slip] = -g[slip] * e[0, slip]
+        q_slip[m:][slip] = -g[slip] * e[1, slip]
+        rows = np.concatenate([np.flatnonzero(adh), m + np.flatnonzero(adh)])
+        q = q_slip.copy()
+        if rows.size:
+            rhs = -(w[rows] + K[rows] @ q_slip)
+            q[rows] = np.linalg.solve(K[np.ix_(rows, rows)], rhs)
+        S = w + K @ q
+        S[rows] = 0.0
+        sx, sy = S[:m], S[m:]
+        mag = np.hypot(q[:m], q[m:])
+        smag = np.hypot(sx, sy)
+        changed = False
+        # adhesion elements over the traction bound start to slip (in the direction opposite to q)
+        over = adh & (mag > g * (1 + 1e-9))
+        if np.any(over):
+            e[0, over] = -q[:m][over] / mag[over]
+            e[1, over] = -q[m:][over] / mag[over]
+            slip |= over
+            changed = True
+        # slip elements whose shift turned against the assumed slip direction stick again (a small
+        # tolerance keeps round-off at the slip boundary from flipping elements back and forth)
+        back = slip & ((sx * e[0] + sy * e[1]) < -1e-9 * max(smag.max(initial=0.0), 1e-300))
+        # an element that went back to adhesion twice already stays in slip: at the slip boundary of
+        # short strips the discrete problem can otherwise cycle between two neighbouring states
+        back &= returns < 2
+        if np.any(back):
+            slip &= ~back
+            returns[back] += 1
+            changed = True
+        # new slip directions
+        # slip directions follow the shift where it is clearly non-zero; at the slip boundary the direction
+        # of a vanishing shift is undetermined and iterating it does not converge
+        moving = slip & ~back & (smag > 1e-3 * smag.max(initial=0.0)) & ((sx * e[0] + sy * e[1]) > 0)
+        ex, ey = sx[moving] / smag[moving], sy[moving] / smag[moving]
+        turn = np.max(np.hypot(ex - e[0, moving], ey - e[1, moving]), initial=0.0)
+        e[0, moving], e[1, moving] = ex, ey
+        if not changed and turn <= tol:
+            return q, S, slip, outer
+    raise InputError(f"steady tangential problem did not converge in {max_outer} active-set iterations")
 
 
 # ---------------------------------------------------------------------------------------- results
@@ -602,7 +635,7 @@ class KalkerSolver:
     """
 
     def __init__(self, grid: Grid, shear_modulus: float, poisson_ratio: float, friction: float,
-                 tol: float = 1e-8, max_iterations: int = 5000, relaxation: float = 1.0):
+                 tol: float = 1e-8, max_iterations: int = 5000):
         if not (math.isfinite(friction) and friction >= 0):
             raise InputError(f"friction coefficient must be >= 0, got {friction}")
         self.grid = grid
@@ -610,9 +643,7 @@ class KalkerSolver:
         self.friction = float(friction)
         self.tol = tol
         self.max_iterations = max_iterations
-        if not 0.0 < relaxation < 2.0:
-            raise InputError(f"relaxation must lie in (0, 2), got {relaxation}")
-        self.relaxation = relaxation
+        self._block_cache = None
 
     # ---------------------------------------------------------------- normal problem
     def _check_h(self, h):
@@ -666,20 +697,72 @@ class KalkerSolver:
                              f"x = {self.grid.x[i] * 1e3:.3f} mm, y = {self.grid.y[j] * 1e3:.3f} mm")
 
     # ---------------------------------------------------------------- tangential problem
-    def _tangential(self, p, w, uprev, steady, q):
-        g = self.grid
+    def _blocks(self, idx, steady):
+        """Dense coupling of the contact set, cached while the set stays the same (transient runs)."""
+        key = (steady, idx.tobytes())
+        if self._block_cache is not None and self._block_cache[0] == key:
+            return self._block_cache[1]
         inf = self.influence
-        qx = np.ascontiguousarray(q[0].ravel(), dtype=float).copy()
-        qy = np.ascontiguousarray(q[1].ravel(), dtype=float).copy()
-        sx, sy, state, sweeps, ok = _tangential_gs(p.ravel(), self.friction, w[0].ravel(), w[1].ravel(),
-                                                   uprev[0].ravel(), uprev[1].ravel(), inf.xx, inf.xy,
-                                                   inf.yy, g.nx, g.ny, steady, qx, qy, self.tol,
-                                                   self.max_iterations, 1.0 if steady else self.relaxation)
-        if not ok:
-            raise InputError(f"tangential problem did not converge in {sweeps} sweeps")
+        K = _coupling_blocks(idx, inf.xx, inf.xy, inf.yy, self.grid.nx, self.grid.ny, steady)
+        self._block_cache = (key, K)
+        return K
+
+    def _tangential(self, p, w, uprev, steady, q):
+        """Tangential problem on the elements with p > 0. Returns (qx, qy, sx, sy, state, iterations)."""
+        g = self.grid
+        pf = p.ravel()
+        idx = _contact_list(pf, g.nx, g.ny)
+        m = idx.size
+        r0 = np.concatenate([(w[0] - uprev[0]).ravel()[idx], (w[1] - uprev[1]).ravel()[idx]])
+        q0 = np.concatenate([q[0].ravel()[idx], q[1].ravel()[idx]])
+        bound = self.friction * pf[idx]
+        if steady:
+            try:
+                qv, sv, slip, its = _active_set_solve(self._blocks(idx, True), r0, bound, q0, max_outer=60)
+            except InputError:
+                # the active-set strategy can cycle at the slip boundary of the non-symmetric steady operator;
+                # the steady state is then found as the limit of transient steps
+                return self._steady_by_marching(p, w, q)
+        else:
+            K = self._blocks(idx, False)
+            qv = q0.copy()
+            sv, slip, its, ok = _tangential_gs(K, r0, bound, qv, self.tol, self.max_iterations)
+            if not ok:
+                raise InputError(f"tangential problem did not converge in {its} sweeps")
+        n = g.nx * g.ny
+        qx, qy, sx, sy = (np.zeros(n) for _ in range(4))
+        state = np.zeros(n, np.int8)
+        qx[idx], qy[idx] = qv[:m], qv[m:]
+        sx[idx], sy[idx] = sv[:m], sv[m:]
+        state[idx] = np.where(slip, SLIP, ADHESION)
         shape = (g.nx, g.ny)
         return (qx.reshape(shape), qy.reshape(shape), sx.reshape(shape), sy.reshape(shape),
-                state.reshape(shape), int(sweeps))
+                state.reshape(shape), int(its))
+
+    def _steady_by_marching(self, p, w, q, max_patch_lengths: int = 100, force_tol: float = 1e-5):
+        """Steady rolling as the limit of transient steps of one element with constant inputs.
+
+        Stops when the total tangential force changes by less than ``force_tol`` * mu N over one patch
+        length (slowly decaying transients of long contacts make a per-element criterion impractical).
+        """
+        g = self.grid
+        q_prev = np.array(q, dtype=float)
+        extent = np.flatnonzero(np.any(p > 0, axis=1))
+        patch = max(int(extent[-1] - extent[0] + 1), 1)
+        limit = force_tol * self.friction * float(p.sum()) * g.area
+        history = []
+        total = 0
+        for step in range(1, max_patch_lengths * patch + 1):
+            uprev = self._shifted_displacement(q_prev, p)
+            qx, qy, sx, sy, state, its = self._tangential(p, w, uprev, False, q_prev)
+            total += its
+            q_prev = np.stack([qx, qy])
+            history.append((qx.sum() * g.area, qy.sum() * g.area))
+            if step > 2 * patch:
+                then = history[-1 - patch]
+                if math.hypot(history[-1][0] - then[0], history[-1][1] - then[1]) <= limit:
+                    return qx, qy, sx, sy, state, total
+        raise InputError(f"steady rolling not reached after {max_patch_lengths} patch lengths of transient steps")
 
     def _rigid_shift_field(self, creepages, step):
         xi, eta, phi = creepages

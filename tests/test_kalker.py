@@ -1,0 +1,177 @@
+"""Kalker's variational method: Hertz, Cattaneo-Mindlin, Carter, linear theory, transient rolling, bad input.
+
+Reference values: ../shared/reference/hertz_and_fastsim.md and Kalker's table E.3 (contact.creep).
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from contact import InputError, hertz_from_curvatures, hertz_from_semi_axes, linear_creep_forces
+from contact.kalker import ADHESION, SLIP, Grid, KalkerSolver, hertz_undeformed_distance
+
+G, NU = 82e9, 0.28
+
+
+def hertz_case(A, B, force, g=G, nu=NU, n=19, margin=1.1, friction=0.3, **kw):
+    hz = hertz_from_curvatures(A, B, force, g, nu)
+    a, b = hz.semi_axes
+    grid = Grid.covering(-margin * a, margin * a, -margin * b, margin * b, 2 * margin * a / n, 2 * margin * b / n)
+    return hz, grid, KalkerSolver(grid, g, nu, friction, **kw), hertz_undeformed_distance(grid, A, B)
+
+
+@pytest.mark.parametrize("A, B, force, g, nu", [(1.0, 3.0, 50e3, G, NU), (10.0, 10.0, 9.1954, 200e6, 0.42)])
+def test_hertz_limit_on_19x19_grid(A, B, force, g, nu):
+    hz, grid, solver, h = hertz_case(A, B, force, g, nu)
+    assert (grid.nx, grid.ny) == (19, 19)
+    res = solver.solve(h, force, mode="normal")
+    assert res.max_pressure == pytest.approx(hz.max_pressure, rel=0.01)
+    assert res.approach == pytest.approx(hz.approach, rel=0.01)
+    # force control reaches the prescribed force
+    assert abs(res.normal_force - force) / force < 1e-6
+
+
+def test_approach_control_matches_force_control():
+    hz, grid, solver, h = hertz_case(1.0, 3.0, 50e3)
+    by_force = solver.solve(h, 50e3, mode="normal")
+    by_approach = solver.solve(h, mode="normal", approach=by_force.approach)
+    assert by_approach.normal_force == pytest.approx(50e3, rel=1e-6)
+    np.testing.assert_allclose(by_approach.pressure, by_force.pressure, rtol=1e-5, atol=1e-6 * hz.max_pressure)
+
+
+def test_cattaneo_mindlin_shift_and_adhesion_radius():
+    # sphere R = 50 mm, G = 200 MPa, nu = 0.42, N = 9.1954 N (a = 1 mm), mu = 0.4, Q = 0.875 mu N:
+    # c = a (1 - Q/(mu N))^(1/3) = 0.5 a, shift = 3 mu N (2 - nu) / (8 G a) [1 - (1 - Q/(mu N))^(2/3)]
+    mu, force = 0.4, 9.1954
+    hz, grid, solver, h = hertz_case(10.0, 10.0, force, 200e6, 0.42, n=40, margin=1.08, friction=mu)
+    q = 0.875 * mu * force
+    res = solver.solve(h, force, mode="shift", tangential_force=(q, 0.0))
+    assert res.fx == pytest.approx(q, rel=1e-6)
+    radius = math.sqrt(res.n_adhesion * grid.area / math.pi)
+    assert radius / hz.a == pytest.approx(0.5, rel=0.03)
+    shift = 3 * mu * force * (2 - 0.42) / (8 * 200e6 * hz.a) * (1 - (1 - 0.875) ** (2 / 3))
+    assert abs(res.rigid_shift[0]) == pytest.approx(shift, rel=0.03)
+    assert res.rigid_shift[0] < 0  # the rigid shift opposes the traction on the upper body
+    # adhesion in the centre, slip in an annulus at the edge
+    X, Y = grid.mesh()
+    r = np.hypot(X, Y)
+    assert np.all(r[res.state == ADHESION] < 0.6 * hz.a)
+    assert np.all(r[res.state == SLIP] > 0.4 * hz.a)
+
+
+def test_carter_long_contact_steady_rolling():
+    # b = 20 a, steady rolling with kappa = |xi| R / (mu a) = 0.4 on the central strip:
+    # |Fx'| / (mu P') = 1 - (1 - kappa)^2 = 0.64 and adhesion length 2 a (1 - kappa) (Carter 1926).
+    # With 2D Hertz R = E* a / (2 p0), kappa = |xi| E* / (2 mu p0).
+    mu, a, b = 0.3, 1e-3, 20e-3
+    hz = hertz_from_semi_axes(a, b, 100e3, G, NU)
+    grid = Grid.covering(-1.1 * a, 1.1 * a, -1.12 * b, 1.12 * b, 2.2 * a / 40, 2.24 * b / 15)
+    solver = KalkerSolver(grid, G, NU, mu)
+    estar = G / (1 - NU)
+    kappa = 0.4
+    xi = -kappa * 2 * mu * hz.max_pressure / estar
+    res = solver.solve(hertz_undeformed_distance(grid, *hz.curvatures), hz.normal_force, "steady", (xi, 0, 0))
+    j0 = grid.ny // 2
+    assert grid.y[j0] == pytest.approx(0.0, abs=1e-12)
+    strip_p = res.pressure[:, j0].sum() * grid.dx
+    strip_fx = res.traction_x[:, j0].sum() * grid.dx
+    assert abs(strip_fx) / (mu * strip_p) == pytest.approx(1 - (1 - kappa) ** 2, rel=0.02)
+    adhesion = np.count_nonzero(res.state[:, j0] == ADHESION) * grid.dx
+    assert adhesion == pytest.approx(2 * a * (1 - kappa), rel=0.02)
+    # the adhesion zone lies at the leading edge (+x)
+    x_adh = grid.x[res.state[:, j0] == ADHESION]
+    x_slip = grid.x[res.state[:, j0] == SLIP]
+    assert x_adh.min() > x_slip.max()
+
+
+@pytest.mark.parametrize("a, b", [(0.005, 0.005), (0.003, 0.006)])
+def test_steady_linear_theory(a, b):
+    # 50 x 50 elements over 1.06 a x 1.06 b: the discrete contact area exceeds pi a b by about 1 %
+    hz = hertz_from_semi_axes(a, b, 5e4, G, NU)
+    grid = Grid.covering(-1.06 * a, 1.06 * a, -1.06 * b, 1.06 * b, 2.12 * a / 50, 2.12 * b / 50)
+    solver = KalkerSolver(grid, G, NU, 0.3)
+    h = hertz_undeformed_distance(grid, *hz.curvatures)
+    p, _, _ = solver.normal(h, 5e4)
+    phi = 1e-7 / math.sqrt(a * b)
+    for creep, attr in (((1e-7, 0, 0), "fx"), ((0, 1e-7, 0), "fy"), ((0, 0, phi), "fy")):
+        res = solver.solve(h, 5e4, "steady", creep)
+        lin = linear_creep_forces(a, b, creep, G, NU)
+        assert getattr(res, attr) == pytest.approx(getattr(lin, attr), rel=0.02), (creep, attr)
+        assert res.n_slip == 0
+
+
+def metro_case(dx=1e-3, friction=0.6, **kw):
+    """CONTACT's metro case: a = 5, b = 4 mm, N = 50 kN, potential area [-7.5, 7.5] x [-6.5, 6.5] mm."""
+    hz = hertz_from_semi_axes(0.005, 0.004, 5e4, G, NU)
+    grid = Grid.covering(-7.5e-3, 7.5e-3, -6.5e-3, 6.5e-3, dx)
+    return grid, KalkerSolver(grid, G, NU, friction, **kw), hertz_undeformed_distance(grid, *hz.curvatures)
+
+
+def test_transient_converges_to_steady_state():
+    grid, solver, h = metro_case()
+    creep = (-0.002, 0.005, 0.5)
+    steady = solver.solve(h, 5e4, "steady", creep)
+    run = solver.transient()
+    history = [run.step(h, 5e4, creep) for _ in range(60)]
+    fx = np.array([r.fx for r in history])
+    fy = np.array([r.fy for r in history])
+    # from rest: the force builds up and reaches the steady value
+    assert abs(fx[0]) < 0.25 * abs(steady.fx)
+    assert fx[-1] == pytest.approx(steady.fx, rel=1e-3) and fy[-1] == pytest.approx(steady.fy, rel=1e-3)
+    patch = 10  # elements along the 10 mm patch
+    within = np.flatnonzero((np.abs(fx / steady.fx - 1) > 5e-3) | (np.abs(fy / steady.fy - 1) > 5e-3))
+    assert within[-1] + 1 <= 2.5 * patch  # within 0.5 % after about two patch lengths
+
+
+def test_prescribed_tangential_force_rolling():
+    grid, solver, h = metro_case()
+    free = solver.solve(h, 5e4, "steady", (-0.001, 0.002, 0.0))
+    back = solver.solve(h, 5e4, "steady", (0.0, 0.0, 0.0), tangential_force=(free.fx, free.fy))
+    assert back.creepages[0] == pytest.approx(-0.001, rel=1e-4)
+    assert back.creepages[1] == pytest.approx(0.002, rel=1e-4)
+
+
+def test_full_sliding():
+    grid, solver, h = metro_case()
+    res = solver.solve(h, 5e4, "steady", (0.05, 0.0, 0.0))
+    # every element on the bound; the slip directions differ slightly (Poisson coupling), so |F| < mu N
+    magnitude = np.hypot(res.traction_x, res.traction_y).sum() * grid.area
+    assert magnitude == pytest.approx(0.6 * 5e4, rel=1e-9)
+    assert 0.999 * 0.6 * 5e4 < math.hypot(res.fx, res.fy) <= 0.6 * 5e4
+    assert res.n_adhesion == 0
+
+
+def test_frictional_power_and_fields():
+    grid, solver, h = metro_case()
+    res = solver.solve(h, 5e4, "steady", (-0.002, 0.005, 0.5), speed=8.33)
+    assert res.frictional_power > 0
+    # dissipation: traction opposes slip element by element
+    dot = res.traction_x * res.shift_x + res.traction_y * res.shift_y
+    assert np.all(dot[res.state == SLIP] < 0)
+    assert np.all(res.shift_x[res.state == ADHESION] == 0)
+    df = res.to_pandas()
+    assert len(df) == grid.nx * grid.ny and {"pressure", "traction_x", "shift_y", "state"} <= set(df.columns)
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda s, h: s.solve(h[:-1], 5e4), "shape"),
+    (lambda s, h: s.solve(np.where(h > 0, h, np.nan), 5e4), "NaN"),
+    (lambda s, h: s.solve(h, -1.0), "normal_force"),
+    (lambda s, h: s.solve(h, 5e4, "steady", tangential_force=(0.7 * 5e4, 0)), "not below mu N"),
+    (lambda s, h: s.solve(h, 5e4, "rolling"), "mode"),
+])
+def test_bad_input(call, message):
+    grid, solver, h = metro_case()
+    with pytest.raises(InputError, match=message):
+        call(solver, h)
+
+
+def test_grid_not_covering_contact():
+    hz = hertz_from_semi_axes(0.005, 0.004, 5e4, G, NU)
+    grid = Grid.covering(-4e-3, 4e-3, -6e-3, 6e-3, 1e-3)
+    solver = KalkerSolver(grid, G, NU, 0.3)
+    with pytest.raises(InputError, match="does not cover"):
+        solver.solve(hertz_undeformed_distance(grid, *hz.curvatures), 5e4, "normal")
+    with pytest.raises(InputError, match="positive"):
+        Grid.covering(-1, 1, -1, 1, -1e-3)
