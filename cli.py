@@ -54,24 +54,30 @@ def contact():
 @contact.command("solve")
 @click.argument("case", type=click.Path(dir_okay=False))
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
-def contact_solve(case, as_json):
+@click.option("--fields", type=click.Path(dir_okay=False), help="Write the element fields to this .npz (kalker).")
+def contact_solve(case, as_json, fields):
     """Solve the contact problem described in CASE.toml."""
     from corrsim.contact_case import solve_case_file
 
-    res = solve_case_file(case)
+    res = solve_case_file(case, fields)
     if as_json:
         _json(res)
         return
-    a, b = res["semi_axes"]
-    click.echo(f"method        {res['method']}")
+    click.echo(f"method        {res['method']}" + (f" ({res['mode']})" if "mode" in res else ""))
     click.echo(f"normal force  {res['normal_force']:.6g} N")
-    click.echo(f"semi-axes     a = {a * 1e3:.4f} mm, b = {b * 1e3:.4f} mm")
+    if res["semi_axes"] is not None:
+        a, b = res["semi_axes"]
+        click.echo(f"semi-axes     a = {a * 1e3:.4f} mm, b = {b * 1e3:.4f} mm (Hertz)")
     click.echo(f"max pressure  {res['max_pressure'] / 1e6:.2f} MPa")
     click.echo(f"approach      {res['approach'] * 1e3:.5f} mm")
     if res["fx"] is not None:
         click.echo(f"forces        Fx = {res['fx']:.6g} N, Fy = {res['fy']:.6g} N, Mz = {res['mz']:.6g} N m")
-    if res["n_contact"] is not None:
+    if "shift" in res:
+        click.echo(f"rigid shift   {res['shift'][0] * 1e6:.4f}, {res['shift'][1] * 1e6:.4f} um")
+    if res["n_contact"] is not None and res["n_adhesion"] is not None:
         click.echo(f"elements      {res['n_contact']} in contact: {res['n_adhesion']} adhesion, {res['n_slip']} slip")
+    elif res["n_contact"] is not None:
+        click.echo(f"elements      {res['n_contact']} in contact")
 
 
 @contact.command("geometry")

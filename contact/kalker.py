@@ -32,6 +32,7 @@ Sign conventions follow Kalker: the linear theory limit is Fx = -G a b C11 xi. A
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -644,6 +645,7 @@ class KalkerSolver:
         self.tol = tol
         self.max_iterations = max_iterations
         self._block_cache = None
+        self._mesh = grid.mesh()
 
     # ---------------------------------------------------------------- normal problem
     def _check_h(self, h):
@@ -766,8 +768,13 @@ class KalkerSolver:
 
     def _rigid_shift_field(self, creepages, step):
         xi, eta, phi = creepages
-        X, Y = self.grid.mesh()
-        return np.stack([step * (xi - phi * Y), step * (eta + phi * X)])
+        X, Y = self._mesh
+        out = np.empty((2,) + X.shape)
+        np.multiply(Y, -phi * step, out=out[0])
+        out[0] += step * xi
+        np.multiply(X, phi * step, out=out[1])
+        out[1] += step * eta
+        return out
 
     def _shifted_displacement(self, q_prev, p):
         g = self.grid
@@ -896,12 +903,17 @@ class TransientRolling:
         self.q_prev = np.zeros((2, g.nx, g.ny))
         self.p_prev = None
         self.n_steps = 0
+        self.timings = {"normal": 0.0, "tangential": 0.0}  # seconds spent, for benchmarks
 
     def step(self, h, normal_force: float | None = None, creepages=(0.0, 0.0, 0.0), tangential_force=None,
              approach: float | None = None, speed: float | None = None) -> KalkerResult:
+        """One step of travel dq = dx with the undeformed distance h (m) of this step; forces or approach as in
+        :meth:`KalkerSolver.normal`, creepages (xi, eta, phi) or a tangential force (N)."""
         s = self.solver
         g = s.grid
+        t0 = time.perf_counter()
         p, delta, its = s.normal(h, normal_force, approach, warm=self.p_prev)
+        t1 = time.perf_counter()
         creep = tuple(float(c) for c in creepages)
         if len(creep) != 3 or not all(math.isfinite(c) for c in creep):
             raise InputError(f"creepages must be three finite numbers, got {creepages}")
@@ -928,6 +940,8 @@ class TransientRolling:
         self.q_prev = np.stack([res.traction_x, res.traction_y])
         self.p_prev = p
         self.n_steps += 1
+        self.timings["normal"] += t1 - t0
+        self.timings["tangential"] += time.perf_counter() - t1
         return res
 
 

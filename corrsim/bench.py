@@ -6,7 +6,11 @@ Figures (JSON keys):
   1 mm elements (10 x 8), creepages (-0.002, 0.005, 0.5 1/m), mu = 0.6, N = 50 kN (the CONTACT metro case);
 * ``fastsim_solves_per_s_40x40``: the same at 40 x 40 elements;
 * ``fastsim_single_call_us``: one ``contact.fastsim`` Python call (validation and result object included);
-* ``geometry_table_build_s``: S1002 on 50E3 at 1:40, table over -10 ... 10 mm every 0.1 mm (201 shifts).
+* ``geometry_table_build_s``: S1002 on 50E3 at 1:40, table over -10 ... 10 mm every 0.1 mm (201 shifts);
+* ``kalker_transient_steps_per_s``: Kalker transient rolling of the metro case on 1 mm elements, potential
+  area [-7.5, 7.5] x [-6.5, 6.5] mm, normal problem (force control) included, 200 steps from rest;
+  ``kalker_scaling`` gives ms per step and the split between normal and tangential solves at 1, 0.5 and
+  0.25 mm elements, and ms per steady-rolling case.
 """
 
 from __future__ import annotations
@@ -18,6 +22,8 @@ import numpy as np
 
 from contact import fastsim, fastsim_batch
 from contact.geometry import ContactGeometry, TrackSetup
+from contact.hertz import hertz_from_semi_axes
+from contact.kalker import Grid, KalkerSolver, hertz_undeformed_distance
 
 _METRO = dict(a=0.005, b=0.004, normal_force=5.0e4, creepages=(-0.002, 0.005, 0.5), friction=0.6)
 _G, _NU = 8.2e10, 0.28
@@ -63,10 +69,39 @@ def bench_geometry_table(repeats: int = 2) -> float:
     return _best_of(build, repeats)
 
 
+def bench_kalker(element: float, steps: int) -> dict:
+    """Transient and steady Kalker solves of the metro case on square elements of ``element`` metres."""
+    m = _METRO
+    hz = hertz_from_semi_axes(m["a"], m["b"], m["normal_force"], _G, _NU)
+    grid = Grid.covering(-7.5e-3, 7.5e-3, -6.5e-3, 6.5e-3, element)
+    t0 = time.perf_counter()
+    solver = KalkerSolver(grid, _G, _NU, m["friction"], tol=1e-6)
+    t_influence = time.perf_counter() - t0
+    h = hertz_undeformed_distance(grid, *hz.curvatures)
+    warm = solver.transient()
+    warm.step(h, m["normal_force"], m["creepages"])  # compile / load the numba cache
+    run = solver.transient()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        run.step(h, m["normal_force"], m["creepages"])
+    wall = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    n_steady = 3
+    for _ in range(n_steady):
+        solver._block_cache = None
+        solver.solve(h, m["normal_force"], "steady", m["creepages"])
+    steady = (time.perf_counter() - t0) / n_steady
+    return {"element_size": element, "grid": [grid.nx, grid.ny], "steps": steps,
+            "ms_per_step": wall / steps * 1e3, "normal_ms_per_step": run.timings["normal"] / steps * 1e3,
+            "tangential_ms_per_step": run.timings["tangential"] / steps * 1e3,
+            "influence_setup_ms": t_influence * 1e3, "steady_ms_per_case": steady * 1e3,
+            "influence_bytes": solver.influence.nbytes}
+
+
 def run_benchmarks(quick: bool = False) -> dict:
     """Run all benchmarks; ``quick`` uses fewer contacts and repeats."""
     n = 20000 if quick else 200000
-    return {
+    out = {
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
         "python": platform.python_version(),
         "fastsim_solves_per_s": bench_fastsim((10, 8), n),
@@ -74,6 +109,12 @@ def run_benchmarks(quick: bool = False) -> dict:
         "fastsim_single_call_us": bench_fastsim_single(500 if quick else 2000),
         "geometry_table_build_s": bench_geometry_table(1 if quick else 3),
     }
+    scaling = [bench_kalker(1e-3, 50 if quick else 200), bench_kalker(0.5e-3, 20 if quick else 100)]
+    if not quick:
+        scaling.append(bench_kalker(0.25e-3, 20))
+    out["kalker_transient_steps_per_s"] = 1e3 / scaling[0]["ms_per_step"]
+    out["kalker_scaling"] = scaling
+    return out
 
 
 def format_benchmarks(res: dict) -> str:
@@ -83,4 +124,8 @@ def format_benchmarks(res: dict) -> str:
         f"FASTSIM 40x40                   {res['fastsim_solves_per_s_40x40']:12,.0f} solves/s",
         f"FASTSIM single Python call      {res['fastsim_single_call_us']:12.1f} us",
         f"geometry table (201 shifts)     {res['geometry_table_build_s']:12.3f} s",
-    ])
+        f"Kalker transient, 1 mm          {res['kalker_transient_steps_per_s']:12,.0f} steps/s",
+    ] + [f"  {k['element_size'] * 1e3:5.2f} mm {k['grid'][0]:3d}x{k['grid'][1]:<3d}        "
+         f"{k['ms_per_step']:8.3f} ms/step (normal {k['normal_ms_per_step']:.3f}, tangential "
+         f"{k['tangential_ms_per_step']:.3f}), steady {k['steady_ms_per_case']:.2f} ms/case"
+         for k in res["kalker_scaling"]])

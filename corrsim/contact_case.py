@@ -9,31 +9,48 @@ Schema (SI units)::
     [kinematics] creepages = [xi, eta, phi]  (-, -, 1/m)  required by "linear" and "fastsim"
     [solver]     method = "hertz" | "linear" | "fastsim", grid = [nx, ny], traction_bound = "parabolic" | "elliptic"
 
+Kalker's variational method (``method = "kalker"``):
+
+    [solver]     mode = "normal" | "shift" | "steady" | "transient", element_size = [dx, dy] (m),
+                 potential_area = [x_min, x_max, y_min, y_max] (m, default 1.25 x the Hertz semi-axes),
+                 tolerance (relative, default 1e-8)
+    [geometry]   undeformed_distance = "file.npz" (arrays x (nx,), y (ny,) uniformly spaced, h (nx, ny), m)
+                 instead of semi_axes / curvatures, for non-Hertzian cases
+    [load]       tangential_force = [fx, fy] (N) instead of creepages (shift: the rigid shift is found)
+    [kinematics] creepages, speed (m/s; frictional power and slip velocity), steps (transient, default
+                 three patch lengths)
+
 Unknown sections or keys, missing sections and non-physical values raise :class:`ConfigError`.
 """
 
 from __future__ import annotations
 
 import math
+import os
+import tempfile
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
+
+import numpy as np
 
 from contact import fastsim, hertz_from_curvatures, hertz_from_semi_axes, linear_creep_forces
 from contact.errors import InputError
+from contact.kalker import Grid, KalkerSolver, hertz_undeformed_distance
 
 from .errors import ConfigError
 
-METHODS = ("hertz", "linear", "fastsim")
+METHODS = ("hertz", "linear", "fastsim", "kalker")
+KALKER_MODES = ("normal", "shift", "steady", "transient")
 MAX_GRID = 2000
 
 _SCHEMA = {
     "material": {"shear_modulus", "poisson_ratio"},
     "friction": {"coefficient"},
-    "geometry": {"semi_axes", "curvatures"},
-    "load": {"normal_force"},
-    "kinematics": {"creepages"},
-    "solver": {"method", "grid", "traction_bound"},
+    "geometry": {"semi_axes", "curvatures", "undeformed_distance"},
+    "load": {"normal_force", "tangential_force"},
+    "kinematics": {"creepages", "speed", "steps"},
+    "solver": {"method", "grid", "traction_bound", "mode", "element_size", "potential_area", "tolerance"},
 }
 _REQUIRED = ("material", "geometry", "load", "solver")
 
@@ -52,6 +69,14 @@ class ContactCase:
     creepages: tuple | None = None
     grid: tuple = (40, 40)
     traction_bound: str = "parabolic"
+    mode: str = "steady"
+    element_size: tuple | None = None
+    potential_area: tuple | None = None
+    tolerance: float = 1e-8
+    undeformed_distance: str | None = None
+    tangential_force: tuple | None = None
+    speed: float | None = None
+    steps: int | None = None
 
 
 def _number(value, where: str) -> float:
@@ -101,10 +126,21 @@ def parse_case(data: dict, source: str = "case") -> ContactCase:
     n = _number(load["normal_force"], "load.normal_force")
     if n <= 0:
         raise ConfigError(f"{source}: load.normal_force must be positive, got {n} N")
-    if ("semi_axes" in geo) == ("curvatures" in geo):
-        raise ConfigError(f"{source}: [geometry] needs exactly one of semi_axes or curvatures")
-    semi = curv = None
-    if "semi_axes" in geo:
+    method = solver.get("method")
+    if method not in METHODS:
+        raise ConfigError(f"{source}: solver.method must be one of {', '.join(METHODS)}, got {method!r}")
+    given = [k for k in ("semi_axes", "curvatures", "undeformed_distance") if k in geo]
+    if len(given) != 1:
+        raise ConfigError(f"{source}: [geometry] needs exactly one of semi_axes, curvatures"
+                          + (" or undeformed_distance" if method == "kalker" else ""))
+    semi = curv = hfile = None
+    if "undeformed_distance" in geo:
+        if method != "kalker":
+            raise ConfigError(f"{source}: geometry.undeformed_distance needs method 'kalker'")
+        hfile = geo["undeformed_distance"]
+        if not isinstance(hfile, str):
+            raise ConfigError(f"{source}: geometry.undeformed_distance must be a file name")
+    elif "semi_axes" in geo:
         semi = _vector(geo["semi_axes"], 2, "geometry.semi_axes")
         if not all(1e-6 <= v <= 0.5 for v in semi) or max(semi) / min(semi) > 1e3:
             raise ConfigError(f"{source}: geometry.semi_axes must lie between 1e-6 and 0.5 m with a ratio "
@@ -114,9 +150,6 @@ def parse_case(data: dict, source: str = "case") -> ContactCase:
         if not all(1e-3 <= v <= 1e7 for v in curv):
             raise ConfigError(f"{source}: geometry.curvatures must lie between 1e-3 and 1e7 1/m, "
                               f"got {list(curv)} 1/m")
-    method = solver.get("method")
-    if method not in METHODS:
-        raise ConfigError(f"{source}: solver.method must be one of {', '.join(METHODS)}, got {method!r}")
     grid = (40, 40)
     if "grid" in solver:
         grid_v = _vector(solver["grid"], 2, "solver.grid")
@@ -127,21 +160,65 @@ def parse_case(data: dict, source: str = "case") -> ContactCase:
     bound = solver.get("traction_bound", "parabolic")
     if bound not in ("parabolic", "elliptic"):
         raise ConfigError(f"{source}: solver.traction_bound must be 'parabolic' or 'elliptic', got {bound!r}")
-    creep = mu = None
-    if method in ("linear", "fastsim"):
-        if "creepages" not in data.get("kinematics", {}):
-            raise ConfigError(f"{source}: method {method!r} needs [kinematics] creepages = [xi, eta, phi]")
-        creep = _vector(data["kinematics"]["creepages"], 3, "kinematics.creepages")
+    kin = data.get("kinematics", {})
+    creep = mu = tforce = speed = steps = None
+    mode = solver.get("mode", "steady")
+    if method == "kalker" and mode not in KALKER_MODES:
+        raise ConfigError(f"{source}: solver.mode must be one of {', '.join(KALKER_MODES)}, got {mode!r}")
+    if method != "kalker":
+        for key in ("mode", "element_size", "potential_area", "tolerance"):
+            if key in solver:
+                raise ConfigError(f"{source}: solver.{key} applies to method 'kalker' only")
+    if "tangential_force" in load:
+        if method != "kalker" or mode not in ("shift", "steady", "transient"):
+            raise ConfigError(f"{source}: load.tangential_force needs method 'kalker' with a tangential mode")
+        if "creepages" in kin and mode == "shift":
+            raise ConfigError(f"{source}: give either creepages or tangential_force")
+        tforce = _vector(load["tangential_force"], 2, "load.tangential_force")
+    needs_creep = method in ("linear", "fastsim") or (method == "kalker" and mode in ("steady", "transient")
+                                                      and tforce is None)
+    if needs_creep and "creepages" not in kin:
+        raise ConfigError(f"{source}: method {method!r} needs [kinematics] creepages = [xi, eta, phi]")
+    if "creepages" in kin:
+        creep = _vector(kin["creepages"], 3, "kinematics.creepages")
         if max(abs(creep[0]), abs(creep[1])) > 1.0 or abs(creep[2]) > 1e4:
             raise ConfigError(f"{source}: kinematics.creepages out of range (|xi|, |eta| <= 1, |phi| <= 1e4 1/m), "
                               f"got {list(creep)}")
-    if method == "fastsim":
+    if "speed" in kin:
+        speed = _number(kin["speed"], "kinematics.speed")
+        if speed <= 0:
+            raise ConfigError(f"{source}: kinematics.speed must be positive, got {speed} m/s")
+    if "steps" in kin:
+        st = _number(kin["steps"], "kinematics.steps")
+        if st != int(st) or not 1 <= st <= 100000:
+            raise ConfigError(f"{source}: kinematics.steps must be an integer from 1 to 100000, got {kin['steps']!r}")
+        steps = int(st)
+    if method == "fastsim" or (method == "kalker" and mode != "normal"):
         if "coefficient" not in data.get("friction", {}):
-            raise ConfigError(f"{source}: method 'fastsim' needs [friction] coefficient")
+            raise ConfigError(f"{source}: method {method!r} needs [friction] coefficient")
+    if "coefficient" in data.get("friction", {}):
         mu = _number(data["friction"]["coefficient"], "friction.coefficient")
         if mu < 0:
             raise ConfigError(f"{source}: friction.coefficient must be >= 0, got {mu}")
-    return ContactCase(g, nu, n, method, semi, curv, mu, creep, grid, bound)
+    element = area = None
+    tol = 1e-8
+    if method == "kalker":
+        if "element_size" not in solver:
+            raise ConfigError(f"{source}: method 'kalker' needs solver.element_size = [dx, dy] (m)")
+        element = _vector(solver["element_size"], 2, "solver.element_size")
+        if not all(1e-6 <= v <= 0.1 for v in element):
+            raise ConfigError(f"{source}: solver.element_size must lie between 1e-6 and 0.1 m, got {list(element)}")
+        if "potential_area" in solver:
+            area = _vector(solver["potential_area"], 4, "solver.potential_area")
+            if not (area[1] > area[0] and area[3] > area[2]):
+                raise ConfigError(f"{source}: solver.potential_area must be [x_min, x_max, y_min, y_max] "
+                                  "with max > min")
+        if "tolerance" in solver:
+            tol = _number(solver["tolerance"], "solver.tolerance")
+            if not 1e-14 <= tol <= 1e-2:
+                raise ConfigError(f"{source}: solver.tolerance must lie between 1e-14 and 1e-2, got {tol}")
+    return ContactCase(g, nu, n, method, semi, curv, mu, creep, grid, bound, mode, element, area, tol, hfile,
+                       tforce, speed, steps)
 
 
 def load_case(path) -> ContactCase:
@@ -157,15 +234,102 @@ def load_case(path) -> ContactCase:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path.name}: malformed TOML: {exc}") from None
-    return parse_case(data, path.name)
+    case = parse_case(data, path.name)
+    if case.undeformed_distance is not None:
+        # relative file names are taken from the case file's folder
+        hpath = Path(case.undeformed_distance)
+        if not hpath.is_absolute():
+            hpath = path.parent / hpath
+        case = replace(case, undeformed_distance=str(hpath))
+    return case
 
 
-def solve_case(case: ContactCase) -> dict:
+def _load_undeformed_distance(path: str):
+    """x (nx,), y (ny,), h (nx, ny) from an .npz file, checked: uniform spacing, matching shapes, finite."""
+    try:
+        with np.load(path) as z:
+            missing = [k for k in ("x", "y", "h") if k not in z.files]
+            if missing:
+                raise ConfigError(f"{Path(path).name}: missing array(s) {', '.join(missing)} (need x, y, h)")
+            x, y, h = (np.asarray(z[k], dtype=float) for k in ("x", "y", "h"))
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"cannot read undeformed distance {path}: {exc}") from None
+    if x.ndim != 1 or y.ndim != 1 or x.size < 2 or y.size < 2:
+        raise ConfigError(f"{Path(path).name}: x and y must be 1-D arrays of at least 2 element centres")
+    if h.shape != (x.size, y.size):
+        raise ConfigError(f"{Path(path).name}: h has shape {h.shape}, expected ({x.size}, {y.size}) from x and y")
+    for name, v in (("x", x), ("y", y), ("h", h)):
+        if not np.all(np.isfinite(v)):
+            raise ConfigError(f"{Path(path).name}: {name} contains NaN or infinite values")
+    dx, dy = np.diff(x), np.diff(y)
+    if np.any(dx <= 0) or np.any(dy <= 0) or np.ptp(dx) > 1e-6 * dx[0] or np.ptp(dy) > 1e-6 * dy[0]:
+        raise ConfigError(f"{Path(path).name}: x and y must be increasing with uniform spacing")
+    return x, y, h
+
+
+def _solve_kalker(case: ContactCase, out: dict, hertz) -> dict:
+    dx, dy = case.element_size
+    if case.undeformed_distance is not None:
+        x, y, h = _load_undeformed_distance(case.undeformed_distance)
+        if abs(x[1] - x[0] - dx) > 1e-9 or abs(y[1] - y[0] - dy) > 1e-9:
+            raise ConfigError("solver.element_size must equal the spacing of the undeformed distance's x and y")
+        grid = Grid(float(x[0]), float(y[0]), dx, dy, x.size, y.size)
+    else:
+        a, b = hertz.semi_axes
+        area = case.potential_area or (-1.25 * a, 1.25 * a, -1.25 * b, 1.25 * b)
+        grid = Grid.covering(*area, dx, dy)
+        h = hertz_undeformed_distance(grid, *hertz.curvatures)
+    solver = KalkerSolver(grid, case.shear_modulus, case.poisson_ratio, case.friction or 0.0, tol=case.tolerance)
+    creep = case.creepages or (0.0, 0.0, 0.0)
+    history = None
+    if case.mode == "transient":
+        patch = max(1, int(np.count_nonzero(np.any(solver.normal(h, case.normal_force)[0] > 0, axis=1))))
+        steps = case.steps or 3 * patch
+        run = solver.transient()
+        history = []
+        for k in range(steps):
+            res = run.step(h, case.normal_force, creep, case.tangential_force, speed=case.speed)
+            history.append({"step": k + 1, "distance": (k + 1) * grid.dx, "fx": res.fx, "fy": res.fy, "mz": res.mz})
+    elif case.mode == "shift":
+        res = solver.solve(h, case.normal_force, "shift", tangential_force=case.tangential_force,
+                           rigid_shift=None, speed=case.speed)
+    else:
+        res = solver.solve(h, case.normal_force, case.mode, creep, case.tangential_force, speed=case.speed)
+    summary = res.summary()
+    out.update(fx=res.fx, fy=res.fy, mz=res.mz, max_pressure=res.max_pressure, approach=res.approach,
+               n_contact=res.n_contact, n_adhesion=res.n_adhesion if case.mode != "normal" else None,
+               n_slip=res.n_slip if case.mode != "normal" else None, mode=case.mode,
+               element_size=[dx, dy], grid=[grid.nx, grid.ny], creepages=summary["creepages"],
+               frictional_power=summary["frictional_power"], iterations=summary["iterations"])
+    if case.mode == "normal":
+        out.update(fx=None, fy=None, mz=None)
+    if case.mode == "shift":
+        out["shift"] = summary["shift"]
+    if history is not None:
+        out["history"] = history
+    out["_result"] = res
+    return out
+
+
+def solve_case(case: ContactCase, keep_result: bool = False) -> dict:
     """Solve a :class:`ContactCase`; returns the result as a JSON-ready dict (SI units).
 
     Keys: method, normal_force, fx, fy, mz, semi_axes, curvatures, max_pressure, approach, n_contact,
-    n_adhesion, n_slip (None where a method does not define them).
+    n_adhesion, n_slip (None where a method does not define them); Kalker cases add mode, shift (shift
+    problems), creepages, frictional_power, element_size, grid, iterations and, for transient runs, history.
+    With ``keep_result`` the Kalker result object is returned under ``"_result"`` (not JSON).
     """
+    if case.method == "kalker" and case.undeformed_distance is not None:
+        out = {"method": case.method, "normal_force": case.normal_force, "fx": None, "fy": None, "mz": None,
+               "semi_axes": None, "curvatures": None, "max_pressure": None, "approach": None,
+               "n_contact": None, "n_adhesion": None, "n_slip": None}
+        try:
+            out = _solve_kalker(case, out, None)
+        except ConfigError:
+            raise
+        except InputError as exc:
+            raise ConfigError(str(exc)) from None
+        return _finish(out, keep_result)
     try:
         if case.curvatures is not None:
             hz = hertz_from_curvatures(*case.curvatures, case.normal_force, case.shear_modulus, case.poisson_ratio)
@@ -186,12 +350,50 @@ def solve_case(case: ContactCase) -> dict:
                       case.poisson_ratio, case.grid, case.traction_bound)
         out.update(fx=res.fx, fy=res.fy, mz=res.mz, n_contact=res.n_contact, n_adhesion=res.n_adhesion,
                    n_slip=res.n_slip, traction_bound=res.traction_bound)
+    elif case.method == "kalker":
+        try:
+            out = _solve_kalker(case, out, hz)
+        except ConfigError:
+            raise
+        except InputError as exc:
+            raise ConfigError(str(exc)) from None
+    return _finish(out, keep_result)
+
+
+def _finish(out: dict, keep_result: bool) -> dict:
+    result = out.pop("_result", None)
     bad = [k for k, v in out.items() if isinstance(v, float) and not math.isfinite(v)]
     if bad:
         raise ConfigError(f"the case gives non-finite {', '.join(bad)}; check its inputs")
+    if keep_result:
+        out["_result"] = result
     return out
 
 
-def solve_case_file(path) -> dict:
-    """Load, validate and solve a CASE.toml file."""
-    return solve_case(load_case(path))
+def solve_case_file(path, fields=None) -> dict:
+    """Load, validate and solve a CASE.toml file; ``fields`` names an .npz file for the element fields
+    (Kalker cases), written atomically."""
+    case = load_case(path)
+    if fields is not None and case.method != "kalker":
+        raise ConfigError("--fields needs method 'kalker'")
+    out = solve_case(case, keep_result=fields is not None)
+    if fields is not None:
+        write_npz_atomic(fields, out.pop("_result").fields())
+    return out
+
+
+def write_npz_atomic(path, arrays: dict) -> None:
+    """Write arrays to ``path`` (.npz) through a temporary file in the same folder and a rename."""
+    path = Path(path)
+    if path.suffix != ".npz":
+        raise ConfigError(f"fields file must end in .npz, got {path.name}")
+    if not path.parent.is_dir():
+        raise ConfigError(f"folder {path.parent} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=path.stem + ".", suffix=".tmp.npz", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez(fh, **arrays)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
