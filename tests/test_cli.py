@@ -1,11 +1,13 @@
 """The corrsim command line: contact solve, contact geometry, bench; bad input exits with code 2."""
 
 import json
+import math
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -207,3 +209,83 @@ def test_console_script_installed():
     exe = shutil.which("corrsim") or str(Path(sys.executable).parent / "corrsim")
     proc = subprocess.run([exe, "--help"], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0 and "contact" in proc.stdout
+
+
+KALKER = """
+[material]
+shear_modulus = 8.2e10
+poisson_ratio = 0.28
+[friction]
+coefficient = 0.6
+[geometry]
+semi_axes = [0.005, 0.004]
+[load]
+normal_force = 50000.0
+{load}
+[kinematics]
+creepages = [-0.002, 0.005, 0.5]
+speed = 8.333
+steps = 25
+[solver]
+method = "kalker"
+mode = "{mode}"
+element_size = [0.001, 0.001]
+potential_area = [-0.0075, 0.0075, -0.0065, 0.0065]
+"""
+
+
+@pytest.mark.parametrize("mode", ["normal", "steady", "transient"])
+def test_contact_solve_kalker_modes(tmp_path, mode):
+    path = write_case(tmp_path, KALKER.format(load="", mode=mode))
+    fields = tmp_path / "fields.npz"
+    res = run("contact", "solve", path, "--json", "--fields", fields)
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.output)
+    assert out["mode"] == mode and out["grid"] == [15, 13]
+    assert out["normal_force"] == pytest.approx(5e4)
+    assert out["max_pressure"] == pytest.approx(3 * 5e4 / (2 * math.pi * 0.005 * 0.004), rel=0.05)
+    with np.load(fields) as z:
+        assert z["pressure"].shape == (15, 13)
+        assert z["pressure"].sum() * 1e-6 == pytest.approx(5e4, rel=1e-6)
+    if mode == "transient":
+        assert len(out["history"]) == 25 and out["history"][-1]["fx"] == pytest.approx(out["fx"])
+    if mode != "normal":
+        assert out["fx"] > 0 and out["fy"] < 0 and out["frictional_power"] > 0
+
+
+def test_contact_solve_kalker_shift_with_force(tmp_path):
+    text = KALKER.format(load="tangential_force = [10000.0, 0.0]", mode="shift").replace(
+        "creepages = [-0.002, 0.005, 0.5]\n", "")
+    out = json.loads(run("contact", "solve", write_case(tmp_path, text), "--json").output)
+    assert out["fx"] == pytest.approx(1e4, rel=1e-6)
+    assert out["shift"][0] < 0 and len(out["shift"]) == 2
+
+
+def test_contact_solve_kalker_npz_geometry(tmp_path):
+    x = (np.arange(15) - 7) * 1e-3
+    y = (np.arange(13) - 6) * 1e-3
+    h = 1.5496 * x[:, None] ** 2 + 2.166 * y[None, :] ** 2
+    np.savez(tmp_path / "h.npz", x=x, y=y, h=h)
+    text = KALKER.format(load="", mode="normal").replace("semi_axes = [0.005, 0.004]",
+                                                         'undeformed_distance = "h.npz"')
+    out = json.loads(run("contact", "solve", write_case(tmp_path, text), "--json").output)
+    assert out["semi_axes"] is None and out["n_contact"] > 50
+    np.savez(tmp_path / "h.npz", x=x, y=y, h=h[:-1])
+    res = run("contact", "solve", write_case(tmp_path, text), "--json")
+    assert res.exit_code == 2 and "shape" in res.output
+
+
+@pytest.mark.parametrize("change, message", [
+    (("element_size = [0.001, 0.001]", "element_size = [-0.001, 0.001]"), "element_size"),
+    (("potential_area = [-0.0075, 0.0075, -0.0065, 0.0065]", "potential_area = [-0.003, 0.003, -0.0065, 0.0065]"),
+     "does not cover"),
+    (('mode = "normal"', 'mode = "rolling"'), "solver.mode"),
+    (("[load]\nnormal_force = 50000.0\n", "[load]\nnormal_force = 50000.0\ntangential_force = [40000.0, 0.0]\n"),
+     "not below mu N"),
+])
+def test_contact_solve_kalker_bad_input(tmp_path, change, message):
+    text = KALKER.format(load="", mode="normal").replace(*change)
+    if "tangential_force" in change[1]:
+        text = text.replace('mode = "normal"', 'mode = "steady"')
+    res = run("contact", "solve", write_case(tmp_path, text), "--json")
+    assert res.exit_code == 2 and res.output.startswith("error: ") and message in res.output

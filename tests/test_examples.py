@@ -31,3 +31,17 @@ def test_creep_curves_example(tmp_path):
         assert np.all(np.diff(f) > -1e-12)          # monotone in creepage
         assert f[0] == pytest.approx(res["linear"][0], rel=0.02)  # linear theory at small creepage
         assert f[-1] >= 0.98                        # saturation at mu N
+
+
+def test_transient_rolling_example(tmp_path):
+    res = load("transient_rolling").main(tmp_path)
+    assert (tmp_path / "transient_rolling.png").exists()
+    assert res["settled_patch_lengths"] <= 2.5  # within 0.5 % of steady after about two patch lengths
+
+
+def test_corrugated_rail_contact_example(tmp_path):
+    res = load("corrugated_rail_contact").main(tmp_path, wavelengths=1.0)
+    assert (tmp_path / "corrugated_rail_contact.png").exists()
+    assert res["max_shift"] == pytest.approx(res["geometric_shift"], rel=0.1)
+    lo, hi = res["pressure_range"]
+    assert lo < res["hertz_pressure"] < hi

@@ -1,0 +1,166 @@
+"""Three-dimensional wheel and rail surfaces and their undeformed distance on a contact grid.
+
+Used by the re-evaluation of recorded contacts with Kalker's method: the rail is no longer a constant
+cross-section (as inside the time integration) but a surface z(x, y) that varies along the rail with the
+vertical irregularity and the accumulated wear, and the wheel is its profile revolved about the axle at the
+pose (position, yaw, roll) the dynamics gave.
+
+Frame (rail-local): x along the rail in the rolling direction (m), y lateral in the rail profile coordinate
+(positive towards the field side, as in :mod:`contact.profiles`), z upwards. The wheel frame has its origin on
+the axle in the plane of the taping line, its lateral axis along the wheel profile coordinate S (positive
+towards the field side), so an unrotated wheel touches the rail at y = centre_y + S.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InputError
+from .profiles import Profile
+
+
+class RailSurface:
+    """Rail running surface z(x, y) = profile(y) + irregularity(x) - wear(x, y) (m).
+
+    ``x`` (n,) sample positions along the rail with ``irregularity`` (n,) (m, positive up); ``wear`` an optional
+    (n, m) array of wear depth (m, positive = material removed) on the mesh ``x`` x ``wear_y``. Between samples
+    the irregularity is interpolated with cubic Hermite splines (smooth slopes for the contact geometry) and
+    the wear bilinearly. Outside the sampled range the irregularity and wear are zero.
+    """
+
+    def __init__(self, profile: Profile, x=None, irregularity=None, wear=None, wear_y=None):
+        if profile.kind != "rail":
+            raise InputError(f"rail surface needs a rail profile, got a {profile.kind} profile")
+        self.profile = profile
+        self._spline = None
+        self.x = self.irregularity = None
+        if x is not None:
+            x = np.asarray(x, dtype=float)
+            z = np.asarray(irregularity, dtype=float)
+            if x.ndim != 1 or z.shape != x.shape or x.size < 2:
+                raise InputError("rail irregularity needs 1-D arrays x and irregularity of equal length >= 2")
+            if not (np.all(np.isfinite(x)) and np.all(np.isfinite(z))):
+                raise InputError("rail irregularity contains NaN or infinite values")
+            if np.any(np.diff(x) <= 0):
+                raise InputError("rail irregularity positions x must increase")
+            from scipy.interpolate import CubicSpline
+
+            self.x, self.irregularity = x, z
+            self._spline = CubicSpline(x, z, bc_type="natural")
+        self.wear = self.wear_y = None
+        if wear is not None:
+            wear = np.asarray(wear, dtype=float)
+            wear_y = np.asarray(wear_y, dtype=float)
+            if self.x is None or wear.shape != (self.x.size, wear_y.size):
+                raise InputError("wear must have shape (len(x), len(wear_y))")
+            if not np.all(np.isfinite(wear)):
+                raise InputError("wear contains NaN or infinite values")
+            self.wear, self.wear_y = wear, wear_y
+
+    def vertical_irregularity(self, x):
+        """Irregularity (m) at positions x (m) along the rail; 0 outside the sampled range."""
+        x = np.asarray(x, dtype=float)
+        if self._spline is None:
+            return np.zeros_like(x)
+        inside = (x >= self.x[0]) & (x <= self.x[-1])
+        return np.where(inside, self._spline(np.clip(x, self.x[0], self.x[-1])), 0.0)
+
+    def wear_depth(self, x, y):
+        """Accumulated wear depth (m) at (x, y), bilinear on the wear mesh; 0 outside it."""
+        x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        if self.wear is None:
+            return np.zeros(x.shape)
+        from scipy.interpolate import RegularGridInterpolator
+
+        f = RegularGridInterpolator((self.x, self.wear_y), self.wear, bounds_error=False, fill_value=0.0)
+        return f(np.stack([x.ravel(), y.ravel()], axis=-1)).reshape(x.shape)
+
+    def height(self, x, y):
+        """Surface height z (m) at rail positions x and lateral coordinates y (m), broadcast together."""
+        x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        return self.profile.height(y) + self.vertical_irregularity(x) - self.wear_depth(x, y)
+
+
+@dataclass(frozen=True)
+class WheelPose:
+    """Wheel position relative to the rail (rail-local frame, m and rad).
+
+    ``centre`` (x, y, z): the axle point in the taping-line plane; ``yaw`` about z (positive turns the wheel's
+    +S axis towards +x), ``roll`` about x (positive lifts the +S side).
+    """
+
+    centre: tuple
+    yaw: float = 0.0
+    roll: float = 0.0
+
+
+def _rotation(yaw: float, roll: float) -> np.ndarray:
+    cz, sz = math.cos(yaw), math.sin(yaw)
+    cx, sx = math.cos(roll), math.sin(roll)
+    rz = np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]])
+    return rz @ rx
+
+
+def wheel_surface_height(wheel: Profile, nominal_radius: float, pose: WheelPose, x, y, iterations: int = 4):
+    """Height z (m) of the lower wheel surface above rail-local points (x, y) (m), arrays of equal shape.
+
+    A wheel surface point at profile coordinate S and angle theta (0 at the bottom, positive forwards) is
+    c + R (r sin(theta), S, -r cos(theta)) with r = r0 + F(S) and R the yaw-roll rotation; (S, theta) for
+    each (x, y) follow from Newton iterations on the two horizontal coordinates.
+    """
+    if wheel.kind != "wheel":
+        raise InputError(f"wheel surface needs a wheel profile, got a {wheel.kind} profile")
+    x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+    c = np.asarray(pose.centre, dtype=float)
+    rot = _rotation(pose.yaw, pose.roll)
+    inv = rot.T
+    # starting guess from the unrotated wheel
+    rel = np.stack([x - c[0], y - c[1], np.zeros_like(x)])
+    local = np.tensordot(inv, rel, axes=1)
+    S = local[1].copy()
+    f, df, _ = wheel.evaluate(S)
+    r = nominal_radius + f
+    theta = np.arcsin(np.clip(local[0] / r, -0.99, 0.99))
+    for _ in range(iterations):
+        f, df, _ = wheel.evaluate(S)
+        r = nominal_radius + f
+        st, ct = np.sin(theta), np.cos(theta)
+        p_loc = np.stack([r * st, S, -r * ct])
+        p = np.tensordot(rot, p_loc, axes=1)
+        ex, ey = p[0] + c[0] - x, p[1] + c[1] - y
+        # derivatives of the local point with respect to S and theta, rotated
+        dS = np.tensordot(rot, np.stack([df * st, np.ones_like(S), -df * ct]), axes=1)
+        dT = np.tensordot(rot, np.stack([r * ct, np.zeros_like(S), r * st]), axes=1)
+        det = dS[0] * dT[1] - dS[1] * dT[0]
+        d_s = (ex * dT[1] - ey * dT[0]) / det
+        d_t = (dS[0] * ey - dS[1] * ex) / det
+        S = S - d_s
+        theta = theta - d_t
+    f, _, _ = wheel.evaluate(S)
+    r = nominal_radius + f
+    p = np.tensordot(rot, np.stack([r * np.sin(theta), S, -r * np.cos(theta)]), axes=1)
+    z = p[2] + c[2]
+    return np.where(np.isnan(z), np.inf, z)
+
+
+def undeformed_distance(rail: RailSurface, wheel: Profile, nominal_radius: float, pose: WheelPose, grid,
+                        origin=(0.0, 0.0), contact_angle: float = 0.0) -> np.ndarray:
+    """Undeformed distance h (m, (nx, ny)) between wheel and rail on a contact grid.
+
+    The grid (:class:`contact.kalker.Grid`) lies in the plane through the rail point ``origin`` (x, y) (m),
+    tilted by ``contact_angle`` (rad) about the rolling direction; its element (x, s) sits at rail position
+    x = origin_x + x, y = origin_y + s cos(contact_angle). h is the vertical gap there times cos(contact
+    angle), a good approximation of the normal gap for the small-to-moderate angles of tread contacts. Only
+    differences of h matter to the force-controlled normal problem.
+    """
+    X, S = grid.mesh()
+    xr = origin[0] + X
+    yr = origin[1] + S * math.cos(contact_angle)
+    gap = wheel_surface_height(wheel, nominal_radius, pose, xr, yr) - rail.height(xr, yr)
+    if np.any(np.isnan(gap)):
+        raise InputError("contact grid reaches beyond the rail or wheel profile")
+    return gap * math.cos(contact_angle)

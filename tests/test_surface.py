@@ -1,0 +1,89 @@
+"""3D wheel and rail surfaces: the undeformed distance and the patch shift on a corrugated rail."""
+
+import math
+
+import numpy as np
+import pytest
+
+from contact import InputError, Profile, rail_50e3, wheel_s1002
+from contact.kalker import Grid, KalkerSolver
+from contact.surface import RailSurface, WheelPose, undeformed_distance, wheel_surface_height
+
+R0 = 0.4125
+
+
+def test_wheel_surface_is_a_revolved_profile():
+    wheel = wheel_s1002()
+    s = np.array([-0.01, 0.0, 0.02])
+    x = np.array([0.0, 0.005, -0.01])
+    z = wheel_surface_height(wheel, R0, WheelPose((0.0, 0.0, R0)), x, s)
+    r = R0 + wheel.height(s)
+    np.testing.assert_allclose(z, R0 - np.sqrt(r**2 - x**2), atol=1e-12)
+
+
+def test_roll_and_yaw_of_a_cone_are_exact():
+    # cone F = -lam S: under roll phi the bottom line (theta = 0) is y = S cos + r sin, z = S sin - r cos
+    lam, phi = 0.05, 2e-3
+    s = np.linspace(-0.05, 0.05, 201)
+    cone = Profile(s, -lam * s, "wheel", "cone")
+    y = np.array([-0.02, 0.0, 0.015])
+    z = wheel_surface_height(cone, R0, WheelPose((0.0, 0.0, R0), roll=phi), np.zeros(3), y)
+    c, sn = math.cos(phi), math.sin(phi)
+    S = (y - R0 * sn) / (c - lam * sn)
+    np.testing.assert_allclose(z, R0 + S * sn - (R0 - lam * S) * c, atol=1e-12)
+    # a yawed cone: along a line of constant y the lowest point moves forwards or backwards by the contact
+    # point lead and sinks by r (1 - cos theta), tan(theta) = lam sin(yaw) (equivalent-profile result)
+    x = np.linspace(-0.01, 0.01, 2001)
+    zy = wheel_surface_height(cone, R0, WheelPose((0.0, 0.0, R0), yaw=0.01), x, np.full_like(x, 0.01))
+    z0 = wheel_surface_height(cone, R0, WheelPose((0.0, 0.0, R0)), x, np.full_like(x, 0.01))
+    # (minus the rise from reading the cone at S = y / cos(yaw) instead of S = y)
+    theta = math.atan(lam * math.sin(0.01))
+    drop = (R0 - lam * 0.01) * (1 - math.cos(theta)) - lam * 0.01 * (1 / math.cos(0.01) - 1)
+    assert zy.min() == pytest.approx(z0.min() - drop, abs=2e-9)
+    # contact point lead: the lowest point moves to x = -r * lam * sin(yaw) (equivalent-profile result)
+    assert x[np.argmin(zy)] == pytest.approx(-(R0 - lam * 0.01) * lam * math.sin(0.01), abs=2e-5)
+
+
+def test_undeformed_distance_on_smooth_rail_is_hertzian():
+    rail = RailSurface(rail_50e3())
+    wheel = wheel_s1002()
+    grid = Grid.covering(-4.25e-3, 4.25e-3, -4.25e-3, 4.25e-3, 0.5e-3)  # 17 x 17, one element centred
+    h = undeformed_distance(rail, wheel, R0, WheelPose((0.0, 0.0, R0)), grid, origin=(0.0, 0.0))
+    X, Y = grid.mesh()
+    # along the rolling direction: the wheel circle, h = x^2 / (2 r0) + ...
+    along = h[:, grid.ny // 2] - h[grid.nx // 2, grid.ny // 2]
+    np.testing.assert_allclose(along, X[:, 0] ** 2 / (2 * R0), rtol=1e-3, atol=1e-12)
+
+
+def test_corrugation_shifts_the_patch_towards_the_peaks():
+    # 45 mm wavelength, 0.1 mm amplitude: geometrically the contact moves by up to r0 * 2 pi A / lambda = 5.8 mm
+    # (the seed thesis: about 5.5 mm); the normal problem with force control follows it.
+    rail_p = rail_50e3().transformed(angle=math.atan(1 / 40))
+    x_rail = np.linspace(-0.2, 0.2, 2001)
+    rail = RailSurface(rail_p, x_rail, 1e-4 * np.sin(2 * math.pi * x_rail / 0.045))
+    wheel = wheel_s1002()
+    grid = Grid.covering(-20e-3, 20e-3, -7e-3, 7e-3, 1e-3)
+    solver = KalkerSolver(grid, 8.2e10, 0.28, 0.6)
+    X, _ = grid.mesh()
+    shifts, peaks = [], []
+    for pos in np.arange(0.0, 0.045, 0.0015):
+        h = undeformed_distance(rail, wheel, R0, WheelPose((pos, 0.0, R0)), grid, origin=(pos, -0.011))
+        res = solver.solve(h, 5e4, "normal")
+        shifts.append((res.pressure * X).sum() / res.pressure.sum())
+        peaks.append(res.max_pressure)
+    geometric = R0 * 1e-4 * 2 * math.pi / 0.045
+    assert max(np.abs(shifts)) == pytest.approx(geometric, rel=0.1)
+    assert max(peaks) / min(peaks) > 1.3  # the pressure varies strongly along the corrugation
+
+
+def test_bad_surfaces():
+    with pytest.raises(InputError, match="rail profile"):
+        RailSurface(wheel_s1002())
+    with pytest.raises(InputError, match="increase"):
+        RailSurface(rail_50e3(), [0.0, 0.0, 1.0], [0.0, 0.0, 0.0])
+    with pytest.raises(InputError, match="NaN"):
+        RailSurface(rail_50e3(), [0.0, 1.0], [0.0, np.nan])
+    rail = RailSurface(rail_50e3())
+    grid = Grid.covering(-4e-3, 4e-3, -60e-3, 60e-3, 1e-3)
+    with pytest.raises(InputError, match="beyond"):
+        undeformed_distance(rail, wheel_s1002(), R0, WheelPose((0.0, 0.0, R0)), grid)
