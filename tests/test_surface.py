@@ -40,8 +40,10 @@ def test_roll_and_yaw_of_a_cone_are_exact():
     theta = math.atan(lam * math.sin(0.01))
     drop = (R0 - lam * 0.01) * (1 - math.cos(theta)) - lam * 0.01 * (1 / math.cos(0.01) - 1)
     assert zy.min() == pytest.approx(z0.min() - drop, abs=2e-9)
-    # contact point lead: the lowest point moves to x = -r * lam * sin(yaw) (equivalent-profile result)
-    assert x[np.argmin(zy)] == pytest.approx(-(R0 - lam * 0.01) * lam * math.sin(0.01), abs=2e-5)
+    # position of that lowest point: the circle's centre moves to x = -S sin(yaw), the contact point leads it
+    # by r sin(theta) cos(yaw) (contact.geometry uses the same equivalent-profile relations)
+    lead = (R0 - lam * 0.01) * math.sin(theta) * math.cos(0.01) - 0.01 * math.sin(0.01)
+    assert x[np.argmin(zy)] == pytest.approx(lead, abs=2e-5)
 
 
 def test_undeformed_distance_on_smooth_rail_is_hertzian():
