@@ -164,7 +164,7 @@ class Influence:
 
 
 # ------------------------------------------------------------------------------------------- normal
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def _normal_apply(an, nx, ny, src, val, nsrc, out):
     """out[I] = sum_J an[I - J] val[J] over the listed sources J (flat index i * ny + j)."""
     for k in range(nx * ny):
@@ -293,22 +293,51 @@ def _normal_solve(h, an, nx, ny, area, force, approach, force_control, p, tol, m
         if it > 1 and delta_flag and res <= tol * max(hscale, 1e-30):
             converged = True
             break
-    # approach: mean of h + u over the contact set (force control), else the prescribed one
-    nsrc = 0
-    for k in range(n):
-        if p[k] > 0.0:
-            src[nsrc] = k
-            nsrc += 1
-    _normal_apply(an, nx, ny, src, p, nsrc, u)
+    # approach: at convergence the gap h + u - approach vanishes on the contact set, so the approach is the
+    # mean of h + u there, gbar of the last iteration (its change in that iteration is within tol)
     if force_control:
-        acc = 0.0
-        for s in range(nsrc):
-            acc += u[src[s]] + h[src[s]]
-        approach = acc / max(nsrc, 1)
+        approach = gbar
     return p, approach, it, converged
 
 
 # --------------------------------------------------------------------------------------- tangential
+@njit(cache=True)
+def _gather(idx, w, uprev, q, p, mu):
+    """Compact vectors on the contact set: r0 = w - u' and q stacked [x..., y...], bound mu p."""
+    m = idx.size
+    ny = w.shape[2]
+    r0 = np.empty(2 * m)
+    q0 = np.empty(2 * m)
+    bound = np.empty(m)
+    for a in range(m):
+        k = idx[a]
+        i, j = k // ny, k % ny
+        r0[a] = w[0, i, j] - uprev[0, i, j]
+        r0[m + a] = w[1, i, j] - uprev[1, i, j]
+        q0[a] = q[0, i, j]
+        q0[m + a] = q[1, i, j]
+        bound[a] = mu * p[k]
+    return r0, q0, bound
+
+
+@njit(cache=True)
+def _scatter(idx, qv, sv, slip, nx, ny):
+    """Fields (nx, ny) from the compact solution: traction, shift, state."""
+    m = idx.size
+    qx = np.zeros((nx, ny))
+    qy = np.zeros((nx, ny))
+    sx = np.zeros((nx, ny))
+    sy = np.zeros((nx, ny))
+    state = np.zeros((nx, ny), dtype=np.int8)
+    for a in range(m):
+        k = idx[a]
+        i, j = k // ny, k % ny
+        qx[i, j], qy[i, j] = qv[a], qv[m + a]
+        sx[i, j], sy[i, j] = sv[a], sv[m + a]
+        state[i, j] = SLIP if slip[a] else ADHESION
+    return qx, qy, sx, sy, state
+
+
 @njit(cache=True)
 def _contact_list(p, nx, ny):
     """Flat indices of the elements with p > 0, ordered from the leading edge (largest i) backwards."""
@@ -323,7 +352,7 @@ def _contact_list(p, nx, ny):
     return out[:m]
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def _shifted_displacement(qx, qy, axx, axy, ayy, nx, ny, shift_i, targets, ux, uy):
     """Tangential displacement at the target elements seen from x + shift_i * dx, due to traction (qx, qy)."""
     for t in range(targets.size):
@@ -360,7 +389,7 @@ def _local_slip_direction(rx, ry, g, cxx, cyy):
     return th
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def _tangential_gs(K, r0, g, q, tol, maxit):
     """Block Gauss-Seidel with the exact local Coulomb problem, on the m elements in contact.
 
@@ -417,7 +446,7 @@ def _tangential_gs(K, r0, g, q, tol, maxit):
     return S, slip, sweep, converged
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def _coupling_blocks(idx, axx, axy, ayy, nx, ny, steady):
     """Dense coupling of the listed elements: K[t, s] = influence of source s on target t, as one
     (2m, 2m) matrix [[xx, xy], [yx, yy]] (steady: A - A(x + dx))."""
@@ -688,12 +717,15 @@ class KalkerSolver:
         return p, float(delta), int(its)
 
     def _check_covered(self, p):
-        edge = np.zeros_like(p, dtype=bool)
-        if p.shape[0] > 2:
-            edge[[0, -1], :] = True
-        if p.shape[1] > 2:
-            edge[:, [0, -1]] = True
-        if np.any(p[edge] > 0):
+        nx, ny = p.shape
+        rows = (p[0].max() > 0 or p[-1].max() > 0) if nx > 2 else False
+        cols = (p[:, 0].max() > 0 or p[:, -1].max() > 0) if ny > 2 else False
+        if rows or cols:
+            edge = np.zeros_like(p, dtype=bool)
+            if nx > 2:
+                edge[[0, -1], :] = True
+            if ny > 2:
+                edge[:, [0, -1]] = True
             i, j = np.argwhere((p > 0) & edge)[0]
             raise InputError(f"the grid does not cover the contact: pressure on the grid edge at "
                              f"x = {self.grid.x[i] * 1e3:.3f} mm, y = {self.grid.y[j] * 1e3:.3f} mm")
@@ -715,9 +747,7 @@ class KalkerSolver:
         pf = p.ravel()
         idx = _contact_list(pf, g.nx, g.ny)
         m = idx.size
-        r0 = np.concatenate([(w[0] - uprev[0]).ravel()[idx], (w[1] - uprev[1]).ravel()[idx]])
-        q0 = np.concatenate([q[0].ravel()[idx], q[1].ravel()[idx]])
-        bound = self.friction * pf[idx]
+        r0, q0, bound = _gather(idx, w, uprev, q, pf, self.friction)
         if steady:
             try:
                 qv, sv, slip, its = _active_set_solve(self._blocks(idx, True), r0, bound, q0, max_outer=60)
@@ -731,15 +761,8 @@ class KalkerSolver:
             sv, slip, its, ok = _tangential_gs(K, r0, bound, qv, self.tol, self.max_iterations)
             if not ok:
                 raise InputError(f"tangential problem did not converge in {its} sweeps")
-        n = g.nx * g.ny
-        qx, qy, sx, sy = (np.zeros(n) for _ in range(4))
-        state = np.zeros(n, np.int8)
-        qx[idx], qy[idx] = qv[:m], qv[m:]
-        sx[idx], sy[idx] = sv[:m], sv[m:]
-        state[idx] = np.where(slip, SLIP, ADHESION)
-        shape = (g.nx, g.ny)
-        return (qx.reshape(shape), qy.reshape(shape), sx.reshape(shape), sy.reshape(shape),
-                state.reshape(shape), int(its))
+        qx, qy, sx, sy, state = _scatter(idx, qv, sv, slip, g.nx, g.ny)
+        return qx, qy, sx, sy, state, int(its)
 
     def _steady_by_marching(self, p, w, q, max_patch_lengths: int = 100, force_tol: float = 1e-5):
         """Steady rolling as the limit of transient steps of one element with constant inputs.
