@@ -14,8 +14,11 @@ parabolically in 1/C through nu = 0, 0.25, 0.5 (CONTACT's choice for nu), then l
 CONTACT takes the two steps in the other order, which differs by less than 0.05 %. For g < 0.1 Kalker's
 asymptotic expressions are used (as given in ``linrol``).
 
-C33 is Kalker's table E.3 too, transcribed from a secondary reproduction of the table; for a > b and
-g < 0.1 (very long contacts, rare on rails) no asymptote is used and C33 is held at its g = 0.1 value.
+C33 is Kalker's table E.3 too, transcribed from a secondary reproduction of the table and NOT verified: the
+variational solver (contact.kalker, 50-64 elements per axis) gives a spin moment 4 % above it for a = b and
+10 % above it for a = 2b, more than its discretisation error explains for the other coefficients (1-2 %).
+Treat Mz of the linear theory as approximate. For a > b and g < 0.1 no asymptote is used and C33 is held at
+its g = 0.1 value.
 """
 
 from __future__ import annotations

@@ -319,44 +319,33 @@ def solve_case(case: ContactCase, keep_result: bool = False) -> dict:
     problems), creepages, frictional_power, element_size, grid, iterations and, for transient runs, history.
     With ``keep_result`` the Kalker result object is returned under ``"_result"`` (not JSON).
     """
-    if case.method == "kalker" and case.undeformed_distance is not None:
-        out = {"method": case.method, "normal_force": case.normal_force, "fx": None, "fy": None, "mz": None,
-               "semi_axes": None, "curvatures": None, "max_pressure": None, "approach": None,
-               "n_contact": None, "n_adhesion": None, "n_slip": None}
-        try:
-            out = _solve_kalker(case, out, None)
-        except ConfigError:
-            raise
-        except InputError as exc:
-            raise ConfigError(str(exc)) from None
-        return _finish(out, keep_result)
+    out = {"method": case.method, "normal_force": case.normal_force, "fx": None, "fy": None, "mz": None,
+           "semi_axes": None, "curvatures": None, "max_pressure": None, "approach": None,
+           "n_contact": None, "n_adhesion": None, "n_slip": None}
+    hz = None
     try:
         if case.curvatures is not None:
             hz = hertz_from_curvatures(*case.curvatures, case.normal_force, case.shear_modulus, case.poisson_ratio)
-        else:
+        elif case.semi_axes is not None:
             hz = hertz_from_semi_axes(*case.semi_axes, case.normal_force, case.shear_modulus, case.poisson_ratio)
+        if hz is not None:
+            a, b = (float(v) for v in hz.semi_axes)
+            out.update(semi_axes=[a, b], curvatures=[float(v) for v in hz.curvatures],
+                       max_pressure=float(hz.max_pressure), approach=float(hz.approach))
+        if case.method == "linear":
+            lin = linear_creep_forces(a, b, case.creepages, case.shear_modulus, case.poisson_ratio)
+            out.update(fx=lin.fx, fy=lin.fy, mz=lin.mz)
+        elif case.method == "fastsim":
+            res = fastsim(a, b, case.normal_force, case.creepages, case.friction, case.shear_modulus,
+                          case.poisson_ratio, case.grid, case.traction_bound)
+            out.update(fx=res.fx, fy=res.fy, mz=res.mz, n_contact=res.n_contact, n_adhesion=res.n_adhesion,
+                       n_slip=res.n_slip, traction_bound=res.traction_bound)
+        elif case.method == "kalker":
+            out = _solve_kalker(case, out, hz)
+    except ConfigError:
+        raise
     except InputError as exc:
         raise ConfigError(str(exc)) from None
-    a, b = (float(v) for v in hz.semi_axes)
-    out = {"method": case.method, "normal_force": case.normal_force, "fx": None, "fy": None, "mz": None,
-           "semi_axes": [a, b], "curvatures": [float(v) for v in hz.curvatures],
-           "max_pressure": float(hz.max_pressure), "approach": float(hz.approach),
-           "n_contact": None, "n_adhesion": None, "n_slip": None}
-    if case.method == "linear":
-        lin = linear_creep_forces(a, b, case.creepages, case.shear_modulus, case.poisson_ratio)
-        out.update(fx=lin.fx, fy=lin.fy, mz=lin.mz)
-    elif case.method == "fastsim":
-        res = fastsim(a, b, case.normal_force, case.creepages, case.friction, case.shear_modulus,
-                      case.poisson_ratio, case.grid, case.traction_bound)
-        out.update(fx=res.fx, fy=res.fy, mz=res.mz, n_contact=res.n_contact, n_adhesion=res.n_adhesion,
-                   n_slip=res.n_slip, traction_bound=res.traction_bound)
-    elif case.method == "kalker":
-        try:
-            out = _solve_kalker(case, out, hz)
-        except ConfigError:
-            raise
-        except InputError as exc:
-            raise ConfigError(str(exc)) from None
     return _finish(out, keep_result)
 
 

@@ -289,3 +289,10 @@ def test_contact_solve_kalker_bad_input(tmp_path, change, message):
         text = text.replace('mode = "normal"', 'mode = "steady"')
     res = run("contact", "solve", write_case(tmp_path, text), "--json")
     assert res.exit_code == 2 and res.output.startswith("error: ") and message in res.output
+
+
+def test_kalker_example_case():
+    res = run("contact", "solve", EXAMPLE.parent / "kalker_transient.toml", "--json")
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.output)
+    assert out["mode"] == "transient" and len(out["history"]) == 30

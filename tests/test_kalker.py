@@ -85,11 +85,12 @@ def test_carter_long_contact_steady_rolling():
     assert x_adh.min() > x_slip.max()
 
 
-@pytest.mark.parametrize("a, b", [(0.005, 0.005), (0.003, 0.006)])
-def test_steady_linear_theory(a, b):
-    # 50 x 50 elements over 1.06 a x 1.06 b: the discrete contact area exceeds pi a b by about 1 %
+@pytest.mark.parametrize("a, b, n", [(0.005, 0.005, 50), (0.003, 0.006, 50), (0.006, 0.003, 64)])
+def test_steady_linear_theory(a, b, n):
+    # n x n elements over 1.06 a x 1.06 b: the discrete contact area exceeds pi a b by about 1 %, which
+    # raises the creep forces by 1.3 ... 1.9 %; a/b = 2 needs 64 elements for C22 (2.3 % at 50)
     hz = hertz_from_semi_axes(a, b, 5e4, G, NU)
-    grid = Grid.covering(-1.06 * a, 1.06 * a, -1.06 * b, 1.06 * b, 2.12 * a / 50, 2.12 * b / 50)
+    grid = Grid.covering(-1.06 * a, 1.06 * a, -1.06 * b, 1.06 * b, 2.12 * a / n, 2.12 * b / n)
     solver = KalkerSolver(grid, G, NU, 0.3)
     h = hertz_undeformed_distance(grid, *hz.curvatures)
     p, _, _ = solver.normal(h, 5e4)
