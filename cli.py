@@ -106,6 +106,55 @@ def contact_geometry(rail, wheel, inclination, gauge, flange_back, nominal_radiu
         click.echo(format_table(rows, conicity))
 
 
+@main.group(cls=_Group)
+def modes():
+    """Modal analyses: the flexible wheelset."""
+
+
+@modes.command("wheelset")
+@click.option("--modes", "n_modes", type=int, default=12, show_default=True, help="Number of flexible modes.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+def modes_wheelset(n_modes, as_json):
+    """Mass, inertia and free-free flexible modes (with shape labels) of the FE wheelset."""
+    from corrsim.modes import format_wheelset, wheelset_report
+
+    rep = wheelset_report(n_modes)
+    if as_json:
+        _json(rep)
+    else:
+        click.echo(format_wheelset(rep))
+
+
+@main.group(cls=_Group)
+def track():
+    """Moving track model: receptance and calibration."""
+
+
+@track.command("receptance")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+def track_receptance(as_json):
+    """Direct vertical and lateral rail receptance of the track model, 10-600 Hz."""
+    from corrsim.receptance import receptance_report
+
+    rep = receptance_report()
+    if as_json:
+        _json(rep)
+        return
+    click.echo(f"{'f (Hz)':>8} {'|Hv| (m/N)':>11} {'phase':>7} {'|Hl| (m/N)':>11} {'phase':>7}")
+    for r in rep["receptance"]:
+        click.echo(f"{r['frequency']:8.1f} {r['vertical_magnitude']:11.3e} {r['vertical_phase']:7.1f} "
+                   f"{r['lateral_magnitude']:11.3e} {r['lateral_phase']:7.1f}")
+
+
+@track.command("calibrate")
+@click.argument("measured", type=click.Path(dir_okay=False))
+def track_calibrate(measured):
+    """Fit the track parameters to MEASURED.csv (frequency, vertical/lateral magnitude and phase)."""
+    from corrsim.receptance import calibration_report
+
+    _json(calibration_report(measured))
+
+
 @main.command("bench")
 @click.option("--json", "as_json", is_flag=True, help="Print machine-readable figures.")
 @click.option("--quick", is_flag=True, help="Fewer repeats (for a smoke test).")

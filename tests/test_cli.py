@@ -296,3 +296,20 @@ def test_kalker_example_case():
     assert res.exit_code == 0, res.output
     out = json.loads(res.output)
     assert out["mode"] == "transient" and len(out["history"]) == 30
+
+
+def test_track_receptance_and_calibrate(tmp_path):
+    res = run("track", "receptance", "--json")
+    assert res.exit_code == 0, res.output
+    rows = json.loads(res.output)["receptance"]
+    assert rows[0]["frequency"] == pytest.approx(10.0) and rows[-1]["frequency"] == pytest.approx(600.0)
+    path = tmp_path / "measured.csv"
+    path.write_text("frequency,vertical_magnitude,vertical_phase\n" + "\n".join(
+        f"{r['frequency']},{r['vertical_magnitude']},{r['vertical_phase']}" for r in rows if r["frequency"] >= 50))
+    out = json.loads(run("track", "calibrate", path).output)
+    assert out["parameters"]["pad_stiffness_vertical"] == pytest.approx(65e6, rel=1e-3)
+    assert out["rms_log_error"] < 1e-6
+    bad = tmp_path / "bad.csv"
+    bad.write_text("f,x\n1,2\n")
+    res = run("track", "calibrate", bad)
+    assert res.exit_code == 2 and "frequency" in res.output

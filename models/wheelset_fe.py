@@ -1,0 +1,214 @@
+"""Finite element model of a flexible wheelset: axle with wheels, free-free modes with shape labels.
+
+Geometry (parametric, :class:`WheelsetGeometry`): a stepped axle along the y axis (journals, wheel seats, body)
+and two wheels, each a hub, a web disc and a rim, meshed with second-order tetrahedra by netgen (OCC kernel).
+As in the seed thesis (section 3.2.2.1: "the wheels were modelled as rigid and added to the axle"), the wheels
+are given a stiffness 100 times that of steel, so the flexible modes are those of the axle loaded by the wheel
+masses; all parts have the density of steel. The default dimensions are chosen so that mass, inertia and the
+seven lowest distinct mode shapes match Table 3.1 of the thesis (mass 794 kg, Ixx = Izz = 374, Iyy = 50 kg m^2;
+79, 95, 225, 518, 570, 605, 708 Hz).
+
+Frame: y along the axle (wheelset axis), x longitudinal, z vertical; origin at the wheelset centre.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from contact.errors import InputError
+
+STEEL = {"youngsModulus": 2.1e11, "poissonsRatio": 0.3, "density": 7850.0}
+
+THESIS_TABLE_3_1 = {
+    "mass": 794.0, "inertia": (374.0, 50.0, 374.0),
+    "modes": [(79.0, "first antisymmetric torsion"), (95.0, "first symmetric bending"),
+              (225.0, "first antisymmetric bending"), (518.0, "second symmetric bending"),
+              (570.0, "first symmetric torsion"), (605.0, "first symmetric axial"),
+              (708.0, "second antisymmetric bending")],
+}
+
+
+@dataclass(frozen=True)
+class WheelsetGeometry:
+    """Dimensions (m) of the axle and wheels; wheels symmetric about y = 0."""
+
+    journal_end: float = 1.13            # axle end (half length)
+    journal_diameter: float = 0.13
+    body_half_length: float = 0.66       # axle body between the wheel seats
+    body_diameter: float = 0.160
+    seat_diameter: float = 0.19
+    seat_half_width: float = 0.09
+    wheel_centre: float = 0.73           # y of the wheel hub / web centre
+    rim_centre: float = 0.745            # y of the rim centre (taping-line side)
+    hub_radius: float = 0.125
+    hub_half_width: float = 0.085
+    web_radius: float = 0.37
+    web_half_width: float = 0.012
+    rim_inner_radius: float = 0.36
+    rim_outer_radius: float = 0.4125
+    rim_half_width: float = 0.0675
+    gear_radius: float = 0.25            # spur gear on the axle body centre (motorised wheelset), 0 = none
+    gear_half_width: float = 0.04
+    wheel_stiffness_factor: float = 100.0
+
+    def __post_init__(self):
+        for k, v in asdict(self).items():
+            if not (math.isfinite(v) and (v > 0 or (k == "gear_radius" and v == 0))):
+                raise InputError(f"wheelset dimension {k} must be positive, got {v}")
+        if not (self.journal_diameter <= self.seat_diameter and self.body_diameter <= self.seat_diameter):
+            raise InputError("wheel seats must be the thickest part of the axle")
+        if not (self.rim_inner_radius < self.rim_outer_radius and self.hub_radius < self.rim_inner_radius):
+            raise InputError("wheel radii must grow from hub to rim")
+
+
+@dataclass
+class WheelsetModes:
+    """Mass (kg), inertia (Ixx, Iyy, Izz) (kg m^2) and free-free flexible modes of a wheelset FE model."""
+
+    mass: float
+    inertia: tuple
+    frequencies: np.ndarray
+    labels: list
+    n_nodes: int
+    fem: object = field(default=None, repr=False)   # exudyn FEMinterface holding mesh and modes
+
+    def to_dict(self) -> dict:
+        return {"mass": self.mass, "inertia": list(self.inertia), "n_nodes": self.n_nodes,
+                "modes": [{"frequency": float(f), "label": lab} for f, lab in zip(self.frequencies, self.labels)]}
+
+    def distinct(self):
+        """One (frequency, label) per distinct shape: the pairs of bending modes in x and z counted once."""
+        out = []
+        for f, lab in zip(self.frequencies, self.labels):
+            base = lab.split(" (")[0]
+            if out and out[-1][1] == base and abs(f - out[-1][0]) < 0.02 * f:
+                continue
+            out.append((float(f), base))
+        return out
+
+
+def build_mesh(geom: WheelsetGeometry, maxh: float = 0.05):
+    """netgen/ngsolve mesh (second-order curved) of the wheelset; materials "axle" and "wheel"."""
+    from netgen.occ import Cylinder, Dir, Glue, OCCGeometry, Pnt
+    import ngsolve as ngs
+
+    def cyl(y0, y1, r):
+        return Cylinder(Pnt(0, y0, 0), Dir(0, 1, 0), r, y1 - y0)
+
+    g = geom
+    axle = cyl(-g.journal_end, g.journal_end, g.journal_diameter / 2)
+    axle = axle + cyl(-g.body_half_length, g.body_half_length, g.body_diameter / 2)
+    for s in (-1.0, 1.0):
+        yc = s * g.wheel_centre
+        axle = axle + cyl(yc - g.seat_half_width, yc + g.seat_half_width, g.seat_diameter / 2)
+    axle.mat("axle")
+    parts = [axle]
+    if g.gear_radius > g.body_diameter / 2:
+        gear = cyl(-g.gear_half_width, g.gear_half_width, g.gear_radius) - cyl(-1.0, 1.0, g.body_diameter / 2)
+        gear.mat("wheel")  # rigid like the wheels: its own modes lie far above the range of interest
+        parts.append(gear)
+    for s in (-1.0, 1.0):
+        yc, yr = s * g.wheel_centre, s * g.rim_centre
+        wheel = (cyl(yc - g.hub_half_width, yc + g.hub_half_width, g.hub_radius)
+                 + cyl(yc - g.web_half_width, yc + g.web_half_width, g.web_radius)
+                 + (cyl(yr - g.rim_half_width, yr + g.rim_half_width, g.rim_outer_radius)
+                    - cyl(yr - 2 * g.rim_half_width, yr + 2 * g.rim_half_width, g.rim_inner_radius)))
+        wheel = wheel - cyl(yc - 2 * g.hub_half_width, yc + 2 * g.hub_half_width, g.seat_diameter / 2)
+        wheel.mat("wheel")
+        parts.append(wheel)
+    mesh = ngs.Mesh(OCCGeometry(Glue(parts)).GenerateMesh(maxh=maxh))
+    mesh.Curve(2)
+    return mesh
+
+
+def rigid_body_properties(fem):
+    """Mass (kg) and inertia about the centre of mass along x, y, z (kg m^2) from the consistent mass matrix."""
+    M = fem.GetMassMatrix()
+    pos = fem.GetNodePositionsAsArray()
+    n = pos.shape[0]
+    fields = []
+    for k in range(3):
+        t = np.zeros((n, 3))
+        t[:, k] = 1.0
+        fields.append(t.ravel())
+    mass = float(fields[0] @ (M @ fields[0]))
+    # centre of mass from the translational fields (first moments)
+    com = np.array([float(fields[k] @ (M @ np.repeat(pos[:, k], 3) * fields[k])) for k in range(3)]) / mass
+    rel = pos - com
+    inertia = []
+    for k in range(3):
+        axis = np.zeros(3)
+        axis[k] = 1.0
+        u = np.cross(axis, rel).ravel()
+        inertia.append(float(u @ (M @ u)))
+    return mass, tuple(inertia)
+
+
+_ORDINAL = {1: "first", 2: "second", 3: "third"}
+
+
+def label_mode(pos, weights, shape, n_bins: int = 48) -> str:
+    """Name of a free-free wheelset mode from its shape (n, 3): bending (with its plane), torsion or axial,
+    symmetric or antisymmetric about the wheelset centre plane y = 0, and its order.
+
+    The shape is averaged over slices along the axle: mean lateral displacement (bending), mean y
+    displacement (axial) and rotation about y (torsion) of each slice. Symmetry is that of the displacement
+    field under the mirror y -> -y (x, z displacement and twist even, y displacement odd). The order counts
+    the sign changes of the dominant slice profile.
+    """
+    y = pos[:, 1]
+    edges = np.linspace(-np.max(np.abs(y)) - 1e-9, np.max(np.abs(y)) + 1e-9, n_bins + 1)
+    b = np.clip(np.digitize(y, edges) - 1, 0, n_bins - 1)
+    w = weights
+    mass = np.bincount(b, w, n_bins)
+    ok = mass > 0
+    rho2 = pos[:, 0] ** 2 + pos[:, 2] ** 2
+    prof = {}
+    for name, val in (("x", shape[:, 0]), ("z", shape[:, 2]), ("y", shape[:, 1])):
+        prof[name] = np.where(ok, np.bincount(b, w * val, n_bins) / np.where(ok, mass, 1), 0.0)
+    twist_num = np.bincount(b, w * (pos[:, 2] * shape[:, 0] - pos[:, 0] * shape[:, 2]), n_bins)
+    polar = np.bincount(b, w * rho2, n_bins)
+    prof["t"] = np.where(polar > 0, twist_num / np.where(polar > 0, polar, 1), 0.0)
+    energy = {"x": np.sum(mass * prof["x"] ** 2), "z": np.sum(mass * prof["z"] ** 2),
+              "y": np.sum(mass * prof["y"] ** 2), "t": np.sum(polar * prof["t"] ** 2)}
+    kind = max(energy, key=energy.get)
+    p = prof[kind]
+    mirrored = p[::-1] if kind != "y" else -p[::-1]
+    sym = np.sum(mass * (p + mirrored) ** 2) >= np.sum(mass * (p - mirrored) ** 2)
+    sig = p[ok & (np.abs(p) > 0.05 * np.max(np.abs(p)))]
+    crossings = int(np.count_nonzero(np.diff(np.sign(sig)) != 0))
+    if kind in ("x", "z"):
+        order = max(1, crossings // 2 if sym else (crossings - 1) // 2)
+        plane = "longitudinal" if kind == "x" else "vertical"
+        return f"{_ORDINAL.get(order, f'{order}th')} {'symmetric' if sym else 'antisymmetric'} bending ({plane})"
+    if kind == "t":
+        order = max(1, crossings // 2 if sym else (crossings + 1) // 2)
+        return f"{_ORDINAL.get(order, f'{order}th')} {'symmetric' if sym else 'antisymmetric'} torsion"
+    order = max(1, (crossings + 1) // 2 if sym else crossings // 2)
+    return f"{_ORDINAL.get(order, f'{order}th')} {'symmetric' if sym else 'antisymmetric'} axial"
+
+
+def wheelset_modes(geom: WheelsetGeometry | None = None, n_modes: int = 12, maxh: float = 0.05,
+                   material: dict | None = None) -> WheelsetModes:
+    """Build the FE wheelset, compute mass, inertia and the ``n_modes`` lowest free-free flexible modes."""
+    from exudyn.FEM import FEMinterface
+
+    geom = geom or WheelsetGeometry()
+    if not (1 <= n_modes <= 100):
+        raise InputError(f"number of modes must be between 1 and 100, got {n_modes}")
+    steel = dict(STEEL, **(material or {}))
+    wheel = dict(steel, youngsModulus=steel["youngsModulus"] * geom.wheel_stiffness_factor)
+    mesh = build_mesh(geom, maxh)
+    fem = FEMinterface()
+    fem.ImportMeshFromNGsolve(mesh, materials={"axle": steel, "wheel": wheel}, meshOrder=2)
+    mass, inertia = rigid_body_properties(fem)
+    fem.ComputeEigenmodes(n_modes, excludeRigidBodyModes=6, useSparseSolver=True)
+    freqs = np.asarray(fem.GetEigenFrequenciesHz())
+    pos = fem.GetNodePositionsAsArray()
+    weights = np.asarray(fem.GetMassMatrix().diagonal()).reshape(-1, 3)[:, 0]
+    modes = np.asarray(fem.modeBasis["matrix"])
+    labels = [label_mode(pos, weights, modes[:, k].reshape(-1, 3)) for k in range(freqs.size)]
+    return WheelsetModes(mass, inertia, freqs, labels, pos.shape[0], fem)
