@@ -42,6 +42,9 @@ from .errors import InputError
 from .hertz import check_material
 
 EXTERIOR, ADHESION, SLIP = 0, 1, 2
+# the tangential solvers hold the coupling of the contact set as a dense (2m, 2m) matrix: 3000 elements
+# take 288 MB
+MAX_CONTACT_ELEMENTS = 3000
 
 
 # ------------------------------------------------------------------------------------------------ grid
@@ -63,8 +66,9 @@ class Grid:
     def __post_init__(self):
         if not (math.isfinite(self.dx) and math.isfinite(self.dy) and self.dx > 0 and self.dy > 0):
             raise InputError(f"element sizes must be positive, got dx={self.dx}, dy={self.dy} m")
-        if self.nx < 1 or self.ny < 1:
-            raise InputError(f"grid needs at least one element each way, got {self.nx} x {self.ny}")
+        if self.nx < 3 or self.ny < 3:
+            raise InputError(f"grid needs at least 3 x 3 elements to hold a contact inside its edges, "
+                             f"got {self.nx} x {self.ny}")
         if self.nx * self.ny > 200_000:
             raise InputError(f"grid of {self.nx} x {self.ny} elements is too large")
 
@@ -239,7 +243,7 @@ def _normal_solve(h, an, nx, ny, area, force, approach, force_control, p, tol, m
         G = 0.0
         for s in range(nsrc):
             G += g[src[s]] ** 2
-        ratio = G / g_old if delta_flag else 0.0
+        ratio = G / g_old if (delta_flag and g_old > 0.0) else 0.0
         for k in range(n):
             if p[k] > 0.0:
                 t[k] = g[k] + ratio * t[k]
@@ -260,6 +264,9 @@ def _normal_solve(h, an, nx, ny, area, force, approach, force_control, p, tol, m
             num += g[k] * t[k]
             den += (r[k] - rbar) * t[k]
         tau = num / den if den != 0.0 else 0.0
+        # the overlap step -tau g needs a step length; where the contact set gives none (a single loaded
+        # element has g = 0 after the force constraint), use the element's own compliance
+        tau_new = tau if tau > 0.0 else 1.0 / an[nx, ny - 1]
         ptot = 0.0
         delta_flag = 1
         for k in range(n):
@@ -271,7 +278,7 @@ def _normal_solve(h, an, nx, ny, area, force, approach, force_control, p, tol, m
             else:
                 pk = 0.0
                 if g[k] < 0.0:
-                    pk = -tau * g[k]
+                    pk = -tau_new * g[k]
                     delta_flag = 0
             p[k] = pk
         if force_control:
@@ -472,19 +479,36 @@ def _coupling_blocks(idx, axx, axy, ayy, nx, ny, steady):
     return out
 
 
+def _check_coulomb(q, S, slip, g, tol=1e-6):
+    """Raise InputError unless (q, S) obeys Coulomb's law: |q| <= g everywhere and, in slip, |q| = g with q
+    opposite to S (adhesion elements have S = 0 by construction)."""
+    m = g.size
+    qx, qy, sx, sy = q[:m], q[m:], S[:m], S[m:]
+    mag = np.hypot(qx, qy)
+    smag = np.hypot(sx, sy)
+    scale = max(g.max(initial=0.0), 1e-300)
+    if np.any(mag > g + tol * scale):
+        raise InputError("tangential solution exceeds the traction bound")
+    moving = slip & (smag > 0) & (g > 0)
+    cos = (qx[moving] * sx[moving] + qy[moving] * sy[moving]) / (mag[moving] * smag[moving] + 1e-300)
+    if np.any(cos > -1 + 1e-3) or np.any(np.abs(mag[moving] - g[moving]) > tol * scale):
+        raise InputError("tangential solution breaks Coulomb's law in the slip area")
+
+
 def _active_set_solve(K, w, g, q0=None, max_outer=200, tol=1e-10):
     """Tangential problem S = w + K q with Coulomb friction by Kalker's active-set strategy.
 
     K (2m, 2m), w (2m,) stacked [x..., y...], bound g (m,). Adhesion elements: S = 0 (linear solve); slip
     elements: q = -g S/|S| with the slip direction iterated to a fixed point; elements move between the sets
-    until nothing changes. Works for the non-symmetric steady-rolling operator, where Gauss-Seidel does not
-    converge. Returns (q, S, slip mask, outer iterations).
+    until nothing changes. For the non-symmetric steady-rolling operator this converges for full adhesion and
+    near-full sliding but usually cycles with partial slip; a result that breaks Coulomb's law anywhere is
+    refused (InputError), and the caller then marches transient steps instead. Returns (q, S, slip mask,
+    outer iterations).
     """
     m = g.size
     q = np.zeros(2 * m) if q0 is None else q0.copy()
     mag = np.hypot(q[:m], q[m:])
-    slip = mag >= g * (1 - 1e-12)
-    slip &= g > 0
+    slip = (mag >= g * (1 - 1e-12)) | (g <= 0)  # no friction: slip with zero traction
     e = np.zeros((2, m))
     e[:, slip] = -np.stack([q[:m][slip], q[m:][slip]]) / np.maximum(mag[slip], 1e-300)
     returns = np.zeros(m, dtype=np.int64)
@@ -529,6 +553,7 @@ def _active_set_solve(K, w, g, q0=None, max_outer=200, tol=1e-10):
         turn = np.max(np.hypot(ex - e[0, moving], ey - e[1, moving]), initial=0.0)
         e[0, moving], e[1, moving] = ex, ey
         if not changed and turn <= tol:
+            _check_coulomb(q, S, slip, g)
             return q, S, slip, outer
     raise InputError(f"steady tangential problem did not converge in {max_outer} active-set iterations")
 
@@ -627,9 +652,9 @@ class KalkerResult:
                 "iterations": dict(self.iterations)}
 
     def fields(self) -> dict:
-        """Element fields (arrays (nx, ny)) and grid coordinates, for ``np.savez``."""
+        """Element fields (arrays (nx, ny)) with the element centre coordinates X, Y (m), for ``np.savez``."""
         X, Y = self.grid.mesh()
-        return {"x": X, "y": Y, "pressure": self.pressure, "traction_x": self.traction_x,
+        return {"X": X, "Y": Y, "pressure": self.pressure, "traction_x": self.traction_x,
                 "traction_y": self.traction_y, "shift_x": self.shift_x, "shift_y": self.shift_y,
                 "state": self.state}
 
@@ -678,6 +703,8 @@ class KalkerSolver:
 
     # ---------------------------------------------------------------- normal problem
     def _check_h(self, h):
+        if np.iscomplexobj(h):
+            raise InputError("undeformed distance must be real")
         h = np.asarray(h, dtype=float)
         g = self.grid
         if h.shape != (g.nx, g.ny):
@@ -714,18 +741,19 @@ class KalkerSolver:
         if not force_control and not np.any(p > 0):
             raise InputError("no contact: the approach does not close the undeformed distance")
         self._check_covered(p)
+        n_contact = int(np.count_nonzero(p > 0))
+        if n_contact < 3:
+            raise InputError(f"the contact covers only {n_contact} element(s); use smaller elements")
+        if n_contact > MAX_CONTACT_ELEMENTS:
+            raise InputError(f"the contact covers {n_contact} elements, more than the dense tangential solver's "
+                             f"limit of {MAX_CONTACT_ELEMENTS}; use larger elements")
         return p, float(delta), int(its)
 
     def _check_covered(self, p):
-        nx, ny = p.shape
-        rows = (p[0].max() > 0 or p[-1].max() > 0) if nx > 2 else False
-        cols = (p[:, 0].max() > 0 or p[:, -1].max() > 0) if ny > 2 else False
-        if rows or cols:
+        if p[0].max() > 0 or p[-1].max() > 0 or p[:, 0].max() > 0 or p[:, -1].max() > 0:
             edge = np.zeros_like(p, dtype=bool)
-            if nx > 2:
-                edge[[0, -1], :] = True
-            if ny > 2:
-                edge[:, [0, -1]] = True
+            edge[[0, -1], :] = True
+            edge[:, [0, -1]] = True
             i, j = np.argwhere((p > 0) & edge)[0]
             raise InputError(f"the grid does not cover the contact: pressure on the grid edge at "
                              f"x = {self.grid.x[i] * 1e3:.3f} mm, y = {self.grid.y[j] * 1e3:.3f} mm")
@@ -741,7 +769,7 @@ class KalkerSolver:
         self._block_cache = (key, K)
         return K
 
-    def _tangential(self, p, w, uprev, steady, q):
+    def _tangential(self, p, w, uprev, steady, q, allow_marching=True):
         """Tangential problem on the elements with p > 0. Returns (qx, qy, sx, sy, state, iterations)."""
         g = self.grid
         pf = p.ravel()
@@ -750,10 +778,12 @@ class KalkerSolver:
         r0, q0, bound = _gather(idx, w, uprev, q, pf, self.friction)
         if steady:
             try:
-                qv, sv, slip, its = _active_set_solve(self._blocks(idx, True), r0, bound, q0, max_outer=60)
+                qv, sv, slip, its = _active_set_solve(self._blocks(idx, True), r0, bound, q0, max_outer=12)
             except InputError:
                 # the active-set strategy can cycle at the slip boundary of the non-symmetric steady operator;
                 # the steady state is then found as the limit of transient steps
+                if not allow_marching:
+                    raise
                 return self._steady_by_marching(p, w, q)
         else:
             K = self._blocks(idx, False)
@@ -788,6 +818,32 @@ class KalkerSolver:
                 if math.hypot(history[-1][0] - then[0], history[-1][1] - then[1]) <= limit:
                     return qx, qy, sx, sy, state, total
         raise InputError(f"steady rolling not reached after {max_patch_lengths} patch lengths of transient steps")
+
+    def _steady_force_marching(self, h, normal_force, approach, creep, target, speed, max_patch_lengths=100):
+        """Steady rolling with prescribed tangential force: transient steps that each match the force, until
+        the creepages settle (change below 1e-7 of their size over one patch length)."""
+        run = TransientRolling(self)
+        history = []
+        res = None
+        guess = creep
+        for step in range(1, 10**6):
+            res = run.step(h, normal_force, guess, tuple(target), approach, speed)
+            guess = res.creepages
+            history.append(np.array(guess[:2]))
+            if step == 1:
+                extent = np.flatnonzero(np.any(res.pressure > 0, axis=1))
+                patch = max(int(extent[-1] - extent[0] + 1), 1)
+            if step > 2 * patch:
+                change = np.max(np.abs(history[-1] - history[-1 - patch]))
+                if change <= 1e-7 * max(np.max(np.abs(history[-1])), 1e-12):
+                    break
+            if step > max_patch_lengths * patch:
+                raise InputError(f"steady rolling not reached after {max_patch_lengths} patch lengths")
+        return KalkerResult(self.grid, "steady", res.pressure, res.traction_x, res.traction_y, res.shift_x,
+                            res.shift_y, res.state, res.approach, self.friction, res.creepages, (0.0, 0.0),
+                            self.grid.dx, speed, {"normal": res.iterations.get("normal", 0),
+                                                  "tangential": res.iterations.get("tangential", 0),
+                                                  "steps": step})
 
     def _rigid_shift_field(self, creepages, step):
         xi, eta, phi = creepages
@@ -884,15 +940,26 @@ class KalkerSolver:
                                 label_shift, step, speed, iterations)
 
         if steady:
+            if tangential_force is None:
+                c = creep
+                return run(self._rigid_shift_field(c, step), c, (0.0, 0.0))
+            target = self._check_force(tangential_force, force_n)
+
             def solve_for(x):
                 c = (x[0], x[1], creep[2])
-                return run(self._rigid_shift_field(c, step), c, (0.0, 0.0))
-            if tangential_force is None:
-                return solve_for(np.array(creep[:2]))
-            target = self._check_force(tangential_force, force_n)
-            res, _ = self._match_force(solve_for, target, creep[:2], self._linear_stiffness(p),
-                                       1e-9 * self.friction * force_n)
-            return res
+                qx, qy, sx, sy, state, its = self._tangential(p, self._rigid_shift_field(c, step), zero, True,
+                                                              state_q[0], allow_marching=False)
+                state_q[0] = np.stack([qx, qy])
+                iterations["tangential"] = iterations.get("tangential", 0) + its
+                return KalkerResult(g, mode, p, qx, qy, sx, sy, state, delta, self.friction, c, (0.0, 0.0),
+                                    step, speed, iterations)
+            try:
+                res, _ = self._match_force(solve_for, target, creep[:2], self._linear_stiffness(p),
+                                           1e-9 * self.friction * force_n)
+                return res
+            except InputError:
+                # partial slip: march transient steps, each matching the force, to the steady creepages
+                return self._steady_force_marching(h, normal_force, approach, creep, target, speed)
         # shift problem
         def solve_shift(x):
             w = np.stack([np.full((g.nx, g.ny), x[0]), np.full((g.nx, g.ny), x[1])])

@@ -88,8 +88,8 @@ class RailSurface:
 class WheelPose:
     """Wheel position relative to the rail (rail-local frame, m and rad).
 
-    ``centre`` (x, y, z): the axle point in the taping-line plane; ``yaw`` about z (positive turns the wheel's
-    +S axis towards +x), ``roll`` about x (positive lifts the +S side).
+    ``centre`` (x, y, z): the axle point in the taping-line plane; ``yaw`` about z (right-handed: positive
+    turns the wheel's +S axis towards -x), ``roll`` about x (positive lifts the +S side).
     """
 
     centre: tuple
@@ -143,8 +143,7 @@ def wheel_surface_height(wheel: Profile, nominal_radius: float, pose: WheelPose,
     f, _, _ = wheel.evaluate(S)
     r = nominal_radius + f
     p = np.tensordot(rot, np.stack([r * np.sin(theta), S, -r * np.cos(theta)]), axes=1)
-    z = p[2] + c[2]
-    return np.where(np.isnan(z), np.inf, z)
+    return p[2] + c[2]  # NaN where the point lies beyond the wheel profile
 
 
 def undeformed_distance(rail: RailSurface, wheel: Profile, nominal_radius: float, pose: WheelPose, grid,
@@ -157,6 +156,8 @@ def undeformed_distance(rail: RailSurface, wheel: Profile, nominal_radius: float
     angle), a good approximation of the normal gap for the small-to-moderate angles of tread contacts. Only
     differences of h matter to the force-controlled normal problem.
     """
+    if not (math.isfinite(contact_angle) and abs(contact_angle) < 1.2):
+        raise InputError(f"contact angle must lie within +/- 1.2 rad, got {contact_angle}")
     X, S = grid.mesh()
     xr = origin[0] + X
     yr = origin[1] + S * math.cos(contact_angle)

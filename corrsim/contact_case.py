@@ -169,11 +169,20 @@ def parse_case(data: dict, source: str = "case") -> ContactCase:
         for key in ("mode", "element_size", "potential_area", "tolerance"):
             if key in solver:
                 raise ConfigError(f"{source}: solver.{key} applies to method 'kalker' only")
+    else:
+        for key in ("grid", "traction_bound"):
+            if key in solver:
+                raise ConfigError(f"{source}: solver.{key} applies to method 'fastsim' only (kalker uses element_size)")
+    if "steps" in kin and not (method == "kalker" and mode == "transient"):
+        raise ConfigError(f"{source}: kinematics.steps applies to mode 'transient' only")
+    if method == "kalker" and mode == "shift":
+        if "creepages" in kin:
+            raise ConfigError(f"{source}: mode 'shift' (no rolling) takes load.tangential_force, not creepages")
+        if "tangential_force" not in load:
+            raise ConfigError(f"{source}: mode 'shift' needs load.tangential_force = [fx, fy] (N)")
     if "tangential_force" in load:
         if method != "kalker" or mode not in ("shift", "steady", "transient"):
             raise ConfigError(f"{source}: load.tangential_force needs method 'kalker' with a tangential mode")
-        if "creepages" in kin and mode == "shift":
-            raise ConfigError(f"{source}: give either creepages or tangential_force")
         tforce = _vector(load["tangential_force"], 2, "load.tangential_force")
     needs_creep = method in ("linear", "fastsim") or (method == "kalker" and mode in ("steady", "transient")
                                                       and tforce is None)
@@ -247,13 +256,20 @@ def load_case(path) -> ContactCase:
 def _load_undeformed_distance(path: str):
     """x (nx,), y (ny,), h (nx, ny) from an .npz file, checked: uniform spacing, matching shapes, finite."""
     try:
-        with np.load(path) as z:
-            missing = [k for k in ("x", "y", "h") if k not in z.files]
-            if missing:
-                raise ConfigError(f"{Path(path).name}: missing array(s) {', '.join(missing)} (need x, y, h)")
-            x, y, h = (np.asarray(z[k], dtype=float) for k in ("x", "y", "h"))
-    except (OSError, ValueError) as exc:
+        z = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError) as exc:
         raise ConfigError(f"cannot read undeformed distance {path}: {exc}") from None
+    if not isinstance(z, np.lib.npyio.NpzFile):
+        raise ConfigError(f"{Path(path).name}: not an .npz archive with arrays x, y, h")
+    with z:
+        missing = [k for k in ("x", "y", "h") if k not in z.files]
+        if missing:
+            raise ConfigError(f"{Path(path).name}: missing array(s) {', '.join(missing)} (need x, y, h)")
+        arrays = [z[k] for k in ("x", "y", "h")]
+    for name, a in zip("xyh", arrays):
+        if not np.issubdtype(a.dtype, np.floating) and not np.issubdtype(a.dtype, np.integer):
+            raise ConfigError(f"{Path(path).name}: array {name} must hold real numbers, got {a.dtype}")
+    x, y, h = (np.asarray(a, dtype=float) for a in arrays)
     if x.ndim != 1 or y.ndim != 1 or x.size < 2 or y.size < 2:
         raise ConfigError(f"{Path(path).name}: x and y must be 1-D arrays of at least 2 element centres")
     if h.shape != (x.size, y.size):
@@ -363,26 +379,45 @@ def solve_case_file(path, fields=None) -> dict:
     """Load, validate and solve a CASE.toml file; ``fields`` names an .npz file for the element fields
     (Kalker cases), written atomically."""
     case = load_case(path)
-    if fields is not None and case.method != "kalker":
-        raise ConfigError("--fields needs method 'kalker'")
+    if fields is not None:
+        if case.method != "kalker":
+            raise ConfigError("--fields needs method 'kalker'")
+        _check_writable(fields)
     out = solve_case(case, keep_result=fields is not None)
     if fields is not None:
-        write_npz_atomic(fields, out.pop("_result").fields())
+        res = out.pop("_result")
+        arrays = dict(res.fields(), x=res.grid.x, y=res.grid.y)
+        if res.speed is not None and res.step_length > 0:
+            arrays["slip_velocity_x"], arrays["slip_velocity_y"] = res.slip_velocity()
+        write_npz_atomic(fields, arrays)
     return out
 
 
-def write_npz_atomic(path, arrays: dict) -> None:
-    """Write arrays to ``path`` (.npz) through a temporary file in the same folder and a rename."""
+def _check_writable(path) -> None:
     path = Path(path)
     if path.suffix != ".npz":
         raise ConfigError(f"fields file must end in .npz, got {path.name}")
     if not path.parent.is_dir():
         raise ConfigError(f"folder {path.parent} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=path.stem + ".", suffix=".tmp.npz", dir=path.parent)
+    if not os.access(path.parent, os.W_OK):
+        raise ConfigError(f"folder {path.parent} is not writable")
+
+
+def write_npz_atomic(path, arrays: dict) -> None:
+    """Write arrays to ``path`` (.npz) through a temporary file in the same folder and a rename."""
+    path = Path(path)
+    _check_writable(path)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=path.stem + ".", suffix=".tmp.npz", dir=path.parent)
+    except OSError as exc:
+        raise ConfigError(f"cannot write {path}: {exc.strerror or exc}") from None
     try:
         with os.fdopen(fd, "wb") as fh:
             np.savez(fh, **arrays)
         os.replace(tmp, path)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        raise ConfigError(f"cannot write {path}: {exc.strerror or exc}") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

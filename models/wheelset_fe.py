@@ -147,48 +147,51 @@ def rigid_body_properties(fem):
     return mass, tuple(inertia)
 
 
-_ORDINAL = {1: "first", 2: "second", 3: "third"}
+_ORDINAL = {1: "first", 2: "second", 3: "third", 4: "fourth", 5: "fifth"}
 
 
-def label_mode(pos, weights, shape, n_bins: int = 48) -> str:
-    """Name of a free-free wheelset mode from its shape (n, 3): bending (with its plane), torsion or axial,
-    symmetric or antisymmetric about the wheelset centre plane y = 0, and its order.
+def classify_mode(pos, weights, shape, n_bins: int = 48):
+    """Kind ("bending", "torsion", "axial"), symmetry ("symmetric"/"antisymmetric") and plane
+    ("longitudinal", "vertical" or "") of a free-free wheelset mode shape (n, 3).
 
-    The shape is averaged over slices along the axle: mean lateral displacement (bending), mean y
-    displacement (axial) and rotation about y (torsion) of each slice. Symmetry is that of the displacement
-    field under the mirror y -> -y (x, z displacement and twist even, y displacement odd). The order counts
-    the sign changes of the dominant slice profile.
+    The shape is averaged over slices along the axle: mean x and z displacement (bending), mean y
+    displacement (axial) and rotation about y (torsion) of each slice; the largest of the slice energies
+    gives the kind. Symmetry is that of the displacement field under the mirror y -> -y (x, z displacement
+    and twist even, y displacement odd), as in the thesis' Table 3.1.
     """
     y = pos[:, 1]
     edges = np.linspace(-np.max(np.abs(y)) - 1e-9, np.max(np.abs(y)) + 1e-9, n_bins + 1)
     b = np.clip(np.digitize(y, edges) - 1, 0, n_bins - 1)
-    w = weights
-    mass = np.bincount(b, w, n_bins)
+    mass = np.bincount(b, weights, n_bins)
     ok = mass > 0
-    rho2 = pos[:, 0] ** 2 + pos[:, 2] ** 2
     prof = {}
     for name, val in (("x", shape[:, 0]), ("z", shape[:, 2]), ("y", shape[:, 1])):
-        prof[name] = np.where(ok, np.bincount(b, w * val, n_bins) / np.where(ok, mass, 1), 0.0)
-    twist_num = np.bincount(b, w * (pos[:, 2] * shape[:, 0] - pos[:, 0] * shape[:, 2]), n_bins)
-    polar = np.bincount(b, w * rho2, n_bins)
-    prof["t"] = np.where(polar > 0, twist_num / np.where(polar > 0, polar, 1), 0.0)
+        prof[name] = np.where(ok, np.bincount(b, weights * val, n_bins) / np.where(ok, mass, 1), 0.0)
+    polar = np.bincount(b, weights * (pos[:, 0] ** 2 + pos[:, 2] ** 2), n_bins)
+    twist = np.bincount(b, weights * (pos[:, 2] * shape[:, 0] - pos[:, 0] * shape[:, 2]), n_bins)
+    prof["t"] = np.where(polar > 0, twist / np.where(polar > 0, polar, 1), 0.0)
     energy = {"x": np.sum(mass * prof["x"] ** 2), "z": np.sum(mass * prof["z"] ** 2),
               "y": np.sum(mass * prof["y"] ** 2), "t": np.sum(polar * prof["t"] ** 2)}
-    kind = max(energy, key=energy.get)
-    p = prof[kind]
-    mirrored = p[::-1] if kind != "y" else -p[::-1]
-    sym = np.sum(mass * (p + mirrored) ** 2) >= np.sum(mass * (p - mirrored) ** 2)
-    sig = p[ok & (np.abs(p) > 0.05 * np.max(np.abs(p)))]
-    crossings = int(np.count_nonzero(np.diff(np.sign(sig)) != 0))
-    if kind in ("x", "z"):
-        order = max(1, crossings // 2 if sym else (crossings - 1) // 2)
-        plane = "longitudinal" if kind == "x" else "vertical"
-        return f"{_ORDINAL.get(order, f'{order}th')} {'symmetric' if sym else 'antisymmetric'} bending ({plane})"
-    if kind == "t":
-        order = max(1, crossings // 2 if sym else (crossings + 1) // 2)
-        return f"{_ORDINAL.get(order, f'{order}th')} {'symmetric' if sym else 'antisymmetric'} torsion"
-    order = max(1, (crossings + 1) // 2 if sym else crossings // 2)
-    return f"{_ORDINAL.get(order, f'{order}th')} {'symmetric' if sym else 'antisymmetric'} axial"
+    key = max(energy, key=energy.get)
+    p = prof[key]
+    mirrored = -p[::-1] if key == "y" else p[::-1]
+    weight = polar if key == "t" else mass
+    sym = np.sum(weight * (p + mirrored) ** 2) >= np.sum(weight * (p - mirrored) ** 2)
+    kind = {"x": "bending", "z": "bending", "y": "axial", "t": "torsion"}[key]
+    plane = {"x": "longitudinal", "z": "vertical"}.get(key, "")
+    return kind, "symmetric" if sym else "antisymmetric", plane
+
+
+def label_modes(frequencies, classes):
+    """Labels such as "first symmetric bending (vertical)": the order counts the modes of the same kind,
+    symmetry and plane in increasing frequency (the thesis' naming)."""
+    seen = {}
+    labels = []
+    for f, (kind, sym, plane) in sorted(zip(frequencies, classes), key=lambda t: t[0]):
+        n = seen.get((kind, sym, plane), 0) + 1
+        seen[(kind, sym, plane)] = n
+        labels.append(f"{_ORDINAL.get(n, f'{n}th')} {sym} {kind}" + (f" ({plane})" if plane else ""))
+    return labels
 
 
 def wheelset_modes(geom: WheelsetGeometry | None = None, n_modes: int = 12, maxh: float = 0.05,
@@ -207,8 +210,11 @@ def wheelset_modes(geom: WheelsetGeometry | None = None, n_modes: int = 12, maxh
     mass, inertia = rigid_body_properties(fem)
     fem.ComputeEigenmodes(n_modes, excludeRigidBodyModes=6, useSparseSolver=True)
     freqs = np.asarray(fem.GetEigenFrequenciesHz())
+    if freqs.size == 0 or freqs[0] < 1.0:
+        raise InputError("the wheelset mesh has loose parts (a flexible mode below 1 Hz): check the dimensions")
     pos = fem.GetNodePositionsAsArray()
     weights = np.asarray(fem.GetMassMatrix().diagonal()).reshape(-1, 3)[:, 0]
     modes = np.asarray(fem.modeBasis["matrix"])
-    labels = [label_mode(pos, weights, modes[:, k].reshape(-1, 3)) for k in range(freqs.size)]
+    classes = [classify_mode(pos, weights, modes[:, k].reshape(-1, 3)) for k in range(freqs.size)]
+    labels = label_modes(freqs, classes)
     return WheelsetModes(mass, inertia, freqs, labels, pos.shape[0], fem)

@@ -225,7 +225,7 @@ normal_force = 50000.0
 [kinematics]
 creepages = [-0.002, 0.005, 0.5]
 speed = 8.333
-steps = 25
+{steps}
 [solver]
 method = "kalker"
 mode = "{mode}"
@@ -236,7 +236,7 @@ potential_area = [-0.0075, 0.0075, -0.0065, 0.0065]
 
 @pytest.mark.parametrize("mode", ["normal", "steady", "transient"])
 def test_contact_solve_kalker_modes(tmp_path, mode):
-    path = write_case(tmp_path, KALKER.format(load="", mode=mode))
+    path = write_case(tmp_path, KALKER.format(load="", mode=mode, steps="steps = 25" if mode == "transient" else ""))
     fields = tmp_path / "fields.npz"
     res = run("contact", "solve", path, "--json", "--fields", fields)
     assert res.exit_code == 0, res.output
@@ -254,7 +254,7 @@ def test_contact_solve_kalker_modes(tmp_path, mode):
 
 
 def test_contact_solve_kalker_shift_with_force(tmp_path):
-    text = KALKER.format(load="tangential_force = [10000.0, 0.0]", mode="shift").replace(
+    text = KALKER.format(load="tangential_force = [10000.0, 0.0]", mode="shift", steps="").replace(
         "creepages = [-0.002, 0.005, 0.5]\n", "")
     out = json.loads(run("contact", "solve", write_case(tmp_path, text), "--json").output)
     assert out["fx"] == pytest.approx(1e4, rel=1e-6)
@@ -266,7 +266,7 @@ def test_contact_solve_kalker_npz_geometry(tmp_path):
     y = (np.arange(13) - 6) * 1e-3
     h = 1.5496 * x[:, None] ** 2 + 2.166 * y[None, :] ** 2
     np.savez(tmp_path / "h.npz", x=x, y=y, h=h)
-    text = KALKER.format(load="", mode="normal").replace("semi_axes = [0.005, 0.004]",
+    text = KALKER.format(load="", mode="normal", steps="").replace("semi_axes = [0.005, 0.004]",
                                                          'undeformed_distance = "h.npz"')
     out = json.loads(run("contact", "solve", write_case(tmp_path, text), "--json").output)
     assert out["semi_axes"] is None and out["n_contact"] > 50
@@ -284,7 +284,7 @@ def test_contact_solve_kalker_npz_geometry(tmp_path):
      "not below mu N"),
 ])
 def test_contact_solve_kalker_bad_input(tmp_path, change, message):
-    text = KALKER.format(load="", mode="normal").replace(*change)
+    text = KALKER.format(load="", mode="normal", steps="").replace(*change)
     if "tangential_force" in change[1]:
         text = text.replace('mode = "normal"', 'mode = "steady"')
     res = run("contact", "solve", write_case(tmp_path, text), "--json")

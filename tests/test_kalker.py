@@ -176,3 +176,74 @@ def test_grid_not_covering_contact():
         solver.solve(hertz_undeformed_distance(grid, *hz.curvatures), 5e4, "normal")
     with pytest.raises(InputError, match="positive"):
         Grid.covering(-1, 1, -1, 1, -1e-3)
+
+
+def assert_coulomb(res, mu):
+    """Coulomb's law element by element: |q| <= mu p; slip elements on the bound with q opposite to S."""
+    mag = np.hypot(res.traction_x, res.traction_y)
+    bound = mu * res.pressure
+    assert np.all(mag <= bound * (1 + 1e-6) + 1e-9 * bound.max())
+    slip = res.state == SLIP
+    smag = np.hypot(res.shift_x, res.shift_y)
+    moving = slip & (smag > 0)
+    cos = (res.traction_x * res.shift_x + res.traction_y * res.shift_y)[moving] / (mag * smag)[moving]
+    assert np.all(cos < -0.999)
+    np.testing.assert_allclose(mag[moving], bound[moving], rtol=1e-6)
+    assert np.all(res.shift_x[res.state == ADHESION] == 0)
+
+
+def test_partial_slip_steady_and_transient_obey_coulomb():
+    grid, solver, h = metro_case()
+    steady = solver.solve(h, 5e4, "steady", (-0.002, 0.005, 0.5))
+    assert 0 < steady.n_slip < steady.n_contact
+    assert_coulomb(steady, 0.6)
+    run = solver.transient()
+    for _ in range(5):
+        res = run.step(h, 5e4, (-0.002, 0.005, 0.5))
+    assert_coulomb(res, 0.6)
+
+
+def test_active_set_steady_equals_the_limit_of_transient_steps():
+    # full adhesion: the active-set solution of the steady equations and the limit of transient marching are
+    # computed independently and must agree
+    grid, solver, h = metro_case()
+    creep = (-1e-5, 2e-5, 0.01)
+    direct = solver.solve(h, 5e4, "steady", creep)
+    assert direct.n_slip == 0
+    run = solver.transient()
+    for _ in range(150):
+        res = run.step(h, 5e4, creep)
+    assert res.fx == pytest.approx(direct.fx, rel=2e-4)
+    assert res.fy == pytest.approx(direct.fy, rel=2e-4)
+
+
+def test_prescribed_force_in_partial_slip():
+    grid, solver, h = metro_case()
+    res = solver.solve(h, 5e4, "steady", (0.0, 0.0, 0.0), tangential_force=(5000.0, 0.0))
+    assert res.fx == pytest.approx(5000.0, rel=1e-6) and abs(res.fy) < 1e-3
+    assert res.creepages[0] < 0 and 0 < res.n_slip < res.n_contact
+
+
+def test_single_element_asperity_converges():
+    grid, solver, h = metro_case()
+    h = h.copy()
+    h[7, 6] -= 50e-6  # one element 50 um proud: at first it alone carries the load
+    res = solver.solve(h, 5e4, "normal")
+    assert res.normal_force == pytest.approx(5e4, rel=1e-6)
+    assert res.pressure[7, 6] == res.max_pressure and res.n_contact > 10
+
+
+def test_zero_friction_is_all_slip():
+    grid, solver, h = metro_case(friction=0.0)
+    res = solver.solve(h, 5e4, "steady", (-0.002, 0.005, 0.5))
+    assert res.fx == 0.0 and res.fy == 0.0 and res.n_slip == res.n_contact
+
+
+def test_too_small_grids_refused():
+    with pytest.raises(InputError, match="3 x 3"):
+        Grid.covering(-1e-3, 1e-3, -1e-3, 1e-3, 1e-3)
+    hz = hertz_from_semi_axes(0.005, 0.004, 5e4, G, NU)
+    grid = Grid.covering(-7.5e-3, 7.5e-3, -7.5e-3, 7.5e-3, 5e-3)  # 3 x 3: only the centre element touches
+    solver = KalkerSolver(grid, G, NU, 0.3)
+    with pytest.raises(InputError, match="smaller elements|does not cover"):
+        solver.solve(hertz_undeformed_distance(grid, *hz.curvatures), 5e4, "normal")

@@ -75,6 +75,11 @@ def test_corrugation_shifts_the_patch_towards_the_peaks():
         peaks.append(res.max_pressure)
     geometric = R0 * 1e-4 * 2 * math.pi / 0.045
     assert max(np.abs(shifts)) == pytest.approx(geometric, rel=0.1)
+    # towards the peaks: the patch moves forwards where the rail rises ahead of the axle
+    positions = np.arange(0.0, 0.045, 0.0015)
+    slope = np.cos(2 * math.pi * positions / 0.045)
+    clear = np.abs(slope) > 0.3
+    assert np.all(np.sign(np.array(shifts)[clear]) == np.sign(slope[clear]))
     assert max(peaks) / min(peaks) > 1.3  # the pressure varies strongly along the corrugation
 
 
