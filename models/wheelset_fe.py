@@ -194,19 +194,26 @@ def label_modes(frequencies, classes):
     return labels
 
 
-def wheelset_modes(geom: WheelsetGeometry | None = None, n_modes: int = 12, maxh: float = 0.05,
-                   material: dict | None = None) -> WheelsetModes:
-    """Build the FE wheelset, compute mass, inertia and the ``n_modes`` lowest free-free flexible modes."""
+def cylinder_mesh(length: float, diameter: float, maxh: float = 0.04):
+    """Mesh of a plain cylinder along y, centred at the origin (material "axle"), for verification."""
+    from netgen.occ import Cylinder, Dir, OCCGeometry, Pnt
+    import ngsolve as ngs
+
+    body = Cylinder(Pnt(0, -length / 2, 0), Dir(0, 1, 0), diameter / 2, length)
+    body.mat("axle")
+    mesh = ngs.Mesh(OCCGeometry(body).GenerateMesh(maxh=maxh))
+    mesh.Curve(2)
+    return mesh
+
+
+def free_modes(mesh, materials: dict, n_modes: int) -> WheelsetModes:
+    """Mass, inertia and labelled free-free flexible modes of an ngsolve mesh (second-order elements)."""
     from exudyn.FEM import FEMinterface
 
-    geom = geom or WheelsetGeometry()
     if not (1 <= n_modes <= 100):
         raise InputError(f"number of modes must be between 1 and 100, got {n_modes}")
-    steel = dict(STEEL, **(material or {}))
-    wheel = dict(steel, youngsModulus=steel["youngsModulus"] * geom.wheel_stiffness_factor)
-    mesh = build_mesh(geom, maxh)
     fem = FEMinterface()
-    fem.ImportMeshFromNGsolve(mesh, materials={"axle": steel, "wheel": wheel}, meshOrder=2)
+    fem.ImportMeshFromNGsolve(mesh, materials=materials, meshOrder=2)
     mass, inertia = rigid_body_properties(fem)
     fem.ComputeEigenmodes(n_modes, excludeRigidBodyModes=6, useSparseSolver=True)
     freqs = np.asarray(fem.GetEigenFrequenciesHz())
@@ -218,3 +225,12 @@ def wheelset_modes(geom: WheelsetGeometry | None = None, n_modes: int = 12, maxh
     classes = [classify_mode(pos, weights, modes[:, k].reshape(-1, 3)) for k in range(freqs.size)]
     labels = label_modes(freqs, classes)
     return WheelsetModes(mass, inertia, freqs, labels, pos.shape[0], fem)
+
+
+def wheelset_modes(geom: WheelsetGeometry | None = None, n_modes: int = 12, maxh: float = 0.05,
+                   material: dict | None = None) -> WheelsetModes:
+    """Build the FE wheelset, compute mass, inertia and the ``n_modes`` lowest free-free flexible modes."""
+    geom = geom or WheelsetGeometry()
+    steel = dict(STEEL, **(material or {}))
+    wheel = dict(steel, youngsModulus=steel["youngsModulus"] * geom.wheel_stiffness_factor)
+    return free_modes(build_mesh(geom, maxh), {"axle": steel, "wheel": wheel}, n_modes)

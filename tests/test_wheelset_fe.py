@@ -1,0 +1,41 @@
+"""FE chain of the flexible wheelset (netgen mesh -> Exudyn FEMinterface -> free-free modes), verified on a
+plain steel cylinder against beam theory, and the mode labels."""
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("ngsolve")
+
+from models.wheelset_fe import STEEL, cylinder_mesh, free_modes  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def cylinder():
+    return free_modes(cylinder_mesh(2.0, 0.18, maxh=0.05), {"axle": STEEL}, 8)
+
+
+def test_cylinder_mass_and_inertia(cylinder):
+    rho, L, d = STEEL["density"], 2.0, 0.18
+    mass = rho * math.pi * d**2 / 4 * L
+    assert cylinder.mass == pytest.approx(mass, rel=1e-3)
+    ixx = mass * (L**2 / 12 + d**2 / 16)
+    assert cylinder.inertia[0] == pytest.approx(ixx, rel=1e-3)
+    assert cylinder.inertia[1] == pytest.approx(mass * d**2 / 8, rel=2e-3)
+
+
+def test_cylinder_modes_against_beam_theory(cylinder):
+    E, nu, rho, L, d = STEEL["youngsModulus"], STEEL["poissonsRatio"], STEEL["density"], 2.0, 0.18
+    area, inertia = math.pi * d**2 / 4, math.pi * d**4 / 64
+    # free-free Euler-Bernoulli: (beta L) = 4.7300; Timoshenko shear and rotary inertia lower it by ~1-2 %
+    f_bend = 4.7300**2 / (2 * math.pi * L**2) * math.sqrt(E * inertia / (rho * area))
+    # free-free torsion: f = c / (2 L), c = sqrt(G / rho)
+    f_tors = math.sqrt(E / (2 * (1 + nu)) / rho) / (2 * L)
+    first = dict(zip(cylinder.labels, cylinder.frequencies))
+    assert first["first symmetric bending (vertical)"] == pytest.approx(f_bend, rel=0.03)
+    assert first["first symmetric bending (longitudinal)"] == pytest.approx(f_bend, rel=0.03)
+    assert first["first antisymmetric torsion"] == pytest.approx(f_tors, rel=0.01)
+    # the lowest modes come in the expected order: bending pair, antisymmetric bending pair, ...
+    assert cylinder.labels[0].startswith("first symmetric bending")
+    assert cylinder.labels[2].startswith("first antisymmetric bending")
