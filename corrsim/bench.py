@@ -75,7 +75,7 @@ def bench_kalker(element: float, steps: int) -> dict:
     hz = hertz_from_semi_axes(m["a"], m["b"], m["normal_force"], _G, _NU)
     grid = Grid.covering(-7.5e-3, 7.5e-3, -6.5e-3, 6.5e-3, element)
     t0 = time.perf_counter()
-    solver = KalkerSolver(grid, _G, _NU, m["friction"], tol=1e-6)
+    solver = KalkerSolver(grid, _G, _NU, m["friction"])  # default tolerance, as the CLI
     t_influence = time.perf_counter() - t0
     h = hertz_undeformed_distance(grid, *hz.curvatures)
     warm = solver.transient()
@@ -91,7 +91,7 @@ def bench_kalker(element: float, steps: int) -> dict:
         solver._block_cache = None
         solver.solve(h, m["normal_force"], "steady", m["creepages"])
     steady = (time.perf_counter() - t0) / n_steady
-    return {"element_size": element, "grid": [grid.nx, grid.ny], "steps": steps,
+    return {"element_size": element, "grid": [grid.nx, grid.ny], "steps": steps, "tolerance": solver.tol,
             "ms_per_step": wall / steps * 1e3, "normal_ms_per_step": run.timings["normal"] / steps * 1e3,
             "tangential_ms_per_step": run.timings["tangential"] / steps * 1e3,
             "influence_setup_ms": t_influence * 1e3, "steady_ms_per_case": steady * 1e3,

@@ -4,8 +4,8 @@ Geometry (parametric, :class:`WheelsetGeometry`): a stepped axle along the y axi
 and two wheels, each a hub, a web disc and a rim, meshed with second-order tetrahedra by netgen (OCC kernel).
 As in the seed thesis (section 3.2.2.1: "the wheels were modelled as rigid and added to the axle"), the wheels
 are given a stiffness 100 times that of steel, so the flexible modes are those of the axle loaded by the wheel
-masses; all parts have the density of steel. The default dimensions are chosen so that mass, inertia and the
-seven lowest distinct mode shapes match Table 3.1 of the thesis (mass 794 kg, Ixx = Izz = 374, Iyy = 50 kg m^2;
+masses; all parts have the density of steel. The default dimensions were tuned (Nelder-Mead on a coarse mesh) towards mass, inertia and
+the seven lowest distinct mode shapes of Table 3.1 of the thesis (mass 794 kg, Ixx = Izz = 374, Iyy = 50 kg m^2;
 79, 95, 225, 518, 570, 605, 708 Hz).
 
 Frame: y along the axle (wheelset axis), x longitudinal, z vertical; origin at the wheelset centre.
@@ -35,23 +35,23 @@ THESIS_TABLE_3_1 = {
 class WheelsetGeometry:
     """Dimensions (m) of the axle and wheels; wheels symmetric about y = 0."""
 
-    journal_end: float = 1.13            # axle end (half length)
-    journal_diameter: float = 0.13
+    journal_end: float = 1.14            # axle end (half length)
+    journal_diameter: float = 0.12
     body_half_length: float = 0.66       # axle body between the wheel seats
-    body_diameter: float = 0.160
-    seat_diameter: float = 0.19
+    body_diameter: float = 0.153
+    seat_diameter: float = 0.164
     seat_half_width: float = 0.09
     wheel_centre: float = 0.73           # y of the wheel hub / web centre
     rim_centre: float = 0.745            # y of the rim centre (taping-line side)
-    hub_radius: float = 0.125
-    hub_half_width: float = 0.085
+    hub_radius: float = 0.16
+    hub_half_width: float = 0.047
     web_radius: float = 0.37
-    web_half_width: float = 0.012
-    rim_inner_radius: float = 0.36
+    web_half_width: float = 0.0119
+    rim_inner_radius: float = 0.3519
     rim_outer_radius: float = 0.4125
-    rim_half_width: float = 0.0675
-    gear_radius: float = 0.25            # spur gear on the axle body centre (motorised wheelset), 0 = none
-    gear_half_width: float = 0.04
+    rim_half_width: float = 0.0569
+    gear_radius: float = 0.1972          # spur gear on the axle body centre (motorised wheelset), 0 = none
+    gear_half_width: float = 0.016
     wheel_stiffness_factor: float = 100.0
 
     def __post_init__(self):

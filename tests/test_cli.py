@@ -313,3 +313,12 @@ def test_track_receptance_and_calibrate(tmp_path):
     bad.write_text("f,x\n1,2\n")
     res = run("track", "calibrate", bad)
     assert res.exit_code == 2 and "frequency" in res.output
+
+
+def test_modes_wheelset_json():
+    res = run("modes", "wheelset", "--modes", "8", "--json")
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.output)
+    assert {"mass", "inertia", "modes"} <= set(out) and len(out["inertia"]) == 3
+    assert len(out["modes"]) == 8 and out["modes"][0]["label"] == "first antisymmetric torsion"
+    assert run("modes", "wheelset", "--modes", "0").exit_code == 2

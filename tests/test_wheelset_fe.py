@@ -39,3 +39,26 @@ def test_cylinder_modes_against_beam_theory(cylinder):
     # the lowest modes come in the expected order: bending pair, antisymmetric bending pair, ...
     assert cylinder.labels[0].startswith("first symmetric bending")
     assert cylinder.labels[2].startswith("first antisymmetric bending")
+
+
+@pytest.fixture(scope="module")
+def wheelset():
+    from models.wheelset_fe import wheelset_modes
+
+    return wheelset_modes(n_modes=14)
+
+
+def test_wheelset_matches_thesis_table_3_1(wheelset):
+    from models.wheelset_fe import THESIS_TABLE_3_1 as ref
+
+    assert wheelset.mass == pytest.approx(ref["mass"], rel=0.01)
+    for value, target in zip(wheelset.inertia, ref["inertia"]):
+        assert value == pytest.approx(target, rel=0.05)
+    distinct = dict((lab, f) for f, lab in reversed(wheelset.distinct()))  # first occurrence of each label
+    for k, (target, label) in enumerate(ref["modes"]):
+        assert label in distinct, label
+        tolerance = 0.05 if k < 3 else 0.15
+        assert distinct[label] == pytest.approx(target, rel=tolerance), label
+    # the seven shapes come in the thesis' order
+    order = [lab for _, lab in wheelset.distinct()][:7]
+    assert order == [lab for _, lab in ref["modes"]]
