@@ -1,0 +1,111 @@
+"""Wheelsets in Exudyn: a flexible FFRF reduced-order body built from the FE model, and a rigid one.
+
+Both builders return a :class:`WheelsetHandles` with the same markers, so a vehicle model does not care which
+kind it got: a rigid-body marker at each wheel (for the wheel-rail force element) and at each axle box (for the
+primary suspension). Frame: y along the axle, z up; the wheelset centre at ``position``.
+
+Flexible wheelsets: the interface markers are ``MarkerSuperElementRigid`` on node rings (the rim's inner edge
+for the wheels, the journal end edge for the axle boxes) with arc-length weights; per Exudyn's measured costs
+the number of nodes in such markers, not the number of modes, drives the time per step (a coarser mesh or a
+ring subset is the lever when the dynamics needs speed).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from contact.errors import InputError
+
+from .wheelset_fe import WheelsetGeometry, WheelsetModes, wheelset_modes
+
+
+@dataclass
+class WheelsetHandles:
+    """Exudyn indices of one wheelset."""
+
+    kind: str                 # "flexible" or "rigid"
+    node: int                 # rigid-body (reference frame) node
+    body: int                 # object number
+    wheel_markers: tuple      # (left, right) rigid-body markers at the wheels
+    axlebox_markers: tuple    # (left, right) rigid-body markers at the axle boxes
+    mass: float
+    inertia: tuple
+    n_modes: int = 0
+
+
+def _ring(fem, centre_y: float, radius: float):
+    """Nodes on the circle of ``radius`` in the plane y = centre_y and their arc-length weights, so that the
+    weighted mean of the ring is its centre (trapezoidal rule on the circle)."""
+    nodes = np.asarray(fem.GetNodesOnCircle([0.0, centre_y, 0.0], [0.0, 1.0, 0.0], radius, tolerance=1e-4))
+    if nodes.size < 3:
+        raise InputError(f"no node ring of radius {radius} m at y = {centre_y} m in the wheelset mesh")
+    pos = fem.GetNodePositionsAsArray()[nodes]
+    angle = np.arctan2(pos[:, 2], pos[:, 0])
+    order = np.argsort(angle)
+    nodes, angle = nodes[order], angle[order]
+    gaps = np.diff(np.concatenate([angle, [angle[0] + 2 * np.pi]]))
+    weights = 0.5 * (gaps + np.roll(gaps, 1))
+    return [int(n) for n in nodes], weights / weights.sum()
+
+
+def add_flexible_wheelset(mbs, modes: WheelsetModes, geometry: WheelsetGeometry, position,
+                          velocity=(0.0, 0.0, 0.0), angular_velocity=(0.0, 0.0, 0.0),
+                          damping: float = 1e-4) -> WheelsetHandles:
+    """Add the FFRF reduced-order wheelset of ``modes`` (FE model with its eigenmodes) to ``mbs``.
+
+    ``damping`` is the stiffness-proportional (Rayleigh) factor of the flexible modes (s): 1e-4 gives about
+    2.5 % of critical damping at 80 Hz.
+    """
+    import exudyn.itemInterface as eii
+    from exudyn.FEM import ObjectFFRFreducedOrderInterface
+
+    fem = modes.fem
+    cms = ObjectFFRFreducedOrderInterface(fem)
+    obj = cms.AddObjectFFRFreducedOrder(mbs, positionRef=list(position), initialVelocity=list(velocity),
+                                        initialAngularVelocity=list(angular_velocity),
+                                        stiffnessProportionalDamping=damping, gravity=[0.0, 0.0, 0.0])
+    body = obj["oFFRFreducedOrder"]
+    g = geometry
+
+    def marker(ring):
+        nodes, weights = ring
+        return mbs.AddMarker(eii.MarkerSuperElementRigid(bodyNumber=body, meshNodeNumbers=np.array(nodes),
+                                                          weightingFactors=weights,
+                                                          useAlternativeApproach=True))
+
+    wheel_y = g.rim_centre - g.rim_half_width
+    wheels = tuple(marker(_ring(fem, s * wheel_y, g.rim_inner_radius)) for s in (-1.0, 1.0))
+    boxes = tuple(marker(_ring(fem, s * g.journal_end, g.journal_diameter / 2)) for s in (-1.0, 1.0))
+    return WheelsetHandles("flexible", obj["nRigidBody"], body, wheels, boxes, modes.mass, modes.inertia,
+                           int(modes.frequencies.size))
+
+
+def add_rigid_wheelset(mbs, mass: float, inertia, geometry: WheelsetGeometry, position,
+                       velocity=(0.0, 0.0, 0.0), angular_velocity=(0.0, 0.0, 0.0)) -> WheelsetHandles:
+    """Add a rigid wheelset of ``mass`` (kg) and principal ``inertia`` (Ixx, Iyy, Izz) (kg m^2)."""
+    import exudyn.itemInterface as eii
+    from exudyn.utilities import RigidBodyInertia
+
+    if not (mass > 0 and all(v > 0 for v in inertia)):
+        raise InputError("wheelset mass and inertia must be positive")
+    body_inertia = RigidBodyInertia(mass=mass, inertiaTensor=np.diag(inertia))
+    res = mbs.CreateRigidBody(inertia=body_inertia, referencePosition=list(position),
+                              initialVelocity=list(velocity), initialAngularVelocity=list(angular_velocity),
+                              gravity=[0.0, 0.0, 0.0], returnDict=True)
+    body, node = res["bodyNumber"], res["nodeNumber"]
+    g = geometry
+
+    def marker(y):
+        return mbs.AddMarker(eii.MarkerBodyRigid(bodyNumber=body, localPosition=[0.0, y, 0.0]))
+
+    wheels = tuple(marker(s * (g.rim_centre - g.rim_half_width)) for s in (-1.0, 1.0))
+    boxes = tuple(marker(s * g.journal_end) for s in (-1.0, 1.0))
+    return WheelsetHandles("rigid", node, body, wheels, boxes, float(mass), tuple(float(v) for v in inertia))
+
+
+def flexible_wheelset_model(n_modes: int = 7, maxh: float = 0.05, geometry: WheelsetGeometry | None = None):
+    """FE wheelset with ``n_modes`` free-free modes, ready for :func:`add_flexible_wheelset`."""
+    geometry = geometry or WheelsetGeometry()
+    return wheelset_modes(geometry, n_modes=n_modes, maxh=maxh), geometry
