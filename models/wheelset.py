@@ -62,7 +62,8 @@ def add_flexible_wheelset(mbs, modes: WheelsetModes, geometry: WheelsetGeometry,
     from exudyn.FEM import ObjectFFRFreducedOrderInterface
 
     fem = modes.fem
-    cms = ObjectFFRFreducedOrderInterface(fem)
+    # rotation-vector reference node: no algebraic constraint, so explicit Runge-Kutta integration works
+    cms = ObjectFFRFreducedOrderInterface(fem, rigidBodyNodeType="NodeType.RotationRotationVector")
     obj = cms.AddObjectFFRFreducedOrder(mbs, positionRef=list(position), initialVelocity=list(velocity),
                                         initialAngularVelocity=list(angular_velocity),
                                         stiffnessProportionalDamping=damping, gravity=[0.0, 0.0, 0.0])
@@ -76,8 +77,8 @@ def add_flexible_wheelset(mbs, modes: WheelsetModes, geometry: WheelsetGeometry,
                                                           useAlternativeApproach=True))
 
     wheel_y = g.rim_centre - g.rim_half_width
-    wheels = tuple(marker(_ring(fem, s * wheel_y, g.rim_inner_radius)) for s in (-1.0, 1.0))
-    boxes = tuple(marker(_ring(fem, s * g.journal_end, g.journal_diameter / 2)) for s in (-1.0, 1.0))
+    wheels = tuple(marker(_ring(fem, s * wheel_y, g.rim_inner_radius)) for s in (1.0, -1.0))  # (left, right): +y is left
+    boxes = tuple(marker(_ring(fem, s * g.journal_end, g.journal_diameter / 2)) for s in (1.0, -1.0))  # (left, right): +y is left
     return WheelsetHandles("flexible", obj["nRigidBody"], body, wheels, boxes, modes.mass, modes.inertia,
                            int(modes.frequencies.size))
 
@@ -91,7 +92,10 @@ def add_rigid_wheelset(mbs, mass: float, inertia, geometry: WheelsetGeometry, po
     if not (mass > 0 and all(v > 0 for v in inertia)):
         raise InputError("wheelset mass and inertia must be positive")
     body_inertia = RigidBodyInertia(mass=mass, inertiaTensor=np.diag(inertia))
+    import exudyn as exu
+
     res = mbs.CreateRigidBody(inertia=body_inertia, referencePosition=list(position),
+                              nodeType=exu.NodeType.RotationRotationVector,
                               initialVelocity=list(velocity), initialAngularVelocity=list(angular_velocity),
                               gravity=[0.0, 0.0, 0.0], returnDict=True)
     body, node = res["bodyNumber"], res["nodeNumber"]
@@ -100,8 +104,8 @@ def add_rigid_wheelset(mbs, mass: float, inertia, geometry: WheelsetGeometry, po
     def marker(y):
         return mbs.AddMarker(eii.MarkerBodyRigid(bodyNumber=body, localPosition=[0.0, y, 0.0]))
 
-    wheels = tuple(marker(s * (g.rim_centre - g.rim_half_width)) for s in (-1.0, 1.0))
-    boxes = tuple(marker(s * g.journal_end) for s in (-1.0, 1.0))
+    wheels = tuple(marker(s * (g.rim_centre - g.rim_half_width)) for s in (1.0, -1.0))  # (left, right): +y is left
+    boxes = tuple(marker(s * g.journal_end) for s in (1.0, -1.0))  # (left, right): +y is left
     return WheelsetHandles("rigid", node, body, wheels, boxes, float(mass), tuple(float(v) for v in inertia))
 
 

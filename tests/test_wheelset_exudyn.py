@@ -28,11 +28,11 @@ def test_ffrf_body_reproduces_fe_modes_and_markers(model):
     assert np.count_nonzero(freqs <= 1.0) == 12  # two free bodies: 6 rigid-body modes each
     # the same marker layout: wheels at the inner rim edge, axle boxes at the journal ends
     for handles, x0 in ((flex, 0.0), (rigid, 5.0)):
-        for marker, side in zip(handles.wheel_markers, (-1, 1)):
+        for marker, side in zip(handles.wheel_markers, (1, -1)):  # (left, right), y to the left
             p = mbs.GetMarkerOutput(marker, exu.OutputVariableType.Position, configuration=exu.ConfigurationType.Reference)
             # the weighted ring centroid sits on the axle to the accuracy of the ring's polygon (< 0.1 mm)
             np.testing.assert_allclose(p, [x0, side * (geom.rim_centre - geom.rim_half_width), 0.4125], atol=1e-4)
-        for marker, side in zip(handles.axlebox_markers, (-1, 1)):
+        for marker, side in zip(handles.axlebox_markers, (1, -1)):
             p = mbs.GetMarkerOutput(marker, exu.OutputVariableType.Position, configuration=exu.ConfigurationType.Reference)
             np.testing.assert_allclose(p, [x0, side * geom.journal_end, 0.4125], atol=1e-4)
     assert flex.mass == rigid.mass and flex.kind == "flexible" and rigid.kind == "rigid"

@@ -1,0 +1,280 @@
+"""Wheel-rail force element for Exudyn: contact geometry tables, Hertz normal force and FASTSIM creep forces.
+
+For every wheelset the element reads its reference-frame state (position, velocity, angular velocity, axle
+direction) and evaluates, in one compiled call for all wheelsets, both wheels and both contact candidates
+(tread and flange) per wheel:
+
+* geometry from a :class:`contact.geometry.ContactTable` over the lateral shift of the wheelset relative to the
+  track: contact point, rolling radius, contact angle, curvatures and the rigid-contact height and roll;
+* normal force from Hertz: the normal penetration of each candidate follows from the wheelset height and roll
+  against the rigid-contact ones (minus the candidate's remaining gap), N = (delta / delta_1)^(3/2) with
+  delta_1 the Hertz approach at 1 N (semi-axes scale as N^(1/3)); a normal damping ``normal_damping`` (N s/m
+  per unit force, i.e. c = normal_damping * dN/d(delta)) keeps the contact from ringing;
+* tangential forces from FASTSIM with the creepages of the wheel's contact point in the contact frame
+  (x forward, t lateral in the contact plane, n normal into the wheel): xi = v.x / V, eta = v.t / V,
+  phi = omega.n / V, with v the wheel material velocity at the contact point and V the reference speed.
+
+Frames: Exudyn ground frame with x along the (straight) track, y to the left, z up; the geometry tables use a
+lateral shift positive to the right, so shift = -y. The rails are rigid here; the moving track model adds its
+rail displacements later. The loads are evaluated in Exudyn load user functions at every Runge-Kutta stage;
+integrate with an explicit method (RK44, about 2e-4 s steps): the stiff Hertz contact set as a load once per
+step (pre-step function) made the implicit solvers bounce the wheelset off the rail. Verified against
+Klingel's kinematic oscillation of a free conical wheelset (tests/test_wheel_rail.py). Flexible wheelsets
+take their wheel state from the wheel markers, so the contact sees the wheel's own motion including the
+deformation modes; the contact geometry of each wheel is looked up with the wheelset centre that wheel
+implies.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from contact.creep import _TABLE, kalker_cij
+from contact.errors import InputError
+from contact.fastsim import _fastsim_kernel
+from contact.geometry import ContactTable
+from contact.hertz import hertz_from_curvatures
+
+# curvatures below this (1/m) are treated as this value: conformal flange-root contacts are outside Hertz
+_MIN_CURVATURE = 0.5
+
+
+@dataclass
+class ContactTableArrays:
+    """Arrays (n_shift, 2 sides, 2 slots) for the compiled force element, plus Hertz scale factors."""
+
+    shift: np.ndarray
+    vertical: np.ndarray
+    roll: np.ndarray
+    gap: np.ndarray
+    track_lateral: np.ndarray
+    rolling_radius: np.ndarray
+    contact_angle: np.ndarray
+    a1: np.ndarray        # semi-axis along x at N = 1 N (m)
+    b1: np.ndarray
+    delta1: np.ndarray    # Hertz approach at N = 1 N (m)
+
+
+def table_arrays(table: ContactTable, shear_modulus: float, poisson_ratio: float) -> ContactTableArrays:
+    """Prepare a contact table for the force element (Hertz at 1 N for every entry; absent slots: NaN gap)."""
+    d = table.data
+    n = table.lateral_shift.size
+    a1 = np.full((n, 2, 2), np.nan)
+    b1 = np.full((n, 2, 2), np.nan)
+    delta1 = np.full((n, 2, 2), np.nan)
+    for i in range(n):
+        for j in range(2):
+            for k in range(2):
+                if not np.isfinite(d["gap"][i, j, k]):
+                    continue
+                A = max(d["curvature_a"][i, j, k], _MIN_CURVATURE)
+                B = max(d["curvature_b"][i, j, k], _MIN_CURVATURE)
+                hz = hertz_from_curvatures(A, B, 1.0, shear_modulus, poisson_ratio)
+                a1[i, j, k], b1[i, j, k], delta1[i, j, k] = hz.a, hz.b, hz.approach
+    gap = np.where(np.isfinite(d["gap"]), d["gap"], np.inf)
+    return ContactTableArrays(table.lateral_shift.copy(), table.vertical.copy(), table.roll.copy(), gap,
+                              d["track_lateral"], d["rolling_radius"], d["contact_angle"], a1, b1, delta1)
+
+
+@njit(cache=True)
+def _lerp(arr, i0, w):
+    return (1.0 - w) * arr[i0] + w * arr[i0 + 1]
+
+
+@njit(cache=True)
+def contact_forces(pos, vel, omega, axle, offset, side_of, speed, shift_tab, vertical_tab, roll_tab, gap_tab,
+                   lat_tab, radius_tab, angle_tab, a1_tab, b1_tab, d1_tab, friction, shear_modulus, nu,
+                   normal_damping, grid, out_force, out_torque, out_contact):
+    """Contact forces on n wheels in one call.
+
+    Per wheel k (arrays (n, 3), ground frame, x forward, y left, z up): ``pos``, ``vel``, ``omega`` of the wheel
+    marker (the wheel's centre on the axle), ``axle`` the unit axle direction (towards the left wheel);
+    ``offset[k]`` the marker's position along the axle from the wheelset centre (m, + left) and ``side_of[k]``
+    0 for a left, 1 for a right wheel. Results: ``out_force`` / ``out_torque`` (n, 3) on the wheel about its
+    marker; ``out_contact`` (n, 2 slots, 8): normal force, xi, eta, phi, a, b, fx, fy. Returns -1 - k if wheel
+    k left the table's range of lateral shift, else n.
+    """
+    n = pos.shape[0]
+    ns = shift_tab.size
+    dummy = np.zeros((1, 1))
+    for k in range(n):
+        for c in range(3):
+            out_force[k, c] = 0.0
+            out_torque[k, c] = 0.0
+        side = side_of[k]
+        sgn = 1.0 if side == 1 else -1.0                     # + for the right wheel
+        # the wheelset centre this wheel implies, and its lateral shift (+ to the right)
+        cx = pos[k, 0] - offset[k] * axle[k, 0]
+        cy = pos[k, 1] - offset[k] * axle[k, 1]
+        cz = pos[k, 2] - offset[k] * axle[k, 2]
+        shift = -cy
+        if shift <= shift_tab[0] or shift >= shift_tab[ns - 1]:
+            return -1 - k
+        fpos = (shift - shift_tab[0]) / (shift_tab[1] - shift_tab[0])
+        i0 = min(int(fpos), ns - 2)
+        wt = fpos - i0
+        z0 = _lerp(vertical_tab, i0, wt)
+        roll0 = _lerp(roll_tab, i0, wt)
+        roll = -math.asin(max(-1.0, min(1.0, axle[k, 2])))  # geometry roll: + raises the right wheel
+        for slot in range(2):
+            for q in range(8):
+                out_contact[k, slot, q] = 0.0
+            gap = _lerp(gap_tab[:, side, slot], i0, wt)
+            if not (gap < 1e-2):
+                continue
+            yc = _lerp(lat_tab[:, side, slot], i0, wt)          # track lateral of the point, + right
+            rc = _lerp(radius_tab[:, side, slot], i0, wt)
+            dlt = _lerp(angle_tab[:, side, slot], i0, wt)
+            arm = yc - shift                                     # from the wheelset centre, + right
+            rise = (cz - z0) + arm * (roll - roll0)
+            cos_d = math.cos(dlt)
+            pen = (-rise - gap) * cos_d
+            if pen <= 0.0:
+                continue
+            d1 = _lerp(d1_tab[:, side, slot], i0, wt)
+            normal = (pen / d1) ** 1.5
+            # contact point relative to the wheel marker (ground frame, y left): along the axle by the lateral
+            # offset from the marker, and rc down the wheel's radial direction (perpendicular to the axle, in
+            # its vertical plane); building it from the wheelset centre instead would add the marker's height
+            # change under roll as a false lever for the spin
+            along = -arm - offset[k]
+            ax0, ax1, ax2 = axle[k, 0], axle[k, 1], axle[k, 2]
+            dx_, dy_, dz_ = -ax2 * ax0, -ax2 * ax1, 1.0 - ax2 * ax2   # z minus its axle component
+            norm = math.sqrt(dx_ * dx_ + dy_ * dy_ + dz_ * dz_)
+            rx = along * ax0 - rc * dx_ / norm
+            ry = along * ax1 - rc * dy_ / norm
+            rz = along * ax2 - rc * dz_ / norm
+            vx = vel[k, 0] + omega[k, 1] * rz - omega[k, 2] * ry
+            vy = vel[k, 1] + omega[k, 2] * rx - omega[k, 0] * rz
+            vz = vel[k, 2] + omega[k, 0] * ry - omega[k, 1] * rx
+            s_ = math.sin(dlt)
+            ny, nz = sgn * s_, cos_d
+            pen_rate = -(vy * ny + vz * nz)   # approach speed along the normal
+            normal += normal_damping * 1.5 * normal / pen * pen_rate
+            if normal <= 0.0:
+                continue
+            scale = normal ** (1.0 / 3.0)
+            a = _lerp(a1_tab[:, side, slot], i0, wt) * scale
+            b = _lerp(b1_tab[:, side, slot], i0, wt) * scale
+            # contact frame (x, t, n) right-handed, n into the wheel, leaning towards the track centre
+            ty, tz = cos_d, -sgn * s_
+            xi = vx / speed
+            eta = (vy * ty + vz * tz) / speed
+            phi = (omega[k, 1] * ny + omega[k, 2] * nz) / speed
+            cij = kalker_cij(a / b, nu, _TABLE_CONST)
+            l1 = 8.0 * a / (3.0 * cij[0] * shear_modulus)
+            l2 = 8.0 * a / (3.0 * cij[1] * shear_modulus)
+            l3 = math.pi * a * math.sqrt(a / b) / (4.0 * cij[2] * shear_modulus)
+            fx, fy, mz, nsl = _fastsim_kernel(a, b, xi, eta, phi, l1, l2, l3, friction, normal, grid, grid,
+                                              False, False, dummy, dummy, dummy, dummy, dummy)
+            f0 = fx
+            f1 = fy * ty + normal * ny
+            f2 = fy * tz + normal * nz
+            out_force[k, 0] += f0
+            out_force[k, 1] += f1
+            out_force[k, 2] += f2
+            out_torque[k, 0] += ry * f2 - rz * f1
+            out_torque[k, 1] += rz * f0 - rx * f2 + mz * ny   # FASTSIM's spin moment about the normal
+            out_torque[k, 2] += rx * f1 - ry * f0 + mz * nz
+            rec = out_contact[k, slot]
+            rec[0], rec[1], rec[2], rec[3] = normal, xi, eta, phi
+            rec[4], rec[5], rec[6], rec[7] = a, b, fx, fy
+    return n
+
+
+_TABLE_CONST = _TABLE
+
+
+class WheelRailElement:
+    """Applies wheel-rail contact forces to the wheel markers of Exudyn wheelsets (rigid or flexible).
+
+    One compiled call per evaluation computes all wheels; the results are cached per time and state, so the
+    force and torque load user functions of every wheel share it.
+    """
+
+    def __init__(self, mbs, wheelsets, table: ContactTable, speed: float, friction: float,
+                 shear_modulus: float = 8.2e10, poisson_ratio: float = 0.28, normal_damping: float = 2e-5,
+                 grid: int = 10):
+        import exudyn as exu
+        import exudyn.itemInterface as eii
+
+        if not (speed > 0 and friction >= 0):
+            raise InputError("speed must be positive and friction >= 0")
+        shifts = table.lateral_shift
+        if shifts.size < 3 or np.ptp(np.diff(shifts)) > 1e-9 * (shifts[1] - shifts[0]) + 1e-15:
+            raise InputError("the contact table needs uniformly spaced lateral shifts")
+        self.exu = exu
+        self.mbs = mbs
+        self.arrays = table_arrays(table, shear_modulus, poisson_ratio)
+        self.speed, self.friction = float(speed), float(friction)
+        self.material = (float(shear_modulus), float(poisson_ratio))
+        self.normal_damping = float(normal_damping)
+        self.grid = int(grid)
+        self.markers = [m for ws in wheelsets for m in ws.wheel_markers]
+        self.sides = np.array([side for ws in wheelsets for side in range(len(ws.wheel_markers))], dtype=np.int64)
+        self.offsets = None
+        n = len(self.markers)
+        self.force = np.zeros((n, 3))
+        self.torque = np.zeros((n, 3))
+        self.contact = np.zeros((n, 2, 8))
+        self._key = None
+        for k, marker in enumerate(self.markers):
+            mbs.AddLoad(eii.LoadForceVector(markerNumber=marker, loadVector=[0.0, 0.0, 0.0],
+                                            loadVectorUserFunction=self._force_uf(k)))
+            mbs.AddLoad(eii.LoadTorqueVector(markerNumber=marker, loadVector=[0.0, 0.0, 0.0],
+                                             loadVectorUserFunction=self._torque_uf(k)))
+
+    def _force_uf(self, k):
+        def uf(mbs, t, load):
+            self.evaluate(t)
+            return list(self.force[k])
+        return uf
+
+    def _torque_uf(self, k):
+        def uf(mbs, t, load):
+            self.evaluate(t)
+            return list(self.torque[k])
+        return uf
+
+    def _states(self):
+        exu = self.exu
+        ovt = exu.OutputVariableType
+        n = len(self.markers)
+        pos = np.empty((n, 3))
+        vel = np.empty((n, 3))
+        om = np.empty((n, 3))
+        axle = np.empty((n, 3))
+        for k, m in enumerate(self.markers):
+            pos[k] = self.mbs.GetMarkerOutput(m, ovt.Position)
+            vel[k] = self.mbs.GetMarkerOutput(m, ovt.Velocity)
+            om[k] = self.mbs.GetMarkerOutput(m, ovt.AngularVelocity)
+            axle[k] = np.asarray(self.mbs.GetMarkerOutput(m, ovt.RotationMatrix)).reshape(3, 3)[:, 1]
+        return pos, vel, om, axle
+
+    def evaluate(self, t):
+        """Compute (or reuse) the forces for the current state at time t."""
+        pos, vel, om, axle = self._states()
+        key = (t, pos.tobytes(), vel.tobytes())
+        if key == self._key:
+            return
+        if self.offsets is None:
+            # marker offsets along the axle from the wheelset centre: half the distance between the two wheel
+            # markers of a wheelset in the reference configuration, + for the left wheel
+            ref = np.array([self.mbs.GetMarkerOutput(m, self.exu.OutputVariableType.Position,
+                                                     configuration=self.exu.ConfigurationType.Reference)
+                            for m in self.markers])
+            half = 0.5 * np.linalg.norm(ref[0::2] - ref[1::2], axis=1)
+            self.offsets = np.column_stack([half, -half]).ravel()
+        a = self.arrays
+        status = contact_forces(pos, vel, om, axle, self.offsets, self.sides, self.speed, a.shift, a.vertical,
+                                a.roll, a.gap, a.track_lateral, a.rolling_radius, a.contact_angle, a.a1, a.b1,
+                                a.delta1, self.friction, self.material[0], self.material[1],
+                                self.normal_damping, self.grid, self.force, self.torque, self.contact)
+        if status < 0:
+            raise InputError(f"wheel {-status - 1} left the contact table at t = {t:.4f} s "
+                             f"(lateral shift beyond +/- {a.shift[-1] * 1e3:.1f} mm): derailment or divergence")
+        self._key = key

@@ -1,0 +1,85 @@
+"""Wheel-rail force element in Exudyn: a free wheelset with conical wheels follows Klingel's kinematic
+oscillation, and the wheel loads balance the axle load."""
+
+import math
+
+import numpy as np
+import pytest
+
+exu = pytest.importorskip("exudyn")
+import exudyn.itemInterface as eii  # noqa: E402
+
+from contact import InputError, Profile, TrackSetup  # noqa: E402
+from contact.geometry import ContactGeometry  # noqa: E402
+from models.wheel_rail import WheelRailElement  # noqa: E402
+from models.wheelset import add_rigid_wheelset  # noqa: E402
+from models.wheelset_fe import WheelsetGeometry  # noqa: E402
+
+R0, CONE, HEAD = 0.45, 0.05, 0.010
+
+
+@pytest.fixture(scope="module")
+def cone_track():
+    s = np.linspace(-0.06, 0.06, 241)
+    u = np.linspace(-0.95, 0.95, 401) * HEAD
+    setup = TrackSetup(wheel=Profile(s, -CONE * s, "wheel", "cone"),
+                       rail=Profile(u, np.sqrt(HEAD**2 - u**2) - HEAD, "rail", "round"),
+                       inclination=0.0, gauge_depth=0.005, nominal_radius=R0)
+    geo = ContactGeometry(setup)
+    return geo, geo.table(np.linspace(-0.008, 0.008, 321))
+
+
+def run_free_wheelset(geo, table, speed, y0, t_end, load=50e3, step=2e-4):
+    centred = geo.solve(0.0)
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    ws = add_rigid_wheelset(mbs, 800.0, (400.0, 50.0, 400.0), WheelsetGeometry(), [0.0, y0, centred.vertical],
+                            velocity=(speed, 0.0, 0.0), angular_velocity=(0.0, speed / R0, 0.0))
+    element = WheelRailElement(mbs, [ws], table, speed, 0.3)
+    centre = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=ws.node))
+    mbs.AddLoad(eii.LoadForceVector(markerNumber=centre, loadVector=[0.0, 0.0, -2 * load]))
+    sensor = mbs.AddSensor(eii.SensorNode(nodeNumber=ws.node, outputVariableType=exu.OutputVariableType.Position,
+                                          storeInternal=True, writeToFile=False))
+    mbs.Assemble()
+    sim = exu.SimulationSettings()
+    sim.timeIntegration.numberOfSteps = int(round(t_end / step))
+    sim.timeIntegration.endTime = t_end
+    sim.timeIntegration.verboseMode = 0
+    sim.solution.file.write = False
+    sim.solution.sensors.writePeriod = step
+    exu.SolveDynamic(mbs, sim, solverType=exu.DynamicSolverType.RK44)
+    return mbs.GetSensorStoredData(sensor), element
+
+
+def test_klingel_kinematic_oscillation(cone_track):
+    geo, table = cone_track
+    centred = geo.solve(0.0)
+    half_distance = centred.right[0].track_lateral
+    depth = centred.vertical - centred.right[0].track_vertical
+    conicity = CONE / (1.0 - CONE * depth / half_distance)   # roll effect, see test_geometry
+    radius = centred.right[0].rolling_radius
+    wavelength = 2 * math.pi * math.sqrt(radius * half_distance / conicity)   # Klingel
+    data, element = run_free_wheelset(geo, table, 10.0, 0.002, 1.8)
+    x, y = data[:, 1], data[:, 2]
+    crossings = x[np.flatnonzero(np.diff(np.sign(y)) != 0)]
+    assert crossings[0] == pytest.approx(wavelength / 4, rel=0.03)
+    assert crossings[1] - crossings[0] == pytest.approx(wavelength / 2, rel=0.03)
+    # nearly neutral over one wavelength at this low speed
+    assert 0.0015 < np.max(np.abs(y[x > crossings[0]])) < 0.0025
+    # the wheel loads carry the axle load
+    normal = element.contact[:, :, 0].sum()
+    assert normal == pytest.approx(100e3, rel=0.05)
+
+
+def test_derailment_is_reported(cone_track):
+    geo, table = cone_track
+    with pytest.raises(Exception, match="left the contact table"):
+        run_free_wheelset(geo, table, 10.0, 0.0099, 0.01)
+
+
+def test_bad_element_input(cone_track):
+    geo, table = cone_track
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    with pytest.raises(InputError):
+        WheelRailElement(mbs, [], table, -1.0, 0.3)
