@@ -83,3 +83,37 @@ def test_bad_element_input(cone_track):
     mbs = sc.AddSystem()
     with pytest.raises(InputError):
         WheelRailElement(mbs, [], table, -1.0, 0.3)
+
+
+def test_flexible_wheelset_on_s1002_50e3_carries_its_load():
+    pytest.importorskip("ngsolve")
+    from models.wheelset import add_flexible_wheelset, flexible_wheelset_model
+
+    geo = ContactGeometry(TrackSetup())
+    table = geo.table(np.round(np.arange(-100, 101) * 1e-4, 10))
+    modes, geom = flexible_wheelset_model(n_modes=7, maxh=0.07)
+    speed = 30 / 3.6
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    ws = add_flexible_wheelset(mbs, modes, geom, [0.0, 0.0, geo.solve(0.0).vertical], velocity=(speed, 0, 0),
+                               angular_velocity=(0.0, speed / 0.4125, 0.0))
+    element = WheelRailElement(mbs, [ws], table, speed, 0.6)
+    for marker in ws.axlebox_markers:
+        mbs.AddLoad(eii.LoadForceVector(markerNumber=marker, loadVector=[0.0, 0.0, -50e3]))
+    history = []
+
+    def record(mbs, t):
+        history.append(element.contact[:, :, 0].sum(axis=1).copy())
+        return True
+
+    mbs.SetPreStepUserFunction(record)
+    mbs.Assemble()
+    sim = exu.SimulationSettings()
+    sim.timeIntegration.numberOfSteps = 500
+    sim.timeIntegration.endTime = 0.05
+    sim.timeIntegration.verboseMode = 0
+    sim.solution.file.write = False
+    exu.SolveDynamic(mbs, sim, solverType=exu.DynamicSolverType.RK44)
+    # the wheelset still rings after being set down on the rails: compare the mean wheel load
+    normal = np.mean(history[len(history) // 5:], axis=0)
+    np.testing.assert_allclose(normal, 50e3, rtol=0.05)
