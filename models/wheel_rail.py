@@ -86,15 +86,16 @@ def _lerp(arr, i0, w):
 
 
 @njit(cache=True)
-def contact_forces(pos, vel, omega, axle, offset, side_of, speed, shift_tab, vertical_tab, roll_tab, gap_tab,
-                   lat_tab, radius_tab, angle_tab, a1_tab, b1_tab, d1_tab, friction, shear_modulus, nu,
-                   normal_damping, grid, out_force, out_torque, out_contact):
+def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, speed, shift_tab, vertical_tab,
+                   roll_tab, gap_tab, lat_tab, radius_tab, angle_tab, a1_tab, b1_tab, d1_tab, friction,
+                   shear_modulus, nu, normal_damping, grid, out_force, out_torque, out_contact):
     """Contact forces on n wheels in one call.
 
     Per wheel k (arrays (n, 3), ground frame, x forward, y left, z up): ``pos``, ``vel``, ``omega`` of the wheel
     marker (the wheel's centre on the axle), ``axle`` the unit axle direction (towards the left wheel);
     ``offset[k]`` the marker's position along the axle from the wheelset centre (m, + left) and ``side_of[k]``
-    0 for a left, 1 for a right wheel. Results: ``out_force`` / ``out_torque`` (n, 3) on the wheel about its
+    0 for a left, 1 for a right wheel; ``rail`` / ``rail_rate`` (n, 2): displacement and velocity (lateral along
+    y, vertical) of the rail under wheel k (zeros for rigid rails). Results: ``out_force`` / ``out_torque`` (n, 3) on the wheel about its
     marker; ``out_contact`` (n, 2 slots, 8): normal force, xi, eta, phi, a, b, fx, fy. Returns -1 - k if wheel
     k left the table's range of lateral shift, else n.
     """
@@ -109,8 +110,8 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, speed, shift_tab, ver
         sgn = 1.0 if side == 1 else -1.0                     # + for the right wheel
         # the wheelset centre this wheel implies, and its lateral shift (+ to the right)
         cx = pos[k, 0] - offset[k] * axle[k, 0]
-        cy = pos[k, 1] - offset[k] * axle[k, 1]
-        cz = pos[k, 2] - offset[k] * axle[k, 2]
+        cy = pos[k, 1] - offset[k] * axle[k, 1] - rail[k, 0]   # relative to the rail under this wheel
+        cz = pos[k, 2] - offset[k] * axle[k, 2] - rail[k, 1]
         shift = -cy
         if shift <= shift_tab[0] or shift >= shift_tab[ns - 1]:
             return -1 - k
@@ -148,9 +149,10 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, speed, shift_tab, ver
             rx = along * ax0 - rc * dx_ / norm
             ry = along * ax1 - rc * dy_ / norm
             rz = along * ax2 - rc * dz_ / norm
+            # wheel material velocity at the contact point relative to the rail
             vx = vel[k, 0] + omega[k, 1] * rz - omega[k, 2] * ry
-            vy = vel[k, 1] + omega[k, 2] * rx - omega[k, 0] * rz
-            vz = vel[k, 2] + omega[k, 0] * ry - omega[k, 1] * rx
+            vy = vel[k, 1] + omega[k, 2] * rx - omega[k, 0] * rz - rail_rate[k, 0]
+            vz = vel[k, 2] + omega[k, 0] * ry - omega[k, 1] * rx - rail_rate[k, 1]
             s_ = math.sin(dlt)
             ny, nz = sgn * s_, cos_d
             pen_rate = -(vy * ny + vz * nz)   # approach speed along the normal
@@ -198,7 +200,7 @@ class WheelRailElement:
 
     def __init__(self, mbs, wheelsets, table: ContactTable, speed: float, friction: float,
                  shear_modulus: float = 8.2e10, poisson_ratio: float = 0.28, normal_damping: float = 2e-5,
-                 grid: int = 10):
+                 grid: int = 10, track_parameters=None):
         import exudyn as exu
         import exudyn.itemInterface as eii
 
@@ -222,6 +224,15 @@ class WheelRailElement:
         self.torque = np.zeros((n, 3))
         self.contact = np.zeros((n, 2, 8))
         self._key = None
+        self.rail = np.zeros((n, 2))
+        self.rail_rate = np.zeros((n, 2))
+        self.tracks = []
+        if track_parameters is not None:
+            from .track_exudyn import RAIL_DOFS, add_moving_track
+
+            self._rail_dofs = RAIL_DOFS
+            for w in range(len(wheelsets)):
+                self.tracks.append(add_moving_track(mbs, track_parameters, self._reaction(w)))
         for k, marker in enumerate(self.markers):
             mbs.AddLoad(eii.LoadForceVector(markerNumber=marker, loadVector=[0.0, 0.0, 0.0],
                                             loadVectorUserFunction=self._force_uf(k)))
@@ -239,6 +250,19 @@ class WheelRailElement:
             self.evaluate(t)
             return list(self.torque[k])
         return uf
+
+    def _reaction(self, w):
+        """Generalized contact forces on the moving track of wheelset w: minus the wheel forces, on its rails."""
+        def reaction(t, q, q_t):
+            self.evaluate(t)
+            out = np.zeros(7)
+            for side in range(2):
+                k = 2 * w + side
+                vert, lat = self._rail_dofs[side]
+                out[vert] -= self.force[k, 2]
+                out[lat] -= self.force[k, 1]
+            return out
+        return reaction
 
     def _states(self):
         exu = self.exu
@@ -258,7 +282,14 @@ class WheelRailElement:
     def evaluate(self, t):
         """Compute (or reuse) the forces for the current state at time t."""
         pos, vel, om, axle = self._states()
-        key = (t, pos.tobytes(), vel.tobytes())
+        for w, track in enumerate(self.tracks):
+            q = self.mbs.GetNodeOutput(track.node, self.exu.OutputVariableType.Coordinates)
+            q_t = self.mbs.GetNodeOutput(track.node, self.exu.OutputVariableType.Coordinates_t)
+            for side in range(2):
+                vert, lat = self._rail_dofs[side]
+                self.rail[2 * w + side] = (q[lat], q[vert])
+                self.rail_rate[2 * w + side] = (q_t[lat], q_t[vert])
+        key = (t, pos.tobytes(), vel.tobytes(), self.rail.tobytes())
         if key == self._key:
             return
         if self.offsets is None:
@@ -270,7 +301,8 @@ class WheelRailElement:
             half = 0.5 * np.linalg.norm(ref[0::2] - ref[1::2], axis=1)
             self.offsets = np.column_stack([half, -half]).ravel()
         a = self.arrays
-        status = contact_forces(pos, vel, om, axle, self.offsets, self.sides, self.speed, a.shift, a.vertical,
+        status = contact_forces(pos, vel, om, axle, self.offsets, self.sides, self.rail, self.rail_rate,
+                                self.speed, a.shift, a.vertical,
                                 a.roll, a.gap, a.track_lateral, a.rolling_radius, a.contact_angle, a.a1, a.b1,
                                 a.delta1, self.friction, self.material[0], self.material[1],
                                 self.normal_damping, self.grid, self.force, self.torque, self.contact)

@@ -117,3 +117,38 @@ def test_flexible_wheelset_on_s1002_50e3_carries_its_load():
     # the wheelset still rings after being set down on the rails: compare the mean wheel load
     normal = np.mean(history[len(history) // 5:], axis=0)
     np.testing.assert_allclose(normal, 50e3, rtol=0.05)
+
+
+def test_wheelset_on_the_moving_track_deflects_it_statically():
+    from models.track_exudyn import track_matrices
+    from models.track_model import TrackParameters
+
+    geo = ContactGeometry(TrackSetup())
+    table = geo.table(np.round(np.arange(-100, 101) * 1e-4, 10))
+    params = TrackParameters()
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    ws = add_rigid_wheelset(mbs, 800.0, (400.0, 50.0, 400.0), WheelsetGeometry(), [0.0, 0.0, geo.solve(0.0).vertical],
+                            velocity=(8.0, 0.0, 0.0), angular_velocity=(0.0, 8.0 / 0.4125, 0.0))
+    element = WheelRailElement(mbs, [ws], table, 8.0, 0.6, track_parameters=params)
+    centre = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=ws.node))
+    mbs.AddLoad(eii.LoadForceVector(markerNumber=centre, loadVector=[0.0, 0.0, -100e3]))
+    history = []
+    mbs.SetPreStepUserFunction(lambda mbs, t: history.append(
+        (element.contact[:, :, 0].sum(axis=1).copy(), element.rail[:, 1].copy())) or True)
+    mbs.Assemble()
+    sim = exu.SimulationSettings()
+    sim.timeIntegration.numberOfSteps = 1500
+    sim.timeIntegration.endTime = 0.3
+    sim.timeIntegration.verboseMode = 0
+    sim.solution.file.write = False
+    exu.SolveDynamic(mbs, sim, solverType=exu.DynamicSolverType.RK44)
+    normal = np.mean([h[0] for h in history[-500:]], axis=0)
+    rail_z = np.mean([h[1] for h in history[-500:]], axis=0)
+    # static deflection of the rails under the wheel loads: K u = F with the track model's stiffness
+    _, _, K = track_matrices(params)
+    f = np.zeros(7)
+    f[0], f[1] = -normal[0], -normal[1]
+    u = np.linalg.solve(K, f)
+    np.testing.assert_allclose(rail_z, u[:2], rtol=0.03)
+    np.testing.assert_allclose(normal.sum(), 100e3, rtol=0.03)
