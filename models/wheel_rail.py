@@ -200,7 +200,7 @@ class WheelRailElement:
 
     def __init__(self, mbs, wheelsets, table: ContactTable, speed: float, friction: float,
                  shear_modulus: float = 8.2e10, poisson_ratio: float = 0.28, normal_damping: float = 2e-5,
-                 grid: int = 10, track_parameters=None):
+                 grid: int = 10, track_parameters=None, layout=None):
         import exudyn as exu
         import exudyn.itemInterface as eii
 
@@ -224,6 +224,9 @@ class WheelRailElement:
         self.torque = np.zeros((n, 3))
         self.contact = np.zeros((n, 2, 8))
         self._key = None
+        self.layout = layout                      # corrsim.track.TrackLayout-like: position, heading, cant
+        self.arc = np.zeros(len(wheelsets))       # arc length of each wheelset on the track centre line
+        self._arc_ready = False
         self.rail = np.zeros((n, 2))
         self.rail_rate = np.zeros((n, 2))
         self.tracks = []
@@ -259,8 +262,8 @@ class WheelRailElement:
             for side in range(2):
                 k = 2 * w + side
                 vert, lat = self._rail_dofs[side]
-                out[vert] -= self.force[k, 2]
-                out[lat] -= self.force[k, 1]
+                out[vert] -= self.force_track[k, 2]
+                out[lat] -= self.force_track[k, 1]
             return out
         return reaction
 
@@ -279,6 +282,42 @@ class WheelRailElement:
             axle[k] = np.asarray(self.mbs.GetMarkerOutput(m, ovt.RotationMatrix)).reshape(3, 3)[:, 1]
         return pos, vel, om, axle
 
+    def _layout_table(self, s_max: float = 2000.0, step: float = 0.02):
+        """Dense table of the track centre line (x, y, heading, cant angle) for fast look-ups; linear
+        interpolation errs by step^2 / (8 R) (0.4 um at R = 120 m)."""
+        layout = self.layout
+        s = np.arange(0.0, s_max + step, step)
+        x, y = layout.position(s)
+        cant = layout.cant_angle(s) * (-1.0 if layout.left else 1.0)   # raise the outer rail
+        self._track_table = (s, x, y, layout.heading(s), cant)
+
+    def _track_frames(self, pos):
+        """Rotation matrices (n_wheelsets, 3, 3) with columns = track axes (forward, left, up) in ground
+        coordinates, and the track centre points (n_wheelsets, 3), at each wheelset's arc length; the arc
+        lengths follow the wheelsets by Newton steps on (c - P(s)) . T(s) = 0 from the previous values."""
+        if not hasattr(self, "_track_table"):
+            self._layout_table()
+        ts, tx, ty, tth, tcant = self._track_table
+        centre = 0.5 * (pos[0::2] + pos[1::2])
+        if not self._arc_ready:
+            self.arc = centre[:, 0].copy()     # the track starts along the ground x axis
+            self._arc_ready = True
+        s = self.arc.copy()
+        for _ in range(3):
+            x, y, th = np.interp(s, ts, tx), np.interp(s, ts, ty), np.interp(s, ts, tth)
+            s = s + (centre[:, 0] - x) * np.cos(th) + (centre[:, 1] - y) * np.sin(th)
+        self.arc = s
+        x, y, th, cant = (np.interp(s, ts, v) for v in (tx, ty, tth, tcant))
+        c, sn = np.cos(th), np.sin(th)
+        cc, sc = np.cos(cant), np.sin(cant)
+        frames = np.zeros((s.size, 3, 3))
+        frames[:, :, 0] = np.stack([c, sn, np.zeros_like(c)], axis=1)
+        left = np.stack([-sn, c, np.zeros_like(c)], axis=1)
+        up = np.tile([0.0, 0.0, 1.0], (s.size, 1))
+        frames[:, :, 1] = cc[:, None] * left + sc[:, None] * up
+        frames[:, :, 2] = -sc[:, None] * left + cc[:, None] * up
+        return frames, np.stack([x, y, np.zeros_like(x)], axis=1)
+
     def evaluate(self, t):
         """Compute (or reuse) the forces for the current state at time t."""
         pos, vel, om, axle = self._states()
@@ -292,6 +331,16 @@ class WheelRailElement:
         key = (t, pos.tobytes(), vel.tobytes(), self.rail.tobytes())
         if key == self._key:
             return
+        frames = None
+        if self.layout is not None:
+            frames, origin = self._track_frames(pos)
+            per_wheel = np.repeat(frames, 2, axis=0)                     # (n, 3, 3)
+            o = np.repeat(origin, 2, axis=0)
+            tr = per_wheel.transpose(0, 2, 1)                             # ground -> track
+            pos = np.einsum("kij,kj->ki", tr, pos - o)
+            vel = np.einsum("kij,kj->ki", tr, vel)
+            om = np.einsum("kij,kj->ki", tr, om)
+            axle = np.einsum("kij,kj->ki", tr, axle)
         if self.offsets is None:
             # marker offsets along the axle from the wheelset centre: half the distance between the two wheel
             # markers of a wheelset in the reference configuration, + for the left wheel
@@ -309,4 +358,12 @@ class WheelRailElement:
         if status < 0:
             raise InputError(f"wheel {-status - 1} left the contact table at t = {t:.4f} s "
                              f"(lateral shift beyond +/- {a.shift[-1] * 1e3:.1f} mm): derailment or divergence")
+        if frames is not None:
+            # forces and torques back to ground axes (the rail reactions stay in track axes: the moving track
+            # coordinates are track-fixed)
+            self.force_track = self.force.copy()
+            self.force[:] = np.einsum("kij,kj->ki", per_wheel, self.force)
+            self.torque[:] = np.einsum("kij,kj->ki", per_wheel, self.torque)
+        else:
+            self.force_track = self.force
         self._key = key

@@ -152,3 +152,51 @@ def test_wheelset_on_the_moving_track_deflects_it_statically():
     u = np.linalg.solve(K, f)
     np.testing.assert_allclose(rail_z, u[:2], rtol=0.03)
     np.testing.assert_allclose(normal.sum(), 100e3, rtol=0.03)
+
+
+def test_curved_track_frame_is_consistent():
+    # the same wheelset state relative to the track gives the same forces, rotated, on a canted curve
+    from corrsim.track import TrackLayout
+    from exudyn.utilities import RigidBodyInertia
+
+    geo = ContactGeometry(TrackSetup())
+    table = geo.table(np.round(np.arange(-100, 101) * 1e-4, 10))
+    layout = TrackLayout()
+    speed, r0, shift_left = 8.0, 0.4125, 0.002
+    rel_vel = np.array([speed, 0.003, -0.001])
+    rel_omega = np.array([0.01, speed / r0 * 1.0001, 0.02])
+
+    def forces(s0):
+        x0, y0 = layout.position(s0) if s0 is not None else (0.0, 0.0)
+        th = float(layout.heading(s0)) if s0 is not None else 0.0
+        cant = -float(layout.cant_angle(s0)) if s0 is not None else 0.0
+        rz = np.array([[math.cos(th), -math.sin(th), 0], [math.sin(th), math.cos(th), 0], [0, 0, 1]])
+        rx = np.array([[1, 0, 0], [0, math.cos(cant), -math.sin(cant)], [0, math.sin(cant), math.cos(cant)]])
+        rot = rz @ rx
+        centre = np.array([float(x0), float(y0), 0.0]) + rot @ np.array([0.0, shift_left, geo.solve(0.0).vertical - 2e-5])
+        sc = exu.SystemContainer()
+        mbs = sc.AddSystem()
+        res = mbs.CreateRigidBody(inertia=RigidBodyInertia(mass=800.0, inertiaTensor=np.diag([400.0, 50.0, 400.0])),
+                                  referencePosition=list(centre), referenceRotationMatrix=rot,
+                                  nodeType=exu.NodeType.RotationRotationVector, initialVelocity=list(rot @ rel_vel),
+                                  initialAngularVelocity=list(rot @ rel_omega), gravity=[0, 0, 0], returnDict=True)
+        from models.wheelset import WheelsetHandles
+
+        markers = tuple(mbs.AddMarker(eii.MarkerBodyRigid(bodyNumber=res["bodyNumber"], localPosition=[0, s * 0.688, 0]))
+                        for s in (1, -1))
+        ws = WheelsetHandles("rigid", res["nodeNumber"], res["bodyNumber"], markers, markers, 800.0, (400, 50, 400))
+        element = WheelRailElement(mbs, [ws], table, speed, 0.6, layout=layout if s0 is not None else None)
+        if s0 is not None:
+            element.arc[:] = s0
+            element._arc_ready = True
+        mbs.Assemble()
+        element.evaluate(0.0)
+        return rot, element.force.copy(), element.torque.copy(), element.contact.copy()
+
+    _, f_tan, m_tan, c_tan = forces(None)
+    for s0 in (120.0, 190.0):   # in the transition and in the circle
+        rot, f_cur, m_cur, c_cur = forces(s0)
+        assert c_tan[:, :, 0].sum() > 1e4
+        np.testing.assert_allclose(c_cur, c_tan, rtol=1e-5, atol=1e-9)
+        np.testing.assert_allclose(f_cur, (rot @ f_tan.T).T, rtol=1e-5, atol=1e-3)
+        np.testing.assert_allclose(m_cur, (rot @ m_tan.T).T, rtol=1e-5, atol=1e-3)
