@@ -52,7 +52,7 @@ def _ring(fem, centre_y: float, radius: float):
 
 def add_flexible_wheelset(mbs, modes: WheelsetModes, geometry: WheelsetGeometry, position,
                           velocity=(0.0, 0.0, 0.0), angular_velocity=(0.0, 0.0, 0.0),
-                          damping: float = 1e-4) -> WheelsetHandles:
+                          damping: float = 1e-4, rotation=None, gravity=(0.0, 0.0, 0.0)) -> WheelsetHandles:
     """Add the FFRF reduced-order wheelset of ``modes`` (FE model with its eigenmodes) to ``mbs``.
 
     ``damping`` is the stiffness-proportional (Rayleigh) factor of the flexible modes (s): 1e-4 gives about
@@ -65,8 +65,9 @@ def add_flexible_wheelset(mbs, modes: WheelsetModes, geometry: WheelsetGeometry,
     # rotation-vector reference node: no algebraic constraint, so explicit Runge-Kutta integration works
     cms = ObjectFFRFreducedOrderInterface(fem, rigidBodyNodeType="NodeType.RotationRotationVector")
     obj = cms.AddObjectFFRFreducedOrder(mbs, positionRef=list(position), initialVelocity=list(velocity),
+                                        rotationMatrixRef=[] if rotation is None else np.asarray(rotation),
                                         initialAngularVelocity=list(angular_velocity),
-                                        stiffnessProportionalDamping=damping, gravity=[0.0, 0.0, 0.0])
+                                        stiffnessProportionalDamping=damping, gravity=list(gravity))
     body = obj["oFFRFreducedOrder"]
     g = geometry
 
@@ -84,7 +85,8 @@ def add_flexible_wheelset(mbs, modes: WheelsetModes, geometry: WheelsetGeometry,
 
 
 def add_rigid_wheelset(mbs, mass: float, inertia, geometry: WheelsetGeometry, position,
-                       velocity=(0.0, 0.0, 0.0), angular_velocity=(0.0, 0.0, 0.0)) -> WheelsetHandles:
+                       velocity=(0.0, 0.0, 0.0), angular_velocity=(0.0, 0.0, 0.0), rotation=None,
+                       gravity=(0.0, 0.0, 0.0)) -> WheelsetHandles:
     """Add a rigid wheelset of ``mass`` (kg) and principal ``inertia`` (Ixx, Iyy, Izz) (kg m^2)."""
     import exudyn.itemInterface as eii
     from exudyn.utilities import RigidBodyInertia
@@ -95,9 +97,10 @@ def add_rigid_wheelset(mbs, mass: float, inertia, geometry: WheelsetGeometry, po
     import exudyn as exu
 
     res = mbs.CreateRigidBody(inertia=body_inertia, referencePosition=list(position),
+                              referenceRotationMatrix=np.eye(3) if rotation is None else np.asarray(rotation),
                               nodeType=exu.NodeType.RotationRotationVector,
                               initialVelocity=list(velocity), initialAngularVelocity=list(angular_velocity),
-                              gravity=[0.0, 0.0, 0.0], returnDict=True)
+                              gravity=list(gravity), returnDict=True)
     body, node = res["bodyNumber"], res["nodeNumber"]
     g = geometry
 

@@ -1,0 +1,88 @@
+"""Assemble a vehicle on the track in Exudyn: wheelsets, moving track, wheel-rail contact, vehicle.
+
+``build_system`` places the vehicle described by a vehicle module (see :mod:`models.vehicle`) on a track
+layout (duck-typed like ``corrsim.track.TrackLayout``: position, heading, cant_angle) at arc length ``s0``,
+creates rigid or flexible wheelsets, their moving tracks and the wheel-rail element, and returns the pieces.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from contact.geometry import ContactGeometry, TrackSetup
+
+from .vehicle import GRAVITY, VehicleBuilder, assemble_vehicle
+from .wheel_rail import WheelRailElement
+from .wheelset import add_flexible_wheelset, add_rigid_wheelset, flexible_wheelset_model
+from .wheelset_fe import WheelsetGeometry
+
+
+@dataclass
+class SimulationSystem:
+    system_container: object
+    mbs: object
+    vehicle: object
+    element: WheelRailElement
+    table: object
+
+
+def track_frame(layout, s: float):
+    """Origin (3,) and rotation (3, 3) (columns forward, left, up) of the canted track at arc length s."""
+    x, y = layout.position(s)
+    th = float(layout.heading(s))
+    cant = float(layout.cant_angle(s)) * (-1.0 if layout.left else 1.0)
+    rz = np.array([[math.cos(th), -math.sin(th), 0.0], [math.sin(th), math.cos(th), 0.0], [0.0, 0.0, 1.0]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, math.cos(cant), -math.sin(cant)], [0.0, math.sin(cant), math.cos(cant)]])
+    return np.array([float(x), float(y), 0.0]), rz @ rx
+
+
+def build_system(vehicle_module, layout, speed: float, s0: float, friction: float, parameters=None,
+                 track_parameters=None, setup: TrackSetup | None = None, n_modes: int = 7, maxh: float = 0.05,
+                 flexible=None) -> SimulationSystem:
+    """Vehicle of ``vehicle_module`` on ``layout`` at ``s0`` (m, vehicle centre) moving at ``speed`` (m/s)."""
+    import exudyn as exu
+
+    params = dict(vehicle_module.PARAMETERS, **(parameters or {}))
+    if flexible is not None:
+        params["flexible_leading_bogie"] = bool(flexible)
+    builder = VehicleBuilder()
+    vehicle_module.build(builder, params)
+    setup = setup or TrackSetup()
+    geo = ContactGeometry(setup)
+    table = geo.table(np.round(np.arange(-150, 151) * 1e-4, 10))
+    z_axle = geo.solve(0.0).vertical
+    r0 = setup.nominal_radius
+    geometry = WheelsetGeometry()
+    modes = None
+    if any(w[2] for w in builder.wheelsets):
+        modes, geometry = flexible_wheelset_model(n_modes, maxh, geometry)
+    mass = modes.mass if modes is not None else 790.0
+    inertia = modes.inertia if modes is not None else (390.0, 50.0, 390.0)
+
+    def placement(x):
+        origin, rot = track_frame(layout, s0 + x)
+        return origin, rot
+
+    def rigid(mbs, x):
+        origin, rot = placement(x)
+        return add_rigid_wheelset(mbs, mass, inertia, geometry, origin + rot[:, 2] * z_axle,
+                                  velocity=tuple(speed * rot[:, 0]), angular_velocity=tuple(rot[:, 1] * speed / r0),
+                                  rotation=rot, gravity=(0.0, 0.0, -GRAVITY))
+
+    def flex(mbs, x):
+        origin, rot = placement(x)
+        return add_flexible_wheelset(mbs, modes, geometry, origin + rot[:, 2] * z_axle,
+                                     velocity=tuple(speed * rot[:, 0]), angular_velocity=tuple(rot[:, 1] * speed / r0),
+                                     rotation=rot, gravity=(0.0, 0.0, -GRAVITY))
+
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    vehicle = assemble_vehicle(mbs, builder, placement, speed, mass, inertia, rigid, flex)
+    element = WheelRailElement(mbs, vehicle.wheelsets, table, speed, friction, track_parameters=track_parameters,
+                               layout=layout)
+    element.arc[:] = [s0 + w[1] for w in builder.wheelsets]
+    element._arc_ready = True
+    return SimulationSystem(sc, mbs, vehicle, element, table)

@@ -1,0 +1,42 @@
+"""The default C20-like car assembled on the track: the builder interface, static wheel loads."""
+
+import numpy as np
+import pytest
+
+exu = pytest.importorskip("exudyn")
+
+from contact import InputError  # noqa: E402
+from corrsim.track import TrackLayout  # noqa: E402
+from models import c20  # noqa: E402
+from models.runner import build_system  # noqa: E402
+from models.vehicle import VehicleBuilder  # noqa: E402
+
+
+def test_c20_car_stands_on_its_eight_wheels():
+    system = build_system(c20, TrackLayout(tangent_length=1000.0), 8.0, 20.0, 0.6, flexible=False)
+    mbs, element = system.mbs, system.element
+    history = []
+    mbs.SetPreStepUserFunction(lambda m, t: history.append(element.contact[:, :, 0].sum(axis=1).copy()) or True)
+    mbs.Assemble()
+    sim = exu.SimulationSettings()
+    sim.timeIntegration.numberOfSteps = 1000
+    sim.timeIntegration.endTime = 0.2
+    sim.timeIntegration.verboseMode = 0
+    sim.solution.file.write = False
+    exu.SolveDynamic(mbs, sim, solverType=exu.DynamicSolverType.RK44)
+    loads = np.mean(history[-200:], axis=0)
+    # the springs start preloaded, so the car stands in equilibrium: every wheel carries an eighth of the weight
+    np.testing.assert_allclose(loads, system.vehicle.mass * 9.81 / 8, rtol=0.01)
+    assert system.vehicle.mass == pytest.approx(c20.PARAMETERS["car_mass"] + 2 * c20.PARAMETERS["bogie_mass"] + 4 * 790.0)
+    assert len(system.vehicle.wheelsets) == 4 and len(system.vehicle.springs) == 12
+
+
+def test_builder_refuses_bad_parts():
+    b = VehicleBuilder()
+    b.body("car", 1000.0, (1.0, 1.0, 1.0), (0.0, 0.0, 1.0))
+    with pytest.raises(InputError, match="used twice"):
+        b.body("car", 1000.0, (1.0, 1.0, 1.0), (0.0, 0.0, 1.0))
+    with pytest.raises(InputError, match="positive"):
+        b.body("frame", -1.0, (1.0, 1.0, 1.0), (0.0, 0.0, 1.0))
+    with pytest.raises(InputError, match="preload"):
+        b.spring("s", "car", (0, 0, 0), "frame", (0, 0, 0), (0.0,) * 6, (0.0,) * 6, preload=(0, 0, 1.0, 0, 0, 0))
