@@ -342,19 +342,36 @@ class ContactGeometry:
         data = {k: np.full((n, 2, 2), np.nan) for k in _POINT_KEYS}
         roll = np.empty(n)
         vertical = np.empty(n)
+        solved = []
         for i, y in enumerate(shifts):
             wc = self.solve(float(y), yaw)
             roll[i], vertical[i] = wc.roll, wc.vertical
-            for j, side in enumerate(SIDES):
-                for slot, p in enumerate(sorted(wc.candidates[side], key=lambda q: q.gap)):
-                    d = p.to_dict()
-                    for key in _POINT_KEYS:
-                        if key == "curvature_a":
-                            data[key][i, j, slot] = p.curvatures[0]
-                        elif key == "curvature_b":
-                            data[key][i, j, slot] = p.curvatures[1]
-                        else:
-                            data[key][i, j, slot] = d[key]
+            solved.append(wc)
+        # slots follow each contact continuously over the shifts (tread side in slot 0, flange side in slot 1
+        # where both exist), so that interpolation in shift never mixes a tread point with a flange point
+        start = int(np.argmin(np.abs(shifts)))
+        for j, side in enumerate(SIDES):
+            for order in (range(start, n), range(start, -1, -1)):
+                last = [None, None]
+                for i in order:
+                    cands = sorted(solved[i].candidates[side], key=lambda q: -q.wheel_lateral)
+                    if len(cands) == 2:
+                        slots = [0, 1]
+                    else:
+                        c = cands[0].wheel_lateral
+                        dist = [abs(c - last[k]) if last[k] is not None else (0.0 if k == 0 else np.inf)
+                                for k in (0, 1)]
+                        slots = [int(np.argmin(dist))]
+                    for slot, p in zip(slots, cands):
+                        last[slot] = p.wheel_lateral
+                        d = p.to_dict()
+                        for key in _POINT_KEYS:
+                            if key == "curvature_a":
+                                data[key][i, j, slot] = p.curvatures[0]
+                            elif key == "curvature_b":
+                                data[key][i, j, slot] = p.curvatures[1]
+                            else:
+                                data[key][i, j, slot] = d[key]
         return ContactTable(shifts, float(yaw), roll, vertical, data, self.contact_tolerance)
 
 
@@ -362,9 +379,10 @@ class ContactGeometry:
 class ContactTable:
     """Contact geometry over lateral shift, for look-up in the time integration.
 
-    Arrays in ``data`` have shape (n_shift, 2 sides [left, right], 2 slots); slot 0 holds the point that
-    carries the rigid wheelset (gap 0), slot 1 the second candidate (tread or flange) with its remaining vertical gap
-    (m; ``normal_gap`` along the contact normal), or NaN where there is none. ``at`` interpolates linearly in shift, so the table spacing must resolve
+    Arrays in ``data`` have shape (n_shift, 2 sides [left, right], 2 slots); each slot follows one contact
+    continuously over the shifts (where a tread and a flange candidate coexist the tread-side one is in slot
+    0), with its remaining vertical gap (m, 0 for the carrying point; ``normal_gap`` along the contact
+    normal), or NaN where that contact does not exist. ``at`` interpolates linearly in shift, so the table spacing must resolve
     the contact jumps (0.1 mm or finer near the flange).
     """
 
@@ -376,8 +394,10 @@ class ContactTable:
     contact_tolerance: float = 1.0e-6
 
     def primary(self, key: str) -> np.ndarray:
-        """``key`` of the carrying point (slot 0) on each side: array (n_shift, 2)."""
-        return self.data[key][:, :, 0]
+        """``key`` of the carrying point (smallest gap) on each side: array (n_shift, 2)."""
+        gap = np.where(np.isnan(self.data["gap"]), np.inf, self.data["gap"])
+        slot = np.argmin(gap, axis=2)
+        return np.take_along_axis(self.data[key], slot[:, :, None], axis=2)[:, :, 0]
 
     def at(self, lateral_shift) -> dict:
         """All quantities interpolated linearly at the given shift(s) (m): arrays (..., 2 sides, 2 slots),

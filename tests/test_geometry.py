@@ -222,3 +222,17 @@ def test_mbench_a22_contact_positions(mbench, shift, y_right, angle_right, y_lef
     assert math.degrees(right.contact_angle) == pytest.approx(angle_right, abs=1.0)
     assert left.track_lateral * 1e3 == pytest.approx(y_left, abs=0.6)
     assert wc.rolling_radius_difference * 1e3 == pytest.approx(dr, rel=0.05)
+
+
+def test_table_slots_follow_each_contact(reference_table):
+    # interpolation between neighbouring rows must never mix a tread point with a flange point
+    s = reference_table.data["wheel_lateral"]
+    for side in range(2):
+        for slot in range(2):
+            col = s[:, side, slot]
+            both = np.isfinite(col[1:]) & np.isfinite(col[:-1])
+            tread_to_flange = (np.maximum(col[1:], col[:-1]) > -0.020) & (np.minimum(col[1:], col[:-1]) < -0.035)
+            assert not np.any(both & tread_to_flange)
+    # where tread and flange candidates coexist, the tread one sits in slot 0
+    two = np.isfinite(s[:, :, 1]) & np.isfinite(s[:, :, 0])
+    assert np.all(s[:, :, 0][two] > s[:, :, 1][two])
