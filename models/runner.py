@@ -86,3 +86,17 @@ def build_system(vehicle_module, layout, speed: float, s0: float, friction: floa
     element.arc[:] = [s0 + w[1] for w in builder.wheelsets]
     element._arc_ready = True
     return SimulationSystem(sc, mbs, vehicle, element, table)
+
+
+def solve_explicit(mbs, end_time: float, step: float, sensor_period: float | None = None) -> None:
+    """Integrate an assembled system with RK44 (the wheel-rail loads need an explicit method) to end_time."""
+    import exudyn as exu
+
+    sim = exu.SimulationSettings()
+    sim.timeIntegration.numberOfSteps = int(round(end_time / step))
+    sim.timeIntegration.endTime = end_time
+    sim.timeIntegration.verboseMode = 0
+    sim.solution.file.write = False
+    if sensor_period is not None:
+        sim.solution.sensors.writePeriod = sensor_period
+    exu.SolveDynamic(mbs, sim, solverType=exu.DynamicSolverType.RK44)

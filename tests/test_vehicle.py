@@ -8,7 +8,7 @@ exu = pytest.importorskip("exudyn")
 from contact import InputError  # noqa: E402
 from corrsim.track import TrackLayout  # noqa: E402
 from models import c20  # noqa: E402
-from models.runner import build_system  # noqa: E402
+from models.runner import build_system, solve_explicit  # noqa: E402
 from models.vehicle import VehicleBuilder  # noqa: E402
 
 
@@ -18,12 +18,7 @@ def test_c20_car_stands_on_its_eight_wheels():
     history = []
     mbs.SetPreStepUserFunction(lambda m, t: history.append(element.contact[:, :, 0].sum(axis=1).copy()) or True)
     mbs.Assemble()
-    sim = exu.SimulationSettings()
-    sim.timeIntegration.numberOfSteps = 1000
-    sim.timeIntegration.endTime = 0.2
-    sim.timeIntegration.verboseMode = 0
-    sim.solution.file.write = False
-    exu.SolveDynamic(mbs, sim, solverType=exu.DynamicSolverType.RK44)
+    solve_explicit(mbs, 0.2, 0.2 / 1000)
     loads = np.mean(history[-200:], axis=0)
     # the springs start preloaded, so the car stands in equilibrium: every wheel carries an eighth of the weight
     np.testing.assert_allclose(loads, system.vehicle.mass * 9.81 / 8, rtol=0.01)

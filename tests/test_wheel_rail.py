@@ -11,6 +11,7 @@ import exudyn.itemInterface as eii  # noqa: E402
 
 from contact import InputError, Profile, TrackSetup  # noqa: E402
 from contact.geometry import ContactGeometry  # noqa: E402
+from models.runner import solve_explicit  # noqa: E402
 from models.wheel_rail import WheelRailElement  # noqa: E402
 from models.wheelset import add_rigid_wheelset  # noqa: E402
 from models.wheelset_fe import WheelsetGeometry  # noqa: E402
@@ -41,13 +42,7 @@ def run_free_wheelset(geo, table, speed, y0, t_end, load=50e3, step=2e-4):
     sensor = mbs.AddSensor(eii.SensorNode(nodeNumber=ws.node, outputVariableType=exu.OutputVariableType.Position,
                                           storeInternal=True, writeToFile=False))
     mbs.Assemble()
-    sim = exu.SimulationSettings()
-    sim.timeIntegration.numberOfSteps = int(round(t_end / step))
-    sim.timeIntegration.endTime = t_end
-    sim.timeIntegration.verboseMode = 0
-    sim.solution.file.write = False
-    sim.solution.sensors.writePeriod = step
-    exu.SolveDynamic(mbs, sim, solverType=exu.DynamicSolverType.RK44)
+    solve_explicit(mbs, t_end, step, sensor_period=step)
     return mbs.GetSensorStoredData(sensor), element
 
 
@@ -108,12 +103,7 @@ def test_flexible_wheelset_on_s1002_50e3_carries_its_load():
 
     mbs.SetPreStepUserFunction(record)
     mbs.Assemble()
-    sim = exu.SimulationSettings()
-    sim.timeIntegration.numberOfSteps = 500
-    sim.timeIntegration.endTime = 0.05
-    sim.timeIntegration.verboseMode = 0
-    sim.solution.file.write = False
-    exu.SolveDynamic(mbs, sim, solverType=exu.DynamicSolverType.RK44)
+    solve_explicit(mbs, 0.05, 0.05 / 500)
     # the wheelset still rings after being set down on the rails: compare the mean wheel load
     normal = np.mean(history[len(history) // 5:], axis=0)
     np.testing.assert_allclose(normal, 50e3, rtol=0.05)
@@ -137,12 +127,7 @@ def test_wheelset_on_the_moving_track_deflects_it_statically():
     mbs.SetPreStepUserFunction(lambda mbs, t: history.append(
         (element.contact[:, :, 0].sum(axis=1).copy(), element.rail[:, 1].copy())) or True)
     mbs.Assemble()
-    sim = exu.SimulationSettings()
-    sim.timeIntegration.numberOfSteps = 1500
-    sim.timeIntegration.endTime = 0.3
-    sim.timeIntegration.verboseMode = 0
-    sim.solution.file.write = False
-    exu.SolveDynamic(mbs, sim, solverType=exu.DynamicSolverType.RK44)
+    solve_explicit(mbs, 0.3, 0.3 / 1500)
     normal = np.mean([h[0] for h in history[-500:]], axis=0)
     rail_z = np.mean([h[1] for h in history[-500:]], axis=0)
     # static deflection of the rails under the wheel loads: K u = F with the track model's stiffness
