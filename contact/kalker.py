@@ -760,13 +760,20 @@ class KalkerSolver:
 
     # ---------------------------------------------------------------- tangential problem
     def _blocks(self, idx, steady):
-        """Dense coupling of the contact set, cached while the set stays the same (transient runs)."""
+        """Dense coupling of the contact set, cached while the set stays the same (transient runs);
+        ``steady="shift"`` gives the coupling seen one element further on, A(x + dx)."""
         key = (steady, idx.tobytes())
-        if self._block_cache is not None and self._block_cache[0] == key:
-            return self._block_cache[1]
-        inf = self.influence
-        K = _coupling_blocks(idx, inf.xx, inf.xy, inf.yy, self.grid.nx, self.grid.ny, steady)
-        self._block_cache = (key, K)
+        cache = self._block_cache if isinstance(self._block_cache, dict) else {}
+        if key in cache:
+            return cache[key]
+        if steady == "shift":
+            K = self._blocks(idx, False) - self._blocks(idx, True)
+        else:
+            inf = self.influence
+            K = _coupling_blocks(idx, inf.xx, inf.xy, inf.yy, self.grid.nx, self.grid.ny, steady)
+        cache = {k: v for k, v in cache.items() if k[1] == key[1]}   # keep only this contact set
+        cache[key] = K
+        self._block_cache = cache
         return K
 
     def _tangential(self, p, w, uprev, steady, q, allow_marching=True):
@@ -855,10 +862,19 @@ class KalkerSolver:
         out[1] += step * eta
         return out
 
-    def _shifted_displacement(self, q_prev, p):
+    def _shifted_displacement(self, q_prev, p, p_prev=None):
+        """u' at the elements in contact: the previous traction seen one element further on."""
         g = self.grid
         inf = self.influence
         targets = _contact_list(p.ravel(), g.nx, g.ny)
+        if p_prev is not None and np.array_equal(p_prev > 0, p > 0):
+            # same contact set as the previous step: one dense product with the cached shifted coupling
+            m = targets.size
+            qv = np.concatenate([q_prev[0].ravel()[targets], q_prev[1].ravel()[targets]])
+            uv = self._blocks(targets, "shift") @ qv
+            out = np.zeros((2, g.nx * g.ny))
+            out[0, targets], out[1, targets] = uv[:m], uv[m:]
+            return out.reshape(2, g.nx, g.ny)
         ux = np.zeros(g.nx * g.ny)
         uy = np.zeros(g.nx * g.ny)
         _shifted_displacement(np.ascontiguousarray(q_prev[0].ravel()), np.ascontiguousarray(q_prev[1].ravel()),
@@ -1007,7 +1023,7 @@ class TransientRolling:
         creep = tuple(float(c) for c in creepages)
         if len(creep) != 3 or not all(math.isfinite(c) for c in creep):
             raise InputError(f"creepages must be three finite numbers, got {creepages}")
-        uprev = s._shifted_displacement(self.q_prev, p)
+        uprev = s._shifted_displacement(self.q_prev, p, self.p_prev)
         # warm start: the previous traction field on the contact-fixed grid (exact in steady state)
         warm = self.q_prev
         iterations = {"normal": its, "tangential": 0}
