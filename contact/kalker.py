@@ -781,7 +781,6 @@ class KalkerSolver:
         g = self.grid
         pf = p.ravel()
         idx = _contact_list(pf, g.nx, g.ny)
-        m = idx.size
         r0, q0, bound = _gather(idx, w, uprev, q, pf, self.friction)
         if steady:
             try:

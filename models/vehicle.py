@@ -23,7 +23,6 @@ wheel-rail contact and the output: a new vehicle needs no contact code.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np

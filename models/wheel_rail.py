@@ -108,8 +108,7 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, spee
             out_torque[k, c] = 0.0
         side = side_of[k]
         sgn = 1.0 if side == 1 else -1.0                     # + for the right wheel
-        # the wheelset centre this wheel implies, and its lateral shift (+ to the right)
-        cx = pos[k, 0] - offset[k] * axle[k, 0]
+        # the wheelset centre this wheel implies (lateral and vertical), and its lateral shift (+ to the right)
         cy = pos[k, 1] - offset[k] * axle[k, 1] - rail[k, 0]   # relative to the rail under this wheel
         cz = pos[k, 2] - offset[k] * axle[k, 2] - rail[k, 1]
         shift = -cy

@@ -2,7 +2,6 @@
 
 import csv
 
-import numpy as np
 import pytest
 
 from contact import InputError, kalker_coefficients, linear_creep_forces

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from contact import ProfileError, Profile, rail_50e3, read_profile, wheel_s1002
-from contact.profiles import HEAD_50E3, HEAD_60E1, rail_60e1, rail_head_arcs, rail_head_points, s1002_height_mm
+from contact.profiles import HEAD_50E3, HEAD_60E1, rail_head_arcs, rail_head_points, s1002_height_mm
 
 
 def test_s1002_matches_manchester_table_within_0p01_mm(profiles_dir):

@@ -3,7 +3,6 @@ plain steel cylinder against beam theory, and the mode labels."""
 
 import math
 
-import numpy as np
 import pytest
 
 pytest.importorskip("ngsolve")
