@@ -8,8 +8,9 @@ direction) and evaluates, in one compiled call for all wheelsets, both wheels an
   track: contact point, rolling radius, contact angle, curvatures and the rigid-contact height and roll;
 * normal force from Hertz: the normal penetration of each candidate follows from the wheelset height and roll
   against the rigid-contact ones (minus the candidate's remaining gap), N = (delta / delta_1)^(3/2) with
-  delta_1 the Hertz approach at 1 N (semi-axes scale as N^(1/3)); a normal damping ``normal_damping`` (N s/m
-  per unit force, i.e. c = normal_damping * dN/d(delta)) keeps the contact from ringing;
+  delta_1 the Hertz approach at 1 N (semi-axes scale as N^(1/3)); a normal damping c = normal_damping *
+  dN/d(delta) (default 2e-4 s, about 13 % of critical for a wheel bouncing at 200 Hz) keeps the contact from
+  ringing: with 2e-5 s the leading wheels chattered against the gauge corner in curving runs;
 * tangential forces from FASTSIM with the creepages of the wheel's contact point in the contact frame
   (x forward, t lateral in the contact plane, n normal into the wheel): xi = v.x / V, eta = v.t / V,
   phi = omega.n / V, with v the wheel material velocity at the contact point and V the reference speed.
@@ -198,7 +199,7 @@ class WheelRailElement:
     """
 
     def __init__(self, mbs, wheelsets, table: ContactTable, speed: float, friction: float,
-                 shear_modulus: float = 8.2e10, poisson_ratio: float = 0.28, normal_damping: float = 2e-5,
+                 shear_modulus: float = 8.2e10, poisson_ratio: float = 0.28, normal_damping: float = 2e-4,
                  grid: int = 10, track_parameters=None, layout=None):
         import exudyn as exu
         import exudyn.itemInterface as eii
