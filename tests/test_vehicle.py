@@ -35,3 +35,25 @@ def test_builder_refuses_bad_parts():
         b.body("frame", -1.0, (1.0, 1.0, 1.0), (0.0, 0.0, 1.0))
     with pytest.raises(InputError, match="preload"):
         b.spring("s", "car", (0, 0, 0), "frame", (0, 0, 0), (0.0,) * 6, (0.0,) * 6, preload=(0, 0, 1.0, 0, 0, 0))
+
+
+def test_contact_recorder_samples_per_millimetre(tmp_path):
+    import pandas as pd
+
+    from models.recorder import ContactRecorder
+
+    speed = 8.0
+    system = build_system(c20, TrackLayout(tangent_length=1000.0), speed, 20.0, 0.6, flexible=False)
+    recorder = ContactRecorder(system.mbs, system.element, speed, sample_distance=1e-3)
+    system.mbs.Assemble()
+    solve_explicit(system.mbs, 0.02, 2e-4)
+    df = recorder.to_pandas()
+    # one sample per 1 mm of travel (0.125 ms at 8 m/s, i.e. every step of 0.2 ms here), 8 wheels in contact
+    assert set(df.columns) >= {"t", "s", "wheelset", "side", "slot", "normal_force", "xi", "eta", "phi", "fx", "fy"}
+    per_time = df.groupby("t")
+    assert per_time.size().min() == 8 and len(per_time) >= 90
+    assert np.allclose(np.diff(sorted(df.t.unique())), 2e-4, rtol=1e-6)
+    last = df[df.t == df.t.max()]
+    assert last.normal_force.sum() == pytest.approx(system.vehicle.mass * 9.81, rel=0.02)
+    path = recorder.to_parquet(tmp_path / "contacts.parquet")
+    assert len(pd.read_parquet(path)) == len(df)
