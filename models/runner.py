@@ -88,15 +88,71 @@ def build_system(vehicle_module, layout, speed: float, s0: float, friction: floa
     return SimulationSystem(sc, mbs, vehicle, element, table)
 
 
-def solve_explicit(mbs, end_time: float, step: float, sensor_period: float | None = None) -> None:
-    """Integrate an assembled system with RK44 (the wheel-rail loads need an explicit method) to end_time."""
+def solve_explicit(mbs, end_time: float, step: float, sensor_period: float | None = None,
+                   start_time: float = 0.0) -> None:
+    """Integrate an assembled system with RK44 (the wheel-rail loads need an explicit method) from
+    ``start_time`` to ``end_time`` (s) in steps of ``step``."""
     import exudyn as exu
 
     sim = exu.SimulationSettings()
-    sim.timeIntegration.numberOfSteps = int(round(end_time / step))
+    sim.timeIntegration.numberOfSteps = int(round((end_time - start_time) / step))
+    sim.timeIntegration.startTime = start_time
     sim.timeIntegration.endTime = end_time
     sim.timeIntegration.verboseMode = 0
     sim.solution.file.write = False
     if sensor_period is not None:
         sim.solution.sensors.writePeriod = sensor_period
     exu.SolveDynamic(mbs, sim, solverType=exu.DynamicSolverType.RK44)
+
+
+STATE_VERSION = 1
+
+
+def save_state(system: SimulationSystem, time: float, path) -> None:
+    """Write the system state at ``time`` (s) for a continuation run: Exudyn's coordinates and velocities, the
+    wheelsets' arc lengths on the track and a fingerprint of the model, atomically (temporary file + rename)."""
+    import os
+    import tempfile
+    from pathlib import Path
+
+    state = system.mbs.systemData.GetSystemState()
+    arrays = {f"state_{k}": np.asarray(v, dtype=float) for k, v in enumerate(state)}
+    sizes = np.array([len(v) for v in state])
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=path.stem + ".", suffix=".tmp.npz", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez(fh, version=STATE_VERSION, time=float(time), arc=system.element.arc, sizes=sizes,
+                     n_wheels=len(system.element.markers), **arrays)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def load_state(system: SimulationSystem, path) -> float:
+    """Restore a state written by :func:`save_state` into an assembled ``system``; returns its time (s).
+    Refuses a state of a different model (coordinate counts or wheel count differ)."""
+    from contact.errors import InputError
+
+    try:
+        with np.load(path) as z:
+            if int(z["version"]) != STATE_VERSION:
+                raise InputError(f"{path}: state file version {int(z['version'])}, expected {STATE_VERSION}")
+            sizes = z["sizes"]
+            state = [z[f"state_{k}"] for k in range(sizes.size)]
+            time, arc, n_wheels = float(z["time"]), z["arc"], int(z["n_wheels"])
+    except (OSError, KeyError, ValueError) as exc:
+        raise InputError(f"cannot read state file {path}: {exc}") from None
+    current = system.mbs.systemData.GetSystemState()
+    if [len(v) for v in current] != list(sizes) or n_wheels != len(system.element.markers):
+        raise InputError(f"{path}: the state belongs to a different model (coordinate counts differ)")
+    import exudyn as exu
+
+    # the solver starts from the initial configuration
+    system.mbs.systemData.SetSystemState([list(v) for v in state], configuration=exu.ConfigurationType.Initial)
+    system.mbs.systemData.SetSystemState([list(v) for v in state], configuration=exu.ConfigurationType.Current)
+    system.element.arc[:] = arc
+    system.element._arc_ready = True
+    system.element._key = None
+    return time

@@ -57,3 +57,37 @@ def test_contact_recorder_samples_per_millimetre(tmp_path):
     assert last.normal_force.sum() == pytest.approx(system.vehicle.mass * 9.81, rel=0.02)
     path = recorder.to_parquet(tmp_path / "contacts.parquet")
     assert len(pd.read_parquet(path)) == len(df)
+
+
+def test_continuation_equals_one_run(tmp_path):
+    from models.runner import load_state, save_state
+
+    layout = TrackLayout()
+    speed, step = 30 / 3.6, 2e-4
+
+    def fresh():
+        system = build_system(c20, layout, speed, 175.0, 0.6, flexible=False)
+        system.mbs.Assemble()
+        return system
+
+    one = fresh()
+    solve_explicit(one.mbs, 0.04, step)
+    one.element.evaluate(0.04)
+    reference = one.element.contact.copy()
+
+    first = fresh()
+    solve_explicit(first.mbs, 0.02, step)
+    save_state(first, 0.02, tmp_path / "state.npz")
+    second = fresh()
+    t0 = load_state(second, tmp_path / "state.npz")
+    solve_explicit(second.mbs, 0.04, step, start_time=t0)
+    second.element.evaluate(0.04)
+    np.testing.assert_allclose(second.element.contact, reference, rtol=1e-6, atol=1e-6)
+
+    other = build_system(c20, layout, speed, 175.0, 0.6, flexible=False, parameters={})
+    other_builder_state = tmp_path / "bad.npz"
+    np.savez(other_builder_state, version=1, time=0.0, arc=np.zeros(4), sizes=np.array([1, 1, 1, 1]), n_wheels=8,
+             state_0=[0.0], state_1=[0.0], state_2=[0.0], state_3=[0.0])
+    other.mbs.Assemble()
+    with pytest.raises(InputError, match="different model"):
+        load_state(other, other_builder_state)
