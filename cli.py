@@ -155,6 +155,27 @@ def track_calibrate(measured):
     _json(calibration_report(measured))
 
 
+@main.command("simulate")
+@click.option("--model", default="c20", show_default=True, help="Vehicle model: .py file, module name or entry point.")
+@click.option("--friction", type=float, default=0.6, show_default=True, help="Wheel-rail friction coefficient.")
+@click.option("--speed", type=float, default=30.0, show_default=True, help="Speed (km/h).")
+@click.option("--from", "start", type=float, default=175.0, show_default=True, help="Start position (m).")
+@click.option("--to", type=float, default=205.0, show_default=True, help="End position (m).")
+@click.option("--from-state", type=click.Path(), help="Continue from a run directory's state.npz.")
+@click.option("--restart-at", type=float, default=190.0, show_default=True, help="Where to write state.npz (m).")
+@click.option("--step", type=float, default=2e-4, show_default=True,
+              help="Largest RK44 time step (s); shortened to a whole number of steps per 1 mm sample.")
+@click.option("--rigid", is_flag=True, help="All wheelsets rigid (no FE model).")
+@click.option("--out", required=True, type=click.Path(file_okay=False), help="Run directory.")
+def simulate_cmd(model, friction, speed, start, to, from_state, restart_at, step, rigid, out):
+    """One passage of the vehicle on the reference curve; writes contacts.parquet, summary.json, state.npz."""
+    from corrsim.simulate import simulate
+
+    res = simulate(out, model, friction, speed, start, to, from_state, restart_at, step,
+                   flexible=False if rigid else None)
+    _json(res)
+
+
 @main.command("bench")
 @click.option("--json", "as_json", is_flag=True, help="Print machine-readable figures.")
 @click.option("--quick", is_flag=True, help="Fewer repeats (for a smoke test).")

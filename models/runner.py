@@ -66,21 +66,27 @@ def build_system(vehicle_module, layout, speed: float, s0: float, friction: floa
         origin, rot = track_frame(layout, s0 + x)
         return origin, rot
 
+    def turning(x):
+        """Angular velocity of a body following the track at x: speed times curvature about the vertical."""
+        return np.array([0.0, 0.0, speed * float(layout.curvature(s0 + x))])
+
     def rigid(mbs, x):
         origin, rot = placement(x)
         return add_rigid_wheelset(mbs, mass, inertia, geometry, origin + rot[:, 2] * z_axle,
-                                  velocity=tuple(speed * rot[:, 0]), angular_velocity=tuple(rot[:, 1] * speed / r0),
+                                  velocity=tuple(speed * rot[:, 0]),
+                                  angular_velocity=tuple(rot[:, 1] * speed / r0 + turning(x)),
                                   rotation=rot, gravity=(0.0, 0.0, -GRAVITY))
 
     def flex(mbs, x):
         origin, rot = placement(x)
         return add_flexible_wheelset(mbs, modes, geometry, origin + rot[:, 2] * z_axle,
-                                     velocity=tuple(speed * rot[:, 0]), angular_velocity=tuple(rot[:, 1] * speed / r0),
+                                     velocity=tuple(speed * rot[:, 0]),
+                                     angular_velocity=tuple(rot[:, 1] * speed / r0 + turning(x)),
                                      rotation=rot, gravity=(0.0, 0.0, -GRAVITY))
 
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
-    vehicle = assemble_vehicle(mbs, builder, placement, speed, mass, inertia, rigid, flex)
+    vehicle = assemble_vehicle(mbs, builder, placement, speed, mass, inertia, rigid, flex, turning)
     element = WheelRailElement(mbs, vehicle.wheelsets, table, speed, friction, track_parameters=track_parameters,
                                layout=layout)
     element.arc[:] = [s0 + w[1] for w in builder.wheelsets]

@@ -99,12 +99,13 @@ class VehicleSystem:
 
 
 def assemble_vehicle(mbs, builder: VehicleBuilder, placement, speed: float, wheelset_mass: float,
-                     wheelset_inertia, rigid_wheelset, flexible_wheelset) -> VehicleSystem:
+                     wheelset_inertia, rigid_wheelset, flexible_wheelset, turning=None) -> VehicleSystem:
     """Create the vehicle's Exudyn items.
 
     ``placement(x_vehicle) -> (origin (3,), rotation (3, 3))`` gives the track frame (forward, left, up) at a
     point x along the vehicle; ``rigid_wheelset(mbs, position, rotation, velocity, omega)`` and
-    ``flexible_wheelset(...)`` create wheelsets and return :class:`models.wheelset.WheelsetHandles`.
+    ``flexible_wheelset(...)`` create wheelsets and return :class:`models.wheelset.WheelsetHandles`;
+    ``turning(x) -> (3,)`` the angular velocity of a body following the track at x (curves).
     """
     import exudyn as exu
     import exudyn.itemInterface as eii
@@ -117,7 +118,9 @@ def assemble_vehicle(mbs, builder: VehicleBuilder, placement, speed: float, whee
         res = mbs.CreateRigidBody(inertia=RigidBodyInertia(mass=b.mass, inertiaTensor=np.diag(b.inertia)),
                                   referencePosition=list(pos), referenceRotationMatrix=rot,
                                   nodeType=exu.NodeType.RotationRotationVector,
-                                  initialVelocity=list(speed * rot[:, 0]), gravity=[0.0, 0.0, -GRAVITY],
+                                  initialVelocity=list(speed * rot[:, 0]),
+                                  initialAngularVelocity=list(turning(b.position[0]) if turning else np.zeros(3)),
+                                  gravity=[0.0, 0.0, -GRAVITY],
                                   returnDict=True)
         marker = mbs.AddMarker(eii.MarkerBodyRigid(bodyNumber=res["bodyNumber"], localPosition=[0.0, 0.0, 0.0]))
         out[b.name] = (res["bodyNumber"], res["nodeNumber"], marker, np.array(b.position))

@@ -322,3 +322,33 @@ def test_modes_wheelset_json():
     assert {"mass", "inertia", "modes"} <= set(out) and len(out["inertia"]) == 3
     assert len(out["modes"]) == 8 and out["modes"][0]["label"] == "first antisymmetric torsion"
     assert run("modes", "wheelset", "--modes", "0").exit_code == 2
+
+
+def test_simulate_short_passage_and_continuation(tmp_path):
+    import pandas as pd
+
+    first = tmp_path / "run1"
+    res = run("simulate", "--rigid", "--from", "175", "--to", "175.05", "--restart-at", "175.03", "--out", first)
+    assert res.exit_code == 0, res.output
+    summary = json.loads(res.output)
+    assert len(summary["wheelsets"]) == 4 and {"left", "right"} <= set(summary["wheelsets"][0])
+    for name in ("contacts.parquet", "summary.json", "state.npz", "run.json"):
+        assert (first / name).is_file()
+    df = pd.read_parquet(first / "contacts.parquet")
+    # one sample per millimetre of the 50 mm travelled, eight wheels in contact each time
+    assert abs(df.t.nunique() - 50) <= 2
+    assert (df.normal_force > 0).all() and df.groupby("t").size().min() >= 8
+    second = tmp_path / "run2"
+    res = run("simulate", "--rigid", "--from", "175", "--to", "175.06", "--from-state", first, "--out", second)
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.output)["start"] == pytest.approx(175.03, abs=1e-6)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--model", "no.such.model"], "unknown vehicle model"),
+    (["--from", "180", "--to", "179"], "must lie beyond"),
+    (["--friction", "-1"], "friction"),
+])
+def test_simulate_bad_input(tmp_path, args, message):
+    res = run("simulate", "--rigid", *args, "--out", tmp_path / "run")
+    assert res.exit_code == 2 and res.output.startswith("error: ") and message in res.output

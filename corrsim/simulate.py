@@ -1,0 +1,146 @@
+"""One passage of the vehicle over the track (``corrsim simulate``): model loading, run, outputs.
+
+Outputs in the run directory (written atomically): ``contacts.parquet`` (per-contact time histories, one
+sample per ``sample_distance`` of travel), ``summary.json`` (per wheelset over the last ``summary_length``
+metres: lateral displacement, normal and lateral forces, creepages per wheel, flange contact), ``state.npz``
+(restart state at ``restart_at`` if the run passes it, else at its end) and ``run.json`` (resolved settings and
+versions).
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import json
+import math
+import os
+import platform
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from contact.errors import InputError
+
+from .errors import ConfigError
+from .track import TrackLayout
+
+
+def load_vehicle_module(spec: str):
+    """A vehicle module from a file path, a dotted module name or an entry point of group ``corrsim.models``."""
+    if spec.endswith(".py") or os.path.sep in spec:
+        path = Path(spec)
+        if not path.is_file():
+            raise ConfigError(f"vehicle model file not found: {spec}")
+        mod_spec = importlib.util.spec_from_file_location(path.stem, path)
+        module = importlib.util.module_from_spec(mod_spec)
+        try:
+            mod_spec.loader.exec_module(module)
+        except Exception as exc:  # a broken model file is the user's input
+            raise ConfigError(f"vehicle model {spec} failed to load: {exc}") from None
+    else:
+        module = None
+        try:
+            from importlib.metadata import entry_points
+
+            for ep in entry_points(group="corrsim.models"):
+                if ep.name == spec:
+                    module = ep.load()
+        except Exception:
+            module = None
+        if module is None:
+            name = {"c20": "models.c20"}.get(spec, spec)
+            try:
+                module = importlib.import_module(name)
+            except ImportError:
+                raise ConfigError(f"unknown vehicle model {spec!r} (a .py file, a module name or an entry point)") from None
+    if not (hasattr(module, "build") and hasattr(module, "PARAMETERS")):
+        raise ConfigError(f"vehicle model {spec!r} lacks build(builder, parameters) or PARAMETERS")
+    return module
+
+
+def _write_json(path: Path, data) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=path.stem + ".", suffix=".tmp", dir=path.parent)
+    with os.fdopen(fd, "w") as fh:
+        json.dump(data, fh, indent=2, default=float)
+    os.replace(tmp, path)
+
+
+def simulate(out, model: str = "c20", friction: float = 0.6, speed_kmh: float = 30.0, start: float = 175.0,
+             to: float = 205.0, from_state=None, restart_at: float = 190.0, step: float = 2e-4,   # largest step
+             flexible: bool | None = None, sample_distance: float = 1e-3, summary_length: float = 0.5) -> dict:
+    """Run one passage from ``start`` (or from the state in ``from_state``) to ``to`` (m, vehicle centre)."""
+    import exudyn as exu
+
+    from models.recorder import ContactRecorder
+    from models.runner import build_system, load_state, save_state, solve_explicit
+
+    if not (0 < friction <= 2):
+        raise ConfigError(f"friction must lie in (0, 2], got {friction}")
+    if not (1 <= speed_kmh <= 200):
+        raise ConfigError(f"speed must lie between 1 and 200 km/h, got {speed_kmh}")
+    if not (to > start >= 0):
+        raise ConfigError(f"--to ({to} m) must lie beyond the start ({start} m)")
+    if not (1e-5 <= step <= 1e-3):
+        raise ConfigError(f"time step must lie between 1e-5 and 1e-3 s, got {step}")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    module = load_vehicle_module(model)
+    speed = speed_kmh / 3.6
+    # a whole number of steps per sample, so the histories are sampled exactly every sample_distance
+    period = sample_distance / speed
+    step = period / math.ceil(period / step - 1e-9)
+    layout = TrackLayout()
+    system = build_system(module, layout, speed, start, friction, flexible=flexible)
+    recorder = ContactRecorder(system.mbs, system.element, speed, sample_distance)
+    system.mbs.Assemble()
+    t0 = 0.0
+    if from_state is not None:
+        t0 = load_state(system, Path(from_state) / "state.npz" if Path(from_state).is_dir() else from_state)
+    position0 = start + speed * t0
+    t_end = (to - start) / speed
+    if t_end <= t0:
+        raise ConfigError(f"the state is already at {position0:.3f} m, beyond --to {to} m")
+    wall = time.perf_counter()
+    t_restart = (restart_at - start) / speed
+    try:
+        if t0 < t_restart < t_end:
+            solve_explicit(system.mbs, t_restart, step, start_time=t0)
+            save_state(system, t_restart, out / "state.npz")
+            solve_explicit(system.mbs, t_end, step, start_time=t_restart)
+        else:
+            solve_explicit(system.mbs, t_end, step, start_time=t0)
+            save_state(system, t_end, out / "state.npz")
+    except InputError:
+        raise
+    except Exception as exc:
+        raise ConfigError(f"simulation failed: {str(exc).splitlines()[0] if str(exc) else exc}") from None
+    wall = time.perf_counter() - wall
+    df = recorder.to_pandas()
+    if len(df) == 0 or not np.all(np.isfinite(df.normal_force)):
+        raise ConfigError("simulation produced no valid contact samples")
+    recorder.to_parquet(out / "contacts.parquet")
+    tail = df[df.t >= df.t.max() - summary_length / speed]
+    summary = {"wheelsets": []}
+    for w, group in tail.groupby("wheelset"):
+        entry = {"wheelset": int(w), "lateral_displacement": float(group.lateral.mean())}
+        for side, g in group.groupby("side"):
+            by_time = g.groupby("t")
+            entry[side] = {"normal_force": float(by_time.normal_force.sum().mean()),
+                           "lateral_force": float(by_time.fy.sum().mean()),
+                           "xi": float(g.xi.mean()), "eta": float(g.eta.mean()), "phi": float(g.phi.mean()),
+                           "flange_contact": bool((g.slot == 1).any())}
+        summary["wheelsets"].append(entry)
+    summary.update(start=position0, end=to, speed=speed, friction=friction, wall_time_s=wall, step=step,
+                   steps=int(round((t_end - t0) / step)), samples=int(df.t.nunique()))
+    _write_json(out / "summary.json", summary)
+    import corrsim
+
+    _write_json(out / "run.json", {"model": model, "friction": friction, "speed_kmh": speed_kmh, "start": start,
+                                   "to": to, "from_state": None if from_state is None else str(from_state),
+                                   "restart_at": restart_at, "step": step, "flexible": flexible,
+                                   "sample_distance": sample_distance, "parameters": module.PARAMETERS,
+                                   "versions": {"corrsim": corrsim.__version__, "exudyn": exu.__version__,
+                                                "numpy": np.__version__, "python": platform.python_version()}})
+    return summary
