@@ -108,7 +108,12 @@ def solve_explicit(mbs, end_time: float, step: float, sensor_period: float | Non
     sim.solution.file.write = False
     if sensor_period is not None:
         sim.solution.sensors.writePeriod = sensor_period
-    exu.SolveDynamic(mbs, sim, solverType=exu.DynamicSolverType.RK44)
+    # Exudyn prints a note on memory allocations by Python user functions to stdout; keep stdout for results
+    exu.SetWriteToConsole(False)
+    try:
+        exu.SolveDynamic(mbs, sim, solverType=exu.DynamicSolverType.RK44)
+    finally:
+        exu.SetWriteToConsole(True)
 
 
 STATE_VERSION = 1
