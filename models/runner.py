@@ -109,11 +109,12 @@ def solve_explicit(mbs, end_time: float, step: float, sensor_period: float | Non
     if sensor_period is not None:
         sim.solution.sensors.writePeriod = sensor_period
     # Exudyn prints a note on memory allocations by Python user functions to stdout; keep stdout for results
-    exu.SetWriteToConsole(False)
+    previous = exu.config.printToConsole
+    exu.config.printToConsole = False
     try:
         exu.SolveDynamic(mbs, sim, solverType=exu.DynamicSolverType.RK44)
     finally:
-        exu.SetWriteToConsole(True)
+        exu.config.printToConsole = previous
 
 
 STATE_VERSION = 1
