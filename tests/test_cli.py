@@ -352,3 +352,15 @@ def test_simulate_short_passage_and_continuation(tmp_path):
 def test_simulate_bad_input(tmp_path, args, message):
     res = run("simulate", "--rigid", *args, "--out", tmp_path / "run")
     assert res.exit_code == 2 and res.output.startswith("error: ") and message in res.output
+
+
+def test_simulate_with_the_second_vehicle_model(tmp_path):
+    model = Path(__file__).resolve().parents[1] / "examples" / "vehicle_stiff_bogie.py"
+    res = run("simulate", "--model", model, "--from", "175", "--to", "175.03", "--out", tmp_path / "run")
+    assert res.exit_code == 0, res.output
+    run_info = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert run_info["parameters"]["half_wheelbase"] == 1.10
+    bad = tmp_path / "broken.py"
+    bad.write_text("PARAMETERS = {}\n")
+    res = run("simulate", "--model", bad, "--out", tmp_path / "run2")
+    assert res.exit_code == 2 and "lacks build" in res.output
