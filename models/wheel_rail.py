@@ -320,6 +320,12 @@ class WheelRailElement:
 
     def evaluate(self, t):
         """Compute (or reuse) the forces for the current state at time t."""
+        # the whole system's coordinates are the cheap key (0.5 us each; 32 marker reads cost 20-150 us): within a
+        # Runge-Kutta stage every load and track function sees the same state, and stages 2 and 3 share t
+        data = self.mbs.systemData
+        key = (t, np.asarray(data.GetODE2Coordinates()).tobytes(), np.asarray(data.GetODE2Coordinates_t()).tobytes())
+        if key == self._key:
+            return
         pos, vel, om, axle = self._states()
         for w, track in enumerate(self.tracks):
             q = self.mbs.GetNodeOutput(track.node, self.exu.OutputVariableType.Coordinates)
@@ -328,9 +334,6 @@ class WheelRailElement:
                 vert, lat = self._rail_dofs[side]
                 self.rail[2 * w + side] = (q[lat], q[vert])
                 self.rail_rate[2 * w + side] = (q_t[lat], q_t[vert])
-        key = (t, pos.tobytes(), vel.tobytes(), self.rail.tobytes())
-        if key == self._key:
-            return
         frames = None
         if self.layout is not None:
             frames, origin = self._track_frames(pos)

@@ -35,9 +35,12 @@ class WheelsetHandles:
     n_modes: int = 0
 
 
-def _ring(fem, centre_y: float, radius: float):
+def _ring(fem, centre_y: float, radius: float, max_nodes: int = 24):
     """Nodes on the circle of ``radius`` in the plane y = centre_y and their arc-length weights, so that the
-    weighted mean of the ring is its centre (trapezoidal rule on the circle)."""
+    weighted mean of the ring is its centre (trapezoidal rule on the circle). Rings with more than
+    ``max_nodes`` nodes keep every k-th node in angle: the marker's cost per step grows with its node count
+    (90 nodes on the rim cost 4 ms per step for the bogie), and an even subset still averages the ring's rigid
+    motion and its low circumferential harmonics."""
     nodes = np.asarray(fem.GetNodesOnCircle([0.0, centre_y, 0.0], [0.0, 1.0, 0.0], radius, tolerance=1e-4))
     if nodes.size < 3:
         raise InputError(f"no node ring of radius {radius} m at y = {centre_y} m in the wheelset mesh")
@@ -45,9 +48,17 @@ def _ring(fem, centre_y: float, radius: float):
     angle = np.arctan2(pos[:, 2], pos[:, 0])
     order = np.argsort(angle)
     nodes, angle = nodes[order], angle[order]
+    stride = -(-nodes.size // max_nodes)
+    nodes, angle = nodes[::stride], angle[::stride]
     gaps = np.diff(np.concatenate([angle, [angle[0] + 2 * np.pi]]))
     weights = 0.5 * (gaps + np.roll(gaps, 1))
-    return [int(n) for n in nodes], weights / weights.sum()
+    weights /= weights.sum()
+    # least-norm correction so the weighted centroid is exactly the circle's centre (mesh rings are not evenly
+    # spaced; uncorrected, a 23-node subset of the rim put the wheel marker 0.16 mm off the axle)
+    constraints = np.vstack([np.ones_like(angle), np.cos(angle), np.sin(angle)])
+    residual = np.array([1.0, 0.0, 0.0]) - constraints @ weights
+    weights += constraints.T @ np.linalg.solve(constraints @ constraints.T, residual)
+    return [int(n) for n in nodes], weights
 
 
 def add_flexible_wheelset(mbs, modes: WheelsetModes, geometry: WheelsetGeometry, position,
