@@ -69,7 +69,8 @@ def _write_json(path: Path, data) -> None:
 
 def simulate(out, model: str = "c20", friction: float = 0.6, speed_kmh: float = 30.0, start: float = 175.0,
              to: float = 205.0, from_state=None, restart_at: float = 190.0, step: float = 2e-4,   # largest step
-             flexible: bool | None = None, sample_distance: float = 1e-3, summary_length: float = 0.5) -> dict:
+             flexible: bool | None = None, sample_distance: float = 1e-3, summary_length: float = 0.5,
+             moving_track: bool = True) -> dict:
     """Run one passage from ``start`` (or from the state in ``from_state``) to ``to`` (m, vehicle centre)."""
     import exudyn as exu
 
@@ -92,7 +93,10 @@ def simulate(out, model: str = "c20", friction: float = 0.6, speed_kmh: float = 
     period = sample_distance / speed
     step = period / math.ceil(period / step - 1e-9)
     layout = TrackLayout()
-    system = build_system(module, layout, speed, start, friction, flexible=flexible)
+    from models.track_model import TrackParameters
+
+    system = build_system(module, layout, speed, start, friction, flexible=flexible,
+                          track_parameters=TrackParameters() if moving_track else None)
     recorder = ContactRecorder(system.mbs, system.element, speed, sample_distance)
     system.mbs.Assemble()
     t0 = 0.0
@@ -104,23 +108,30 @@ def simulate(out, model: str = "c20", friction: float = 0.6, speed_kmh: float = 
         raise ConfigError(f"the state is already at {position0:.3f} m, beyond --to {to} m")
     wall = time.perf_counter()
     t_restart = (restart_at - start) / speed
+    # the restart state goes to a staging file and replaces state.npz only when the whole run succeeded, so a
+    # failing run leaves an earlier run's outputs in the directory untouched
+    staged = out / ".state.partial.npz"
     try:
         if t0 < t_restart < t_end:
             solve_explicit(system.mbs, t_restart, step, start_time=t0)
-            save_state(system, t_restart, out / "state.npz")
+            save_state(system, t_restart, staged)
             solve_explicit(system.mbs, t_end, step, start_time=t_restart)
         else:
             solve_explicit(system.mbs, t_end, step, start_time=t0)
-            save_state(system, t_end, out / "state.npz")
+            save_state(system, t_end, staged)
     except InputError:
+        staged.unlink(missing_ok=True)
         raise
     except Exception as exc:
-        raise ConfigError(f"simulation failed: {str(exc).splitlines()[0] if str(exc) else exc}") from None
+        staged.unlink(missing_ok=True)
+        cause = system.element.failure or (str(exc).splitlines()[0] if str(exc) else repr(exc))
+        raise ConfigError(f"simulation failed: {cause}") from None
     wall = time.perf_counter() - wall
     df = recorder.to_pandas()
     if len(df) == 0 or not np.all(np.isfinite(df.normal_force)):
         raise ConfigError("simulation produced no valid contact samples")
     recorder.to_parquet(out / "contacts.parquet")
+    os.replace(staged, out / "state.npz")
     tail = df[df.t >= df.t.max() - summary_length / speed]
     summary = {"wheelsets": []}
     for w, group in tail.groupby("wheelset"):
@@ -140,7 +151,8 @@ def simulate(out, model: str = "c20", friction: float = 0.6, speed_kmh: float = 
     _write_json(out / "run.json", {"model": model, "friction": friction, "speed_kmh": speed_kmh, "start": start,
                                    "to": to, "from_state": None if from_state is None else str(from_state),
                                    "restart_at": restart_at, "step": step, "flexible": flexible,
-                                   "sample_distance": sample_distance, "parameters": module.PARAMETERS,
+                                   "sample_distance": sample_distance, "moving_track": moving_track,
+                                   "parameters": module.PARAMETERS,
                                    "versions": {"corrsim": corrsim.__version__, "exudyn": exu.__version__,
                                                 "numpy": np.__version__, "python": platform.python_version()}})
     return summary

@@ -6,7 +6,12 @@ contact candidate in contact:
 
     t (s), s (m, arc length of the wheelset), wheelset, side ("left"/"right"), slot (0 tread side, 1 flange
     side), lateral (m, wheelset centre relative to the track, + left), normal_force (N), xi, eta (-),
-    phi (1/m), semi_axis_a, semi_axis_b (m), fx, fy (N, contact frame)
+    phi (1/m), semi_axis_a, semi_axis_b (m), fx, fy (N, contact frame), contact_y (m, contact point on the
+    track, + left), contact_angle (rad, + leaning towards the track centre), rolling_radius (m), penetration
+    (m, Hertz approach), wheel_y, wheel_z (m, the wheel's centre on the axle relative to the track centre line,
+    track axes), yaw, roll (rad, the wheel's axle relative to the track: yaw about the track's up axis, roll
+    about its forward axis, + lifts the left wheel), rail_y, rail_z (m, displacement of the rail under the
+    wheel, moving track; 0 on rigid track)
 
 ``to_pandas()`` returns a DataFrame, ``to_parquet(path)`` writes it atomically.
 """
@@ -22,7 +27,8 @@ import numpy as np
 from contact.errors import InputError
 
 COLUMNS = ("t", "s", "wheelset", "side", "slot", "lateral", "normal_force", "xi", "eta", "phi", "semi_axis_a",
-           "semi_axis_b", "fx", "fy")
+           "semi_axis_b", "fx", "fy", "contact_y", "contact_angle", "rolling_radius", "penetration", "wheel_y",
+           "wheel_z", "yaw", "roll", "rail_y", "rail_z")
 
 
 class ContactRecorder:
@@ -42,20 +48,19 @@ class ContactRecorder:
             return True
         self._next = t + self.period
         el = self.element
-        pos = el._states()[0]
+        pos, axle = el.wheel_position, el.wheel_axle            # track axes, from the last evaluation
         centre = 0.5 * (pos[0::2] + pos[1::2])
-        if el.layout is not None:
-            frames, origin = el._track_frames(pos)
-            lateral = np.einsum("ij,ij->i", centre - origin, frames[:, :, 1])
-            arc = el.arc.copy()
-        else:
-            lateral, arc = centre[:, 1], centre[:, 0]
+        lateral = centre[:, 1]
+        arc = el.arc.copy() if el.layout is not None else centre[:, 0]
+        yaw = np.arctan2(-axle[:, 0], axle[:, 1])
+        roll = np.arcsin(np.clip(axle[:, 2], -1.0, 1.0))
         for k in range(el.contact.shape[0]):
             w, side = divmod(k, 2)
+            pose = (pos[k, 1], pos[k, 2], yaw[k], roll[k], el.rail[k, 0], el.rail[k, 1])
             for slot in range(2):
                 rec = el.contact[k, slot]
                 if rec[0] > 0.0:
-                    self._rows.append((t, arc[w], w + 1, ("left", "right")[side], slot, lateral[w], *rec))
+                    self._rows.append((t, arc[w], w + 1, ("left", "right")[side], slot, lateral[w], *rec, *pose))
         return True
 
     def to_pandas(self):

@@ -97,8 +97,9 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, spee
     ``offset[k]`` the marker's position along the axle from the wheelset centre (m, + left) and ``side_of[k]``
     0 for a left, 1 for a right wheel; ``rail`` / ``rail_rate`` (n, 2): displacement and velocity (lateral along
     y, vertical) of the rail under wheel k (zeros for rigid rails). Results: ``out_force`` / ``out_torque`` (n, 3) on the wheel about its
-    marker; ``out_contact`` (n, 2 slots, 8): normal force, xi, eta, phi, a, b, fx, fy. Returns -1 - k if wheel
-    k left the table's range of lateral shift, else n.
+    marker; ``out_contact`` (n, 2 slots, CONTACT_FIELDS): normal force, xi, eta, phi, a, b, fx, fy, contact point
+    lateral position on the track (m, + left), contact angle (rad), rolling radius (m), penetration (m).
+    Returns -1 - k if wheel k left the table's range of lateral shift (or its state is not finite), else n.
     """
     n = pos.shape[0]
     ns = shift_tab.size
@@ -113,7 +114,7 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, spee
         cy = pos[k, 1] - offset[k] * axle[k, 1] - rail[k, 0]   # relative to the rail under this wheel
         cz = pos[k, 2] - offset[k] * axle[k, 2] - rail[k, 1]
         shift = -cy
-        if shift <= shift_tab[0] or shift >= shift_tab[ns - 1]:
+        if not (shift > shift_tab[0] and shift < shift_tab[ns - 1] and math.isfinite(cz)):
             return -1 - k
         fpos = (shift - shift_tab[0]) / (shift_tab[1] - shift_tab[0])
         i0 = min(int(fpos), ns - 2)
@@ -122,7 +123,7 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, spee
         roll0 = _lerp(roll_tab, i0, wt)
         roll = -math.asin(max(-1.0, min(1.0, axle[k, 2])))  # geometry roll: + raises the right wheel
         for slot in range(2):
-            for q in range(8):
+            for q in range(out_contact.shape[2]):
                 out_contact[k, slot, q] = 0.0
             gap = _lerp(gap_tab[:, side, slot], i0, wt)
             if not (gap < 1e-2):
@@ -185,10 +186,62 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, spee
             rec = out_contact[k, slot]
             rec[0], rec[1], rec[2], rec[3] = normal, xi, eta, phi
             rec[4], rec[5], rec[6], rec[7] = a, b, fx, fy
+            rec[8], rec[9], rec[10], rec[11] = -yc, dlt, rc, pen
     return n
 
 
 _TABLE_CONST = _TABLE
+CONTACT_FIELDS = 12
+
+
+@njit(cache=True)
+def _track_lerp(table, start, step, s):
+    f = min(max((s - start) / step, 0.0), table.size - 1.000001)
+    i = int(f)
+    return table[i] + (f - i) * (table[i + 1] - table[i])
+
+
+@njit(cache=True)
+def _to_track_axes(pos, vel, omega, axle, arc, start, step, tx, ty, heading, cant, frames):
+    """Follow each wheelset's arc length on the track centre line (Newton steps on (c - P(s)) . T(s) = 0 from
+    the previous value, c the mean of its two wheel markers), fill ``frames`` (n_wheelsets, 3, 3; columns: track
+    forward, left, up in ground axes) and turn the wheel states (n_wheels = 2 n_wheelsets, 3) into track axes
+    in place (positions relative to the track centre point)."""
+    for w in range(arc.size):
+        cx = 0.5 * (pos[2 * w, 0] + pos[2 * w + 1, 0])
+        cy = 0.5 * (pos[2 * w, 1] + pos[2 * w + 1, 1])
+        s = arc[w]
+        for _ in range(3):
+            th = _track_lerp(heading, start, step, s)
+            s += (cx - _track_lerp(tx, start, step, s)) * math.cos(th) + (cy - _track_lerp(ty, start, step, s)) * math.sin(th)
+        arc[w] = s
+        x0, y0 = _track_lerp(tx, start, step, s), _track_lerp(ty, start, step, s)
+        th, ca = _track_lerp(heading, start, step, s), _track_lerp(cant, start, step, s)
+        c, sn, cc, sc = math.cos(th), math.sin(th), math.cos(ca), math.sin(ca)
+        f = frames[w]
+        f[0, 0], f[1, 0], f[2, 0] = c, sn, 0.0
+        f[0, 1], f[1, 1], f[2, 1] = -cc * sn, cc * c, sc
+        f[0, 2], f[1, 2], f[2, 2] = sc * sn, -sc * c, cc
+        for k in (2 * w, 2 * w + 1):
+            pos[k, 0] -= x0
+            pos[k, 1] -= y0
+            for arr in (pos, vel, omega, axle):
+                g0, g1, g2 = arr[k, 0], arr[k, 1], arr[k, 2]
+                for i in range(3):
+                    arr[k, i] = f[0, i] * g0 + f[1, i] * g1 + f[2, i] * g2
+
+
+@njit(cache=True)
+def _to_ground_axes(frames, force, torque, force_track):
+    """Rotate per-wheel forces and torques from track to ground axes in place; keep the track-axes forces."""
+    for k in range(force.shape[0]):
+        f = frames[k // 2]
+        for i in range(3):
+            force_track[k, i] = force[k, i]
+        for arr in (force, torque):
+            v0, v1, v2 = arr[k, 0], arr[k, 1], arr[k, 2]
+            for i in range(3):
+                arr[k, i] = f[i, 0] * v0 + f[i, 1] * v1 + f[i, 2] * v2
 
 
 class WheelRailElement:
@@ -200,7 +253,7 @@ class WheelRailElement:
 
     def __init__(self, mbs, wheelsets, table: ContactTable, speed: float, friction: float,
                  shear_modulus: float = 8.2e10, poisson_ratio: float = 0.28, normal_damping: float = 2e-4,
-                 grid: int = 10, track_parameters=None, layout=None):
+                 grid: int = 10, track_parameters=None, layout=None, max_lift_time: float = 0.05):
         import exudyn as exu
         import exudyn.itemInterface as eii
 
@@ -222,14 +275,20 @@ class WheelRailElement:
         n = len(self.markers)
         self.force = np.zeros((n, 3))
         self.torque = np.zeros((n, 3))
-        self.contact = np.zeros((n, 2, 8))
+        self.contact = np.zeros((n, 2, CONTACT_FIELDS))
         self._key = None
+        self.failure = None
+        self.max_lift_time = float(max_lift_time)   # s without any contact force on a wheel before giving up
+        self._lift_since = np.full(n, np.nan)
         self.layout = layout                      # corrsim.track.TrackLayout-like: position, heading, cant
         self.arc = np.zeros(len(wheelsets))       # arc length of each wheelset on the track centre line
         self._arc_ready = False
+        self.frames = np.zeros((len(wheelsets), 3, 3))   # columns: track axes in ground coordinates
+        self.force_track = np.zeros((n, 3))
         self.rail = np.zeros((n, 2))
         self.rail_rate = np.zeros((n, 2))
         self.tracks = []
+        self._track_index = None
         if track_parameters is not None:
             from .track_exudyn import RAIL_DOFS, add_moving_track
 
@@ -241,6 +300,14 @@ class WheelRailElement:
                                             loadVectorUserFunction=self._force_uf(k)))
             mbs.AddLoad(eii.LoadTorqueVector(markerNumber=marker, loadVector=[0.0, 0.0, 0.0],
                                              loadVectorUserFunction=self._torque_uf(k)))
+
+    def _fail(self, message: str):
+        # Exudyn reports an exception in a user function as its own error: keep the cause for the caller
+        self.failure = message
+        raise InputError(message)
+
+    def _where(self, wheel: int) -> str:
+        return f", track position {self.arc[wheel // 2]:.3f} m" if self.layout is not None else ""
 
     def _force_uf(self, k):
         def uf(mbs, t, load):
@@ -282,41 +349,14 @@ class WheelRailElement:
             axle[k] = np.asarray(self.mbs.GetMarkerOutput(m, ovt.RotationMatrix)).reshape(3, 3)[:, 1]
         return pos, vel, om, axle
 
-    def _layout_table(self, s_max: float = 2000.0, step: float = 0.02):
+    def _layout_table(self, s_min: float = -100.0, s_max: float = 2000.0, step: float = 0.02):
         """Dense table of the track centre line (x, y, heading, cant angle) for fast look-ups; linear
         interpolation errs by step^2 / (8 R) (0.4 um at R = 120 m)."""
         layout = self.layout
-        s = np.arange(0.0, s_max + step, step)
+        s = s_min + step * np.arange(int(round((s_max - s_min) / step)) + 1)
         x, y = layout.position(s)
         cant = layout.cant_angle(s) * (-1.0 if layout.left else 1.0)   # raise the outer rail
-        self._track_table = (s, x, y, layout.heading(s), cant)
-
-    def _track_frames(self, pos):
-        """Rotation matrices (n_wheelsets, 3, 3) with columns = track axes (forward, left, up) in ground
-        coordinates, and the track centre points (n_wheelsets, 3), at each wheelset's arc length; the arc
-        lengths follow the wheelsets by Newton steps on (c - P(s)) . T(s) = 0 from the previous values."""
-        if not hasattr(self, "_track_table"):
-            self._layout_table()
-        ts, tx, ty, tth, tcant = self._track_table
-        centre = 0.5 * (pos[0::2] + pos[1::2])
-        if not self._arc_ready:
-            self.arc = centre[:, 0].copy()     # the track starts along the ground x axis
-            self._arc_ready = True
-        s = self.arc.copy()
-        for _ in range(3):
-            x, y, th = np.interp(s, ts, tx), np.interp(s, ts, ty), np.interp(s, ts, tth)
-            s = s + (centre[:, 0] - x) * np.cos(th) + (centre[:, 1] - y) * np.sin(th)
-        self.arc = s
-        x, y, th, cant = (np.interp(s, ts, v) for v in (tx, ty, tth, tcant))
-        c, sn = np.cos(th), np.sin(th)
-        cc, sc = np.cos(cant), np.sin(cant)
-        frames = np.zeros((s.size, 3, 3))
-        frames[:, :, 0] = np.stack([c, sn, np.zeros_like(c)], axis=1)
-        left = np.stack([-sn, c, np.zeros_like(c)], axis=1)
-        up = np.tile([0.0, 0.0, 1.0], (s.size, 1))
-        frames[:, :, 1] = cc[:, None] * left + sc[:, None] * up
-        frames[:, :, 2] = -sc[:, None] * left + cc[:, None] * up
-        return frames, np.stack([x, y, np.zeros_like(x)], axis=1)
+        self._track_table = (s_min, step, x, y, layout.heading(s), cant)
 
     def evaluate(self, t):
         """Compute (or reuse) the forces for the current state at time t."""
@@ -326,24 +366,23 @@ class WheelRailElement:
         key = (t, np.asarray(data.GetODE2Coordinates()).tobytes(), np.asarray(data.GetODE2Coordinates_t()).tobytes())
         if key == self._key:
             return
+        if self._track_index is None:
+            self._track_index = [self.mbs.GetNodeODE2Index(track.node) for track in self.tracks]
         pos, vel, om, axle = self._states()
-        for w, track in enumerate(self.tracks):
-            q = self.mbs.GetNodeOutput(track.node, self.exu.OutputVariableType.Coordinates)
-            q_t = self.mbs.GetNodeOutput(track.node, self.exu.OutputVariableType.Coordinates_t)
+        q, q_t = np.frombuffer(key[1]), np.frombuffer(key[2])
+        for w, first in enumerate(self._track_index):
             for side in range(2):
                 vert, lat = self._rail_dofs[side]
-                self.rail[2 * w + side] = (q[lat], q[vert])
-                self.rail_rate[2 * w + side] = (q_t[lat], q_t[vert])
-        frames = None
+                self.rail[2 * w + side] = (q[first + lat], q[first + vert])
+                self.rail_rate[2 * w + side] = (q_t[first + lat], q_t[first + vert])
         if self.layout is not None:
-            frames, origin = self._track_frames(pos)
-            per_wheel = np.repeat(frames, 2, axis=0)                     # (n, 3, 3)
-            o = np.repeat(origin, 2, axis=0)
-            tr = per_wheel.transpose(0, 2, 1)                             # ground -> track
-            pos = np.einsum("kij,kj->ki", tr, pos - o)
-            vel = np.einsum("kij,kj->ki", tr, vel)
-            om = np.einsum("kij,kj->ki", tr, om)
-            axle = np.einsum("kij,kj->ki", tr, axle)
+            if not hasattr(self, "_track_table"):
+                self._layout_table()
+            if not self._arc_ready:
+                self.arc = 0.5 * (pos[0::2, 0] + pos[1::2, 0])     # the track starts along the ground x axis
+                self._arc_ready = True
+            _to_track_axes(pos, vel, om, axle, self.arc, *self._track_table, self.frames)
+        self.wheel_position, self.wheel_axle = pos, axle    # track axes, for the recorder
         if self.offsets is None:
             # marker offsets along the axle from the wheelset centre: half the distance between the two wheel
             # markers of a wheelset in the reference configuration, + for the left wheel
@@ -359,14 +398,23 @@ class WheelRailElement:
                                 a.delta1, self.friction, self.material[0], self.material[1],
                                 self.normal_damping, self.grid, self.force, self.torque, self.contact)
         if status < 0:
-            raise InputError(f"wheel {-status - 1} left the contact table at t = {t:.4f} s "
-                             f"(lateral shift beyond +/- {a.shift[-1] * 1e3:.1f} mm): derailment or divergence")
-        if frames is not None:
+            k = -status - 1
+            self._fail(f"wheel {k} (wheelset {k // 2 + 1}) left the contact table at t = {t:.4f} s"
+                             f"{self._where(k)} (lateral shift beyond +/- {a.shift[-1] * 1e3:.1f} mm or a "
+                             "non-finite state): derailment or solver divergence")
+        lifted = self.contact[:, :, 0].sum(axis=1) <= 0.0
+        self._lift_since[~lifted] = np.nan
+        self._lift_since[lifted & np.isnan(self._lift_since)] = t
+        lost = np.flatnonzero(t - self._lift_since > self.max_lift_time)
+        if lost.size:
+            k = int(lost[0])
+            self._fail(f"wheel {k} (wheelset {k // 2 + 1}) lost rail contact for more than "
+                             f"{self.max_lift_time:g} s at t = {t:.4f} s{self._where(k)}: derailment or solver "
+                             "divergence")
+        if self.layout is not None:
             # forces and torques back to ground axes (the rail reactions stay in track axes: the moving track
             # coordinates are track-fixed)
-            self.force_track = self.force.copy()
-            self.force[:] = np.einsum("kij,kj->ki", per_wheel, self.force)
-            self.torque[:] = np.einsum("kij,kj->ki", per_wheel, self.torque)
+            _to_ground_axes(self.frames, self.force, self.torque, self.force_track)
         else:
-            self.force_track = self.force
+            self.force_track[:] = self.force
         self._key = key
