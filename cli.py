@@ -108,7 +108,7 @@ def contact_geometry(rail, wheel, inclination, gauge, flange_back, nominal_radiu
 
 @main.group(cls=_Group)
 def modes():
-    """Modal analyses: the flexible wheelset."""
+    """Modal analyses: the flexible wheelset and the coupled vehicle-track system."""
 
 
 @modes.command("wheelset")
@@ -123,6 +123,26 @@ def modes_wheelset(n_modes, as_json):
         _json(rep)
     else:
         click.echo(format_wheelset(rep))
+
+
+@modes.command("coupled")
+@click.option("--rigid", is_flag=True, help="All wheelsets rigid.")
+@click.option("--from-state", type=click.Path(exists=True, file_okay=False),
+              help="Linearise about the restart state of a corrsim simulate run directory.")
+@click.option("--model", default="c20", show_default=True, help="Vehicle model: .py file, module name or entry point.")
+@click.option("--friction", type=float, default=0.6, show_default=True, help="Wheel-rail friction coefficient.")
+@click.option("--speed", type=float, default=30.0, show_default=True, help="Speed (km/h).")
+@click.option("--max-frequency", type=float, default=1000.0, show_default=True, help="Highest mode listed (Hz).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+def modes_coupled(rigid, from_state, model, friction, speed, max_frequency, as_json):
+    """Eigenfrequencies, damping and contact shares of the vehicle-track system linearised in steady curving."""
+    from corrsim.modes import coupled_report, format_coupled
+
+    rep = coupled_report(rigid, from_state, model, friction, speed, max_frequency=max_frequency)
+    if as_json:
+        _json(rep)
+    else:
+        click.echo(format_coupled(rep))
 
 
 @main.group(cls=_Group)

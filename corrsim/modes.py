@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from contact.errors import InputError
 
 
@@ -29,4 +31,84 @@ def format_wheelset(rep: dict) -> str:
              f"{'mode':>4} {'frequency':>10}  label"]
     lines += [f"{k + 1:4d} {m['frequency']:8.1f} Hz  {m['label']}" for k, m in enumerate(rep["modes"])]
     lines.append("thesis: " + ", ".join(f"{m['frequency']:.0f} Hz {m['label']}" for m in ref["modes"]))
+    return "\n".join(lines)
+
+
+def coupled_report(rigid: bool = False, from_state=None, model: str = "c20", friction: float = 0.6,
+                   speed_kmh: float = 30.0, settle_from: float = 175.0, settle_to: float = 187.0,
+                   max_frequency: float = 1000.0, step: float = 2e-4) -> dict:
+    """Eigenfrequencies (Hz), damping ratios and modal energy of the vehicle-track system linearised in steady
+    curving on the reference curve, with each mode's share in the normal receptance of the leading wheelset's
+    low-rail (inner, left) tread contact.
+
+    The steady state comes from a ``corrsim simulate`` run directory (``from_state``: its state.npz and
+    run.json) or from a run-in from ``settle_from`` to ``settle_to`` (m) on the circular curve.
+    """
+    import json
+    import math
+    from pathlib import Path
+
+    from models.linearise import coordinate_groups, linearise_by_flow, modal_energy
+    from models.runner import build_system, load_state, solve_explicit
+    from models.track_model import TrackParameters
+
+    from .errors import ConfigError
+    from .simulate import load_vehicle_module
+    from .track import TrackLayout
+
+    moving_track = True
+    if from_state is not None:
+        run_dir = Path(from_state)
+        try:
+            run = json.loads((run_dir / "run.json").read_text())
+        except (OSError, ValueError) as exc:
+            raise ConfigError(f"{run_dir}: not a corrsim simulate run directory ({exc})") from None
+        model, friction, speed_kmh = run["model"], run["friction"], run["speed_kmh"]
+        settle_from = run["start"]
+        rigid = rigid or run.get("flexible") is False
+        moving_track = run.get("moving_track", True)
+    if not (0 < friction <= 2 and 1 <= speed_kmh <= 200):
+        raise ConfigError("friction must lie in (0, 2] and speed between 1 and 200 km/h")
+    module = load_vehicle_module(model)
+    speed = speed_kmh / 3.6
+    period = 1e-3 / speed
+    step = period / math.ceil(period / step - 1e-9)
+    layout = TrackLayout()
+    system = build_system(module, layout, speed, settle_from, friction, flexible=False if rigid else None,
+                          track_parameters=TrackParameters() if moving_track else None)
+    system.mbs.Assemble()
+    if from_state is not None:
+        t = load_state(system, Path(from_state) / "state.npz")
+    else:
+        if not settle_to > settle_from:
+            raise ConfigError("the run-in must end beyond its start")
+        t = (settle_to - settle_from) / speed
+        solve_explicit(system.mbs, t, step)
+    position = float(system.element.arc.mean())
+    modes = linearise_by_flow(system.mbs, t, step, system.element, contact=(0, 0))
+    groups = coordinate_groups(system)
+    energy = modal_energy(modes, modes.mass, groups, float(layout.heading(position)))
+    rows = []
+    for r in np.argsort(modes.frequency):
+        lam = modes.eigenvalues[r]
+        f = float(modes.frequency[r])
+        if lam.imag < 0 or not (1.0 <= f <= max_frequency) or abs(lam.imag) < 1e-9:
+            continue          # conjugates, drift and overdamped (real) modes
+        top = list(energy[r].items())[:3]
+        rows.append({"frequency": f, "damped_frequency": float(lam.imag / (2 * np.pi)),
+                     "damping_ratio": float(modes.damping_ratio[r]),
+                     "contact_share": float(modes.contact_share[r]),
+                     "label": ", ".join(f"{g} {100 * e:.0f} %" for g, e in top if e >= 0.05),
+                     "energy": {g: float(e) for g, e in energy[r].items() if e >= 0.01}})
+    return {"wheelsets": "rigid" if rigid else "leading bogie flexible", "position": position, "time": t,
+            "friction": friction, "speed": speed, "step": step, "contact": "wheelset 1, low (left) rail, tread",
+            "modes": rows}
+
+
+def format_coupled(rep: dict) -> str:
+    lines = [f"vehicle-track modes in steady curving at {rep['position']:.1f} m ({rep['wheelsets']}); share = part "
+             f"of the normal receptance at {rep['contact']}",
+             f"{'f (Hz)':>8} {'zeta':>6} {'share':>6}  main energy"]
+    lines += [f"{m['frequency']:8.1f} {m['damping_ratio']:6.3f} {m['contact_share']:6.3f}  {m['label']}"
+              for m in rep["modes"]]
     return "\n".join(lines)

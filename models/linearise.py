@@ -1,0 +1,198 @@
+"""Linearisation of an assembled vehicle-track system about its current state (``corrsim modes coupled``).
+
+The state is x = (q, v): Exudyn's ODE2 coordinates and their velocity coordinates (angular velocities for the
+rotation-vector nodes). Exudyn's own linearisation (``ComputeLinearizedSystem``) assumes q' = v, which does not
+hold for rotation vectors of spinning wheelsets (|theta| reaches 2 pi within a metre: it gave spurious unstable
+real modes). Here the linear map is taken from the integrator itself: the state-transition matrix
+Phi = dx(t0 + dt) / dx(t0) over a few Runge-Kutta steps, by central differences of perturbed runs. Its
+eigenvalues mu give the continuous ones, lambda = log(mu) / dt (exact for a linear system; dt is short against
+the highest frequency of interest: |Im lambda| dt < pi resolves up to 1 / (2 dt)). The eigenvectors of Phi are
+those of the linearised system.
+
+The contact row J = d(normal force) / dv of one contact gives the direction of the wheel-rail approach rate; the
+mobility of that contact in normal direction is H(s) = J (sI - A)^-1 [0; M^-1 J^T]; a mode's share at the
+contact is its part of the receptance H(s) / s, |residue / lambda|, normalised over the modes above 1 Hz (J's
+scale cancels in the shares).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class LinearModes:
+    """Eigenvalues (1/s), right eigenvectors (columns, state (q, v)) and contact shares of a linearised system."""
+
+    eigenvalues: np.ndarray
+    eigenvectors: np.ndarray
+    contact_share: np.ndarray     # per eigenvalue: share in the contact's normal receptance (see module doc)
+    n_ode2: int
+    mass: np.ndarray              # mass matrix in velocity coordinates (n_ode2, n_ode2)
+
+    @property
+    def frequency(self) -> np.ndarray:
+        """Undamped natural frequency |lambda| / (2 pi) (Hz)."""
+        return np.abs(self.eigenvalues) / (2 * np.pi)
+
+    @property
+    def damping_ratio(self) -> np.ndarray:
+        return -self.eigenvalues.real / np.maximum(np.abs(self.eigenvalues), 1e-300)
+
+
+def _reset(element, arc):
+    if element is not None:
+        element.arc[:] = arc
+        element._key = None
+
+
+def _solve_quiet(mbs, start: float, end: float, step: float):
+    from .runner import solve_explicit
+
+    solve_explicit(mbs, end, step, start_time=start)
+
+
+def linearise_by_flow(mbs, time: float, step: float, element=None, n_steps: int = 2, contact=(0, 0),
+                      position_eps: float = 1e-7, velocity_eps: float = 1e-5,
+                      min_frequency: float = 1.0) -> LinearModes:
+    """Linear modes of the assembled system ``mbs`` in its current state at ``time`` (s), from the
+    state-transition matrix over ``n_steps`` RK44 steps of ``step`` s. With the wheel-rail ``element``,
+    ``contact`` = (wheel index, slot) is the contact whose modal shares are wanted. The system's state (and the
+    element's track arc lengths) are restored afterwards."""
+    import exudyn as exu
+
+    data = mbs.systemData
+    cur, init = exu.ConfigurationType.Current, exu.ConfigurationType.Initial
+    base = [np.asarray(v, dtype=float).copy() for v in data.GetSystemState(configuration=cur)]
+    arc0 = element.arc.copy() if element is not None else None
+    n = base[0].size
+    dt = n_steps * step
+
+    def run(state):
+        lists = [list(v) for v in state]
+        data.SetSystemState(lists, configuration=init)
+        data.SetSystemState(lists, configuration=cur)
+        _reset(element, arc0)
+        _solve_quiet(mbs, time, time + dt, step)
+        out = data.GetSystemState(configuration=cur)
+        return np.concatenate([np.asarray(out[0]), np.asarray(out[1])])
+
+    def normal_force(state):
+        lists = [list(v) for v in state]
+        data.SetSystemState(lists, configuration=cur)
+        _reset(element, arc0)
+        element.evaluate(time)
+        return element.contact[contact[0], contact[1], 0]
+
+    phi = np.zeros((2 * n, 2 * n))
+    jac = np.zeros(n)
+    try:
+        for j in range(2 * n):
+            eps = position_eps if j < n else velocity_eps
+            plus = [v.copy() for v in base]
+            minus = [v.copy() for v in base]
+            plus[j // n][j % n] += eps
+            minus[j // n][j % n] -= eps
+            phi[:, j] = (run(plus) - run(minus)) / (2 * eps)
+            if j >= n and element is not None:
+                jac[j - n] = (normal_force(plus) - normal_force(minus)) / (2 * eps)
+        # mass matrix in velocity coordinates, for the input of a contact force
+        lists = [list(v) for v in base]
+        data.SetSystemState(lists, configuration=init)
+        data.SetSystemState(lists, configuration=cur)
+        solver = exu.MainSolverStatic()
+        settings = exu.SimulationSettings()
+        settings.staticSolver.verboseMode = 0
+        previous = exu.config.printToConsole
+        exu.config.printToConsole = False
+        try:
+            solver.InitializeSolver(mbs, settings)
+            solver.ComputeMassMatrix(mbs)
+        finally:
+            exu.config.printToConsole = previous
+        mass = np.asarray(solver.GetSystemMassMatrix())[:n, :n].copy()
+    finally:
+        lists = [list(v) for v in base]
+        data.SetSystemState(lists, configuration=init)
+        data.SetSystemState(lists, configuration=cur)
+        _reset(element, arc0)
+    mu, vectors = np.linalg.eig(phi)
+    lam = np.log(mu.astype(complex)) / dt
+    output = np.concatenate([np.zeros(n), jac])
+    inp = np.concatenate([np.zeros(n), np.linalg.solve(mass, jac)])
+    left = np.linalg.solve(vectors, inp)              # modal coordinates of the input
+    # receptance (approach per normal force) = mobility / s: residue / lambda per mode; a complex pair shares
+    # its residue, so both halves count on the Im >= 0 member; modes below min_frequency (the free rolling
+    # and drift modes, lambda -> 0) are left out of the shares
+    residue = np.abs((output @ vectors) * left) / np.maximum(np.abs(lam), 1e-300) if element is not None \
+        else np.zeros(lam.size)
+    counted = (lam.imag >= 0) & (np.abs(lam) >= 2 * np.pi * min_frequency)
+    share = np.where(counted, residue * np.where(np.abs(lam.imag) > 1e-9, 2.0, 1.0), 0.0)
+    total = share.sum()
+    share = share / total if total > 0 else share
+    return LinearModes(lam, vectors, share, n, mass)
+
+
+TRACK_COORDINATES = ("z_rail_left", "z_rail_right", "z_sleeper", "roll_sleeper", "y_rail_left", "y_rail_right",
+                     "y_sleeper")
+_RIGID_COORDINATES = ("x", "y", "z", "roll", "spin/pitch", "yaw")
+
+
+def coordinate_groups(system) -> list:
+    """A group name for every ODE2 coordinate: '<body> <direction>' for vehicle bodies and wheelsets (x, y, z
+    along the track axes, roll, spin/pitch, yaw), '<wheelset> flexible mode k', 'track<k> vertical' /
+    'track<k> lateral'. Translations are Exudyn ground-axis coordinates; :func:`modal_energy` turns them into
+    track axes."""
+    mbs = system.mbs
+    n = len(mbs.systemData.GetODE2Coordinates())
+    names = ["other"] * n
+
+    def rigid(node, body_name):
+        first = mbs.GetNodeODE2Index(node)
+        for i, d in enumerate(_RIGID_COORDINATES):
+            names[first + i] = f"{body_name} {d}"
+
+    for name, (_, node, _, _) in system.vehicle.bodies.items():
+        rigid(node, name)
+    for w, ws in enumerate(system.vehicle.wheelsets):
+        rigid(ws.node, f"wheelset{w + 1}")
+        if ws.kind == "flexible":
+            for node in mbs.GetObject(ws.body)["nodeNumbers"]:
+                if node != ws.node:
+                    first = mbs.GetNodeODE2Index(node)
+                    for k in range(ws.n_modes):
+                        names[first + k] = f"wheelset{w + 1} flexible mode {k + 1}"
+    for w, track in enumerate(system.element.tracks):
+        first = mbs.GetNodeODE2Index(track.node)
+        for i, c in enumerate(TRACK_COORDINATES):
+            names[first + i] = f"track{w + 1} {'vertical' if i < 4 else 'lateral'}"
+    return names
+
+
+def modal_energy(modes: LinearModes, mass: np.ndarray, groups: list, heading: float) -> list:
+    """Per mode, the share of kinetic energy (|conj(v_i) (M v)_i|, normalised) in each coordinate group, with
+    ground-axis translations turned into track axes at ``heading`` (rad)."""
+    n = modes.n_ode2
+    c, s = np.cos(heading), np.sin(heading)
+    out = []
+    for r in range(modes.eigenvalues.size):
+        v = modes.eigenvectors[n:, r]
+        e = np.abs(np.conj(v) * (mass @ v))
+        shares = {}
+        for i, g in enumerate(groups):
+            if g.endswith(" x") and i + 1 < n and groups[i + 1].endswith(" y"):
+                along, across = abs(c * v[i] + s * v[i + 1]), abs(-s * v[i] + c * v[i + 1])
+                total = along ** 2 + across ** 2
+                if total > 0:
+                    shares[g] = shares.get(g, 0.0) + (e[i] + e[i + 1]) * along ** 2 / total
+                    gy = groups[i + 1]
+                    shares[gy] = shares.get(gy, 0.0) + (e[i] + e[i + 1]) * across ** 2 / total
+                continue
+            if g.endswith(" y") and i > 0 and groups[i - 1].endswith(" x"):
+                continue
+            shares[g] = shares.get(g, 0.0) + e[i]
+        total = sum(shares.values())
+        out.append({k: v / total for k, v in sorted(shares.items(), key=lambda kv: -kv[1])} if total > 0 else {})
+    return out
