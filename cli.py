@@ -199,12 +199,13 @@ def simulate_cmd(model, friction, speed, start, to, from_state, restart_at, step
 
 @main.command("bench")
 @click.option("--json", "as_json", is_flag=True, help="Print machine-readable figures.")
-@click.option("--quick", is_flag=True, help="Fewer repeats (for a smoke test).")
-def bench(as_json, quick):
-    """Benchmarks of the kernels on this machine."""
+@click.option("--quick", is_flag=True, help="Fewer repeats; the dynamics run in from 185 m, no full run.")
+@click.option("--skip-dynamics", is_flag=True, help="Only the contact kernels (no vehicle runs).")
+def bench(as_json, quick, skip_dynamics):
+    """Benchmarks of the kernels and of the vehicle-track runs on this machine."""
     from corrsim.bench import format_benchmarks, run_benchmarks
 
-    res = run_benchmarks(quick)
+    res = run_benchmarks(quick, dynamics=not skip_dynamics)
     click.echo(json.dumps(res, indent=2) if as_json else format_benchmarks(res))
 
 

@@ -10,7 +10,12 @@ Figures (JSON keys):
 * ``kalker_transient_steps_per_s``: Kalker transient rolling of the metro case on 1 mm elements, potential
   area [-7.5, 7.5] x [-6.5, 6.5] mm, normal problem (force control) included, 200 steps from rest;
   ``kalker_scaling`` gives ms per step and the split between normal and tangential solves at 1, 0.5 and
-  0.25 mm elements, and ms per steady-rolling case.
+  0.25 mm elements, and ms per steady-rolling case;
+* ``continuation_190_205_wall_s``: ``corrsim simulate`` continuation run 190 -> 205 m at 30 km/h, mu = 0.6,
+  default car (leading bogie flexible, moving track), from the restart state of a run-in (``dynamics`` gives
+  steps, us per step and the time spent in the wheel-rail element; the rest is Exudyn's own work);
+* ``full_run_0_205_wall_s``: the run-in 0 -> 205 m that writes that state (skipped with ``--quick``, which
+  runs in from 185 m instead).
 """
 
 from __future__ import annotations
@@ -98,8 +103,33 @@ def bench_kalker(element: float, steps: int) -> dict:
             "influence_bytes": solver.influence.nbytes}
 
 
-def run_benchmarks(quick: bool = False) -> dict:
-    """Run all benchmarks; ``quick`` uses fewer contacts and repeats."""
+def bench_dynamics(quick: bool = False) -> dict:
+    """Wall times of the full run and the continuation run of the default car on the reference curve."""
+    import tempfile
+    from pathlib import Path
+
+    from .simulate import simulate
+
+    def figures(summary, wall):
+        return {"wall_s": wall, "solve_s": summary["wall_time_s"], "steps": summary["steps"],
+                "us_per_step": summary["us_per_step"], "contact_element_s": summary["contact_element_s"],
+                "exudyn_and_rest_s": summary["wall_time_s"] - summary["contact_element_s"]}
+
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        run_in, cont = Path(tmp) / "run_in", Path(tmp) / "continuation"
+        start = 185.0 if quick else 0.0
+        t0 = time.perf_counter()
+        summary = simulate(run_in, start=start, to=205.0, restart_at=190.0)
+        out["run_in"] = dict(figures(summary, time.perf_counter() - t0), start=start, end=205.0)
+        t0 = time.perf_counter()
+        summary = simulate(cont, start=start, to=205.0, from_state=run_in)
+        out["continuation"] = dict(figures(summary, time.perf_counter() - t0), start=190.0, end=205.0)
+    return out
+
+
+def run_benchmarks(quick: bool = False, dynamics: bool = True) -> dict:
+    """Run all benchmarks; ``quick`` uses fewer contacts and repeats and no full vehicle run."""
     n = 20000 if quick else 200000
     out = {
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
@@ -114,18 +144,32 @@ def run_benchmarks(quick: bool = False) -> dict:
         scaling.append(bench_kalker(0.25e-3, 20))
     out["kalker_transient_steps_per_s"] = 1e3 / scaling[0]["ms_per_step"]
     out["kalker_scaling"] = scaling
+    if dynamics:
+        runs = bench_dynamics(quick)
+        out["continuation_190_205_wall_s"] = runs["continuation"]["wall_s"]
+        if not quick:
+            out["full_run_0_205_wall_s"] = runs["run_in"]["wall_s"]
+        out["dynamics"] = runs
     return out
 
 
 def format_benchmarks(res: dict) -> str:
-    return "\n".join([
+    lines = [
         f"machine                         {res['machine']}, Python {res['python']}",
         f"FASTSIM 10x8 (metro, 1 mm)      {res['fastsim_solves_per_s']:12,.0f} solves/s (batched, one core)",
         f"FASTSIM 40x40                   {res['fastsim_solves_per_s_40x40']:12,.0f} solves/s",
         f"FASTSIM single Python call      {res['fastsim_single_call_us']:12.1f} us",
         f"geometry table (201 shifts)     {res['geometry_table_build_s']:12.3f} s",
         f"Kalker transient, 1 mm          {res['kalker_transient_steps_per_s']:12,.0f} steps/s",
-    ] + [f"  {k['element_size'] * 1e3:5.2f} mm {k['grid'][0]:3d}x{k['grid'][1]:<3d}        "
-         f"{k['ms_per_step']:8.3f} ms/step (normal {k['normal_ms_per_step']:.3f}, tangential "
-         f"{k['tangential_ms_per_step']:.3f}), steady {k['steady_ms_per_case']:.2f} ms/case"
-         for k in res["kalker_scaling"]])
+    ]
+    lines += [f"  {k['element_size'] * 1e3:5.2f} mm {k['grid'][0]:3d}x{k['grid'][1]:<3d}        "
+              f"{k['ms_per_step']:8.3f} ms/step (normal {k['normal_ms_per_step']:.3f}, tangential "
+              f"{k['tangential_ms_per_step']:.3f}), steady {k['steady_ms_per_case']:.2f} ms/case"
+              for k in res["kalker_scaling"]]
+    if "dynamics" in res:
+        runs = res["dynamics"]
+        for name, d in ((f"run-in {runs['run_in']['start']:g}-205 m", runs["run_in"]),
+                        ("continuation 190-205 m", runs["continuation"])):
+            lines.append(f"dynamics, {name:<22} {d['wall_s']:8.1f} s wall, {d['steps']} steps, "
+                         f"{d['us_per_step']:.0f} us/step, wheel-rail element {d['contact_element_s']:.1f} s")
+    return "\n".join(lines)

@@ -143,8 +143,11 @@ def simulate(out, model: str = "c20", friction: float = 0.6, speed_kmh: float = 
                            "xi": float(g.xi.mean()), "eta": float(g.eta.mean()), "phi": float(g.phi.mean()),
                            "flange_contact": bool((g.slot == 1).any())}
         summary["wheelsets"].append(entry)
+    steps = int(round((t_end - t0) / step))
     summary.update(start=position0, end=to, speed=speed, friction=friction, wall_time_s=wall, step=step,
-                   steps=int(round((t_end - t0) / step)), samples=int(df.t.nunique()))
+                   steps=steps, samples=int(df.t.nunique()), us_per_step=wall / steps * 1e6,
+                   contact_element_s=system.element.evaluation_time,
+                   contact_evaluations=system.element.evaluations)
     _write_json(out / "summary.json", summary)
     import corrsim
 

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from time import perf_counter as _clock
 
 import numpy as np
 from numba import njit
@@ -277,6 +278,8 @@ class WheelRailElement:
         self.torque = np.zeros((n, 3))
         self.contact = np.zeros((n, 2, CONTACT_FIELDS))
         self._key = None
+        self.evaluations = 0           # distinct states evaluated (one per Runge-Kutta stage)
+        self.evaluation_time = 0.0     # s spent in them (marker reads, transforms, contact kernel)
         self.failure = None
         self.max_lift_time = float(max_lift_time)   # s without any contact force on a wheel before giving up
         self._lift_since = np.full(n, np.nan)
@@ -366,6 +369,8 @@ class WheelRailElement:
         key = (t, np.asarray(data.GetODE2Coordinates()).tobytes(), np.asarray(data.GetODE2Coordinates_t()).tobytes())
         if key == self._key:
             return
+        started = _clock()
+        self.evaluations += 1
         if self._track_index is None:
             self._track_index = [self.mbs.GetNodeODE2Index(track.node) for track in self.tracks]
         pos, vel, om, axle = self._states()
@@ -418,3 +423,4 @@ class WheelRailElement:
         else:
             self.force_track[:] = self.force
         self._key = key
+        self.evaluation_time += _clock() - started

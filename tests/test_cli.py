@@ -199,7 +199,7 @@ def test_usage_errors_are_one_line():
 
 
 def test_bench_quick_json():
-    res = run("bench", "--quick", "--json")
+    res = run("bench", "--quick", "--skip-dynamics", "--json")
     assert res.exit_code == 0, res.output
     out = json.loads(res.output)
     assert out["fastsim_solves_per_s"] > 0 and out["geometry_table_build_s"] > 0
