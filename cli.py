@@ -187,13 +187,15 @@ def track_calibrate(measured):
               help="Largest RK44 time step (s); shortened to a whole number of steps per 1 mm sample.")
 @click.option("--rigid", is_flag=True, help="All wheelsets rigid (no FE model).")
 @click.option("--rigid-track", is_flag=True, help="Rigid rails instead of the moving track model.")
+@click.option("--record-from", type=float, help="Record contact histories from this position on (m).")
 @click.option("--out", required=True, type=click.Path(file_okay=False), help="Run directory.")
-def simulate_cmd(model, friction, speed, start, to, from_state, restart_at, step, rigid, rigid_track, out):
+def simulate_cmd(model, friction, speed, start, to, from_state, restart_at, step, rigid, rigid_track, record_from,
+                 out):
     """One passage of the vehicle on the reference curve; writes contacts.parquet, summary.json, state.npz."""
     from corrsim.simulate import simulate
 
     res = simulate(out, model, friction, speed, start, to, from_state, restart_at, step,
-                   flexible=False if rigid else None, moving_track=not rigid_track)
+                   flexible=False if rigid else None, moving_track=not rigid_track, record_from=record_from)
     _json(res)
 
 

@@ -70,7 +70,7 @@ def _write_json(path: Path, data) -> None:
 def simulate(out, model: str = "c20", friction: float = 0.6, speed_kmh: float = 30.0, start: float = 175.0,
              to: float = 205.0, from_state=None, restart_at: float = 190.0, step: float = 2e-4,   # largest step
              flexible: bool | None = None, sample_distance: float = 1e-3, summary_length: float = 0.5,
-             moving_track: bool = True) -> dict:
+             moving_track: bool = True, record_from: float | None = None) -> dict:
     """Run one passage from ``start`` (or from the state in ``from_state``) to ``to`` (m, vehicle centre)."""
     import exudyn as exu
 
@@ -97,7 +97,8 @@ def simulate(out, model: str = "c20", friction: float = 0.6, speed_kmh: float = 
 
     system = build_system(module, layout, speed, start, friction, flexible=flexible,
                           track_parameters=TrackParameters() if moving_track else None)
-    recorder = ContactRecorder(system.mbs, system.element, speed, sample_distance)
+    recorder = ContactRecorder(system.mbs, system.element, speed, sample_distance,
+                               start_time=0.0 if record_from is None else (record_from - start) / speed)
     system.mbs.Assemble()
     t0 = 0.0
     if from_state is not None:
@@ -154,7 +155,7 @@ def simulate(out, model: str = "c20", friction: float = 0.6, speed_kmh: float = 
     _write_json(out / "run.json", {"model": model, "friction": friction, "speed_kmh": speed_kmh, "start": start,
                                    "to": to, "from_state": None if from_state is None else str(from_state),
                                    "restart_at": restart_at, "step": step, "flexible": flexible,
-                                   "sample_distance": sample_distance, "moving_track": moving_track,
+                                   "sample_distance": sample_distance, "moving_track": moving_track, "record_from": record_from,
                                    "parameters": module.PARAMETERS,
                                    "versions": {"corrsim": corrsim.__version__, "exudyn": exu.__version__,
                                                 "numpy": np.__version__, "python": platform.python_version()}})

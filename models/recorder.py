@@ -31,16 +31,26 @@ COLUMNS = ("t", "s", "wheelset", "side", "slot", "lateral", "normal_force", "xi"
            "wheel_z", "yaw", "roll", "rail_y", "rail_z")
 
 
-class ContactRecorder:
-    """Collects contact samples of a :class:`models.wheel_rail.WheelRailElement` every ``sample_distance``."""
+_SIDES = ("left", "right")
 
-    def __init__(self, mbs, element, speed: float, sample_distance: float = 1e-3):
+
+class ContactRecorder:
+    """Collects contact samples of a :class:`models.wheel_rail.WheelRailElement` every ``sample_distance``
+    (m of travel) into a growing numpy buffer (about 200 bytes per contact sample); ``start_time`` (s) skips the
+    samples before it."""
+
+    def __init__(self, mbs, element, speed: float, sample_distance: float = 1e-3, start_time: float = 0.0):
         if not (speed > 0 and sample_distance > 0):
             raise InputError("recorder needs a positive speed and sample distance")
         self.element = element
         self.period = sample_distance / speed
-        self._next = 0.0
-        self._rows = []
+        self._next = float(start_time)
+        self._buffer = np.zeros((1024, len(COLUMNS)))
+        self._size = 0
+        n = element.contact.shape[0]
+        self._wheelset = np.repeat(np.arange(n) // 2 + 1, 2).astype(float)
+        self._side = np.repeat(np.arange(n) % 2, 2).astype(float)
+        self._slot = np.tile([0.0, 1.0], n)
         mbs.SetPreStepUserFunction(self._sample)
 
     def _sample(self, mbs, t):
@@ -50,23 +60,30 @@ class ContactRecorder:
         el = self.element
         pos, axle = el.wheel_position, el.wheel_axle            # track axes, from the last evaluation
         centre = 0.5 * (pos[0::2] + pos[1::2])
-        lateral = centre[:, 1]
-        arc = el.arc.copy() if el.layout is not None else centre[:, 0]
-        yaw = np.arctan2(-axle[:, 0], axle[:, 1])
-        roll = np.arcsin(np.clip(axle[:, 2], -1.0, 1.0))
-        for k in range(el.contact.shape[0]):
-            w, side = divmod(k, 2)
-            pose = (pos[k, 1], pos[k, 2], yaw[k], roll[k], el.rail[k, 0], el.rail[k, 1])
-            for slot in range(2):
-                rec = el.contact[k, slot]
-                if rec[0] > 0.0:
-                    self._rows.append((t, arc[w], w + 1, ("left", "right")[side], slot, lateral[w], *rec, *pose))
+        arc = el.arc if el.layout is not None else centre[:, 0]
+        per_wheel = np.column_stack([pos[:, 1], pos[:, 2], np.arctan2(-axle[:, 0], axle[:, 1]),
+                                     np.arcsin(np.clip(axle[:, 2], -1.0, 1.0)), el.rail[:, 0], el.rail[:, 1]])
+        w = np.arange(pos.shape[0]) // 2
+        rows = np.column_stack([np.full(self._slot.size, t), np.repeat(arc[w], 2), self._wheelset, self._side,
+                                self._slot, np.repeat(centre[w, 1], 2), el.contact.reshape(-1, el.contact.shape[2]),
+                                np.repeat(per_wheel, 2, axis=0)])
+        rows = rows[rows[:, 6] > 0.0]
+        if self._size + rows.shape[0] > self._buffer.shape[0]:
+            grown = np.zeros((2 * self._buffer.shape[0] + rows.shape[0], len(COLUMNS)))
+            grown[:self._size] = self._buffer[:self._size]
+            self._buffer = grown
+        self._buffer[self._size:self._size + rows.shape[0]] = rows
+        self._size += rows.shape[0]
         return True
 
     def to_pandas(self):
         import pandas as pd
 
-        return pd.DataFrame(self._rows, columns=list(COLUMNS))
+        df = pd.DataFrame(self._buffer[:self._size], columns=list(COLUMNS))
+        df["wheelset"] = df["wheelset"].astype(np.int64)
+        df["slot"] = df["slot"].astype(np.int64)
+        df["side"] = np.asarray(_SIDES, dtype=object)[df["side"].to_numpy(dtype=np.int64)]
+        return df
 
     def to_parquet(self, path) -> Path:
         """Write the samples to a Parquet file through a temporary file and a rename."""
