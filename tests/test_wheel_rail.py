@@ -72,6 +72,29 @@ def test_derailment_is_reported(cone_track):
         run_free_wheelset(geo, table, 10.0, 0.0099, 0.01)
 
 
+def test_lost_contact_is_reported(cone_track):
+    """A wheelset pulled off the rails (upward load twice its weight) is stopped with the cause and time."""
+    geo, table = cone_track
+    with pytest.raises(Exception, match="lost rail contact for more than 0.05 s"):
+        run_free_wheelset(geo, table, 10.0, 0.0, 0.3, load=-50e3)
+
+
+def test_non_finite_state_is_reported(cone_track):
+    geo, table = cone_track
+    centred = geo.solve(0.0)
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    ws = add_rigid_wheelset(mbs, 800.0, (400.0, 50.0, 400.0), WheelsetGeometry(), [0.0, 0.0, centred.vertical])
+    element = WheelRailElement(mbs, [ws], table, 10.0, 0.3)
+    mbs.Assemble()
+    q = np.asarray(mbs.systemData.GetODE2Coordinates())
+    q[1] = np.nan
+    mbs.systemData.SetODE2Coordinates(list(q))
+    with pytest.raises(InputError, match="non-finite state"):
+        element.evaluate(0.0)
+    assert "wheel 0 (wheelset 1)" in element.failure
+
+
 def test_bad_element_input(cone_track):
     geo, table = cone_track
     sc = exu.SystemContainer()
