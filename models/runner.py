@@ -100,6 +100,11 @@ def solve_explicit(mbs, end_time: float, step: float, sensor_period: float | Non
     ``start_time`` to ``end_time`` (s) in steps of ``step``."""
     import exudyn as exu
 
+    # Exudyn's solver starts from the initial configuration: make it the current state, so a second call on
+    # the same system continues where the first ended instead of restarting from t = 0's state
+    data = mbs.systemData
+    data.SetSystemState(data.GetSystemState(configuration=exu.ConfigurationType.Current),
+                        configuration=exu.ConfigurationType.Initial)
     sim = exu.SimulationSettings()
     sim.timeIntegration.numberOfSteps = int(round((end_time - start_time) / step))
     sim.timeIntegration.startTime = start_time

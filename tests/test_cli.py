@@ -339,9 +339,29 @@ def test_simulate_short_passage_and_continuation(tmp_path):
     assert abs(df.t.nunique() - 50) <= 2
     assert (df.normal_force > 0).all() and df.groupby("t").size().min() >= 8
     second = tmp_path / "run2"
-    res = run("simulate", "--rigid", "--from", "175", "--to", "175.06", "--from-state", first, "--out", second)
+    res = run("simulate", "--rigid", "--from", "175", "--to", "175.05", "--from-state", first, "--out", second)
     assert res.exit_code == 0, res.output
     assert json.loads(res.output)["start"] == pytest.approx(175.03, abs=1e-6)
+    # a run that writes its restart state only at the end (no split inside the run)
+    whole = tmp_path / "run3"
+    assert run("simulate", "--rigid", "--from", "175", "--to", "175.05", "--restart-at", "175.05",
+               "--out", whole).exit_code == 0
+    keys = ["sample", "wheelset", "side", "slot"]
+
+    def read(path):
+        d = pd.read_parquet(path)
+        d["sample"] = np.round(d.t * 1e6).astype(int)        # microseconds: exact sample times differ by ulps
+        return d.sort_values(keys).reset_index(drop=True)
+
+    one = read(whole / "contacts.parquet")
+    split = read(first / "contacts.parquet")
+    np.testing.assert_allclose(split.normal_force, one.normal_force, rtol=1e-9)
+    # the continuation equals the uninterrupted run on the contact forces (relative 1e-6)
+    cont = read(second / "contacts.parquet")
+    merged = cont.merge(one, on=keys, suffixes=("_cont", "_one"))
+    assert len(merged) == len(cont) and cont.t.min() >= (0.03 - 1e-9) / (30 / 3.6)
+    for col in ("normal_force", "fx", "fy"):
+        np.testing.assert_allclose(merged[f"{col}_cont"], merged[f"{col}_one"], rtol=1e-6, atol=1e-6 * 5e4)
 
 
 @pytest.mark.parametrize("args, message", [
