@@ -188,14 +188,17 @@ def track_calibrate(measured):
 @click.option("--rigid", is_flag=True, help="All wheelsets rigid (no FE model).")
 @click.option("--rigid-track", is_flag=True, help="Rigid rails instead of the moving track model.")
 @click.option("--record-from", type=float, help="Record contact histories from this position on (m).")
+@click.option("--rail-surface", type=click.Path(dir_okay=False),
+              help="Rail surface (.npz: x0, dx, y0, dy, dz[2, nx, ny], m) seen by the wheels.")
 @click.option("--out", required=True, type=click.Path(file_okay=False), help="Run directory.")
 def simulate_cmd(model, friction, speed, start, to, from_state, restart_at, step, rigid, rigid_track, record_from,
-                 out):
+                 rail_surface, out):
     """One passage of the vehicle on the reference curve; writes contacts.parquet, summary.json, state.npz."""
     from corrsim.simulate import simulate
 
     res = simulate(out, model, friction, speed, start, to, from_state, restart_at, step,
-                   flexible=False if rigid else None, moving_track=not rigid_track, record_from=record_from)
+                   flexible=False if rigid else None, moving_track=not rigid_track, record_from=record_from,
+                   rail_surface=rail_surface)
     _json(res)
 
 

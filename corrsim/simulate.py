@@ -60,6 +60,23 @@ def load_vehicle_module(spec: str):
     return module
 
 
+def read_rail_surface(path):
+    """(x0, dx, y0, dy, dz) from a rail surface file (.npz with scalars x0, dx, y0, dy in m and dz of shape
+    (2 rails [left, right], nx, ny) in m: height above the design profile at track arc length x0 + i dx and rail
+    profile coordinate y0 + j dy)."""
+    try:
+        with np.load(path) as z:
+            values = tuple(float(z[k]) for k in ("x0", "dx", "y0", "dy")) + (np.array(z["dz"], dtype=float),)
+    except (OSError, KeyError, ValueError) as exc:
+        raise ConfigError(f"cannot read rail surface {path}: {exc}") from None
+    dz = values[4]
+    if dz.ndim != 3 or dz.shape[0] != 2 or min(dz.shape[1:]) < 2 or not np.all(np.isfinite(dz)) \
+            or not (values[1] > 0 and values[3] > 0):
+        raise ConfigError(f"rail surface {path}: dz must be finite with shape (2, nx >= 2, ny >= 2) and the "
+                          "spacings dx, dy positive")
+    return values
+
+
 def _write_json(path: Path, data) -> None:
     fd, tmp = tempfile.mkstemp(prefix=path.stem + ".", suffix=".tmp", dir=path.parent)
     with os.fdopen(fd, "w") as fh:
@@ -70,7 +87,7 @@ def _write_json(path: Path, data) -> None:
 def simulate(out, model: str = "c20", friction: float = 0.6, speed_kmh: float = 30.0, start: float = 175.0,
              to: float = 205.0, from_state=None, restart_at: float = 190.0, step: float = 2e-4,   # largest step
              flexible: bool | None = None, sample_distance: float = 1e-3, summary_length: float = 0.5,
-             moving_track: bool = True, record_from: float | None = None) -> dict:
+             moving_track: bool = True, record_from: float | None = None, rail_surface=None) -> dict:
     """Run one passage from ``start`` (or from the state in ``from_state``) to ``to`` (m, vehicle centre)."""
     import exudyn as exu
 
@@ -97,6 +114,8 @@ def simulate(out, model: str = "c20", friction: float = 0.6, speed_kmh: float = 
 
     system = build_system(module, layout, speed, start, friction, flexible=flexible,
                           track_parameters=TrackParameters() if moving_track else None)
+    if rail_surface is not None:
+        system.element.set_rail_surface(*read_rail_surface(rail_surface))
     recorder = ContactRecorder(system.mbs, system.element, speed, sample_distance,
                                start_time=0.0 if record_from is None else (record_from - start) / speed)
     system.mbs.Assemble()
@@ -156,6 +175,7 @@ def simulate(out, model: str = "c20", friction: float = 0.6, speed_kmh: float = 
                                    "to": to, "from_state": None if from_state is None else str(from_state),
                                    "restart_at": restart_at, "step": step, "flexible": flexible,
                                    "sample_distance": sample_distance, "moving_track": moving_track, "record_from": record_from,
+                                   "rail_surface": None if rail_surface is None else str(rail_surface),
                                    "parameters": module.PARAMETERS,
                                    "versions": {"corrsim": corrsim.__version__, "exudyn": exu.__version__,
                                                 "numpy": np.__version__, "python": platform.python_version()}})

@@ -56,6 +56,7 @@ class ContactTableArrays:
     track_lateral: np.ndarray
     rolling_radius: np.ndarray
     contact_angle: np.ndarray
+    rail_lateral: np.ndarray   # contact point in the rail profile's coordinate (m)
     a1: np.ndarray        # semi-axis along x at N = 1 N (m)
     b1: np.ndarray
     delta1: np.ndarray    # Hertz approach at N = 1 N (m)
@@ -79,7 +80,8 @@ def table_arrays(table: ContactTable, shear_modulus: float, poisson_ratio: float
                 a1[i, j, k], b1[i, j, k], delta1[i, j, k] = hz.a, hz.b, hz.approach
     gap = np.where(np.isfinite(d["gap"]), d["gap"], np.inf)
     return ContactTableArrays(table.lateral_shift.copy(), table.vertical.copy(), table.roll.copy(), gap,
-                              d["track_lateral"], d["rolling_radius"], d["contact_angle"], a1, b1, delta1)
+                              d["track_lateral"], d["rolling_radius"], d["contact_angle"], d["rail_lateral"], a1,
+                              b1, delta1)
 
 
 @njit(cache=True)
@@ -88,9 +90,25 @@ def _lerp(arr, i0, w):
 
 
 @njit(cache=True)
+def _surface_height(dz, origin, step, x, y):
+    """Bilinear height (m) and its x-slope on one rail's surface grid; 0 outside the grid."""
+    fx = (x - origin[0]) / step[0]
+    fy = (y - origin[1]) / step[1]
+    nx, ny = dz.shape
+    if not (fx >= 0.0 and fx < nx - 1 and fy >= 0.0 and fy < ny - 1):
+        return 0.0, 0.0
+    i, j = int(fx), int(fy)
+    u, v = fx - i, fy - j
+    lo = (1.0 - v) * dz[i, j] + v * dz[i, j + 1]
+    hi = (1.0 - v) * dz[i + 1, j] + v * dz[i + 1, j + 1]
+    return (1.0 - u) * lo + u * hi, (hi - lo) / step[0]
+
+
+@njit(cache=True)
 def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, speed, shift_tab, vertical_tab,
                    roll_tab, gap_tab, lat_tab, radius_tab, angle_tab, a1_tab, b1_tab, d1_tab, friction,
-                   shear_modulus, nu, normal_damping, grid, out_force, out_torque, out_contact):
+                   shear_modulus, nu, normal_damping, grid, out_force, out_torque, out_contact,
+                   wheel_arc, rail_lat_tab, surface_origin, surface_step, surface_dz):
     """Contact forces on n wheels in one call.
 
     Per wheel k (arrays (n, 3), ground frame, x forward, y left, z up): ``pos``, ``vel``, ``omega`` of the wheel
@@ -101,6 +119,14 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, spee
     marker; ``out_contact`` (n, 2 slots, CONTACT_FIELDS): normal force, xi, eta, phi, a, b, fx, fy, contact point
     lateral position on the track (m, + left), contact angle (rad), rolling radius (m), penetration (m).
     Returns -1 - k if wheel k left the table's range of lateral shift (or its state is not finite), else n.
+
+    Rail surface: ``surface_dz`` (2 sides, nx, ny) is the height of the rail surface above its design profile
+    (m, irregularity minus wear) on a grid with origin ``surface_origin`` = (x0, y0) and spacing ``surface_step``
+    = (dx, dy), x the track arc length (m) and y the rail profile's lateral coordinate (m); ``wheel_arc[k]`` is
+    the arc length of wheel k's track frame. At each contact point the rail is raised by dz (bilinear), which
+    adds dz cos(delta) to the penetration and speed * d(dz)/dx cos(delta) to its rate; the profile's shape
+    stays the design one (the thesis' Simpack model, too, takes one profile per wheel position). An empty grid
+    (nx < 2) means a smooth design rail.
     """
     n = pos.shape[0]
     ns = shift_tab.size
@@ -136,6 +162,13 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, spee
             rise = (cz - z0) + arm * (roll - roll0)
             cos_d = math.cos(dlt)
             pen = (-rise - gap) * cos_d
+            surface_rate = 0.0
+            if surface_dz.shape[1] > 1:
+                xc = wheel_arc[k] + pos[k, 0] + (-arm - offset[k]) * axle[k, 0]
+                dz, dzdx = _surface_height(surface_dz[side], surface_origin, surface_step, xc,
+                                           _lerp(rail_lat_tab[:, side, slot], i0, wt))
+                pen += dz * cos_d
+                surface_rate = speed * dzdx * cos_d
             if pen <= 0.0:
                 continue
             d1 = _lerp(d1_tab[:, side, slot], i0, wt)
@@ -157,7 +190,7 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, spee
             vz = vel[k, 2] + omega[k, 0] * ry - omega[k, 1] * rx - rail_rate[k, 1]
             s_ = math.sin(dlt)
             ny, nz = sgn * s_, cos_d
-            pen_rate = -(vy * ny + vz * nz)   # approach speed along the normal
+            pen_rate = -(vy * ny + vz * nz) + surface_rate   # approach speed along the normal
             normal += normal_damping * 1.5 * normal / pen * pen_rate
             if normal <= 0.0:
                 continue
@@ -281,6 +314,7 @@ class WheelRailElement:
         self.evaluations = 0           # distinct states evaluated (one per Runge-Kutta stage)
         self.evaluation_time = 0.0     # s spent in them (marker reads, transforms, contact kernel)
         self.failure = None
+        self.set_rail_surface(0.0, 1.0, 0.0, 1.0, None)
         self.max_lift_time = float(max_lift_time)   # s without any contact force on a wheel before giving up
         self._lift_since = np.full(n, np.nan)
         self.layout = layout                      # corrsim.track.TrackLayout-like: position, heading, cant
@@ -303,6 +337,21 @@ class WheelRailElement:
                                             loadVectorUserFunction=self._force_uf(k)))
             mbs.AddLoad(eii.LoadTorqueVector(markerNumber=marker, loadVector=[0.0, 0.0, 0.0],
                                              loadVectorUserFunction=self._torque_uf(k)))
+
+    def set_rail_surface(self, x0: float, dx: float, y0: float, dy: float, dz) -> None:
+        """Rail surface seen by the wheels: ``dz`` (2 sides [left, right], nx, ny) height above the design
+        profile (m, irregularity minus wear) at track arc length x0 + i dx and rail profile coordinate
+        y0 + j dy (m); outside the grid the rail is the design profile. ``None`` for ``dz`` removes it."""
+        if dz is None:
+            self._surface = (np.zeros(2), np.ones(2), np.zeros((2, 0, 0)))
+            return
+        dz = np.ascontiguousarray(dz, dtype=float)
+        if dz.ndim != 3 or dz.shape[0] != 2 or dz.shape[1] < 2 or dz.shape[2] < 2:
+            raise InputError(f"rail surface must have shape (2, nx >= 2, ny >= 2), got {dz.shape}")
+        if not (dx > 0 and dy > 0 and np.all(np.isfinite(dz))):
+            raise InputError("rail surface needs positive spacings and finite heights")
+        self._surface = (np.array([x0, y0], dtype=float), np.array([dx, dy], dtype=float), dz)
+        self._key = None
 
     def _fail(self, message: str):
         # Exudyn reports an exception in a user function as its own error: keep the cause for the caller
@@ -397,11 +446,13 @@ class WheelRailElement:
             half = 0.5 * np.linalg.norm(ref[0::2] - ref[1::2], axis=1)
             self.offsets = np.column_stack([half, -half]).ravel()
         a = self.arrays
+        wheel_arc = np.repeat(self.arc, 2) if self.layout is not None else np.zeros(len(self.markers))
         status = contact_forces(pos, vel, om, axle, self.offsets, self.sides, self.rail, self.rail_rate,
                                 self.speed, a.shift, a.vertical,
                                 a.roll, a.gap, a.track_lateral, a.rolling_radius, a.contact_angle, a.a1, a.b1,
                                 a.delta1, self.friction, self.material[0], self.material[1],
-                                self.normal_damping, self.grid, self.force, self.torque, self.contact)
+                                self.normal_damping, self.grid, self.force, self.torque, self.contact,
+                                wheel_arc, a.rail_lateral, *self._surface)
         if status < 0:
             k = -status - 1
             self._fail(f"wheel {k} (wheelset {k // 2 + 1}) left the contact table at t = {t:.4f} s"

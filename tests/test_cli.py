@@ -365,6 +365,7 @@ def test_simulate_short_passage_and_continuation(tmp_path):
 
 
 @pytest.mark.parametrize("args, message", [
+    (["--rail-surface", "missing.npz"], "cannot read rail surface"),
     (["--model", "no.such.model"], "unknown vehicle model"),
     (["--from", "180", "--to", "179"], "must lie beyond"),
     (["--friction", "-1"], "friction"),

@@ -208,3 +208,45 @@ def test_curved_track_frame_is_consistent():
         np.testing.assert_allclose(c_cur, c_tan, rtol=1e-5, atol=1e-9)
         np.testing.assert_allclose(f_cur, (rot @ f_tan.T).T, rtol=1e-5, atol=1e-3)
         np.testing.assert_allclose(m_cur, (rot @ m_tan.T).T, rtol=1e-5, atol=1e-3)
+
+
+def _wheelset_height(geo, table, surface=None, t_end=0.12, speed=10.0, step=2e-4):
+    centred = geo.solve(0.0)
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    ws = add_rigid_wheelset(mbs, 800.0, (400.0, 50.0, 400.0), WheelsetGeometry(), [0.0, 0.0, centred.vertical],
+                            velocity=(speed, 0.0, 0.0), angular_velocity=(0.0, speed / R0, 0.0))
+    element = WheelRailElement(mbs, [ws], table, speed, 0.3)
+    if surface is not None:
+        element.set_rail_surface(*surface)
+    centre = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=ws.node))
+    mbs.AddLoad(eii.LoadForceVector(markerNumber=centre, loadVector=[0.0, 0.0, -100e3]))
+    sensor = mbs.AddSensor(eii.SensorNode(nodeNumber=ws.node, outputVariableType=exu.OutputVariableType.Position,
+                                          storeInternal=True, writeToFile=False))
+    mbs.Assemble()
+    solve_explicit(mbs, t_end, step, sensor_period=step)
+    return mbs.GetSensorStoredData(sensor), element
+
+
+def test_wheels_ride_on_the_rail_surface(cone_track):
+    """A rail raised by 0.1 mm lifts the wheelset by 0.1 mm; a long-wave irregularity (2 m at 10 m/s, 5 Hz,
+    far below the 100 Hz wheel-on-contact bounce) is followed quasi-statically, and the load stays the axle
+    load."""
+    geo, table = cone_track
+    smooth, _ = _wheelset_height(geo, table)
+    x = np.linspace(-1.0, 3.0, 401)
+    y = np.linspace(-0.05, 0.05, 11)
+    raised = np.full((2, x.size, y.size), 1e-4)
+    lifted, _ = _wheelset_height(geo, table, (x[0], x[1] - x[0], y[0], y[1] - y[0], raised))
+    tail = slice(-100, None)
+    assert np.mean(lifted[tail, 3] - smooth[tail, 3]) == pytest.approx(1e-4, rel=0.01)
+    wave = 5e-5 * np.sin(2 * np.pi * x / 2.0)
+    grid = np.broadcast_to(wave[None, :, None], (2, x.size, y.size))
+    data, element = _wheelset_height(geo, table, (x[0], x[1] - x[0], y[0], y[1] - y[0], grid), t_end=0.2)
+    late = data[:, 0] > 0.1
+    expected = 5e-5 * np.sin(2 * np.pi * data[late, 1] / 2.0)
+    rise = data[late, 3] - np.mean(smooth[tail, 3])
+    assert np.max(np.abs(rise - expected)) < 0.05 * 5e-5
+    assert element.contact[:, :, 0].sum() == pytest.approx(100e3, rel=0.05)
+    with pytest.raises(InputError, match="shape"):
+        element.set_rail_surface(0.0, 1.0, 0.0, 1.0, np.zeros((1, 3, 3)))
