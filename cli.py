@@ -202,6 +202,61 @@ def simulate_cmd(model, friction, speed, start, to, from_state, restart_at, step
     _json(res)
 
 
+@main.group(cls=_Group)
+def roughness():
+    """Initial rail roughness: generate a realisation, print a spectrum."""
+
+
+def _float_list(text, name):
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise click.BadParameter(f"{name} must be comma-separated numbers, got {text!r}") from None
+    if not values:
+        raise click.BadParameter(f"{name} is empty")
+    return values
+
+
+@roughness.command("generate")
+@click.option("--iso3095", "mode", flag_value="iso3095", help="ISO 3095 limit spectrum (2-64 cm), random phases.")
+@click.option("--wavelengths", help="Comma-separated wavelengths (m), with --amplitudes.")
+@click.option("--amplitudes", help="Comma-separated amplitudes (m), one per wavelength.")
+@click.option("--from-file", "from_file", type=click.Path(dir_okay=False), help="Measured x,z CSV (m) to resample.")
+@click.option("--length", type=float, default=10.0, show_default=True, help="Length of the signal (m).")
+@click.option("--dx", type=float, default=0.001, show_default=True, help="Sample spacing (m).")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random phases.")
+@click.option("--lateral", type=float, default=0.0, show_default=True,
+              help="Also a lateral profile shift of this largest amplitude (m), smooth along x (column y).")
+@click.option("--out", required=True, type=click.Path(dir_okay=False), help="CSV file to write (x,z in m).")
+def roughness_generate(mode, wavelengths, amplitudes, from_file, length, dx, seed, lateral, out):
+    """Write a rail irregularity realisation as a CSV with header x,z (m)."""
+    from corrsim.roughness import generate_irregularity
+
+    res = generate_irregularity(mode, wavelengths and _float_list(wavelengths, "--wavelengths"),
+                                amplitudes and _float_list(amplitudes, "--amplitudes"), from_file, length, dx, seed,
+                                lateral, out)
+    _json(res)
+
+
+@roughness.command("spectrum")
+@click.argument("path", type=click.Path(dir_okay=False))
+@click.option("--shortest", type=float, default=0.02, show_default=True, help="Shortest band centre (m).")
+@click.option("--longest", type=float, default=0.64, show_default=True, help="Longest band centre (m).")
+@click.option("--window", type=click.Choice(["hann", "none"]), default="hann", show_default=True)
+@click.option("--json", "as_json", is_flag=True, help="Print a JSON list.")
+def roughness_spectrum(path, shortest, longest, window, as_json):
+    """Roughness level in 1/3-octave bands (dB re 1 um) of an x,z CSV (m)."""
+    from corrsim.roughness import spectrum_report
+
+    rows = spectrum_report(path, shortest, longest, window)
+    if as_json:
+        _json(rows)
+    else:
+        click.echo(f"{'wavelength (cm)':>16} {'level (dB re 1 um)':>20}")
+        for r in rows:
+            click.echo(f"{r['wavelength'] * 100:16.2f} {r['level_db']:20.2f}")
+
+
 @main.command("bench")
 @click.option("--json", "as_json", is_flag=True, help="Print machine-readable figures.")
 @click.option("--quick", is_flag=True, help="Fewer repeats; the dynamics run in from 185 m, no full run.")
