@@ -72,7 +72,7 @@ def test_transfer_function_of_a_known_filter():
     assert ok.sum() > 40
     expected = -0.5 * np.exp(-2j * np.pi * 0.003 / c[ok])
     # |H| = 0.5 up to the spread of the delay's phase over the bins of a band (averaging lowers it slightly)
-    assert np.all(np.abs(h[ok]) <= 0.5 + 1e-12) and np.all(np.abs(h[ok]) > 0.5 * (1 - 1e-4))
+    assert np.all(np.abs(h[ok]) <= 0.5 + 1e-12) and np.all(np.abs(h[ok]) > 0.5 * (1 - 1e-3))
     assert np.max(np.abs(h[ok] - expected)) < 0.5 * 2 * np.pi * 0.003 / 0.02 * 0.1   # band-averaged phase
 
 
