@@ -1,4 +1,6 @@
-"""Wear kernels (Archard's law, volume-preserving mapping onto the rail mesh); numpy only.
+"""Wear: Archard's law per contact element and its volume-preserving mapping onto the rail mesh."""
 
-Filled by the wear work; never imports Exudyn or ``corrsim``.
-"""
+from .archard import HARDNESS, WEAR_COEFFICIENT, archard_depth, slip_distance
+from .mapping import WearMesh
+
+__all__ = ["HARDNESS", "WEAR_COEFFICIENT", "WearMesh", "archard_depth", "slip_distance"]
