@@ -8,7 +8,8 @@ contact candidate in contact:
     side), lateral (m, wheelset centre relative to the track, + left), normal_force (N), xi, eta (-),
     phi (1/m), semi_axis_a, semi_axis_b (m), fx, fy (N, contact frame), contact_y (m, contact point on the
     track, + left), contact_angle (rad, + leaning towards the track centre), rolling_radius (m), penetration
-    (m, Hertz approach), wheel_y, wheel_z (m, the wheel's centre on the axle relative to the track centre line,
+    (m, Hertz approach), contact_x (m, track arc length of the contact point), rail_u, wheel_s (m, the contact
+    point's rail profile coordinate, + field side, and wheel profile coordinate from the taping line), wheel_y, wheel_z (m, the wheel's centre on the axle relative to the track centre line,
     track axes), yaw, roll (rad, the wheel's axle relative to the track: yaw about the track's up axis, roll
     about its forward axis, + lifts the left wheel), rail_y, rail_z (m, displacement of the rail under the
     wheel, moving track; 0 on rigid track)
@@ -27,7 +28,8 @@ import numpy as np
 from contact.errors import InputError
 
 COLUMNS = ("t", "s", "wheelset", "side", "slot", "lateral", "normal_force", "xi", "eta", "phi", "semi_axis_a",
-           "semi_axis_b", "fx", "fy", "contact_y", "contact_angle", "rolling_radius", "penetration", "wheel_y",
+           "semi_axis_b", "fx", "fy", "contact_y", "contact_angle", "rolling_radius", "penetration", "contact_x",
+           "rail_u", "wheel_s", "wheel_y",
            "wheel_z", "yaw", "roll", "rail_y", "rail_z")
 
 

@@ -56,7 +56,8 @@ class ContactTableArrays:
     track_lateral: np.ndarray
     rolling_radius: np.ndarray
     contact_angle: np.ndarray
-    rail_lateral: np.ndarray   # contact point in the rail profile's coordinate (m)
+    rail_lateral: np.ndarray   # contact point in the rail profile's coordinate u (m, + field side)
+    wheel_lateral: np.ndarray  # contact point in the wheel profile's coordinate S (m, from the taping line)
     a1: np.ndarray        # semi-axis along x at N = 1 N (m)
     b1: np.ndarray
     delta1: np.ndarray    # Hertz approach at N = 1 N (m)
@@ -80,8 +81,8 @@ def table_arrays(table: ContactTable, shear_modulus: float, poisson_ratio: float
                 a1[i, j, k], b1[i, j, k], delta1[i, j, k] = hz.a, hz.b, hz.approach
     gap = np.where(np.isfinite(d["gap"]), d["gap"], np.inf)
     return ContactTableArrays(table.lateral_shift.copy(), table.vertical.copy(), table.roll.copy(), gap,
-                              d["track_lateral"], d["rolling_radius"], d["contact_angle"], d["rail_lateral"], a1,
-                              b1, delta1)
+                              d["track_lateral"], d["rolling_radius"], d["contact_angle"], d["rail_lateral"],
+                              d["wheel_lateral"], a1, b1, delta1)
 
 
 @njit(cache=True)
@@ -108,7 +109,7 @@ def _surface_height(dz, origin, step, x, y):
 def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, speed, shift_tab, vertical_tab,
                    roll_tab, gap_tab, lat_tab, radius_tab, angle_tab, a1_tab, b1_tab, d1_tab, friction,
                    shear_modulus, nu, normal_damping, grid, out_force, out_torque, out_contact,
-                   wheel_arc, rail_lat_tab, surface_origin, surface_step, surface_dz):
+                   wheel_arc, rail_lat_tab, wheel_lat_tab, surface_origin, surface_step, surface_dz):
     """Contact forces on n wheels in one call.
 
     Per wheel k (arrays (n, 3), ground frame, x forward, y left, z up): ``pos``, ``vel``, ``omega`` of the wheel
@@ -117,7 +118,8 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, spee
     0 for a left, 1 for a right wheel; ``rail`` / ``rail_rate`` (n, 2): displacement and velocity (lateral along
     y, vertical) of the rail under wheel k (zeros for rigid rails). Results: ``out_force`` / ``out_torque`` (n, 3) on the wheel about its
     marker; ``out_contact`` (n, 2 slots, CONTACT_FIELDS): normal force, xi, eta, phi, a, b, fx, fy, contact point
-    lateral position on the track (m, + left), contact angle (rad), rolling radius (m), penetration (m).
+    lateral position on the track (m, + left), contact angle (rad), rolling radius (m), penetration (m), contact
+    point's track arc length (m), its rail profile coordinate u and wheel profile coordinate S (m).
     Returns -1 - k if wheel k left the table's range of lateral shift (or its state is not finite), else n.
 
     Rail surface: ``surface_dz`` (2 sides, nx, ny) is the height of the rail surface above its design profile
@@ -163,10 +165,10 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, spee
             cos_d = math.cos(dlt)
             pen = (-rise - gap) * cos_d
             surface_rate = 0.0
+            xc = wheel_arc[k] + pos[k, 0] + (-arm - offset[k]) * axle[k, 0]
+            uc = _lerp(rail_lat_tab[:, side, slot], i0, wt)
             if surface_dz.shape[1] > 1:
-                xc = wheel_arc[k] + pos[k, 0] + (-arm - offset[k]) * axle[k, 0]
-                dz, dzdx = _surface_height(surface_dz[side], surface_origin, surface_step, xc,
-                                           _lerp(rail_lat_tab[:, side, slot], i0, wt))
+                dz, dzdx = _surface_height(surface_dz[side], surface_origin, surface_step, xc, uc)
                 pen += dz * cos_d
                 surface_rate = speed * dzdx * cos_d
             if pen <= 0.0:
@@ -221,11 +223,12 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, spee
             rec[0], rec[1], rec[2], rec[3] = normal, xi, eta, phi
             rec[4], rec[5], rec[6], rec[7] = a, b, fx, fy
             rec[8], rec[9], rec[10], rec[11] = -yc, dlt, rc, pen
+            rec[12], rec[13], rec[14] = xc, uc, _lerp(wheel_lat_tab[:, side, slot], i0, wt)
     return n
 
 
 _TABLE_CONST = _TABLE
-CONTACT_FIELDS = 12
+CONTACT_FIELDS = 15
 
 
 @njit(cache=True)
@@ -452,7 +455,7 @@ class WheelRailElement:
                                 a.roll, a.gap, a.track_lateral, a.rolling_radius, a.contact_angle, a.a1, a.b1,
                                 a.delta1, self.friction, self.material[0], self.material[1],
                                 self.normal_damping, self.grid, self.force, self.torque, self.contact,
-                                wheel_arc, a.rail_lateral, *self._surface)
+                                wheel_arc, a.rail_lateral, a.wheel_lateral, *self._surface)
         if status < 0:
             k = -status - 1
             self._fail(f"wheel {k} (wheelset {k // 2 + 1}) left the contact table at t = {t:.4f} s"

@@ -205,7 +205,10 @@ def test_curved_track_frame_is_consistent():
     for s0 in (120.0, 190.0):   # in the transition and in the circle
         rot, f_cur, m_cur, c_cur = forces(s0)
         assert c_tan[:, :, 0].sum() > 1e4
-        np.testing.assert_allclose(c_cur, c_tan, rtol=1e-5, atol=1e-9)
+        same = np.r_[0:12, 13:c_cur.shape[2]]        # field 12 is the contact point's track arc length
+        np.testing.assert_allclose(c_cur[..., same], c_tan[..., same], rtol=1e-5, atol=1e-9)
+        loaded = c_cur[..., 0] > 0
+        np.testing.assert_allclose(c_cur[..., 12][loaded], s0 + c_tan[..., 12][loaded], atol=1e-6)
         np.testing.assert_allclose(f_cur, (rot @ f_tan.T).T, rtol=1e-5, atol=1e-3)
         np.testing.assert_allclose(m_cur, (rot @ m_tan.T).T, rtol=1e-5, atol=1e-3)
 
