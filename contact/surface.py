@@ -73,15 +73,17 @@ class RailSurface:
         x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
         if self.wear is None:
             return np.zeros(x.shape)
-        from scipy.interpolate import RegularGridInterpolator
+        if getattr(self, "_wear_interpolator", None) is None:
+            from scipy.interpolate import RegularGridInterpolator
 
-        f = RegularGridInterpolator((self.x, self.wear_y), self.wear, bounds_error=False, fill_value=0.0)
-        return f(np.stack([x.ravel(), y.ravel()], axis=-1)).reshape(x.shape)
+            self._wear_interpolator = RegularGridInterpolator((self.x, self.wear_y), self.wear, bounds_error=False,
+                                                              fill_value=0.0)
+        return self._wear_interpolator(np.stack([x.ravel(), y.ravel()], axis=-1)).reshape(x.shape)
 
     def height(self, x, y):
         """Surface height z (m) at rail positions x and lateral coordinates y (m), broadcast together."""
         x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
-        return self.profile.height(y) + self.vertical_irregularity(x) - self.wear_depth(x, y)
+        return self.profile.height_slope(y)[0] + self.vertical_irregularity(x) - self.wear_depth(x, y)
 
 
 @dataclass(frozen=True)
@@ -122,11 +124,11 @@ def wheel_surface_height(wheel: Profile, nominal_radius: float, pose: WheelPose,
     rel = np.stack([x - c[0], y - c[1], np.zeros_like(x)])
     local = np.tensordot(inv, rel, axes=1)
     S = local[1].copy()
-    f, df, _ = wheel.evaluate(S)
+    f, df = wheel.height_slope(S)
     r = nominal_radius + f
     theta = np.arcsin(np.clip(local[0] / r, -0.99, 0.99))
     for _ in range(iterations):
-        f, df, _ = wheel.evaluate(S)
+        f, df = wheel.height_slope(S)
         r = nominal_radius + f
         st, ct = np.sin(theta), np.cos(theta)
         p_loc = np.stack([r * st, S, -r * ct])
@@ -140,7 +142,7 @@ def wheel_surface_height(wheel: Profile, nominal_radius: float, pose: WheelPose,
         d_t = (dS[0] * ey - dS[1] * ex) / det
         S = S - d_s
         theta = theta - d_t
-    f, _, _ = wheel.evaluate(S)
+    f, _ = wheel.height_slope(S)
     r = nominal_radius + f
     p = np.tensordot(rot, np.stack([r * np.sin(theta), S, -r * np.cos(theta)]), axes=1)
     return p[2] + c[2]  # NaN where the point lies beyond the wheel profile

@@ -144,3 +144,16 @@ def test_missing_and_unknown_files(tmp_path):
 def test_profile_rejects_nan():
     with pytest.raises(ProfileError, match="NaN"):
         Profile([0, 1, 2, np.nan], [0, 0, 0, 0], "rail")
+
+
+def test_dense_table_matches_the_spline():
+    from contact import rail_50e3, wheel_s1002
+
+    rng = np.random.default_rng(0)
+    for prof in (wheel_s1002(), rail_50e3()):
+        y = rng.uniform(prof.lateral_min, prof.lateral_max, 20000)
+        h, sl = prof.height_slope(y)
+        h_ref, sl_ref, _ = prof.evaluate(y)
+        assert np.max(np.abs(h - h_ref)) < 2e-9
+        assert np.max(np.abs(sl - sl_ref)) < 1e-4
+        assert np.isnan(prof.height_slope(np.array([prof.lateral_max + 1e-3]))[0]).all()

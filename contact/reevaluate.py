@@ -1,0 +1,128 @@
+"""Re-evaluation of recorded wheel-rail contacts with Kalker's variational method (seed thesis section 3.3).
+
+Inside the time integration the contact is Hertz + FASTSIM on one rail profile per wheel position. Here each
+recorded sample of one contact (one wheel on one rail, one contact slot, in time order, one sample per element
+length of travel) is solved again on the true 3D surfaces: the wheel (revolved profile at the recorded pose)
+over the rail surface z(x, u) = inclined profile + irregularity - wear, non-Hertzian and non-steady
+(:class:`contact.kalker.TransientRolling`, one element of travel per step), with the normal force of the
+dynamics (force control: the wheel's vertical position is whatever gives that force, as in the thesis) and the
+recorded creepages. Each step's solution goes to ``on_step`` with the rail coordinates of the grid's element
+centres, so the caller can turn pressure and slip into wear (``wear/``) without this module knowing about it.
+
+Frames: rail-local x along the track (the recorded contact point's arc length), u the rail profile coordinate
+(+ towards the field side), z up; the left rail is taken as it is; a right-rail contact is mirrored (yaw,
+roll, lateral creepage and spin change sign), which leaves its wear field unchanged in (x, u). The rail profile
+is inclined by atan(inclination) towards the track centre (field side up), like the geometry tables.
+Approximations (documented, small): the grid follows the recorded contact point laterally from step to step
+while the transient memory stays element-fixed; grid element u-positions use u_c + s cos(contact angle).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InputError
+from .kalker import Grid, KalkerSolver
+from .profiles import Profile
+from .surface import RailSurface, WheelPose, undeformed_distance
+
+SAMPLE_FIELDS = ("contact_x", "rail_u", "wheel_s", "normal_force", "xi", "eta", "phi", "contact_angle", "yaw",
+                 "roll")
+
+
+def inclined_lateral(inclined_profile: Profile, u, beta: float) -> np.ndarray:
+    """Lateral coordinate (m) in the inclined rail frame of the points with profile coordinate ``u`` (m) of the
+    un-inclined profile: y = u cos(beta) - z(u) sin(beta), z(u) taken from the inclined profile to first order
+    in beta (z_inclined(u) - u tan(beta)); the error is of order beta^2 |u| (0.02 mm at 35 mm, 1:40)."""
+    u = np.asarray(u, dtype=float)
+    z = inclined_profile.height(u) - u * math.tan(beta)
+    return u * math.cos(beta) - z * math.sin(beta)
+
+
+@dataclass
+class ReevaluationSettings:
+    """Grid and material of the re-evaluation (SI units)."""
+
+    element_size: float = 1e-3          # m, square elements; must equal the travel per sample
+    half_length: float = 10e-3          # m, potential contact area -half_length ... +half_length along x
+    half_width: float = 10e-3           # m, across (in the contact plane)
+    shear_modulus: float = 8.2e10
+    poisson_ratio: float = 0.28
+    friction: float = 0.6
+    nominal_radius: float = 0.4125
+    inclination: float = 0.025
+    tolerance: float = 1e-6
+
+    def __post_init__(self):
+        for name in ("element_size", "half_length", "half_width", "shear_modulus", "nominal_radius", "tolerance"):
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
+                raise InputError(f"re-evaluation setting {name} must be positive")
+        if not (0 <= self.poisson_ratio < 0.5 and self.friction > 0 and 0 <= self.inclination <= 0.1):
+            raise InputError("re-evaluation needs 0 <= nu < 0.5, friction > 0 and inclination in [0, 0.1]")
+
+
+@dataclass
+class SequenceSummary:
+    """What a re-evaluated sequence did: steps solved, skipped (grid beyond the profiles, no force), totals."""
+
+    steps: int = 0
+    skipped: int = 0
+    mean_normal_force: float = 0.0
+    mean_contact_elements: float = 0.0
+    max_pressure: float = 0.0
+
+
+def reevaluate_sequence(samples: dict, rail: RailSurface, wheel: Profile, settings: ReevaluationSettings,
+                        on_step, mirror: bool = False) -> SequenceSummary:
+    """Solve the samples of one contact (dict of equal-length arrays named as in :data:`SAMPLE_FIELDS`, time
+    order) on ``rail`` (profile already inclined) and call ``on_step(result, x_centres, u_centres)`` per step
+    with the :class:`contact.kalker.KalkerResult` and the rail coordinates (m) of its element centres."""
+    missing = [k for k in SAMPLE_FIELDS if k not in samples]
+    if missing:
+        raise InputError(f"contact samples lack {', '.join(missing)}")
+    arrays = {k: np.asarray(samples[k], dtype=float) for k in SAMPLE_FIELDS}
+    n = arrays["contact_x"].size
+    if any(a.size != n for a in arrays.values()):
+        raise InputError("contact sample arrays differ in length")
+    s = settings
+    grid = Grid.covering(-s.half_length, s.half_length, -s.half_width, s.half_width, s.element_size)
+    solver = KalkerSolver(grid, s.shear_modulus, s.poisson_ratio, s.friction, tol=s.tolerance)
+    run = solver.transient()
+    beta = math.atan(s.inclination)
+    sign = -1.0 if mirror else 1.0
+    summary = SequenceSummary()
+    force_sum = elements_sum = 0.0
+    base = rail.profile
+    for k in range(n):
+        normal = arrays["normal_force"][k]
+        if not (normal > 0 and math.isfinite(normal)):
+            summary.skipped += 1
+            continue
+        u_c, s_c, x_c = arrays["rail_u"][k], arrays["wheel_s"][k], arrays["contact_x"][k]
+        # the contact point in the inclined rail frame, and the wheel placed so its profile point S_c is above it
+        y_c = float(inclined_lateral(base, np.array([u_c]), beta)[0])
+        pose = WheelPose((x_c, y_c - s_c, s.nominal_radius + 0.05), sign * arrays["yaw"][k],
+                         sign * arrays["roll"][k])
+        angle = arrays["contact_angle"][k]
+        try:
+            h = undeformed_distance(rail, wheel, s.nominal_radius, pose, grid, (x_c, y_c), angle)
+        except InputError:
+            summary.skipped += 1
+            continue
+        h = h - h.min()
+        creep = (arrays["xi"][k], sign * arrays["eta"][k], sign * arrays["phi"][k])
+        res = run.step(h, normal, creep)
+        x_centres = x_c + grid.x
+        u_centres = u_c + grid.y * math.cos(angle)
+        on_step(res, x_centres, u_centres)
+        summary.steps += 1
+        force_sum += res.normal_force
+        elements_sum += float(np.count_nonzero(res.pressure > 0))
+        summary.max_pressure = max(summary.max_pressure, float(res.pressure.max()))
+    if summary.steps:
+        summary.mean_normal_force = force_sum / summary.steps
+        summary.mean_contact_elements = elements_sum / summary.steps
+    return summary
