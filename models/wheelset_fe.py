@@ -206,6 +206,38 @@ def cylinder_mesh(length: float, diameter: float, maxh: float = 0.04):
     return mesh
 
 
+def canonical_modes(frequencies, modes, positions, weights, tolerance: float = 1e-3) -> np.ndarray:
+    """The mode basis in a reproducible form: the sparse eigensolver starts from a random vector, so each
+    build returns degenerate pairs (the axisymmetric bending modes) in an arbitrary rotation and every mode
+    with an arbitrary sign. Then the same modal coordinates of a restart state mean another deformation (a
+    continuation run jumped by 70 kN). Within each group of frequencies closer than ``tolerance`` (relative)
+    the basis is rotated to the principal axes of its longitudinal (x) mass-weighted content (the rotation is
+    orthogonal, so mass-orthonormality stays); each mode's sign makes a fixed, asymmetric weighting of its
+    displacements positive."""
+    modes = np.array(modes, dtype=float, copy=True)
+    f = np.asarray(frequencies, dtype=float)
+    n = f.size
+    k = 0
+    while k < n:
+        end = k + 1
+        while end < n and abs(f[end] - f[k]) <= tolerance * f[k]:
+            end += 1
+        if end - k > 1:
+            block = modes[:, k:end]
+            ux = block.reshape(-1, 3, end - k)[:, 0, :]
+            content = (ux * weights[:, None]).T @ ux
+            _, axes = np.linalg.eigh(content)
+            modes[:, k:end] = block @ axes[:, ::-1]        # largest x content first
+        k = end
+    x, y, z = positions[:, 0], positions[:, 1], positions[:, 2]
+    probe = np.stack([1.0 + x + 2.3 * y + 3.1 * z, 0.7 + 2.9 * x + 1.3 * y + 0.4 * z,
+                      0.3 + 1.7 * x + 3.7 * y + 2.1 * z], axis=1) * weights[:, None]
+    for j in range(n):
+        if np.sum(modes[:, j].reshape(-1, 3) * probe) < 0:
+            modes[:, j] = -modes[:, j]
+    return modes
+
+
 def free_modes(mesh, materials: dict, n_modes: int) -> WheelsetModes:
     """Mass, inertia and labelled free-free flexible modes of an ngsolve mesh (second-order elements)."""
     from exudyn.FEM import FEMinterface
@@ -221,7 +253,8 @@ def free_modes(mesh, materials: dict, n_modes: int) -> WheelsetModes:
         raise InputError("the wheelset mesh has loose parts (a flexible mode below 1 Hz): check the dimensions")
     pos = fem.GetNodePositionsAsArray()
     weights = np.asarray(fem.GetMassMatrix().diagonal()).reshape(-1, 3)[:, 0]
-    modes = np.asarray(fem.modeBasis["matrix"])
+    modes = canonical_modes(freqs, np.asarray(fem.modeBasis["matrix"]), pos, weights)
+    fem.modeBasis["matrix"] = modes
     classes = [classify_mode(pos, weights, modes[:, k].reshape(-1, 3)) for k in range(freqs.size)]
     labels = label_modes(freqs, classes)
     return WheelsetModes(mass, inertia, freqs, labels, pos.shape[0], fem)

@@ -3,6 +3,7 @@ plain steel cylinder against beam theory, and the mode labels."""
 
 import math
 
+import numpy as np
 import pytest
 
 pytest.importorskip("ngsolve")
@@ -61,3 +62,14 @@ def test_wheelset_matches_thesis_table_3_1(wheelset):
     # the seven shapes come in the thesis' order
     order = [lab for _, lab in wheelset.distinct()][:7]
     assert order == [lab for _, lab in ref["modes"]]
+
+
+def test_mode_basis_is_reproducible():
+    """Two builds give the same mode shapes (signs and degenerate pairs fixed), so a restart state's modal
+    coordinates mean the same deformation in a new process."""
+    from models.wheelset_fe import wheelset_modes
+
+    first = wheelset_modes(n_modes=7, maxh=0.08)
+    second = wheelset_modes(n_modes=7, maxh=0.08)
+    a, b = np.asarray(first.fem.modeBasis["matrix"]), np.asarray(second.fem.modeBasis["matrix"])
+    np.testing.assert_allclose(b, a, atol=1e-6 * np.abs(a).max())
