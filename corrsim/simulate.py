@@ -77,6 +77,30 @@ def read_rail_surface(path):
     return values
 
 
+def body_positions(system, layout) -> dict:
+    """Arc length (m), lateral offset (m, + left) and yaw (rad, + anticlockwise from above) relative to the
+    track of each vehicle body at the end of a run."""
+    import exudyn as exu
+
+    ovt = exu.OutputVariableType
+    centre = float(np.mean(system.element.arc))
+    out = {}
+    for name, (_, node, _, ref) in system.vehicle.bodies.items():
+        p = np.asarray(system.mbs.GetNodeOutput(node, ovt.Position))
+        rot = np.asarray(system.mbs.GetNodeOutput(node, ovt.RotationMatrix)).reshape(3, 3)
+        s = centre + float(ref[0])
+        for _ in range(5):
+            x, y = layout.position(s)
+            th = float(layout.heading(s))
+            s += (p[0] - float(x)) * math.cos(th) + (p[1] - float(y)) * math.sin(th)
+        x, y = layout.position(s)
+        th = float(layout.heading(s))
+        lateral = -(p[0] - float(x)) * math.sin(th) + (p[1] - float(y)) * math.cos(th)
+        yaw = math.atan2(rot[1, 0], rot[0, 0]) - th
+        out[name] = {"arc": s, "lateral": lateral, "yaw": (yaw + math.pi) % (2 * math.pi) - math.pi}
+    return out
+
+
 def _write_json(path: Path, data) -> None:
     fd, tmp = tempfile.mkstemp(prefix=path.stem + ".", suffix=".tmp", dir=path.parent)
     with os.fdopen(fd, "w") as fh:
@@ -155,7 +179,8 @@ def simulate(out, model: str = "c20", friction: float = 0.6, speed_kmh: float = 
     tail = df[df.t >= df.t.max() - summary_length / speed]
     summary = {"wheelsets": []}
     for w, group in tail.groupby("wheelset"):
-        entry = {"wheelset": int(w), "lateral_displacement": float(group.lateral.mean())}
+        entry = {"wheelset": int(w), "lateral_displacement": float(group.lateral.mean()),
+                 "yaw": float(group.yaw.mean())}
         for side, g in group.groupby("side"):
             by_time = g.groupby("t")
             entry[side] = {"normal_force": float(by_time.normal_force.sum().mean()),
@@ -163,6 +188,7 @@ def simulate(out, model: str = "c20", friction: float = 0.6, speed_kmh: float = 
                            "xi": float(g.xi.mean()), "eta": float(g.eta.mean()), "phi": float(g.phi.mean()),
                            "flange_contact": bool((g.slot == 1).any())}
         summary["wheelsets"].append(entry)
+    summary["bodies"] = body_positions(system, layout)
     steps = int(round((t_end - t0) / step))
     summary.update(start=position0, end=to, speed=speed, friction=friction, wall_time_s=wall, step=step,
                    steps=steps, samples=int(df.t.nunique()), us_per_step=wall / steps * 1e6,
