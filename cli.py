@@ -257,6 +257,37 @@ def roughness_spectrum(path, shortest, longest, window, as_json):
             click.echo(f"{r['wavelength'] * 100:16.2f} {r['level_db']:20.2f}")
 
 
+@main.command("iterate")
+@click.option("--passes", type=int, help="Train passages in total  [default: 40000].")
+@click.option("--passes-per-iteration", type=int, help="Passages per iteration (wear multiplier)  [default: 2000].")
+@click.option("--friction", type=float, help="Wheel-rail friction coefficient  [default: 0.6].")
+@click.option("--speed", type=float, help="Speed (km/h)  [default: 30].")
+@click.option("--model", help="Vehicle model: .py file, module name or entry point  [default: c20].")
+@click.option("--config", "config_file", type=click.Path(dir_okay=False), help="Study configuration (TOML).")
+@click.option("--seed", type=int, help="Seed of the initial roughness  [default: 0].")
+@click.option("--rigid", is_flag=True, default=None, help="All wheelsets rigid.")
+@click.option("--out", default="corrsim-run", show_default=True, type=click.Path(file_okay=False),
+              help="Run directory (re-running the same command resumes it).")
+def iterate_cmd(passes, passes_per_iteration, friction, speed, model, config_file, seed, rigid, out):
+    """Predict roughness growth: run-in, then dynamics -> contact re-evaluation -> wear -> rail update."""
+    from corrsim.config import load_config
+    from corrsim.iterate import run_iterate
+
+    study = {"passes": passes, "passes_per_iteration": passes_per_iteration, "friction": friction, "speed": speed,
+             "model": model, "seed": seed, "flexible": False if rigid else None}
+    config = load_config(config_file, {"study": study})
+    _json(run_iterate(config, out, " ".join(["corrsim"] + sys.argv[1:])))
+
+
+@main.command("report")
+@click.argument("run_dir", type=click.Path(file_okay=False))
+def report_cmd(run_dir):
+    """Figures (PNG) and summary.json of a corrsim iterate run directory, in RUN_DIR/report."""
+    from corrsim.report import make_report
+
+    _json(make_report(run_dir))
+
+
 @main.command("bench")
 @click.option("--json", "as_json", is_flag=True, help="Print machine-readable figures.")
 @click.option("--quick", is_flag=True, help="Fewer repeats; the dynamics run in from 185 m, no full run.")

@@ -6,7 +6,9 @@ length of travel) is solved again on the true 3D surfaces: the wheel (revolved p
 over the rail surface z(x, u) = inclined profile + irregularity - wear, non-Hertzian and non-steady
 (:class:`contact.kalker.TransientRolling`, one element of travel per step), with the normal force of the
 dynamics (force control: the wheel's vertical position is whatever gives that force, as in the thesis) and the
-recorded creepages. Each step's solution goes to ``on_step`` with the rail coordinates of the grid's element
+recorded creepages. A two-point contact of one wheel is solved as one problem on a grid centred between its
+points (``grid_u``) with the total normal force: the true geometry shares the force between the patches. Each
+step's solution goes to ``on_step`` with the rail coordinates of the grid's element
 centres, so the caller can turn pressure and slip into wear (``wear/``) without this module knowing about it.
 
 Frames: rail-local x along the track (the recorded contact point's arc length), u the rail profile coordinate
@@ -84,6 +86,8 @@ def reevaluate_sequence(samples: dict, rail: RailSurface, wheel: Profile, settin
     if missing:
         raise InputError(f"contact samples lack {', '.join(missing)}")
     arrays = {k: np.asarray(samples[k], dtype=float) for k in SAMPLE_FIELDS}
+    # the grid's centre across the rail (default the contact point): between the points of a two-point contact
+    arrays["grid_u"] = np.asarray(samples.get("grid_u", arrays["rail_u"]), dtype=float)
     n = arrays["contact_x"].size
     if any(a.size != n for a in arrays.values()):
         raise InputError("contact sample arrays differ in length")
@@ -103,20 +107,23 @@ def reevaluate_sequence(samples: dict, rail: RailSurface, wheel: Profile, settin
             continue
         u_c, s_c, x_c = arrays["rail_u"][k], arrays["wheel_s"][k], arrays["contact_x"][k]
         # the contact point in the inclined rail frame, and the wheel placed so its profile point S_c is above it
-        y_c = float(inclined_lateral(base, np.array([u_c]), beta)[0])
+        g_u = arrays["grid_u"][k]
+        y_c, y_g = inclined_lateral(base, np.array([u_c, g_u]), beta)
         pose = WheelPose((x_c, y_c - s_c, s.nominal_radius + 0.05), sign * arrays["yaw"][k],
                          sign * arrays["roll"][k])
         angle = arrays["contact_angle"][k]
         try:
-            h = undeformed_distance(rail, wheel, s.nominal_radius, pose, grid, (x_c, y_c), angle)
+            h = undeformed_distance(rail, wheel, s.nominal_radius, pose, grid, (x_c, y_g), angle, outside=0.01)
+            h = h - h.min()
+            creep = (arrays["xi"][k], sign * arrays["eta"][k], sign * arrays["phi"][k])
+            res = run.step(h, normal, creep)
         except InputError:
+            # grid beyond a profile, contact reaching the grid edge, or a solver that did not converge: the
+            # step is left out (counted in the summary) and the transient memory carries on
             summary.skipped += 1
             continue
-        h = h - h.min()
-        creep = (arrays["xi"][k], sign * arrays["eta"][k], sign * arrays["phi"][k])
-        res = run.step(h, normal, creep)
         x_centres = x_c + grid.x
-        u_centres = u_c + grid.y * math.cos(angle)
+        u_centres = g_u + grid.y * math.cos(angle)
         on_step(res, x_centres, u_centres)
         summary.steps += 1
         force_sum += res.normal_force

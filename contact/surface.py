@@ -149,14 +149,15 @@ def wheel_surface_height(wheel: Profile, nominal_radius: float, pose: WheelPose,
 
 
 def undeformed_distance(rail: RailSurface, wheel: Profile, nominal_radius: float, pose: WheelPose, grid,
-                        origin=(0.0, 0.0), contact_angle: float = 0.0) -> np.ndarray:
+                        origin=(0.0, 0.0), contact_angle: float = 0.0, outside: float | None = None) -> np.ndarray:
     """Undeformed distance h (m, (nx, ny)) between wheel and rail on a contact grid.
 
     The grid (:class:`contact.kalker.Grid`) lies in the plane through the rail point ``origin`` (x, y) (m),
     tilted by ``contact_angle`` (rad) about the rolling direction; its element (x, s) sits at rail position
     x = origin_x + x, y = origin_y + s cos(contact_angle). h is the vertical gap there times cos(contact
     angle), a good approximation of the normal gap for the small-to-moderate angles of tread contacts. Only
-    differences of h matter to the force-controlled normal problem.
+    differences of h matter to the force-controlled normal problem. Elements beyond a profile's end raise an
+    error, or with ``outside`` (m) get that gap above the smallest one.
     """
     if not (math.isfinite(contact_angle) and abs(contact_angle) < 1.2):
         raise InputError(f"contact angle must lie within +/- 1.2 rad, got {contact_angle}")
@@ -165,5 +166,8 @@ def undeformed_distance(rail: RailSurface, wheel: Profile, nominal_radius: float
     yr = origin[1] + S * math.cos(contact_angle)
     gap = wheel_surface_height(wheel, nominal_radius, pose, xr, yr) - rail.height(xr, yr)
     if np.any(np.isnan(gap)):
-        raise InputError("contact grid reaches beyond the rail or wheel profile")
+        if outside is None:
+            raise InputError("contact grid reaches beyond the rail or wheel profile")
+        # beyond a profile's end there is no material to touch: a gap of ``outside`` (m) keeps it unloaded
+        gap = np.where(np.isnan(gap), np.nanmin(gap) + outside if np.any(np.isfinite(gap)) else outside, gap)
     return gap * math.cos(contact_angle)

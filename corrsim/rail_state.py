@@ -1,0 +1,149 @@
+"""Rail surface state of the studied section: irregularity + accumulated wear on a rail mesh, per rail.
+
+The mesh covers the updated section (default 195-205 m) with nodes every ``dx`` along the track arc length and
+``du`` across the head in the rail profile coordinate u (+ towards the field side), both rails. It holds
+
+* ``irregularity`` (2, nx): the initial vertical irregularity of each rail (m, + up), introduced over the first
+  ``ramp_length`` (30 cm, thesis section 5) by a linear ramp from zero, so the wheels do not hit a step;
+* ``wear`` (2, nx, nu): accumulated wear depth (m, + = material removed);
+* optionally ``lateral`` (2, nx): a lateral shift of the rail profile (m), entering the surface height as
+  -dz/du * shift.
+
+For the dynamics (:meth:`RailState.surface_grid`) the surface height above the design profile,
+irregularity - wear (- slope * lateral shift), is given from ``transition_length`` (4 m) before the section:
+over that stretch the section's mean worn profile is ramped in linearly from the unworn rail (thesis section 5:
+"the 4 m long linear ramp from the nominal to the worn rail profile"). For the re-evaluation,
+:meth:`RailState.rail_surface` returns a :class:`contact.surface.RailSurface` of one rail.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ConfigError
+from .store import atomic_write_npz
+
+LEFT, RIGHT = 0, 1
+
+
+@dataclass
+class RailState:
+    start: float = 195.0            # m, track arc length of the section start
+    length: float = 10.0            # m
+    dx: float = 1e-3                # m, along the rail
+    u_min: float = -0.035           # m, rail profile coordinate of the first node across the head
+    du: float = 1e-3                # m
+    nu: int = 71
+    ramp_length: float = 0.3        # m, irregularity ramp-in at the section start
+    transition_length: float = 4.0  # m, mean worn profile ramped in before the section
+    irregularity: np.ndarray = field(default=None)
+    wear: np.ndarray = field(default=None)
+    lateral: np.ndarray | None = None
+
+    def __post_init__(self):
+        for name in ("length", "dx", "du"):
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
+                raise ConfigError(f"rail mesh {name} must be positive")
+        if not (self.ramp_length >= 0 and self.transition_length >= 0 and self.nu >= 2):
+            raise ConfigError("rail mesh needs ramp and transition lengths >= 0 and at least 2 nodes across")
+        nx = self.nx
+        if self.irregularity is None:
+            self.irregularity = np.zeros((2, nx))
+        if self.wear is None:
+            self.wear = np.zeros((2, nx, self.nu))
+        if self.irregularity.shape != (2, nx) or self.wear.shape != (2, nx, self.nu):
+            raise ConfigError(f"rail state arrays do not match the mesh (2, {nx}) / (2, {nx}, {self.nu})")
+        if self.lateral is not None and self.lateral.shape != (2, nx):
+            raise ConfigError(f"lateral irregularity must have shape (2, {nx})")
+
+    @property
+    def nx(self) -> int:
+        return int(round(self.length / self.dx)) + 1
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.start + self.dx * np.arange(self.nx)
+
+    @property
+    def u(self) -> np.ndarray:
+        return self.u_min + self.du * np.arange(self.nu)
+
+    def ramp(self) -> np.ndarray:
+        """Factor (0 ... 1) on the irregularity along the section: linear over the first ramp_length."""
+        if self.ramp_length == 0:
+            return np.ones(self.nx)
+        return np.clip((self.x - self.start) / self.ramp_length, 0.0, 1.0)
+
+    def set_irregularity(self, side: int, z, lateral=None) -> None:
+        """Initial irregularity of one rail from samples z (m) at spacing dx from the section start (ramped)."""
+        z = np.asarray(z, dtype=float)
+        if z.size < self.nx:
+            raise ConfigError(f"irregularity has {z.size} samples, the section needs {self.nx}")
+        self.irregularity[side] = z[: self.nx] * self.ramp()
+        if lateral is not None:
+            if self.lateral is None:
+                self.lateral = np.zeros((2, self.nx))
+            self.lateral[side] = np.asarray(lateral, dtype=float)[: self.nx] * self.ramp()
+
+    def height(self, side: int, profile_slope=None) -> np.ndarray:
+        """Surface height above the design profile (nx, nu) (m) of one rail: irregularity - wear (- slope *
+        lateral shift when the rail has a lateral irregularity and ``profile_slope`` (nu,) is given)."""
+        h = self.irregularity[side][:, None] - self.wear[side]
+        if self.lateral is not None and profile_slope is not None:
+            h = h - self.lateral[side][:, None] * np.asarray(profile_slope)[None, :]
+        return h
+
+    def surface_grid(self, profile_slope=None):
+        """(x0, dx, u0, du, dz) for :meth:`models.wheel_rail.WheelRailElement.set_rail_surface`: dz (2, n, nu)
+        from transition_length before the section to its end, the mean worn profile ramped in before it."""
+        n_before = int(round(self.transition_length / self.dx))
+        dz = np.zeros((2, n_before + self.nx, self.nu))
+        for side in (LEFT, RIGHT):
+            h = self.height(side, profile_slope)
+            dz[side, n_before:] = h
+            if n_before:
+                mean_wear = self.wear[side].mean(axis=0)
+                ramp = np.arange(n_before) / n_before
+                dz[side, :n_before] = -ramp[:, None] * mean_wear[None, :]
+        return self.start - n_before * self.dx, self.dx, self.u_min, self.du, dz
+
+    def rail_surface(self, side: int, inclined_profile, inclination: float):
+        """A :class:`contact.surface.RailSurface` of one rail for the re-evaluation: the inclined profile with
+        this rail's irregularity along x and its wear on the mesh (u converted to the inclined frame)."""
+        from contact.reevaluate import inclined_lateral
+        from contact.surface import RailSurface
+
+        y = inclined_lateral(inclined_profile, self.u, math.atan(inclination))
+        return RailSurface(inclined_profile, self.x, self.irregularity[side], self.wear[side], y)
+
+    def copy(self) -> "RailState":
+        return RailState(self.start, self.length, self.dx, self.u_min, self.du, self.nu, self.ramp_length,
+                         self.transition_length, self.irregularity.copy(), self.wear.copy(),
+                         None if self.lateral is None else self.lateral.copy())
+
+    # ------------------------------------------------------------------ files
+    def save(self, path) -> Path:
+        meta = np.array([self.start, self.length, self.dx, self.u_min, self.du, self.nu, self.ramp_length,
+                         self.transition_length])
+        extra = {} if self.lateral is None else {"lateral": self.lateral}
+        return atomic_write_npz(Path(path), meta=meta, irregularity=self.irregularity, wear=self.wear, **extra)
+
+    @classmethod
+    def load(cls, path) -> "RailState":
+        try:
+            with np.load(path) as z:
+                m = z["meta"]
+                return cls(float(m[0]), float(m[1]), float(m[2]), float(m[3]), float(m[4]), int(m[5]), float(m[6]),
+                           float(m[7]), np.array(z["irregularity"]), np.array(z["wear"]),
+                           np.array(z["lateral"]) if "lateral" in z else None)
+        except (OSError, KeyError, ValueError, IndexError) as exc:
+            raise ConfigError(f"cannot read rail state {path}: {exc}") from None
+
+    def save_surface_grid(self, path, profile_slope=None) -> Path:
+        """The dynamics' rail surface file (``corrsim simulate --rail-surface``)."""
+        x0, dx, u0, du, dz = self.surface_grid(profile_slope)
+        return atomic_write_npz(Path(path), x0=x0, dx=dx, y0=u0, dy=du, dz=dz)

@@ -1,0 +1,128 @@
+"""``corrsim report DIR``: figures and a summary of a ``corrsim iterate`` run directory.
+
+Writes into ``DIR/report/``: ``rail_surface.png`` (rail roughness along the section after 0, 1/4, 1/2, 3/4 and
+all iterations, offset like the thesis' fig. 4.16a), ``spectra.png`` (1/3-octave roughness levels, initial and
+final, with the ISO 3095 limit), ``transfer_function.png`` (|H| = |dZ / R| per wheelset in 1/12-octave bands,
+first iteration, thesis fig. 4.11), ``wear.png`` (worn volume per wheelset and the mean wear depth across the
+rail head) and ``summary.json`` (dominant wavelength, band levels, wear per wheelset, growth per iteration).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .config import load_config
+from .errors import ConfigError
+from .iterate import _study_side, completed_iterations, final_summary, rail_line
+from .rail_state import RailState
+from .store import atomic_write_json
+
+
+def _save(fig, path: Path) -> None:
+    import os
+    import tempfile
+
+    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".png", dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=120)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def make_report(run_dir) -> dict:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    run = Path(run_dir)
+    if not (run / "config.toml").is_file():
+        raise ConfigError(f"{run} is not a corrsim iterate run directory (no config.toml)")
+    config = load_config(run / "config.toml")
+    n = completed_iterations(run)
+    if n == 0:
+        raise ConfigError(f"{run}: no completed iteration yet")
+    out = run / "report"
+    out.mkdir(exist_ok=True)
+    side = _study_side(config)
+    specs = [json.loads((run / "iterations" / f"{k:04d}" / "spectra.json").read_text()) for k in range(1, n + 1)]
+    band_u = specs[0]["band_u"]
+    shown = sorted({0, n // 4, n // 2, (3 * n) // 4, n})
+    rails = {k: RailState.load(run / "iterations" / f"{k:04d}" / "rail.npz") for k in shown}
+
+    fig, ax = plt.subplots(figsize=(9, 5))
+    spread = max(np.ptp(rail_line(r, side, band_u)) for r in rails.values())
+    for j, (k, r) in enumerate(rails.items()):
+        line = rail_line(r, side, band_u)
+        ax.plot(r.x, (line - line.mean()) * 1e6 + j * spread * 1e6, lw=0.6,
+                label=f"{k} iterations ({k * config.study.passes_per_iteration} passes)")
+    ax.set_xlabel("track position (m)")
+    ax.set_ylabel("rail roughness, offset per curve (um)")
+    ax.set_title(f"{('left', 'right')[side]} ({config.contact.rail}) rail, running band u = {band_u * 1e3:.1f} mm")
+    ax.legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    _save(fig, out / "rail_surface.png")
+    plt.close(fig)
+
+    summary = final_summary(config, run)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    if summary.get("band_levels"):
+        wl = np.array([b["wavelength"] for b in summary["band_levels"]])
+        ax.semilogx(wl * 100, [b["initial_db"] for b in summary["band_levels"]], "o-", label="initial")
+        ax.semilogx(wl * 100, [b["final_db"] for b in summary["band_levels"]], "s-",
+                    label=f"after {summary['passes']} passes")
+    try:
+        from .roughness import iso3095_bands
+
+        c, lim, _ = iso3095_bands(config.roughness.shortest, config.roughness.longest)
+        ax.semilogx(c * 100, lim, "k--", lw=0.8, label="ISO 3095 limit")
+    except ConfigError:
+        pass
+    ax.invert_xaxis()
+    ax.set_xlabel("wavelength (cm)")
+    ax.set_ylabel("roughness level (dB re 1 um)")
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", lw=0.3)
+    fig.tight_layout()
+    _save(fig, out / "spectra.png")
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for w, rows in specs[0].get("transfer_function", {}).items():
+        wl = np.array([r["wavelength"] for r in rows])
+        mag = np.array([r["magnitude"] for r in rows]) / config.study.passes_per_iteration
+        ax.loglog(wl * 100, mag, label=f"wheelset {w}")
+    ax.invert_xaxis()
+    ax.set_xlabel("wavelength (cm)")
+    ax.set_ylabel("|H| = |dZ / R| per passage (-)")
+    ax.set_title("transfer function rail irregularity -> wear depth, 1/12-octave bands (iteration 1)")
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", lw=0.3)
+    fig.tight_layout()
+    _save(fig, out / "transfer_function.png")
+    plt.close(fig)
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    volumes = summary.get("wear_volume", {})
+    a1.bar([f"wheelset {w}" for w in volumes], [v * 1e9 for v in volumes.values()])
+    a1.set_ylabel("worn volume over the section (mm^3)")
+    last = np.load(run / "iterations" / f"{n:04d}" / "wear.npz")
+    for key in sorted(k for k in last.files if k.startswith("wheelset")):
+        a2.plot(last["u"] * 1e3, last[key].mean(axis=0) * 1e9, label=f"{key} (one passage)")
+    a2.set_xlabel("rail profile coordinate u (mm, + field side)")
+    a2.set_ylabel("mean wear depth per passage (nm)")
+    a2.legend(fontsize=8)
+    fig.tight_layout()
+    _save(fig, out / "wear.png")
+    plt.close(fig)
+
+    summary["figures"] = [str(out / f) for f in ("rail_surface.png", "spectra.png", "transfer_function.png",
+                                                 "wear.png")]
+    atomic_write_json(out / "summary.json", summary)
+    return summary
