@@ -1,0 +1,139 @@
+"""corrsim iterate end to end on a short section: outputs, resume after a kill, bad input, report."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+pytest.importorskip("exudyn")
+
+from cli import main  # noqa: E402
+
+SMALL = """
+[study]
+flexible = false
+[section]
+start = 190.0
+length = 0.3
+run_in_start = 182.0
+margin = 0.2
+[mesh]
+ramp_length = 0.05
+transition_length = 0.5
+[contact]
+workers = 1
+"""
+
+
+@pytest.fixture(scope="module")
+def small_config(tmp_path_factory):
+    path = tmp_path_factory.mktemp("cfg") / "small.toml"
+    path.write_text(SMALL)
+    return path
+
+
+@pytest.fixture(scope="module")
+def finished_run(small_config, tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs") / "whole"
+    res = CliRunner().invoke(main, ["iterate", "--config", str(small_config), "--passes", "4000",
+                                    "--passes-per-iteration", "2000", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    return out, json.loads(res.stdout)
+
+
+def test_short_run_writes_the_run_directory(finished_run):
+    out, summary = finished_run
+    assert summary["iterations"] == 2 and summary["passes"] == 4000 and summary["complete"]
+    for name in ("config.toml", "manifest.json", "summary.json", "run_in/state.npz", "iterations/0000/rail.npz"):
+        assert (out / name).is_file(), name
+    for k in ("0001", "0002"):
+        for name in ("rail.npz", "wear.npz", "spectra.json", "summary.json", "dynamics/contacts.parquet"):
+            assert (out / "iterations" / k / name).is_file(), (k, name)
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["seed"] == 0 and "exudyn" in manifest["versions"] and manifest["command"].startswith("corrsim")
+    # the leading wheelset wears the low rail more than the trailing one (thesis: about ten times)
+    assert summary["leading_trailing_wear_ratio"] > 1.5
+    it1 = json.loads((out / "iterations" / "0001" / "summary.json").read_text())
+    assert it1["skipped_steps"] <= 0.02 * it1["reevaluated_steps"]
+    # the rail after iteration 2 = after iteration 1 + 2000 x the passage wear of iteration 2 (wear.npz)
+    from corrsim.rail_state import RailState
+
+    r1 = RailState.load(out / "iterations" / "0001" / "rail.npz")
+    r2 = RailState.load(out / "iterations" / "0002" / "rail.npz")
+    w2 = np.load(out / "iterations" / "0002" / "wear.npz")
+    passage = sum(w2[k] for k in w2.files if k.startswith("wheelset"))
+    np.testing.assert_allclose(r2.wear[0], r1.wear[0] + 2000 * passage, rtol=1e-12, atol=1e-18)
+    np.testing.assert_array_equal(r2.wear[1], 0.0)         # only the low rail is updated
+    assert it1["max_pressure"] < 5e9
+
+
+def test_killed_run_resumes_to_the_same_result(small_config, finished_run, tmp_path):
+    whole, _ = finished_run
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-c", "import cli; cli.main()", "iterate", "--config", str(small_config), "--passes",
+           "4000", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=Path.cwd())
+    deadline = time.time() + 600
+    while time.time() < deadline and not (out / "iterations" / ".0002.partial").exists():
+        if proc.poll() is not None:
+            break
+        time.sleep(0.2)
+    assert proc.poll() is None, "the run ended before iteration 2 began"
+    time.sleep(1.0)                                     # inside iteration 2's dynamics
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert (out / "iterations" / "0001" / "summary.json").exists()
+    assert not (out / "iterations" / "0002" / "summary.json").exists()
+    res = CliRunner().invoke(main, ["iterate", "--config", str(small_config), "--passes", "4000", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    a = np.load(whole / "iterations" / "0002" / "rail.npz")
+    b = np.load(out / "iterations" / "0002" / "rail.npz")
+    np.testing.assert_array_equal(a["wear"], b["wear"])
+    np.testing.assert_array_equal(a["irregularity"], b["irregularity"])
+
+
+def test_report_writes_figures_and_summary(finished_run):
+    out, _ = finished_run
+    res = CliRunner().invoke(main, ["report", str(out)])
+    assert res.exit_code == 0, res.output
+    summary = json.loads(res.stdout)
+    for name in ("rail_surface.png", "spectra.png", "transfer_function.png", "wear.png", "summary.json"):
+        assert (out / "report" / name).stat().st_size > 1000 or name == "summary.json"
+    assert summary["dominant_wavelength"] > 0 and summary["wear_volume"]["1"] > 0
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--passes", "3000", "--passes-per-iteration", "2000"], "multiple of passes per iteration"),
+    (["--friction", "0"], "friction"),
+    (["--friction", "-0.3"], "friction"),
+])
+def test_bad_options(args, message, tmp_path):
+    res = CliRunner().invoke(main, ["iterate", *args, "--out", str(tmp_path / "x")])
+    assert res.exit_code == 2 and message in res.output
+    assert not (tmp_path / "x").exists()
+
+
+def test_bad_config_and_other_run_directory(small_config, finished_run, tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[study]\nfrictoin = 0.3\n")
+    res = CliRunner().invoke(main, ["iterate", "--config", str(bad), "--out", str(tmp_path / "y")])
+    assert res.exit_code == 2 and "unknown key study.frictoin" in res.output
+    missing = tmp_path / "rough.toml"
+    missing.write_text(SMALL.replace("[contact]", "[roughness]\nkind = \"file\"\nfile = \"nope.csv\"\n[contact]"))
+    res = CliRunner().invoke(main, ["iterate", "--config", str(missing), "--passes", "2000", "--out",
+                                    str(tmp_path / "z")])
+    assert res.exit_code == 2 and "cannot read roughness file" in res.output
+    # a run directory made by another configuration is refused and left as it was
+    out, _ = finished_run
+    before = {p: p.stat().st_mtime_ns for p in out.rglob("*")}
+    res = CliRunner().invoke(main, ["iterate", "--config", str(small_config), "--passes", "4000", "--friction",
+                                    "0.3", "--out", str(out)])
+    assert res.exit_code == 2 and "different config" in res.output and "study.friction" in res.output
+    assert {p: p.stat().st_mtime_ns for p in out.rglob("*")} == before
