@@ -279,6 +279,32 @@ def iterate_cmd(passes, passes_per_iteration, friction, speed, model, config_fil
     _json(run_iterate(config, out, " ".join(["corrsim"] + sys.argv[1:])))
 
 
+@main.command("sweep")
+@click.option("--friction", help="Comma-separated friction coefficients, e.g. 0.2,0.3,0.4,0.6.")
+@click.option("--speed", help="Comma-separated speeds (km/h).")
+@click.option("--passes", help="Comma-separated total passage counts.")
+@click.option("--passes-per-iteration", help="Comma-separated passages per iteration.")
+@click.option("--seed", help="Comma-separated roughness seeds.")
+@click.option("--config", "config_file", type=click.Path(dir_okay=False), help="Base study configuration (TOML).")
+@click.option("--workers", type=int, default=2, show_default=True, help="Parallel runs on this machine.")
+@click.option("--scheduler", help="Dask scheduler address (tcp://host:8786), or 'local' for a LocalCluster.")
+@click.option("--out", default="corrsim-sweep", show_default=True, type=click.Path(file_okay=False),
+              help="Directory of the run directories.")
+def sweep_cmd(friction, speed, passes, passes_per_iteration, seed, config_file, workers, scheduler, out):
+    """Independent corrsim iterate runs over parameter lists, on a process pool or a Dask cluster."""
+    from corrsim.config import load_config
+    from corrsim.sweep import parse_list, run_sweep
+
+    if workers < 1:
+        raise click.BadParameter("--workers must be at least 1")
+    values = {"friction": parse_list(friction, float, "friction"), "speed": parse_list(speed, float, "speed"),
+              "passes": parse_list(passes, int, "passes"),
+              "passes_per_iteration": parse_list(passes_per_iteration, int, "passes-per-iteration"),
+              "seed": parse_list(seed, int, "seed")}
+    values = {k: v for k, v in values.items() if v}
+    _json(run_sweep(load_config(config_file), values, out, workers, scheduler))
+
+
 @main.command("report")
 @click.argument("run_dir", type=click.Path(file_okay=False))
 def report_cmd(run_dir):

@@ -137,3 +137,22 @@ def test_bad_config_and_other_run_directory(small_config, finished_run, tmp_path
                                     "0.3", "--out", str(out)])
     assert res.exit_code == 2 and "different config" in res.output and "study.friction" in res.output
     assert {p: p.stat().st_mtime_ns for p in out.rglob("*")} == before
+
+
+def test_friction_sweep_on_a_dask_local_cluster(small_config, tmp_path):
+    pytest.importorskip("dask.distributed")
+    out = tmp_path / "sweep"
+    res = CliRunner().invoke(main, ["sweep", "--config", str(small_config), "--friction", "0.3,0.6", "--passes",
+                                    "2000", "--scheduler", "local", "--workers", "2", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    summary = json.loads(res.stdout)
+    assert [r["friction"] for r in summary["runs"]] == [0.3, 0.6] and all(r["ok"] for r in summary["runs"])
+    for mu in ("0.3", "0.6"):
+        name = f"friction={mu},passes=2000"                 # one directory per combination of the lists
+        assert (out / name / "iterations" / "0001" / "summary.json").is_file()
+        assert f"friction = {mu}" in (out / name / "config.toml").read_text()
+    assert (out / "sweep.json").is_file()
+    res = CliRunner().invoke(main, ["sweep", "--friction", "0.3,-1", "--out", str(tmp_path / "bad")])
+    assert res.exit_code == 2 and "friction" in res.output
+    res = CliRunner().invoke(main, ["sweep", "--out", str(tmp_path / "bad")])
+    assert res.exit_code == 2 and "at least one parameter list" in res.output
