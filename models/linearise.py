@@ -172,14 +172,16 @@ def coordinate_groups(system) -> list:
 
 
 def modal_energy(modes: LinearModes, mass: np.ndarray, groups: list, heading: float) -> list:
-    """Per mode, the share of kinetic energy (|conj(v_i) (M v)_i|, normalised) in each coordinate group, with
+    """Per mode, the share of kinetic energy (M_ii |v_i|^2, normalised) in each coordinate group, with
     ground-axis translations turned into track axes at ``heading`` (rad)."""
     n = modes.n_ode2
     c, s = np.cos(heading), np.sin(heading)
     out = []
     for r in range(modes.eigenvalues.size):
         v = modes.eigenvectors[n:, r]
-        e = np.abs(np.conj(v) * (mass @ v))
+        # diagonal kinetic energy M_ii |v_i|^2: the full |conj(v_i) (M v)_i| puts the FFRF body's large
+        # rigid-flexible inertia coupling of a spinning wheelset into the modal coordinates' share
+        e = np.diag(mass) * np.abs(v) ** 2
         shares = {}
         for i, g in enumerate(groups):
             if g.endswith(" x") and i + 1 < n and groups[i + 1].endswith(" y"):
