@@ -113,7 +113,8 @@ def reevaluate_sequence(samples: dict, rail: RailSurface, wheel: Profile, settin
                          sign * arrays["roll"][k])
         angle = arrays["contact_angle"][k]
         try:
-            h = undeformed_distance(rail, wheel, s.nominal_radius, pose, grid, (x_c, y_g), angle, outside=0.01)
+            h = undeformed_distance(rail, wheel, s.nominal_radius, pose, grid, (x_c, y_g), angle, outside=0.01,
+                                    fast=True)
             h = h - h.min()
             creep = (arrays["xi"][k], sign * arrays["eta"][k], sign * arrays["phi"][k])
             res = run.step(h, normal, creep)

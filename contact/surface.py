@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .errors import InputError
 from .profiles import Profile
@@ -107,7 +108,56 @@ def _rotation(yaw: float, roll: float) -> np.ndarray:
     return rz @ rx
 
 
-def wheel_surface_height(wheel: Profile, nominal_radius: float, pose: WheelPose, x, y, iterations: int = 4):
+@njit(cache=True)
+def _wheel_height_kernel(x, y, c, rot, y0, step, table_h, table_sl, r0, iterations, out):
+    """Per point Newton on (S, theta) as in :func:`wheel_surface_height`, the profile from its dense table."""
+    n_tab = table_h.size
+    for k in range(x.size):
+        rx, ry = x[k] - c[0], y[k] - c[1]
+        # starting guess from the unrotated wheel: local = R^T (rx, ry, 0)
+        lx = rot[0, 0] * rx + rot[1, 0] * ry
+        S = rot[0, 1] * rx + rot[1, 1] * ry
+        ok = True
+        f = 0.0
+        df = 0.0
+        theta = 0.0
+        for it in range(iterations + 1):
+            fpos = (S - y0) / step
+            if not (fpos >= 0.0 and fpos <= n_tab - 1):
+                ok = False
+                break
+            i = min(int(fpos), n_tab - 2)
+            w = fpos - i
+            f = table_h[i] + w * (table_h[i + 1] - table_h[i])
+            df = table_sl[i] + w * (table_sl[i + 1] - table_sl[i])
+            r = r0 + f
+            if it == 0:
+                theta = math.asin(max(-0.99, min(0.99, lx / r)))
+            if it == iterations:
+                break
+            st, ct = math.sin(theta), math.cos(theta)
+            p0, p1, p2 = r * st, S, -r * ct
+            px = rot[0, 0] * p0 + rot[0, 1] * p1 + rot[0, 2] * p2
+            py = rot[1, 0] * p0 + rot[1, 1] * p1 + rot[1, 2] * p2
+            ex, ey = px + c[0] - x[k], py + c[1] - y[k]
+            s0, s1, s2 = df * st, 1.0, -df * ct
+            dsx = rot[0, 0] * s0 + rot[0, 1] * s1 + rot[0, 2] * s2
+            dsy = rot[1, 0] * s0 + rot[1, 1] * s1 + rot[1, 2] * s2
+            t0, t2 = r * ct, r * st
+            dtx = rot[0, 0] * t0 + rot[0, 2] * t2
+            dty = rot[1, 0] * t0 + rot[1, 2] * t2
+            det = dsx * dty - dsy * dtx
+            S -= (ex * dty - ey * dtx) / det
+            theta -= (dsx * ey - dsy * ex) / det
+        if not ok:
+            out[k] = np.nan
+            continue
+        r = r0 + f
+        out[k] = rot[2, 0] * r * math.sin(theta) + rot[2, 1] * S - rot[2, 2] * r * math.cos(theta) + c[2]
+
+
+def wheel_surface_height(wheel: Profile, nominal_radius: float, pose: WheelPose, x, y, iterations: int = 4,
+                         fast: bool = False):
     """Height z (m) of the lower wheel surface above rail-local points (x, y) (m), arrays of equal shape.
 
     A wheel surface point at profile coordinate S and angle theta (0 at the bottom, positive forwards) is
@@ -119,6 +169,15 @@ def wheel_surface_height(wheel: Profile, nominal_radius: float, pose: WheelPose,
     x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
     c = np.asarray(pose.centre, dtype=float)
     rot = _rotation(pose.yaw, pose.roll)
+    if fast:
+        # compiled, with the profile's dense table everywhere (also on the flange, where the table is within
+        # 0.05 um of the spline): 50 times faster, for the re-evaluation's many steps
+        wheel.height_slope(np.zeros(1))                      # builds the table once
+        y0, step, table_h, table_sl = wheel._dense
+        out = np.empty(x.size)
+        _wheel_height_kernel(np.ascontiguousarray(x, dtype=float).ravel(), np.ascontiguousarray(y, dtype=float).ravel(),
+                             c, rot, y0, step, table_h, table_sl, float(nominal_radius), iterations, out)
+        return out.reshape(x.shape)
     inv = rot.T
     # starting guess from the unrotated wheel
     rel = np.stack([x - c[0], y - c[1], np.zeros_like(x)])
@@ -149,7 +208,8 @@ def wheel_surface_height(wheel: Profile, nominal_radius: float, pose: WheelPose,
 
 
 def undeformed_distance(rail: RailSurface, wheel: Profile, nominal_radius: float, pose: WheelPose, grid,
-                        origin=(0.0, 0.0), contact_angle: float = 0.0, outside: float | None = None) -> np.ndarray:
+                        origin=(0.0, 0.0), contact_angle: float = 0.0, outside: float | None = None,
+                        fast: bool = False) -> np.ndarray:
     """Undeformed distance h (m, (nx, ny)) between wheel and rail on a contact grid.
 
     The grid (:class:`contact.kalker.Grid`) lies in the plane through the rail point ``origin`` (x, y) (m),
@@ -164,7 +224,7 @@ def undeformed_distance(rail: RailSurface, wheel: Profile, nominal_radius: float
     X, S = grid.mesh()
     xr = origin[0] + X
     yr = origin[1] + S * math.cos(contact_angle)
-    gap = wheel_surface_height(wheel, nominal_radius, pose, xr, yr) - rail.height(xr, yr)
+    gap = wheel_surface_height(wheel, nominal_radius, pose, xr, yr, fast=fast) - rail.height(xr, yr)
     if np.any(np.isnan(gap)):
         if outside is None:
             raise InputError("contact grid reaches beyond the rail or wheel profile")
