@@ -60,6 +60,30 @@ def load_vehicle_module(spec: str):
     return module
 
 
+def _progress_bar(position0: float, to: float, start: float, speed: float, recorder):
+    """A tqdm bar over the simulated distance (m) on a terminal; None otherwise (or without tqdm)."""
+    import sys
+
+    if not sys.stderr.isatty():
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None
+    bar = tqdm(total=round(to - position0, 3), unit="m", desc=f"dynamics {position0:.1f}-{to:.1f} m", leave=False,
+               file=sys.stderr, bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} m [{elapsed}<{remaining}]")
+    state = {"shown": position0}
+
+    def update(t):
+        here = start + speed * t
+        if here - state["shown"] >= 0.1:
+            bar.update(here - state["shown"])
+            state["shown"] = here
+
+    recorder.on_sample = update
+    return bar
+
+
 def read_rail_surface(path):
     """(x0, dx, y0, dy, dz) from a rail surface file (.npz with scalars x0, dx, y0, dy in m and dz of shape
     (2 rails [left, right], nx, ny) in m: height above the design profile at track arc length x0 + i dx and rail
@@ -148,6 +172,7 @@ def simulate(out, model: str = "c20", friction: float = 0.6, speed_kmh: float = 
         t0 = load_state(system, Path(from_state) / "state.npz" if Path(from_state).is_dir() else from_state)
     position0 = start + speed * t0
     t_end = (to - start) / speed
+    bar = _progress_bar(position0, to, start, speed, recorder)
     if t_end <= t0:
         raise ConfigError(f"the state is already at {position0:.3f} m, beyond --to {to} m")
     wall = time.perf_counter()
@@ -171,6 +196,8 @@ def simulate(out, model: str = "c20", friction: float = 0.6, speed_kmh: float = 
         cause = system.element.failure or (str(exc).splitlines()[0] if str(exc) else repr(exc))
         raise ConfigError(f"simulation failed: {cause}") from None
     wall = time.perf_counter() - wall
+    if bar is not None:
+        bar.close()
     df = recorder.to_pandas()
     if len(df) == 0 or not np.all(np.isfinite(df.normal_force)):
         raise ConfigError("simulation produced no valid contact samples")

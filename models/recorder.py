@@ -47,6 +47,7 @@ class ContactRecorder:
         self.element = element
         self.period = sample_distance / speed
         self._next = float(start_time)
+        self.on_sample = None           # optional callable(t), e.g. a progress bar
         self._buffer = np.zeros((1024, len(COLUMNS)))
         self._size = 0
         n = element.contact.shape[0]
@@ -59,6 +60,8 @@ class ContactRecorder:
         if t + 1e-12 < self._next or self.element._key is None:
             return True
         self._next = t + self.period
+        if self.on_sample is not None:
+            self.on_sample(t)
         el = self.element
         pos, axle = el.wheel_position, el.wheel_axle            # track axes, from the last evaluation
         centre = 0.5 * (pos[0::2] + pos[1::2])
