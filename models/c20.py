@@ -20,7 +20,10 @@ PARAMETERS = {
     "bogie_height": 0.60,
     "bogie_half_distance": 5.25,         # m, bogie centres at +/- from the car centre
     "half_wheelbase": 0.95,              # m
-    "primary_stiffness": (15e6, 5e6, 1.0e6, 0.0, 0.0, 0.0),      # N/m per axle box (x, y, z)
+    # N/m per axle box (x, y, z): rubber-chevron-like; the longitudinal 5 MN/m (wheelset yaw stiffness in the
+    # bogie 2 k_x (1.14 m)^2 = 13 MN m/rad) gives the thesis' curving behaviour (fig. 4.5: lower friction raises
+    # the leading wheelset's and the frame's under-radial yaw); with 15 MN/m the yaw fell with friction
+    "primary_stiffness": (5e6, 5e6, 1.0e6, 0.0, 0.0, 0.0),
     "primary_damping": (5e3, 5e3, 10e3, 0.0, 0.0, 0.0),          # N s/m
     "secondary_stiffness": (0.15e6, 0.15e6, 0.40e6, 0.0, 0.0, 0.0),   # per air spring
     "secondary_damping": (150e3, 20e3, 30e3, 0.0, 0.0, 0.0),     # x includes the yaw dampers
