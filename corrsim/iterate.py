@@ -137,6 +137,10 @@ def _jobs(config: Config, contacts, rail: RailState, side: int) -> list:
                 "friction": config.study.friction, "tolerance": k.tolerance}
     inclined = rail_50e3().transformed(angle=math.atan(0.025))
     wear_y = inclined_lateral(inclined, rail.u, math.atan(0.025))
+    # a lateral shift of the profile lowers the surface by slope * shift: carried as extra "wear" on the mesh
+    removed = rail.wear[side]
+    if rail.lateral is not None:
+        removed = removed + rail.lateral[side][:, None] * inclined.height_slope(rail.u)[1][None, :]
     jobs = []
     selected = contacts[(contacts.side == side_name) & contacts.wheelset.isin(list(k.wheelsets))
                         & (contacts.contact_x >= sec.start - k.half_length)
@@ -145,7 +149,7 @@ def _jobs(config: Config, contacts, rail: RailState, side: int) -> list:
         samples = _one_contact_per_sample(g, SAMPLE_FIELDS)
         jobs.append({"wheelset": int(wheelset), "slot": -1, "mirror": side == RIGHT,
                      "samples": samples, "settings": settings,
-                     "x": rail.x, "u": rail.u, "irregularity": rail.irregularity[side], "wear": rail.wear[side],
+                     "x": rail.x, "u": rail.u, "irregularity": rail.irregularity[side], "wear": removed,
                      "wear_y": wear_y, "wear_coefficient": config.wear.coefficient,
                      "hardness": config.wear.hardness})
     # longest first, so two workers finish together
