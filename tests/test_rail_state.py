@@ -1,0 +1,38 @@
+"""Rail surface state: ramp-in of the irregularity, transition to the worn profile, lateral shift, files."""
+
+import numpy as np
+import pytest
+
+from corrsim.errors import ConfigError
+from corrsim.rail_state import LEFT, RIGHT, RailState
+
+
+def test_ramp_transition_and_lateral_shift(tmp_path):
+    rail = RailState(start=195.0, length=1.0, dx=1e-3, u_min=-0.01, du=1e-3, nu=21, ramp_length=0.3,
+                     transition_length=0.5)
+    z = 1e-5 * np.sin(2 * np.pi * np.arange(rail.nx) * rail.dx / 0.05)
+    shift = np.full(rail.nx, 1e-3)
+    rail.set_irregularity(LEFT, z, lateral=shift)
+    # linear ramp over the first 30 cm, full irregularity after it
+    np.testing.assert_allclose(rail.irregularity[LEFT][:301], z[:301] * np.arange(301) / 300, atol=1e-20)
+    np.testing.assert_array_equal(rail.irregularity[LEFT][301:], z[301:])
+    rail.wear[LEFT] = 2e-6
+    slope = np.linspace(-0.05, 0.05, rail.nu)
+    x0, dx, u0, du, dz = rail.surface_grid(slope)
+    assert x0 == pytest.approx(194.5) and dx == 1e-3 and u0 == -0.01 and du == 1e-3 and dz.shape == (2, 1501, 21)
+    # before the section the mean worn profile comes in linearly from zero
+    np.testing.assert_allclose(dz[LEFT, 0], 0.0)
+    np.testing.assert_allclose(dz[LEFT, 250], -0.5 * 2e-6, rtol=1e-12)
+    inside = dz[LEFT, 500 + 400]
+    np.testing.assert_allclose(inside, z[400] - 2e-6 - 1e-3 * slope, rtol=1e-12)
+    np.testing.assert_array_equal(dz[RIGHT], 0.0)
+    path = rail.save(tmp_path / "rail.npz")
+    back = RailState.load(path)
+    np.testing.assert_array_equal(back.wear, rail.wear)
+    np.testing.assert_array_equal(back.lateral, rail.lateral)
+    assert back.nx == rail.nx and back.start == rail.start
+    with pytest.raises(ConfigError, match="samples"):
+        rail.set_irregularity(LEFT, z[:10])
+    (tmp_path / "bad.npz").write_bytes(b"not a file")
+    with pytest.raises(ConfigError, match="cannot read rail state"):
+        RailState.load(tmp_path / "bad.npz")
