@@ -35,6 +35,31 @@ def _save(fig, path: Path) -> None:
         raise
 
 
+def transfer_functions(config, run: Path, side: int, iteration: int = 1) -> dict:
+    """Per wheelset: its running band u (m, where its passage wear is largest across the head), the
+    1/12-octave band centres (m) and H = dZ / R per passage between the rail roughness before the iteration and
+    that wheelset's wear depth, both along its own running band (thesis eq. 4.1, fig. 4.11)."""
+    from .iterate import _band_mean
+    from .roughness import transfer_function
+
+    rail = RailState.load(run / "iterations" / f"{iteration - 1:04d}" / "rail.npz")
+    wear = np.load(run / "iterations" / f"{iteration:04d}" / "wear.npz")
+    keep = rail.x >= rail.start + rail.ramp_length
+    out = {}
+    for key in sorted(k for k in wear.files if k.startswith("wheelset")):
+        depth = wear[key]
+        profile = depth.mean(axis=0)
+        if not np.any(profile > 0):
+            continue
+        band = float(rail.u[int(np.argmax(profile))])
+        r_line = rail_line(rail, side, band)
+        dz = _band_mean(rail, depth, band)
+        wl, h = transfer_function(r_line[keep], dz[keep], rail.dx, config.roughness.shortest,
+                                  config.roughness.longest, 12)
+        out[key.replace("wheelset", "")] = (band, wl, h)
+    return out
+
+
 def make_report(run_dir) -> dict:
     import matplotlib
 
@@ -93,15 +118,22 @@ def make_report(run_dir) -> dict:
     _save(fig, out / "spectra.png")
     plt.close(fig)
 
+    transfer = transfer_functions(config, run, side)
+    summary["transfer_function_peaks"] = {}
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    for w, rows in specs[0].get("transfer_function", {}).items():
-        wl = np.array([r["wavelength"] for r in rows])
-        mag = np.array([r["magnitude"] for r in rows]) / config.study.passes_per_iteration
-        ax.loglog(wl * 100, mag, label=f"wheelset {w}")
+    for w, (band, wl, h) in transfer.items():
+        mag = np.abs(h)
+        ok = np.isfinite(mag) & (mag > 0)
+        if not ok.any():
+            continue
+        ax.loglog(wl[ok] * 100, mag[ok], label=f"wheelset {w} (u = {band * 1e3:.1f} mm)")
+        summary["transfer_function_peaks"][w] = {"running_band_u": band,
+                                                 "wavelength": float(wl[ok][np.argmax(mag[ok])]),
+                                                 "magnitude_per_passage": float(mag[ok].max())}
     ax.invert_xaxis()
     ax.set_xlabel("wavelength (cm)")
     ax.set_ylabel("|H| = |dZ / R| per passage (-)")
-    ax.set_title("transfer function rail irregularity -> wear depth, 1/12-octave bands (iteration 1)")
+    ax.set_title("rail roughness -> wear depth per passage, 1/12-octave bands (iteration 1)", fontsize=9)
     ax.legend(fontsize=8)
     ax.grid(True, which="both", lw=0.3)
     fig.tight_layout()
