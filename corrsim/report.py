@@ -60,6 +60,17 @@ def transfer_functions(config, run: Path, side: int, iteration: int = 1) -> dict
     return out
 
 
+def _wavelength_axis(ax) -> None:
+    """Readable cm ticks on a log wavelength axis, long wavelengths on the left (as in the thesis)."""
+    from matplotlib.ticker import NullFormatter
+
+    ticks = [2, 3.15, 5, 8, 12.5, 20, 31.5, 50]
+    ax.set_xticks(ticks)
+    ax.set_xticklabels([f"{t:g}" for t in ticks])
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.invert_xaxis()
+
+
 def make_report(run_dir) -> dict:
     import matplotlib
 
@@ -109,7 +120,7 @@ def make_report(run_dir) -> dict:
         ax.semilogx(c * 100, lim, "k--", lw=0.8, label="ISO 3095 limit")
     except ConfigError:
         pass
-    ax.invert_xaxis()
+    _wavelength_axis(ax)
     ax.set_xlabel("wavelength (cm)")
     ax.set_ylabel("roughness level (dB re 1 um)")
     ax.legend(fontsize=8)
@@ -130,7 +141,7 @@ def make_report(run_dir) -> dict:
         summary["transfer_function_peaks"][w] = {"running_band_u": band,
                                                  "wavelength": float(wl[ok][np.argmax(mag[ok])]),
                                                  "magnitude_per_passage": float(mag[ok].max())}
-    ax.invert_xaxis()
+    _wavelength_axis(ax)
     ax.set_xlabel("wavelength (cm)")
     ax.set_ylabel("|H| = |dZ / R| per passage (-)")
     ax.set_title("rail roughness -> wear depth per passage, 1/12-octave bands (iteration 1)", fontsize=9)
