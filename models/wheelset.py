@@ -123,7 +123,47 @@ def add_rigid_wheelset(mbs, mass: float, inertia, geometry: WheelsetGeometry, po
     return WheelsetHandles("rigid", node, body, wheels, boxes, float(mass), tuple(float(v) for v in inertia))
 
 
-def flexible_wheelset_model(n_modes: int = 7, maxh: float = 0.05, geometry: WheelsetGeometry | None = None):
-    """FE wheelset with ``n_modes`` free-free modes, ready for :func:`add_flexible_wheelset`."""
+def flexible_wheelset_model(n_modes: int = 7, maxh: float = 0.05, geometry: WheelsetGeometry | None = None,
+                            cache: bool = True):
+    """FE wheelset with ``n_modes`` free-free modes, ready for :func:`add_flexible_wheelset`.
+
+    Meshing and the eigen solve take 10-15 s; with ``cache`` the result is kept in ``$CORRSIM_CACHE`` (default
+    ``~/.cache/corrsim``, about 75 MB per model) under a key of the inputs and of the FE code's source, so every
+    continuation run of a study reuses it. The mode basis is canonical (:func:`models.wheelset_fe.
+    canonical_modes`), so a cached and a fresh model are the same. An unusable cache is rebuilt.
+    """
+    import dataclasses
+    import hashlib
+    import os
+    import pickle
+    from pathlib import Path
+
+    from . import wheelset_fe
+
     geometry = geometry or WheelsetGeometry()
-    return wheelset_modes(geometry, n_modes=n_modes, maxh=maxh), geometry
+    if not cache:
+        return wheelset_modes(geometry, n_modes=n_modes, maxh=maxh), geometry
+    source = Path(wheelset_fe.__file__).read_bytes() + Path(__file__).read_bytes()
+    key = hashlib.sha256(repr((n_modes, maxh, dataclasses.asdict(geometry), wheelset_fe.STEEL)).encode()
+                         + source).hexdigest()[:20]
+    folder = Path(os.environ.get("CORRSIM_CACHE", Path.home() / ".cache" / "corrsim"))
+    path = folder / f"wheelset-{key}.pkl"
+    try:
+        with open(path, "rb") as fh:
+            modes = pickle.load(fh)
+        if int(modes.frequencies.size) == n_modes:
+            return modes, geometry
+    except Exception:   # missing, truncated or from another version: build again
+        pass
+    modes = wheelset_modes(geometry, n_modes=n_modes, maxh=maxh)
+    try:
+        import tempfile
+
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=folder)
+        with os.fdopen(fd, "wb") as fh:
+            pickle.dump(modes, fh, protocol=pickle.HIGHEST_PROTOCOL)
+        os.replace(tmp, path)
+    except OSError:
+        pass            # a read-only home: run without the cache
+    return modes, geometry

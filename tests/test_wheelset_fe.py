@@ -64,12 +64,26 @@ def test_wheelset_matches_thesis_table_3_1(wheelset):
     assert order == [lab for _, lab in ref["modes"]]
 
 
-def test_mode_basis_is_reproducible():
+def test_mode_basis_is_reproducible_and_cached(tmp_path, monkeypatch):
     """Two builds give the same mode shapes (signs and degenerate pairs fixed), so a restart state's modal
-    coordinates mean the same deformation in a new process."""
-    from models.wheelset_fe import wheelset_modes
+    coordinates mean the same deformation in a new process; the cached model is that model, and a damaged
+    cache file is rebuilt."""
+    import time
 
-    first = wheelset_modes(n_modes=7, maxh=0.08)
-    second = wheelset_modes(n_modes=7, maxh=0.08)
-    a, b = np.asarray(first.fem.modeBasis["matrix"]), np.asarray(second.fem.modeBasis["matrix"])
+    from models.wheelset import flexible_wheelset_model
+
+    monkeypatch.setenv("CORRSIM_CACHE", str(tmp_path))
+    first, _ = flexible_wheelset_model(7, 0.08)
+    files = list(tmp_path.glob("wheelset-*.pkl"))
+    assert len(files) == 1
+    fresh, _ = flexible_wheelset_model(7, 0.08, cache=False)
+    a, b = np.asarray(first.fem.modeBasis["matrix"]), np.asarray(fresh.fem.modeBasis["matrix"])
     np.testing.assert_allclose(b, a, atol=1e-6 * np.abs(a).max())
+    t0 = time.perf_counter()
+    cached, _ = flexible_wheelset_model(7, 0.08)
+    assert time.perf_counter() - t0 < 3.0
+    np.testing.assert_array_equal(np.asarray(cached.fem.modeBasis["matrix"]), a)
+    np.testing.assert_array_equal(cached.frequencies, first.frequencies)
+    files[0].write_bytes(b"damaged")
+    rebuilt, _ = flexible_wheelset_model(7, 0.08)
+    np.testing.assert_allclose(rebuilt.frequencies, first.frequencies, rtol=1e-6)   # eigensolver tolerance
