@@ -175,6 +175,9 @@ def load_config(path=None, overrides: dict | None = None) -> Config:
             raise ConfigError(f"config [{section}] must be a table")
         parts[section] = _coerce(type(getattr(Config(), section)), section, values)
     config = Config(**parts)
+    if config.study.model.endswith(".py"):
+        # a model file: absolute, so resumed runs and sweep workers in other directories find it
+        config = replace(config, study=replace(config.study, model=str(Path(config.study.model).resolve())))
     validate(config)
     return config
 
