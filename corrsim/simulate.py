@@ -165,7 +165,7 @@ def simulate(out, model: str = "c20", friction: float = 0.6, speed_kmh: float = 
     if rail_surface is not None:
         system.element.set_rail_surface(*read_rail_surface(rail_surface))
     recorder = ContactRecorder(system.mbs, system.element, speed, sample_distance,
-                               start_time=0.0 if record_from is None else (record_from - start) / speed)
+                               start_time=0.0 if record_from is None else (record_from - start) / speed, step=step)
     system.mbs.Assemble()
     t0 = 0.0
     if from_state is not None:

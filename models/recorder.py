@@ -41,12 +41,15 @@ class ContactRecorder:
     (m of travel) into a growing numpy buffer (about 200 bytes per contact sample); ``start_time`` (s) skips the
     samples before it."""
 
-    def __init__(self, mbs, element, speed: float, sample_distance: float = 1e-3, start_time: float = 0.0):
+    def __init__(self, mbs, element, speed: float, sample_distance: float = 1e-3, start_time: float = 0.0,
+                 step: float = 0.0):
         if not (speed > 0 and sample_distance > 0):
             raise InputError("recorder needs a positive speed and sample distance")
         self.element = element
         self.period = sample_distance / speed
         self._next = float(start_time)
+        # Exudyn calls the pre-step function with the time the step will reach, t_n + h, and the state at t_n
+        self.step = float(step)
         self.on_sample = None           # optional callable(t), e.g. a progress bar
         self._buffer = np.zeros((1024, len(COLUMNS)))
         self._size = 0
@@ -56,13 +59,20 @@ class ContactRecorder:
         self._slot = np.tile([0.0, 1.0], n)
         mbs.SetPreStepUserFunction(self._sample)
 
-    def _sample(self, mbs, t):
-        if t + 1e-12 < self._next or self.element._key is None:
+    def _sample(self, mbs, t_reached):
+        t = t_reached - self.step          # the time of the state the solver holds now
+        if abs(t) < 1e-12:
+            t = 0.0
+        if t + 1e-12 < self._next:
             return True
         self._next = t + self.period
         if self.on_sample is not None:
             self.on_sample(t)
         el = self.element
+        # the accepted state at t: the first Runge-Kutta stage of the coming step evaluates exactly this state,
+        # so it takes this evaluation from the element's cache and the sample costs nothing extra (without it
+        # the sample would show the last stage of the previous step, y_n + h k3 instead of y_n)
+        el.evaluate(t)
         pos, axle = el.wheel_position, el.wheel_axle            # track axes, from the last evaluation
         centre = 0.5 * (pos[0::2] + pos[1::2])
         arc = el.arc if el.layout is not None else centre[:, 0]

@@ -416,9 +416,11 @@ class WheelRailElement:
     def evaluate(self, t):
         """Compute (or reuse) the forces for the current state at time t."""
         # the whole system's coordinates are the cheap key (0.5 us each; 32 marker reads cost 20-150 us): within a
-        # Runge-Kutta stage every load and track function sees the same state, and stages 2 and 3 share t
+        # Runge-Kutta stage every load and track function sees the same state
         data = self.mbs.systemData
-        key = (t, np.asarray(data.GetODE2Coordinates()).tobytes(), np.asarray(data.GetODE2Coordinates_t()).tobytes())
+        # the forces depend on the state only (t enters the lift-off watch and messages), so the key is the state:
+        # the recorder's evaluation of the accepted state before a step then serves that step's first stage
+        key = (np.asarray(data.GetODE2Coordinates()).tobytes(), np.asarray(data.GetODE2Coordinates_t()).tobytes())
         if key == self._key:
             return
         started = _clock()
@@ -426,7 +428,7 @@ class WheelRailElement:
         if self._track_index is None:
             self._track_index = [self.mbs.GetNodeODE2Index(track.node) for track in self.tracks]
         pos, vel, om, axle = self._states()
-        q, q_t = np.frombuffer(key[1]), np.frombuffer(key[2])
+        q, q_t = np.frombuffer(key[0]), np.frombuffer(key[1])
         for w, first in enumerate(self._track_index):
             for side in range(2):
                 vert, lat = self._rail_dofs[side]

@@ -44,13 +44,15 @@ def test_contact_recorder_samples_per_millimetre(tmp_path):
 
     speed = 8.0
     system = build_system(c20, TrackLayout(tangent_length=1000.0), speed, 20.0, 0.6, flexible=False)
-    recorder = ContactRecorder(system.mbs, system.element, speed, sample_distance=1e-3)
+    recorder = ContactRecorder(system.mbs, system.element, speed, sample_distance=1e-3, step=2e-4)
     system.mbs.Assemble()
     solve_explicit(system.mbs, 0.02, 2e-4)
     df = recorder.to_pandas()
-    # one sample per 1 mm of travel (0.125 ms at 8 m/s, i.e. every step of 0.2 ms here), 8 wheels in contact
+    # one sample per 1 mm of travel (0.125 ms at 8 m/s, i.e. every step of 0.2 ms here) of the accepted states
+    # t = 0, 0.2 ms, ...; after the first (wheels placed just touching the rails) all 8 wheels are in contact
     assert set(df.columns) >= {"t", "s", "wheelset", "side", "slot", "normal_force", "xi", "eta", "phi", "fx", "fy"}
-    per_time = df.groupby("t")
+    assert df.t.min() == 0.0
+    per_time = df[df.t > 0].groupby("t")
     assert per_time.size().min() == 8 and len(per_time) >= 90
     assert np.allclose(np.diff(sorted(df.t.unique())), 2e-4, rtol=1e-6)
     last = df[df.t == df.t.max()]
