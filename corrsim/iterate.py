@@ -246,7 +246,7 @@ def prepare_directory(config: Config, out: Path, command: str) -> dict:
                               "--out or the same options")
         manifest = json.loads((out / "manifest.json").read_text())
         return manifest
-    if out.exists() and any(out.iterdir()):
+    if out.exists() and any(p.name != "manifest.json" for p in out.iterdir()):   # a manifest alone: killed here
         raise ConfigError(f"{out} exists and is not a corrsim iterate run directory (no config.toml)")
     out.mkdir(parents=True, exist_ok=True)
     positions = run_positions(config)
