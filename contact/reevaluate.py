@@ -16,7 +16,8 @@ Frames: rail-local x along the track (the recorded contact point's arc length), 
 roll, lateral creepage and spin change sign), which leaves its wear field unchanged in (x, u). The rail profile
 is inclined by atan(inclination) towards the track centre (field side up), like the geometry tables.
 Approximations (documented, small): the grid follows the recorded contact point laterally from step to step
-while the transient memory stays element-fixed; grid element u-positions use u_c + s cos(contact angle).
+while the transient memory stays element-fixed; grid element u-positions use u_c + s cos(contact angle). After
+a skipped step or a gap in the samples the transient starts from rest.
 """
 
 from __future__ import annotations
@@ -100,17 +101,25 @@ def reevaluate_sequence(samples: dict, rail: RailSurface, wheel: Profile, settin
     summary = SequenceSummary()
     force_sum = elements_sum = 0.0
     base = rail.profile
+    previous_x = arrays["contact_x"][0] if n else 0.0
     for k in range(n):
         normal = arrays["normal_force"][k]
         if not (normal > 0 and math.isfinite(normal)):
             summary.skipped += 1
+            run = solver.transient()
             continue
         u_c, s_c, x_c = arrays["rail_u"][k], arrays["wheel_s"][k], arrays["contact_x"][k]
         # the contact point in the inclined rail frame, and the wheel placed so its profile point S_c is above it
         g_u = arrays["grid_u"][k]
         y_c, y_g = inclined_lateral(base, np.array([u_c, g_u]), beta)
-        pose = WheelPose((x_c, y_c - s_c, s.nominal_radius + 0.05), sign * arrays["yaw"][k],
-                         sign * arrays["roll"][k])
+        # a rolled wheel's profile point S at the bottom sits at c_y + S cos(roll) + r(S) sin(roll)
+        roll = sign * arrays["roll"][k]
+        radius = s.nominal_radius + float(wheel.height_slope(np.array([s_c]))[0][0])
+        pose = WheelPose((x_c, y_c - s_c * math.cos(roll) - radius * math.sin(roll), s.nominal_radius + 0.05),
+                         sign * arrays["yaw"][k], roll)
+        if k > 0 and abs(x_c - previous_x) > 1.5 * s.element_size:
+            run = solver.transient()         # a gap in the samples: the traction memory no longer applies
+        previous_x = x_c
         angle = arrays["contact_angle"][k]
         try:
             h = undeformed_distance(rail, wheel, s.nominal_radius, pose, grid, (x_c, y_g), angle, outside=0.01,
@@ -120,8 +129,9 @@ def reevaluate_sequence(samples: dict, rail: RailSurface, wheel: Profile, settin
             res = run.step(h, normal, creep)
         except InputError:
             # grid beyond a profile, contact reaching the grid edge, or a solver that did not converge: the
-            # step is left out (counted in the summary) and the transient memory carries on
+            # step is left out (counted in the summary) and the transient starts afresh at the next step
             summary.skipped += 1
+            run = solver.transient()
             continue
         x_centres = x_c + grid.x
         u_centres = g_u + grid.y * math.cos(angle)

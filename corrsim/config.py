@@ -210,6 +210,8 @@ def validate(c: Config) -> None:
         raise ConfigError("contact.wheelsets must list wheelset numbers from 1")
     if k.rail not in ("low", "high"):
         raise ConfigError(f"contact.rail must be low or high, got {k.rail!r}")
+    if not (0 < k.tolerance < 1):
+        raise ConfigError(f"contact.tolerance must lie in (0, 1), got {k.tolerance}")
     if not (1 <= k.workers <= 64):
         raise ConfigError("contact.workers must lie between 1 and 64")
     if not (c.wear.coefficient >= 0 and c.wear.hardness > 0):

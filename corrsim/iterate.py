@@ -60,7 +60,8 @@ def run_positions(config: Config) -> dict:
         raise ConfigError(f"contact.wheelsets {list(selected)}: the model has {len(offsets)} wheelsets")
     xs = [offsets[w - 1] for w in selected]
     sec = config.section
-    restart = sec.start - max(xs) - sec.margin
+    # the leading wheelset starts before the worn-profile transition (no step onto a partly worn rail)
+    restart = sec.start - max(xs) - max(sec.margin, config.mesh.transition_length + 0.1)
     end = sec.start + sec.length - min(xs) + sec.margin
     if restart <= sec.run_in_start:
         raise ConfigError(f"the run-in start ({sec.run_in_start} m) must lie before the restart position "
@@ -239,9 +240,14 @@ def prepare_directory(config: Config, out: Path, command: str) -> dict:
             previous = load_config(saved)
         except ConfigError as exc:
             raise ConfigError(f"{out}: its config.toml is unreadable ({exc}); use another --out") from None
-        if previous.to_dict() != config.to_dict():
-            diff = [f"{s}.{k}" for s, vals in config.to_dict().items() for k, v in vals.items()
-                    if previous.to_dict()[s][k] != v]
+        def results_relevant(c):       # the worker count does not change results: a resume may change it
+            d = c.to_dict()
+            d["contact"].pop("workers")
+            return d
+
+        if results_relevant(previous) != results_relevant(config):
+            diff = [f"{s}.{k}" for s, vals in results_relevant(config).items() for k, v in vals.items()
+                    if results_relevant(previous)[s][k] != v]
             raise ConfigError(f"{out} was made with a different config ({', '.join(diff)} differ); use another "
                               "--out or the same options")
         manifest = json.loads((out / "manifest.json").read_text())
@@ -291,7 +297,8 @@ def run_iterate(config: Config, out, command: str = "corrsim iterate") -> dict:
         _log(f"run-in {config.section.run_in_start:g} -> {manifest['restart']:.3f} m")
         t0 = time.perf_counter()
         simulate(run_in, config.study.model, config.study.friction, config.study.speed, config.section.run_in_start,
-                 manifest["restart"], restart_at=manifest["restart"], flexible=config.study.flexible)
+                 manifest["restart"], restart_at=manifest["restart"], flexible=config.study.flexible,
+                 record_from=max(config.section.run_in_start, manifest["restart"] - 1.0))   # histories unused
         timings["run_in_s"] = time.perf_counter() - t0
     rail0 = out / "iterations" / "0000" / "rail.npz"
     if not rail0.exists():
@@ -345,7 +352,8 @@ def _iteration(config: Config, out: Path, manifest: dict, k: int, side: int, poo
     t0 = time.perf_counter()
     simulate(work / "dynamics", config.study.model, config.study.friction, config.study.speed,
              config.section.run_in_start, manifest["end"], from_state=out / "run_in",
-             restart_at=manifest["end"], flexible=config.study.flexible, rail_surface=work / "surface.npz")
+             restart_at=manifest["end"], flexible=config.study.flexible, rail_surface=work / "surface.npz",
+             sample_distance=config.contact.element_size)        # one sample per element of travel
     t_dyn = time.perf_counter() - t0
     contacts = pd.read_parquet(work / "dynamics" / "contacts.parquet")
     t0 = time.perf_counter()
@@ -399,6 +407,8 @@ def _band_u(contacts, config: Config, side: int) -> float:
 
 def _band_mean(rail: RailState, depth: np.ndarray, band_u: float, half_band: float = 3e-3) -> np.ndarray:
     near = np.abs(rail.u - band_u) <= half_band
+    if not near.any():
+        near = np.abs(rail.u - band_u) == np.min(np.abs(rail.u - band_u))
     return depth[:, near].mean(axis=1)
 
 

@@ -32,7 +32,8 @@ def _run_one(job: dict) -> dict:
         summary = run_iterate(config, job["out"], job["command"])
         return {"out": job["out"], "values": job["values"], "ok": True, "summary": summary}
     except Exception as exc:       # one failed run must not lose the others' results
-        return {"out": job["out"], "values": job["values"], "ok": False, "error": str(exc).splitlines()[0]}
+        return {"out": job["out"], "values": job["values"], "ok": False,
+                "error": (str(exc).splitlines() or [repr(exc)])[0]}
 
 
 def plan(base: Config, values: dict, out) -> list:
@@ -49,7 +50,7 @@ def plan(base: Config, values: dict, out) -> list:
         config = replace(base, study=replace(base.study, **study), contact=replace(base.contact, workers=1))
         data = config.to_dict()
         load_config(None, data)                       # validate every combination before any run starts
-        label = ",".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in study.items())
+        label = ",".join(f"{k}={v!r}" for k, v in study.items())
         cmd = "corrsim sweep (" + label + ")"
         jobs.append({"config": data, "out": str(Path(out) / label), "values": study, "command": cmd})
     return jobs
