@@ -30,13 +30,15 @@ def cone_track():
     return geo, geo.table(np.linspace(-0.008, 0.008, 321))
 
 
-def run_free_wheelset(geo, table, speed, y0, t_end, load=50e3, step=2e-4):
+def run_free_wheelset(geo, table, speed, y0, t_end, load=50e3, step=2e-4, surface=None):
     centred = geo.solve(0.0)
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
     ws = add_rigid_wheelset(mbs, 800.0, (400.0, 50.0, 400.0), WheelsetGeometry(), [0.0, y0, centred.vertical],
                             velocity=(speed, 0.0, 0.0), angular_velocity=(0.0, speed / R0, 0.0))
     element = WheelRailElement(mbs, [ws], table, speed, 0.3)
+    if surface is not None:
+        element.set_rail_surface(*surface)
     centre = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=ws.node))
     mbs.AddLoad(eii.LoadForceVector(markerNumber=centre, loadVector=[0.0, 0.0, -2 * load]))
     sensor = mbs.AddSensor(eii.SensorNode(nodeNumber=ws.node, outputVariableType=exu.OutputVariableType.Position,
@@ -214,21 +216,7 @@ def test_curved_track_frame_is_consistent():
 
 
 def _wheelset_height(geo, table, surface=None, t_end=0.12, speed=10.0, step=2e-4):
-    centred = geo.solve(0.0)
-    sc = exu.SystemContainer()
-    mbs = sc.AddSystem()
-    ws = add_rigid_wheelset(mbs, 800.0, (400.0, 50.0, 400.0), WheelsetGeometry(), [0.0, 0.0, centred.vertical],
-                            velocity=(speed, 0.0, 0.0), angular_velocity=(0.0, speed / R0, 0.0))
-    element = WheelRailElement(mbs, [ws], table, speed, 0.3)
-    if surface is not None:
-        element.set_rail_surface(*surface)
-    centre = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=ws.node))
-    mbs.AddLoad(eii.LoadForceVector(markerNumber=centre, loadVector=[0.0, 0.0, -100e3]))
-    sensor = mbs.AddSensor(eii.SensorNode(nodeNumber=ws.node, outputVariableType=exu.OutputVariableType.Position,
-                                          storeInternal=True, writeToFile=False))
-    mbs.Assemble()
-    solve_explicit(mbs, t_end, step, sensor_period=step)
-    return mbs.GetSensorStoredData(sensor), element
+    return run_free_wheelset(geo, table, speed, 0.0, t_end, load=50e3, step=step, surface=surface)
 
 
 def test_wheels_ride_on_the_rail_surface(cone_track):
