@@ -13,8 +13,10 @@ With these conventions both profiles point their ``height`` towards the partner 
 negative where it is concave (wheel flange root).
 
 A :class:`Profile` is an interpolating (or smoothing) cubic spline in arc length through the points, so steep
-parts such as the rail gauge face or the flange flank are represented without overshoot; it must be strictly
-monotone in its lateral coordinate.
+parts such as the rail gauge face or the flange flank are represented without overshoot. It is single-valued in
+its lateral coordinate: a flank that is vertical or overhangs (a canted rail's gauge face, a measured worn rail
+with a lip, a wheel's flange back) keeps only the part the partner body can touch, the profile as seen from the
+partner (:func:`_visible_part`).
 """
 
 from __future__ import annotations
@@ -33,6 +35,67 @@ KINDS = ("wheel", "rail")
 
 # Dense arc-length table spacing used for inverting lateral -> arc length before Newton polishing (m).
 _TABLE_SPACING = 2.0e-5
+
+
+# lateral run (m per m of depth) of the wall that replaces an overhung flank: steep, but single-valued
+_WALL_SLOPE = 0.01
+# a point must lie this much (m) further out than the last kept one: a flank that is vertical to within the
+# file's rounding would otherwise leave a zigzag of sub-micrometre steps that the spline cannot follow
+_MIN_LATERAL_STEP = 1.0e-7
+# hidden points closer than this below the profile's top (m) mean disordered data, not an overhanging flank
+_MIN_OVERHANG_DEPTH = 1.0e-3
+
+
+def _visible_part(y, z, label: str):
+    """The profile as the partner body sees it, looking along the height axis (rails from above, wheels from
+    the rail): points ordered along the curve, lateral coordinate increasing overall. Walking outwards from the
+    top (largest height) on each side, a point whose lateral coordinate does not move further out than the last
+    kept point by at least ``_WALL_SLOPE`` times its drop in height lies under an overhang (or on a flank
+    steeper than the wall) and cannot be touched: it is dropped. Where the dropped points reach
+    the profile's end, one point closes the flank: a near-vertical wall from the overhang's lip down to the
+    lowest dropped height (its lateral run ``_WALL_SLOPE`` per metre of depth), so the gauge point at 14 mm
+    below the top (EN 13848-1: the innermost point) still exists and lies at the lip.
+
+    Returns (y, z, number of dropped points)."""
+    top = int(np.argmax(z))
+    keep = np.ones(y.size, dtype=bool)
+    walls = []
+    for direction in (-1, 1):
+        idx = range(top + direction, -1 if direction < 0 else y.size, direction)
+        extreme = y[top]
+        lip = top
+        hidden = []
+        for k in idx:
+            if (y[k] - extreme) * direction > max(_MIN_LATERAL_STEP, _WALL_SLOPE * (z[lip] - z[k])):
+                extreme, lip = y[k], k
+                continue
+            keep[k] = False
+            hidden.append(k)
+        if hidden:
+            if z[top] - np.max(z[hidden]) < _MIN_OVERHANG_DEPTH:
+                k = min(hidden) if direction > 0 else max(hidden)
+                raise ProfileError(
+                    f"profile {label}: lateral coordinate is not strictly monotone at point {k + 1} "
+                    f"(y = {y[k] * 1e3:.6g} mm), {(z[top] - z[k]) * 1e3:.3g} mm below the top: not an "
+                    "overhanging flank; are the points in order?")
+            ends_profile = (direction < 0 and 0 in hidden) or (direction > 0 and y.size - 1 in hidden)
+            z_low = float(np.min(z[hidden]))
+            if ends_profile and z_low < z[lip]:
+                # points along the wall as dense as the profile's, so the arc-length spline does not overshoot
+                spacing = float(np.median(np.hypot(np.diff(y), np.diff(z))))
+                n = max(2, int(math.ceil((z[lip] - z_low) / max(spacing, 1e-5))) + 1)
+                wz = np.linspace(z[lip], z_low, n)[1:]
+                walls.append((y[lip] + direction * _WALL_SLOPE * (z[lip] - wz), wz, direction))
+    n_hidden = int(np.count_nonzero(~keep))
+    if not n_hidden:
+        return y, z, 0
+    y, z = y[keep], z[keep]
+    for wy, wz, direction in walls:
+        if direction < 0:
+            y, z = np.concatenate((wy[::-1], y)), np.concatenate((wz[::-1], z))
+        else:
+            y, z = np.concatenate((y, wy)), np.concatenate((z, wz))
+    return y, z, n_hidden
 
 
 class Profile:
@@ -67,6 +130,9 @@ class Profile:
             raise ProfileError(f"profile {label}: smoothing must be >= 0, got {smoothing}")
         if y[-1] < y[0]:
             y, z = y[::-1].copy(), z[::-1].copy()
+        self.hidden_points = 0
+        if np.any(np.diff(y) <= 0.0):      # a vertical or overhanging flank: keep what the partner can touch
+            y, z, self.hidden_points = _visible_part(y, z, label)
         step = np.diff(y)
         bad = np.flatnonzero(step <= 0.0)
         if bad.size:
@@ -76,6 +142,9 @@ class Profile:
                 f"(y = {y[k] * 1e3:.6g} mm then {y[k + 1] * 1e3:.6g} mm)")
         self.kind = kind
         self.name = label
+        # True for a rail profile file that says it is given already inclined (canted) in the track: a study
+        # then applies no further inclination to it (set by read_profile from a SIMPACK comment)
+        self.canted = False
         self.smoothing = float(smoothing)
         self.points_lateral = y
         self.points_height = z
@@ -386,7 +455,8 @@ def _simpack(path: Path):
             try:
                 settings[f"{block}.{key}" if block == "header" else key] = float(value)
             except ValueError:
-                pass
+                if key == "comment":
+                    settings["comment"] = value.strip("'\"")
     if not rows:
         raise ProfileError(f"{path.name}: no point.begin ... point.end block with profile points")
     pts = np.array(rows)
@@ -464,6 +534,7 @@ def read_profile(path, kind: str | None = None, mirror: bool = False, smoothing:
       header line, ``#`` comments, separated by commas, semicolons or blanks.
 
     ``mirror=True`` flips the lateral coordinate after reading (profiles of the other side of the track).
+    A SIMPACK rail whose comment says it is "already canted" gets ``canted = True``.
     """
     path = Path(path)
     if not path.is_file():
@@ -489,4 +560,11 @@ def read_profile(path, kind: str | None = None, mirror: bool = False, smoothing:
         raise ProfileError(f"{path.name}: unknown profile format {suffix!r} (use .prr, .prw, .ban or .csv)")
     if mirror:
         lateral = -lateral
-    return Profile(lateral, height, kind, path.stem, smoothing)
+    profile = Profile(lateral, height, kind, path.stem, smoothing)
+    if suffix in (".prr", ".prw") and kind == "rail":
+        profile.canted = bool(_CANTED.search(str(st.get("comment", ""))))
+    return profile
+
+
+# a SIMPACK comment such as 'UIC60 rail profile ... - already canted' (the Manchester benchmark's rail)
+_CANTED = re.compile(r"\b(already|pre-?)\s*(canted|inclined)\b", re.IGNORECASE)
