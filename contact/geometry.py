@@ -60,8 +60,11 @@ _BIG_GAP = 1.0  # m, stands for "no rail below this wheel sample"
 class TrackSetup:
     """Wheel and rail profiles and the track / wheelset dimensions (SI units).
 
-    ``inclination`` is the rail cant towards the track centre as a slope (1:40 -> 0.025; 0 for profiles that
-    are already canted). ``wheel_spacing`` is the spacing (m) of the wheel samples used in the contact search.
+    ``rail`` is the left rail's profile, and the right one's unless ``rail_right`` is given (each in its own
+    side's terms: lateral + towards the field side). ``inclination`` is the rail cant towards the track centre
+    as a slope (1:40 -> 0.025; 0 for profiles that are already canted), for the left rail and, unless
+    ``inclination_right`` is given, the right one. ``wheel_spacing`` is the spacing (m) of the wheel samples
+    used in the contact search.
     """
 
     wheel: Profile = field(default_factory=wheel_s1002)
@@ -73,20 +76,24 @@ class TrackSetup:
     taping_line_offset: float = 0.070
     gauge_depth: float = 0.014
     wheel_spacing: float = 5.0e-5
+    rail_right: Profile | None = None
+    inclination_right: float | None = None
 
     def __post_init__(self):
         if self.wheel.kind != "wheel":
             raise InputError(f"wheel profile {self.wheel.name!r} is a {self.wheel.kind} profile")
-        if self.rail.kind != "rail":
-            raise InputError(f"rail profile {self.rail.name!r} is a {self.rail.kind} profile")
+        for rail in (self.rail, self.rail_right):
+            if rail is not None and rail.kind != "rail":
+                raise InputError(f"rail profile {rail.name!r} is a {rail.kind} profile")
         for name in ("gauge", "flange_back", "nominal_radius", "taping_line_offset", "gauge_depth",
                      "wheel_spacing"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise InputError(f"{name} must be positive, got {value}")
-        if not (math.isfinite(self.inclination) and 0.0 <= self.inclination <= 0.1):
-            raise InputError(f"inclination must be a slope from 0 to 0.1 towards the track centre "
-                             f"(1:40 -> 0.025), got {self.inclination}")
+        for inclination in (self.inclination, self.inclination_right):
+            if inclination is not None and not (math.isfinite(inclination) and 0.0 <= inclination <= 0.1):
+                raise InputError(f"inclination must be a slope from 0 to 0.1 towards the track centre "
+                                 f"(1:40 -> 0.025), got {inclination}")
         if self.flange_back >= self.gauge:
             raise InputError(f"flange_back ({self.flange_back} m) must be smaller than gauge ({self.gauge} m)")
         s = np.linspace(self.wheel.lateral_min, self.wheel.lateral_max, 2001)
@@ -94,6 +101,13 @@ class TrackSetup:
         if self.nominal_radius + np.min(f) <= 0.05:
             raise InputError(f"nominal_radius {self.nominal_radius} m is too small for wheel profile "
                              f"{self.wheel.name!r} (radius {self.nominal_radius + np.min(f):.4g} m somewhere)")
+
+    def side(self, side: str) -> tuple:
+        """(rail profile, inclination slope) of the ``"left"`` or ``"right"`` rail."""
+        if side == "right":
+            return (self.rail_right if self.rail_right is not None else self.rail,
+                    self.inclination if self.inclination_right is None else self.inclination_right)
+        return self.rail, self.inclination
 
 
 def check_profile_orientation(setup: TrackSetup) -> None:
@@ -105,11 +119,12 @@ def check_profile_orientation(setup: TrackSetup) -> None:
     if s[tip] > -0.02 or f[0] > f[tip] - 1e-3:
         raise InputError(f"wheel profile {setup.wheel.name!r} has no flange on its negative (inner) side: "
                          "is it mirrored, or a rail profile?")
-    u = np.linspace(setup.rail.lateral_min, setup.rail.lateral_max, 2001)
-    top = u[np.argmax(setup.rail.height(u))]
-    if not (setup.rail.lateral_min + 0.01 < top < setup.rail.lateral_max - 0.01):
-        raise InputError(f"rail profile {setup.rail.name!r} has its highest point at an edge: "
-                         "is it a wheel profile?")
+    for rail in {id(setup.side(s)[0]): setup.side(s)[0] for s in SIDES}.values():
+        u = np.linspace(rail.lateral_min, rail.lateral_max, 2001)
+        top = u[np.argmax(rail.height(u))]
+        if not (rail.lateral_min + 0.01 < top < rail.lateral_max - 0.01):
+            raise InputError(f"rail profile {rail.name!r} has its highest point at an edge: "
+                             "is it a wheel profile?")
 
 
 @dataclass(frozen=True)
@@ -173,15 +188,17 @@ class WheelsetContact:
 class _SideGeometry:
     """Precomputed rail placement and wheel samples for one (right-hand, local) wheel-rail pair."""
 
-    def __init__(self, setup: TrackSetup):
+    def __init__(self, setup: TrackSetup, side: str = "right"):
         self.setup = setup
-        self.beta = math.atan(setup.inclination)
-        rail_rot = setup.rail.transformed(angle=self.beta)
+        rail, inclination = setup.side(side)
+        self.rail = rail
+        self.beta = math.atan(inclination)
+        rail_rot = rail.transformed(angle=self.beta)
         y_tab, z_tab = rail_rot.sample(2.0e-6)
         top = float(np.max(z_tab))
         target = top - setup.gauge_depth
         if z_tab[0] >= target:
-            raise ContactGeometryError(f"rail profile {setup.rail.name!r} does not reach {setup.gauge_depth * 1e3:g}"
+            raise ContactGeometryError(f"rail profile {rail.name!r} does not reach {setup.gauge_depth * 1e3:g}"
                                        " mm below the top on its gauge side: cannot place the gauge point")
         # gauge point: the innermost point not more than gauge_depth below the top (EN 13848-1); for a profile
         # single-valued in Y this is where the gauge side first rises to gauge_depth below the top
@@ -245,7 +262,10 @@ class ContactGeometry:
     def __init__(self, setup: TrackSetup | None = None, contact_tolerance: float = 1.0e-6,
                  separation: float = 2.0e-3):
         self.setup = setup or TrackSetup()
-        self.side = _SideGeometry(self.setup)
+        # one rail placement per side; both sides share it when they have the same rail and inclination
+        right = _SideGeometry(self.setup, "right")
+        same = self.setup.side("left") == self.setup.side("right")
+        self.sides = {"right": right, "left": right if same else _SideGeometry(self.setup, "left")}
         self.contact_tolerance = contact_tolerance
         self.separation = separation
 
@@ -260,11 +280,11 @@ class ContactGeometry:
             raise InputError("lateral shift and yaw must be finite")
         if abs(yaw) > 0.1:
             raise InputError(f"yaw {yaw} rad is beyond the small-angle contact geometry (|yaw| <= 0.1)")
-        sg = self.side
+        sides = self.sides
 
         def imbalance(roll):
-            return (sg.min_gap(*self._local("right", lateral_shift, roll, yaw))
-                    - sg.min_gap(*self._local("left", lateral_shift, roll, yaw)))
+            return (sides["right"].min_gap(*self._local("right", lateral_shift, roll, yaw))
+                    - sides["left"].min_gap(*self._local("left", lateral_shift, roll, yaw)))
 
         lo, hi = -0.05, 0.05
         f_lo, f_hi = imbalance(lo), imbalance(hi)
@@ -273,11 +293,11 @@ class ContactGeometry:
                 f"no rigid contact on both rails at lateral shift {lateral_shift * 1e3:.3f} mm "
                 "(profiles do not overlap or the wheelset has climbed the rail)")
         roll = brentq(imbalance, lo, hi, xtol=1e-13, rtol=1e-12)
-        vertical = -sg.min_gap(*self._local("right", lateral_shift, roll, yaw))
+        vertical = -sides["right"].min_gap(*self._local("right", lateral_shift, roll, yaw))
         candidates = {side: self._candidates(side, lateral_shift, roll, yaw, vertical) for side in SIDES}
         for side in SIDES:
             carrying = min(candidates[side], key=lambda p: p.gap)
-            if carrying.wheel_lateral < sg.flange_tip:
+            if carrying.wheel_lateral < sides[side].flange_tip:
                 raise ContactGeometryError(
                     f"{side} wheel derailed at lateral shift {lateral_shift * 1e3:.3f} mm "
                     f"(contact at S = {carrying.wheel_lateral * 1e3:.2f} mm, beyond the flange tip)")
@@ -286,7 +306,7 @@ class ContactGeometry:
                                in_contact["left"], in_contact["right"], candidates)
 
     def _candidates(self, side, shift, roll, yaw, vertical):
-        sg = self.side
+        sg = self.sides[side]
         shift_l, roll_l, yaw_l = self._local(side, shift, roll, yaw)
         g = sg.gaps(shift_l, roll_l, yaw_l) + vertical
         k0 = int(np.argmin(g))
@@ -304,7 +324,7 @@ class ContactGeometry:
         return points
 
     def _point(self, side, shift_l, roll_l, yaw_l, vertical, index, gap) -> ContactPoint:
-        sg = self.side
+        sg = self.sides[side]
         setup = self.setup
         s_c = float(np.interp(index, np.arange(sg.s.size), sg.s))
         f, df, kappa_w = (float(v[0]) for v in setup.wheel.evaluate(np.array([s_c])))
@@ -324,7 +344,7 @@ class ContactGeometry:
         y_rot = y_c - sg.rail_offset_y
         z_rot = float(sg.rail_rot.height(np.array([y_rot]))[0])
         u = math.cos(sg.beta) * y_rot + math.sin(sg.beta) * z_rot
-        _, dv, kappa_r = (float(v[0]) for v in setup.rail.evaluate(np.array([u])))
+        _, dv, kappa_r = (float(v[0]) for v in sg.rail.evaluate(np.array([u])))
         contact_angle = math.atan(dv) + sg.beta
         wheel_angle = math.atan(-df)
         curv_a = math.cos(wheel_angle) / (2.0 * radius)

@@ -54,7 +54,7 @@ def test_cone_on_round_rail_is_exact():
 
 def test_gauge_point_placement():
     geo = ContactGeometry(TrackSetup())
-    side = geo.side
+    side = geo.sides["right"]
     # the rail's gauge point (14 mm below its top, innermost) lies at Y = gauge / 2
     target = -0.014
     k = np.flatnonzero(side.rail_z >= target)[0]
@@ -199,7 +199,7 @@ def mbench(profiles_dir):
 
 def test_mbench_rail_placement(mbench):
     # CONTACT places the canted UIC60 origin (top of rail) 760.53 mm from the track centre
-    assert mbench.side.rail_offset_y == pytest.approx(0.76053, abs=1e-5)
+    assert mbench.sides["right"].rail_offset_y == pytest.approx(0.76053, abs=1e-5)
 
 
 def test_mbench_rigid_contact_at_6mm(mbench):
