@@ -126,19 +126,23 @@ def modes_wheelset(n_modes, as_json):
 
 
 @modes.command("coupled")
-@click.option("--rigid", is_flag=True, help="All wheelsets rigid.")
+@click.option("--config", "config_file", type=click.Path(dir_okay=False), help="Study configuration (TOML).")
+@click.option("--rigid", is_flag=True, default=None, help="All wheelsets rigid.")
 @click.option("--from-state", type=click.Path(exists=True, file_okay=False),
-              help="Linearise about the restart state of a corrsim simulate run directory.")
-@click.option("--model", default="c20", show_default=True, help="Vehicle model: .py file, module name or entry point.")
-@click.option("--friction", type=float, default=0.6, show_default=True, help="Wheel-rail friction coefficient.")
-@click.option("--speed", type=float, default=30.0, show_default=True, help="Speed (km/h).")
+              help="Linearise about the restart state of a corrsim simulate run directory (of the same study).")
+@click.option("--model", help="Vehicle model: .py file, module name or entry point  [default: c20].")
+@click.option("--friction", type=float, help="Wheel-rail friction coefficient  [default: 0.6].")
+@click.option("--speed", type=float, help="Speed (km/h)  [default: 30].")
 @click.option("--max-frequency", type=float, default=1000.0, show_default=True, help="Highest mode listed (Hz).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
-def modes_coupled(rigid, from_state, model, friction, speed, max_frequency, as_json):
+def modes_coupled(config_file, rigid, from_state, model, friction, speed, max_frequency, as_json):
     """Eigenfrequencies, damping and contact shares of the vehicle-track system linearised in steady curving."""
     from corrsim.modes import coupled_report, format_coupled
+    from corrsim.study import study_from
 
-    rep = coupled_report(rigid, from_state, model, friction, speed, max_frequency=max_frequency)
+    study = study_from(config_file, {"study": {"model": model, "friction": friction, "speed": speed,
+                                               "flexible": False if rigid else None}})
+    rep = coupled_report(study, from_state, max_frequency=max_frequency)
     if as_json:
         _json(rep)
     else:
@@ -168,36 +172,43 @@ def track_receptance(as_json):
 
 @track.command("calibrate")
 @click.argument("measured", type=click.Path(dir_okay=False))
-def track_calibrate(measured):
+@click.option("--out", type=click.Path(dir_okay=False),
+              help="Also write the fitted parameters as a TOML file for a study's [track_model] file.")
+def track_calibrate(measured, out):
     """Fit the track parameters to MEASURED.csv (frequency, vertical/lateral magnitude and phase)."""
     from corrsim.receptance import calibration_report
 
-    _json(calibration_report(measured))
+    _json(calibration_report(measured, out))
 
 
 @main.command("simulate")
-@click.option("--model", default="c20", show_default=True, help="Vehicle model: .py file, module name or entry point.")
-@click.option("--friction", type=float, default=0.6, show_default=True, help="Wheel-rail friction coefficient.")
-@click.option("--speed", type=float, default=30.0, show_default=True, help="Speed (km/h).")
+@click.option("--config", "config_file", type=click.Path(dir_okay=False),
+              help="Study configuration (TOML): track, profiles, material, track model, vehicle.")
+@click.option("--model", help="Vehicle model: .py file, module name or entry point  [default: c20].")
+@click.option("--friction", type=float, help="Wheel-rail friction coefficient  [default: 0.6].")
+@click.option("--speed", type=float, help="Speed (km/h)  [default: 30].")
 @click.option("--from", "start", type=float, default=175.0, show_default=True, help="Start position (m).")
 @click.option("--to", type=float, default=205.0, show_default=True, help="End position (m).")
 @click.option("--from-state", type=click.Path(), help="Continue from a run directory's state.npz.")
 @click.option("--restart-at", type=float, default=190.0, show_default=True, help="Where to write state.npz (m).")
 @click.option("--step", type=float, default=2e-4, show_default=True,
               help="Largest RK44 time step (s); shortened to a whole number of steps per 1 mm sample.")
-@click.option("--rigid", is_flag=True, help="All wheelsets rigid (no FE model).")
-@click.option("--rigid-track", is_flag=True, help="Rigid rails instead of the moving track model.")
+@click.option("--rigid", is_flag=True, default=None, help="All wheelsets rigid.")
+@click.option("--rigid-track", is_flag=True, default=None, help="Rigid rails instead of the moving track model.")
 @click.option("--record-from", type=float, help="Record contact histories from this position on (m).")
 @click.option("--rail-surface", type=click.Path(dir_okay=False),
               help="Rail surface (.npz: x0, dx, y0, dy, dz[2, nx, ny], m) seen by the wheels.")
 @click.option("--out", required=True, type=click.Path(file_okay=False), help="Run directory.")
-def simulate_cmd(model, friction, speed, start, to, from_state, restart_at, step, rigid, rigid_track, record_from,
-                 rail_surface, out):
-    """One passage of the vehicle on the reference curve; writes contacts.parquet, summary.json, state.npz."""
+def simulate_cmd(config_file, model, friction, speed, start, to, from_state, restart_at, step, rigid, rigid_track,
+                 record_from, rail_surface, out):
+    """One passage of the vehicle on the study's curve; writes contacts.parquet, summary.json, state.npz."""
     from corrsim.simulate import simulate
+    from corrsim.study import study_from
 
-    res = simulate(out, model, friction, speed, start, to, from_state, restart_at, step,
-                   flexible=False if rigid else None, moving_track=not rigid_track, record_from=record_from,
+    study = study_from(config_file, {"study": {"model": model, "friction": friction, "speed": speed,
+                                               "flexible": False if rigid else None},
+                                     "track_model": {"moving": False if rigid_track else None}})
+    res = simulate(study, out, start, to, from_state, restart_at, step, record_from=record_from,
                    rail_surface=rail_surface)
     _json(res)
 
@@ -270,13 +281,13 @@ def roughness_spectrum(path, shortest, longest, window, as_json):
               help="Run directory (re-running the same command resumes it).")
 def iterate_cmd(passes, passes_per_iteration, friction, speed, model, config_file, seed, rigid, out):
     """Predict roughness growth: run-in, then dynamics -> contact re-evaluation -> wear -> rail update."""
-    from corrsim.config import load_config
     from corrsim.iterate import run_iterate
+    from corrsim.study import study_from
 
-    study = {"passes": passes, "passes_per_iteration": passes_per_iteration, "friction": friction, "speed": speed,
-             "model": model, "seed": seed, "flexible": False if rigid else None}
-    config = load_config(config_file, {"study": study})
-    _json(run_iterate(config, out, " ".join(["corrsim"] + sys.argv[1:])))
+    values = {"passes": passes, "passes_per_iteration": passes_per_iteration, "friction": friction, "speed": speed,
+              "model": model, "seed": seed, "flexible": False if rigid else None}
+    study = study_from(config_file, {"study": values})
+    _json(run_iterate(study, out, " ".join(["corrsim"] + sys.argv[1:])))
 
 
 @main.command("sweep")

@@ -62,6 +62,8 @@ _C33_GT = np.array([[0.795, 0.526, 0.228], [0.828, 0.601, 0.341], [0.868, 0.674,
 # stacked [case (0: a<b, 1: a>b), coefficient (C11, C22, C23, C33), g index, nu index]
 _TABLE = np.ascontiguousarray(np.stack([np.stack([_C11_LT, _C22_LT, _C23_LT, _C33_LT]),
                                         np.stack([_C11_GT, _C22_GT, _C23_GT, _C33_GT])]))
+# the same table for compiled callers of :func:`kalker_cij` in other packages (the force element)
+COEFFICIENT_TABLE = _TABLE
 
 
 @njit(cache=True)
@@ -95,7 +97,8 @@ def _asymptotes(case, g, nu):
 
 @njit(cache=True)
 def kalker_cij(a_over_b, nu, table):
-    """(C11, C22, C23, C33) for the axis ratio a/b and Poisson ratio nu; numba kernel (pass ``_TABLE``)."""
+    """(C11, C22, C23, C33) for the axis ratio a/b and Poisson ratio nu; numba kernel (pass
+    ``COEFFICIENT_TABLE``)."""
     if a_over_b <= 1.0:
         case, g = 0, a_over_b
     else:

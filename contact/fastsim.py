@@ -104,6 +104,11 @@ def _fastsim_kernel(a, b, xi, eta, phi, l1, l2, l3, mu, normal_force, nx, ny, el
     return fx, fy, mz, n_slip
 
 
+# public name of the compiled march for compiled callers in other packages (the force element): arguments as
+# :func:`_fastsim_kernel`
+fastsim_kernel = _fastsim_kernel
+
+
 def fastsim_flexibilities(a: float, b: float, shear_modulus: float, poisson_ratio: float):
     """FASTSIM flexibilities (L1, L2, L3) in m/Pa from Kalker's coefficients (equal creep stiffness)."""
     c = kalker_cij(a / b, poisson_ratio, _TABLE)
@@ -144,23 +149,6 @@ class FastsimResult:
         if self.fields is None:
             raise ValueError("solve with fields=True to get element fields")
         return pd.DataFrame({k: np.asarray(v).ravel() for k, v in self.fields.items()})
-
-    def plot(self, ax=None):
-        """Tangential traction magnitude over the patch with the slip elements marked."""
-        import matplotlib.pyplot as plt
-
-        df = self.to_pandas()
-        ax = ax or plt.subplots()[1]
-        mag = np.hypot(df.traction_x, df.traction_y)
-        sc = ax.scatter(df.x * 1e3, df.y * 1e3, c=mag / 1e6, s=8, cmap="viridis")
-        slip = df.slipping.astype(bool)
-        ax.scatter(df.x[slip] * 1e3, df.y[slip] * 1e3, s=2, c="r", label="slip")
-        ax.set_xlabel("x (mm)")
-        ax.set_ylabel("y (mm)")
-        ax.set_aspect("equal")
-        ax.figure.colorbar(sc, ax=ax, label="|p_t| (MPa)")
-        ax.legend(loc="upper right")
-        return ax
 
 
 def _check_common(a, b, normal_force, friction, shear_modulus, poisson_ratio, grid, traction_bound):

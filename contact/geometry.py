@@ -461,9 +461,12 @@ class ContactTable:
         return df[df["gap"].notna()].reset_index(drop=True)
 
     def save(self, path) -> None:
-        """Write the table to an ``.npz`` file."""
-        np.savez(path, lateral_shift=self.lateral_shift, yaw=self.yaw, roll=self.roll, vertical=self.vertical,
-                 contact_tolerance=self.contact_tolerance, **{f"data_{k}": v for k, v in self.data.items()})
+        """Write the table to an ``.npz`` file (atomically)."""
+        from .files import atomic_write_npz
+
+        atomic_write_npz(path, lateral_shift=self.lateral_shift, yaw=self.yaw, roll=self.roll,
+                         vertical=self.vertical, contact_tolerance=self.contact_tolerance,
+                         **{f"data_{k}": v for k, v in self.data.items()})
 
     @classmethod
     def load(cls, path) -> "ContactTable":
@@ -472,16 +475,6 @@ class ContactTable:
             return cls(z["lateral_shift"], float(z["yaw"]), z["roll"], z["vertical"], data,
                        float(z["contact_tolerance"]))
 
-    def plot(self, ax=None):
-        """Rolling radius difference (mm) over lateral shift (mm)."""
-        import matplotlib.pyplot as plt
-
-        ax = ax or plt.subplots()[1]
-        ax.plot(self.lateral_shift * 1e3, self.rolling_radius_difference * 1e3, ".-")
-        ax.set_xlabel("lateral shift (mm)")
-        ax.set_ylabel("r_right - r_left (mm)")
-        ax.grid(True)
-        return ax
 
 
 def wheelset_contact(setup: TrackSetup | None = None, lateral_shift: float = 0.0, yaw: float = 0.0) -> WheelsetContact:

@@ -26,6 +26,10 @@ from scipy.special import ellipe, ellipk
 
 from .errors import InputError
 
+# Wheel and rail steel (the seed thesis' material, section 3.3): the defaults wherever a material is not given.
+STEEL_SHEAR_MODULUS = 8.2e10     # Pa
+STEEL_POISSON_RATIO = 0.28
+
 # Below this eccentricity^2 the series limit 1 + 3m/4 of B/A is used instead of K and E.
 _M_CIRCLE = 1.0e-10
 _M_MAX = 1.0 - 1.0e-14

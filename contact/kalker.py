@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from .errors import InputError
+from .errors import ContactGridError, ConvergenceError, InputError
 from .hertz import check_material
 
 EXTERIOR, ADHESION, SLIP = 0, 1, 2
@@ -488,11 +488,11 @@ def _check_coulomb(q, S, slip, g, tol=1e-6):
     smag = np.hypot(sx, sy)
     scale = max(g.max(initial=0.0), 1e-300)
     if np.any(mag > g + tol * scale):
-        raise InputError("tangential solution exceeds the traction bound")
+        raise ConvergenceError("tangential solution exceeds the traction bound")
     moving = slip & (smag > 0) & (g > 0)
     cos = (qx[moving] * sx[moving] + qy[moving] * sy[moving]) / (mag[moving] * smag[moving] + 1e-300)
     if np.any(cos > -1 + 1e-3) or np.any(np.abs(mag[moving] - g[moving]) > tol * scale):
-        raise InputError("tangential solution breaks Coulomb's law in the slip area")
+        raise ConvergenceError("tangential solution breaks Coulomb's law in the slip area")
 
 
 def _active_set_solve(K, w, g, q0=None, max_outer=200, tol=1e-10):
@@ -555,7 +555,7 @@ def _active_set_solve(K, w, g, q0=None, max_outer=200, tol=1e-10):
         if not changed and turn <= tol:
             _check_coulomb(q, S, slip, g)
             return q, S, slip, outer
-    raise InputError(f"steady tangential problem did not converge in {max_outer} active-set iterations")
+    raise ConvergenceError(f"steady tangential problem did not converge in {max_outer} active-set iterations")
 
 
 # ---------------------------------------------------------------------------------------- results
@@ -664,22 +664,6 @@ class KalkerResult:
 
         return pd.DataFrame({k: np.asarray(v).ravel() for k, v in self.fields().items()})
 
-    def plot(self, ax=None, quantity: str = "pressure"):
-        """Colour map of ``quantity`` ("pressure" or "traction") over the grid, slip elements hatched."""
-        import matplotlib.pyplot as plt
-
-        ax = ax or plt.subplots()[1]
-        g = self.grid
-        val = self.pressure if quantity == "pressure" else np.hypot(self.traction_x, self.traction_y)
-        ext = [(g.x0 - g.dx / 2) * 1e3, (g.x[-1] + g.dx / 2) * 1e3, (g.y0 - g.dy / 2) * 1e3,
-               (g.y[-1] + g.dy / 2) * 1e3]
-        im = ax.imshow(val.T / 1e6, origin="lower", extent=ext, aspect="equal", cmap="viridis")
-        ax.contour(g.x * 1e3, g.y * 1e3, (self.state == SLIP).T.astype(float), levels=[0.5], colors="r")
-        ax.figure.colorbar(im, ax=ax, label=f"{quantity} (MPa)")
-        ax.set_xlabel("x, rolling direction (mm)")
-        ax.set_ylabel("y (mm)")
-        return ax
-
 
 # ----------------------------------------------------------------------------------------- solver
 class KalkerSolver:
@@ -700,6 +684,10 @@ class KalkerSolver:
         self.max_iterations = max_iterations
         self._block_cache = None
         self._mesh = grid.mesh()
+
+    def clear_cache(self) -> None:
+        """Forget the cached coupling of the last contact set (e.g. to time a solve from scratch)."""
+        self._block_cache = None
 
     # ---------------------------------------------------------------- normal problem
     def _check_h(self, h):
@@ -736,14 +724,14 @@ class KalkerSolver:
                                           0.0 if force_control else approach, force_control, p,
                                           self.tol, self.max_iterations)
         if not ok:
-            raise InputError(f"normal problem did not converge in {its} iterations")
+            raise ConvergenceError(f"normal problem did not converge in {its} iterations")
         p = p.reshape(g.nx, g.ny)
         if not force_control and not np.any(p > 0):
             raise InputError("no contact: the approach does not close the undeformed distance")
         self._check_covered(p)
         n_contact = int(np.count_nonzero(p > 0))
         if n_contact < 3:
-            raise InputError(f"the contact covers only {n_contact} element(s); use smaller elements")
+            raise ContactGridError(f"the contact covers only {n_contact} element(s); use smaller elements")
         if n_contact > MAX_CONTACT_ELEMENTS:
             raise InputError(f"the contact covers {n_contact} elements, more than the dense tangential solver's "
                              f"limit of {MAX_CONTACT_ELEMENTS}; use larger elements")
@@ -755,7 +743,7 @@ class KalkerSolver:
             edge[[0, -1], :] = True
             edge[:, [0, -1]] = True
             i, j = np.argwhere((p > 0) & edge)[0]
-            raise InputError(f"the grid does not cover the contact: pressure on the grid edge at "
+            raise ContactGridError(f"the grid does not cover the contact: pressure on the grid edge at "
                              f"x = {self.grid.x[i] * 1e3:.3f} mm, y = {self.grid.y[j] * 1e3:.3f} mm")
 
     # ---------------------------------------------------------------- tangential problem
@@ -785,7 +773,7 @@ class KalkerSolver:
         if steady:
             try:
                 qv, sv, slip, its = _active_set_solve(self._blocks(idx, True), r0, bound, q0, max_outer=12)
-            except InputError:
+            except ConvergenceError:
                 # the active-set strategy can cycle at the slip boundary of the non-symmetric steady operator;
                 # the steady state is then found as the limit of transient steps
                 if not allow_marching:
@@ -796,7 +784,7 @@ class KalkerSolver:
             qv = q0.copy()
             sv, slip, its, ok = _tangential_gs(K, r0, bound, qv, self.tol, self.max_iterations)
             if not ok:
-                raise InputError(f"tangential problem did not converge in {its} sweeps")
+                raise ConvergenceError(f"tangential problem did not converge in {its} sweeps")
         qx, qy, sx, sy, state = _scatter(idx, qv, sv, slip, g.nx, g.ny)
         return qx, qy, sx, sy, state, int(its)
 
@@ -823,7 +811,7 @@ class KalkerSolver:
                 then = history[-1 - patch]
                 if math.hypot(history[-1][0] - then[0], history[-1][1] - then[1]) <= limit:
                     return qx, qy, sx, sy, state, total
-        raise InputError(f"steady rolling not reached after {max_patch_lengths} patch lengths of transient steps")
+        raise ConvergenceError(f"steady rolling not reached after {max_patch_lengths} patch lengths of transient steps")
 
     def _steady_force_marching(self, h, normal_force, approach, creep, target, speed, max_patch_lengths=100):
         """Steady rolling with prescribed tangential force: transient steps that each match the force, until
@@ -844,7 +832,7 @@ class KalkerSolver:
                 if change <= 1e-7 * max(np.max(np.abs(history[-1])), 1e-12):
                     break
             if step > max_patch_lengths * patch:
-                raise InputError(f"steady rolling not reached after {max_patch_lengths} patch lengths")
+                raise ConvergenceError(f"steady rolling not reached after {max_patch_lengths} patch lengths")
         return KalkerResult(self.grid, "steady", res.pressure, res.traction_x, res.traction_y, res.shift_x,
                             res.shift_y, res.state, res.approach, self.friction, res.creepages, (0.0, 0.0),
                             self.grid.dx, speed, {"normal": res.iterations.get("normal", 0),
@@ -912,7 +900,7 @@ class KalkerSolver:
             if np.dot(dx, dx) > 0:
                 jac = jac + np.outer(df - jac @ dx, dx) / np.dot(dx, dx)  # Broyden update
             x, f, res = x + dx, ft, trial
-        raise InputError("could not match the prescribed tangential force")
+        raise ConvergenceError("could not match the prescribed tangential force")
 
     def _linear_stiffness(self, p):
         """Rough dF/d(xi, eta) of the linear theory for a circle of the same contact area (Broyden start)."""
@@ -972,7 +960,7 @@ class KalkerSolver:
                 res, _ = self._match_force(solve_for, target, creep[:2], self._linear_stiffness(p),
                                            1e-9 * self.friction * force_n)
                 return res
-            except InputError:
+            except ConvergenceError:
                 # partial slip: march transient steps, each matching the force, to the steady creepages
                 return self._steady_force_marching(h, normal_force, approach, creep, target, speed)
         # shift problem

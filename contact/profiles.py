@@ -51,7 +51,8 @@ def _visible_part(y, z, label: str):
     the rail): points ordered along the curve, lateral coordinate increasing overall. Walking outwards from the
     top (largest height) on each side, a point whose lateral coordinate does not move further out than the last
     kept point by at least ``_WALL_SLOPE`` times its drop in height lies under an overhang (or on a flank
-    steeper than the wall) and cannot be touched: it is dropped. Where the dropped points reach
+    steeper than the wall) and cannot be touched: it is dropped. Dropped points must lie at least
+    ``_MIN_OVERHANG_DEPTH`` below the top; a zigzag in the running surface is disordered data and refused. Where the dropped points reach
     the profile's end, one point closes the flank: a near-vertical wall from the overhang's lip down to the
     lowest dropped height (its lateral run ``_WALL_SLOPE`` per metre of depth), so the gauge point at 14 mm
     below the top (EN 13848-1: the innermost point) still exists and lies at the lip.
@@ -78,8 +79,8 @@ def _visible_part(y, z, label: str):
                     f"profile {label}: lateral coordinate is not strictly monotone at point {k + 1} "
                     f"(y = {y[k] * 1e3:.6g} mm), {(z[top] - z[k]) * 1e3:.3g} mm below the top: not an "
                     "overhanging flank; are the points in order?")
-            ends_profile = (direction < 0 and 0 in hidden) or (direction > 0 and y.size - 1 in hidden)
             z_low = float(np.min(z[hidden]))
+            ends_profile = hidden[-1] == (0 if direction < 0 else y.size - 1)
             if ends_profile and z_low < z[lip]:
                 # points along the wall as dense as the profile's, so the arc-length spline does not overshoot
                 spacing = float(np.median(np.hypot(np.diff(y), np.diff(z))))

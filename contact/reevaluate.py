@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError
+from .errors import ContactGridError, ConvergenceError, InputError
 from .kalker import Grid, KalkerSolver
 from .profiles import Profile
 from .surface import RailSurface, WheelPose, undeformed_distance
@@ -45,19 +45,21 @@ def inclined_lateral(inclined_profile: Profile, u, beta: float) -> np.ndarray:
     return u * math.cos(beta) - z * math.sin(beta)
 
 
-@dataclass
+@dataclass(frozen=True)
 class ReevaluationSettings:
-    """Grid and material of the re-evaluation (SI units)."""
+    """Grid, material and geometry of the re-evaluation (SI units). No defaults: a study gives all of them
+    (the dynamics' material, friction, wheel radius and rail inclination), so the re-evaluation cannot
+    silently differ from the dynamics."""
 
-    element_size: float = 1e-3          # m, square elements; must equal the travel per sample
-    half_length: float = 10e-3          # m, potential contact area -half_length ... +half_length along x
-    half_width: float = 10e-3           # m, across (in the contact plane)
-    shear_modulus: float = 8.2e10
-    poisson_ratio: float = 0.28
-    friction: float = 0.6
-    nominal_radius: float = 0.4125
-    inclination: float = 0.025
-    tolerance: float = 1e-6
+    element_size: float                 # m, square elements; must equal the travel per sample
+    half_length: float                  # m, potential contact area -half_length ... +half_length along x
+    half_width: float                   # m, across (in the contact plane)
+    shear_modulus: float                # Pa
+    poisson_ratio: float
+    friction: float
+    nominal_radius: float               # m, wheel radius at the taping line
+    inclination: float                  # slope of the rail's inclination (0 for a canted profile)
+    tolerance: float                    # relative, of the Kalker solver
 
     def __post_init__(self):
         for name in ("element_size", "half_length", "half_width", "shear_modulus", "nominal_radius", "tolerance"):
@@ -69,10 +71,15 @@ class ReevaluationSettings:
 
 @dataclass
 class SequenceSummary:
-    """What a re-evaluated sequence did: steps solved, skipped (grid beyond the profiles, no force), totals."""
+    """What a re-evaluated sequence did: steps solved, skipped (``skipped_grid``: the patch reached the grid's
+    edge, a profile's end or was too small for the grid; ``skipped_convergence``: the solver did not converge;
+    ``skipped_no_force``: no normal force in the sample), totals."""
 
     steps: int = 0
     skipped: int = 0
+    skipped_grid: int = 0
+    skipped_convergence: int = 0
+    skipped_no_force: int = 0
     mean_normal_force: float = 0.0
     mean_contact_elements: float = 0.0
     max_pressure: float = 0.0
@@ -106,6 +113,7 @@ def reevaluate_sequence(samples: dict, rail: RailSurface, wheel: Profile, settin
         normal = arrays["normal_force"][k]
         if not (normal > 0 and math.isfinite(normal)):
             summary.skipped += 1
+            summary.skipped_no_force += 1
             run = solver.transient()
             continue
         u_c, s_c, x_c = arrays["rail_u"][k], arrays["wheel_s"][k], arrays["contact_x"][k]
@@ -127,10 +135,14 @@ def reevaluate_sequence(samples: dict, rail: RailSurface, wheel: Profile, settin
             h = h - h.min()
             creep = (arrays["xi"][k], sign * arrays["eta"][k], sign * arrays["phi"][k])
             res = run.step(h, normal, creep)
-        except InputError:
-            # grid beyond a profile, contact reaching the grid edge, or a solver that did not converge: the
-            # step is left out (counted in the summary) and the transient starts afresh at the next step
+        except (ContactGridError, ConvergenceError) as exc:
+            # the patch does not fit the grid, or the solver did not converge: the step is left out (counted
+            # by kind) and the transient starts afresh at the next step; any other error stops the run
             summary.skipped += 1
+            if isinstance(exc, ConvergenceError):
+                summary.skipped_convergence += 1
+            else:
+                summary.skipped_grid += 1
             run = solver.transient()
             continue
         x_centres = x_c + grid.x

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .errors import InputError
+from .errors import ContactGridError, InputError
 from .profiles import Profile
 
 
@@ -227,7 +227,7 @@ def undeformed_distance(rail: RailSurface, wheel: Profile, nominal_radius: float
     gap = wheel_surface_height(wheel, nominal_radius, pose, xr, yr, fast=fast) - rail.height(xr, yr)
     if np.any(np.isnan(gap)):
         if outside is None:
-            raise InputError("contact grid reaches beyond the rail or wheel profile")
+            raise ContactGridError("contact grid reaches beyond the rail or wheel profile")
         # beyond a profile's end there is no material to touch: a gap of ``outside`` (m) keeps it unloaded
         gap = np.where(np.isnan(gap), np.nanmin(gap) + outside if np.any(np.isfinite(gap)) else outside, gap)
     return gap * math.cos(contact_angle)

@@ -27,11 +27,11 @@ import numpy as np
 
 from contact import fastsim, fastsim_batch
 from contact.geometry import ContactGeometry, TrackSetup
-from contact.hertz import hertz_from_semi_axes
+from contact.hertz import STEEL_POISSON_RATIO, STEEL_SHEAR_MODULUS, hertz_from_semi_axes
 from contact.kalker import Grid, KalkerSolver, hertz_undeformed_distance
 
 _METRO = dict(a=0.005, b=0.004, normal_force=5.0e4, creepages=(-0.002, 0.005, 0.5), friction=0.6)
-_G, _NU = 8.2e10, 0.28
+_G, _NU = STEEL_SHEAR_MODULUS, STEEL_POISSON_RATIO
 
 
 def _best_of(fn, repeats: int) -> float:
@@ -93,7 +93,7 @@ def bench_kalker(element: float, steps: int) -> dict:
     t0 = time.perf_counter()
     n_steady = 3
     for _ in range(n_steady):
-        solver._block_cache = None
+        solver.clear_cache()
         solver.solve(h, m["normal_force"], "steady", m["creepages"])
     steady = (time.perf_counter() - t0) / n_steady
     return {"element_size": element, "grid": [grid.nx, grid.ny], "steps": steps, "tolerance": solver.tol,
@@ -109,6 +109,7 @@ def bench_dynamics(quick: bool = False) -> dict:
     from pathlib import Path
 
     from .simulate import simulate
+    from .study import study_from
 
     def figures(summary, wall):
         return {"wall_s": wall, "solve_s": summary["wall_time_s"], "steps": summary["steps"],
@@ -116,14 +117,15 @@ def bench_dynamics(quick: bool = False) -> dict:
                 "exudyn_and_rest_s": summary["wall_time_s"] - summary["contact_element_s"]}
 
     out = {}
+    study = study_from()          # the reference case
     with tempfile.TemporaryDirectory() as tmp:
         run_in, cont = Path(tmp) / "run_in", Path(tmp) / "continuation"
         start = 185.0 if quick else 0.0
         t0 = time.perf_counter()
-        summary = simulate(run_in, start=start, to=205.0, restart_at=190.0)
+        summary = simulate(study, run_in, start=start, to=205.0, restart_at=190.0)
         out["run_in"] = dict(figures(summary, time.perf_counter() - t0), start=start, end=205.0)
         t0 = time.perf_counter()
-        summary = simulate(cont, start=start, to=205.0, from_state=run_in)
+        summary = simulate(study, cont, start=start, to=205.0, from_state=run_in)
         out["continuation"] = dict(figures(summary, time.perf_counter() - t0), start=190.0, end=205.0)
     return out
 

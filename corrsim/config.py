@@ -1,26 +1,50 @@
-"""Study configuration of ``corrsim iterate``: frozen dataclasses with the thesis' reference case as defaults.
+"""Study configuration: frozen dataclasses with the thesis' reference case as defaults.
 
 A TOML file overrides the defaults (sections as below), command-line flags override the file, and the resolved
-configuration is saved with every run (``config.toml``)::
+configuration is saved with every run (``config.toml``): that file alone describes (and reproduces) the run::
 
-    [study]      passes, passes_per_iteration, friction, speed (km/h), model, seed, flexible
-    [section]    start, length (m), run_in_start (m, vehicle centre), margin (m)
-    [roughness]  kind = "iso3095" | "harmonic" | "file", wavelengths, amplitudes (m), file, shortest, longest,
-                 lateral_amplitude (m), both_rails
-    [contact]    element_size, half_length, half_width (m), tolerance, wheelsets (list), rail ("low" | "high"),
-                 workers
-    [wear]       coefficient (-), hardness (Pa)
-    [mesh]       dx, du (m), u_min (m), nu, ramp_length, transition_length (m)
+    [study]       passes, passes_per_iteration, friction, speed (km/h), model, seed, flexible
+    [section]     start, length (m), run_in_start (m, vehicle centre), margin (m)
+    [track]       direction ("left" | "right"), tangent_length, transition_length, radius, cant, rail_distance,
+                  gauge, flange_back, gauge_depth (m), inclination (slope, 1:40 -> 0.025)
+    [profiles]    rail_left, rail_right, wheel: a built-in name (50E3, 60E1, S1002) or a profile file (.prr,
+                  .prw, .ban, .csv); wheels = [...] one per wheelset (overrides wheel); nominal_radius,
+                  taping_line_offset (m); mirror_rail_left, mirror_rail_right, mirror_wheel (flip a file's
+                  lateral axis); smoothing (m^3, for measured profiles)
+    [material]    shear_modulus (Pa), poisson_ratio
+    [track_model] moving (false: rigid rails), file (a parameter file of ``corrsim track calibrate``), or any
+                  parameter of :class:`models.track_model.TrackParameters`
+    [vehicle]     flexible_wheelsets = [...] (which wheelsets are FFRF bodies; default: the model's choice),
+                  any other key: an override of the vehicle model's PARAMETERS
+    [roughness]   kind = "iso3095" | "harmonic" | "file" | "none", wavelengths, amplitudes (m), file, shortest,
+                  longest, lateral_amplitude (m), both_rails
+    [contact]     element_size, half_length, half_width (m), tolerance, wheelsets (list), rail ("low" | "high"),
+                  workers
+    [wear]        coefficient (-), hardness (Pa)
+    [mesh]        dx, du (m), u_min (m), nu, ramp_length, transition_length (m)
+
+Paths in a config file (profiles, model, roughness and track-model files) are taken relative to the file and
+saved absolute, so a resumed run or a sweep worker elsewhere finds them.
 """
 
 from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, fields, make_dataclass, replace
 from pathlib import Path
 
+from contact.geometry import TrackSetup
+from contact.hertz import STEEL_POISSON_RATIO, STEEL_SHEAR_MODULUS
+from models.track_model import TrackParameters
+
 from .errors import ConfigError
+from .track import TrackLayout
+
+
+def _list_of(kind):
+    """A list-valued field whose items are ``kind`` (int, float or str)."""
+    return field(default=(), metadata={"item": kind})
 
 
 @dataclass(frozen=True)
@@ -43,10 +67,74 @@ class SectionConfig:
 
 
 @dataclass(frozen=True)
+class TrackConfig:
+    """The curve (:class:`corrsim.track.TrackLayout`) and the track's wheel-rail dimensions
+    (:class:`contact.geometry.TrackSetup`); defaults are theirs (the reference curve)."""
+
+    direction: str = "left"
+    tangent_length: float = TrackLayout.tangent_length
+    transition_length: float = TrackLayout.transition_length
+    radius: float = TrackLayout.radius
+    cant: float = TrackLayout.cant
+    rail_distance: float = TrackLayout.rail_distance
+    gauge: float = TrackSetup.gauge
+    flange_back: float = TrackSetup.flange_back
+    gauge_depth: float = TrackSetup.gauge_depth
+    inclination: float = TrackSetup.inclination
+
+
+@dataclass(frozen=True)
+class ProfilesConfig:
+    """Rail and wheel profiles: built-in names or files (see :mod:`corrsim.study`)."""
+
+    rail_left: str = "50E3"
+    rail_right: str = "50E3"
+    wheel: str = "S1002"
+    wheels: tuple = _list_of(str)
+    nominal_radius: float = TrackSetup.nominal_radius
+    taping_line_offset: float = TrackSetup.taping_line_offset
+    mirror_rail_left: bool = False
+    mirror_rail_right: bool = False
+    mirror_wheel: bool = False
+    smoothing: float = 0.0
+
+
+@dataclass(frozen=True)
+class MaterialConfig:
+    shear_modulus: float = STEEL_SHEAR_MODULUS
+    poisson_ratio: float = STEEL_POISSON_RATIO
+
+
+# every parameter of the moving track, with TrackParameters' defaults (one source of truth), plus a parameter
+# file and the switch to rigid rails
+TrackModelConfig = make_dataclass(
+    "TrackModelConfig",
+    [("moving", bool, field(default=True)), ("file", str, field(default=""))]
+    + [(f.name, float, field(default=f.default)) for f in fields(TrackParameters)],
+    frozen=True)
+TrackModelConfig.__doc__ = ("The moving track model under each wheelset: ``moving = false`` for rigid rails; "
+                            "``file`` a TOML parameter file (as written by ``corrsim track calibrate --out``) "
+                            "whose values the keys given here override.")
+
+
+@dataclass(frozen=True)
+class VehicleConfig:
+    """Overrides of the vehicle model's ``PARAMETERS`` (checked against its keys when the study is built)
+    and which wheelsets are flexible (numbers from 1; empty: the model's choice)."""
+
+    flexible_wheelsets: tuple = _list_of(int)
+    parameters: tuple = ()           # ((key, value), ...), sorted by key
+
+    @property
+    def overrides(self) -> dict:
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.parameters}
+
+
+@dataclass(frozen=True)
 class RoughnessConfig:
     kind: str = "iso3095"
-    wavelengths: tuple = ()
-    amplitudes: tuple = ()
+    wavelengths: tuple = _list_of(float)
+    amplitudes: tuple = _list_of(float)
     file: str = ""
     shortest: float = 0.02
     longest: float = 0.64
@@ -60,7 +148,7 @@ class ContactConfig:
     half_length: float = 12e-3
     half_width: float = 18e-3
     tolerance: float = 1e-6
-    wheelsets: tuple = (1, 2)
+    wheelsets: tuple = field(default=(1, 2), metadata={"item": int})
     rail: str = "low"
     workers: int = 2
 
@@ -85,6 +173,11 @@ class MeshConfig:
 class Config:
     study: StudyConfig = field(default_factory=StudyConfig)
     section: SectionConfig = field(default_factory=SectionConfig)
+    track: TrackConfig = field(default_factory=TrackConfig)
+    profiles: ProfilesConfig = field(default_factory=ProfilesConfig)
+    material: MaterialConfig = field(default_factory=MaterialConfig)
+    track_model: TrackModelConfig = field(default_factory=TrackModelConfig)
+    vehicle: VehicleConfig = field(default_factory=VehicleConfig)
     roughness: RoughnessConfig = field(default_factory=RoughnessConfig)
     contact: ContactConfig = field(default_factory=ContactConfig)
     wear: WearConfig = field(default_factory=WearConfig)
@@ -95,31 +188,78 @@ class Config:
         return self.study.passes // self.study.passes_per_iteration
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        """Plain nested dict, as in the TOML file (the vehicle's overrides as keys of [vehicle])."""
+        out = asdict(self)
+        vehicle = out.pop("vehicle")
+        out_vehicle = {"flexible_wheelsets": list(vehicle["flexible_wheelsets"])}
+        out_vehicle.update(self.vehicle.overrides)
+        result = {}
+        for f in fields(self):
+            result[f.name] = out_vehicle if f.name == "vehicle" else out[f.name]
+        return result
 
     def to_toml(self) -> str:
         lines = []
         for section, values in self.to_dict().items():
             lines.append(f"[{section}]")
             for key, value in values.items():
-                lines.append(f"{key} = {_toml_value(value)}")
+                lines.append(f"{_toml_key(key)} = {_toml_value(value)}")
             lines.append("")
         return "\n".join(lines)
+
+
+def _toml_key(key: str) -> str:
+    if key.replace("_", "").replace("-", "").isalnum() and key.isascii():
+        return key
+    return _toml_value(key)
 
 
 def _toml_value(value) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, (int, float)):
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ConfigError(f"config value {value} is not finite")
         return repr(value)
     if isinstance(value, str):
         return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    raise TypeError(value)
+    raise ConfigError(f"config value {value!r} cannot be written to TOML")
 
 
 _SECTIONS = {f.name: f.type for f in fields(Config)}
+_SECTION_CLASSES = {f.name: type(getattr(Config(), f.name)) for f in fields(Config)}
+
+# built-in profiles (names are case-insensitive); anything else in [profiles] is a file
+BUILTIN_RAILS = ("50E3", "60E1")
+BUILTIN_WHEELS = ("S1002",)
+
+
+def _scalar(kind, value, name: str):
+    """``value`` as a ``kind`` (bool, int, float or str), or ConfigError."""
+    bad = ConfigError(f"{name}: expected {kind.__name__}, got {value!r}")
+    if kind is bool:
+        if not isinstance(value, bool):
+            raise bad
+        return value
+    if kind is str:
+        if not isinstance(value, str):
+            raise bad
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise bad
+    try:
+        number = float(value)
+    except OverflowError:
+        raise ConfigError(f"{name}: {str(value)[:20]}... is beyond the range of a float") from None
+    if not math.isfinite(number):
+        raise ConfigError(f"{name}: {value!r} is not finite")
+    if kind is int:
+        if not number.is_integer() or abs(value) > 2**53:
+            raise bad
+        return int(value)
+    return number
 
 
 def _coerce(cls, section: str, values: dict):
@@ -130,32 +270,95 @@ def _coerce(cls, section: str, values: dict):
         if key not in known:
             raise ConfigError(f"unknown key {section}.{key} (known: {', '.join(known)})")
         default = getattr(defaults, key)
-        try:
-            if isinstance(default, bool):
-                if not isinstance(value, bool):
-                    raise TypeError
-                out[key] = value
-            elif isinstance(default, int):
-                if isinstance(value, bool) or not float(value).is_integer():
-                    raise TypeError
-                out[key] = int(value)
-            elif isinstance(default, float):
-                if isinstance(value, bool):
-                    raise TypeError
-                out[key] = float(value)
-            elif isinstance(default, str):
-                if not isinstance(value, str):
-                    raise TypeError
-                out[key] = value
-            elif isinstance(default, tuple):
-                out[key] = tuple(value if isinstance(value, (list, tuple)) else [value])
-        except (TypeError, ValueError):
-            raise ConfigError(f"{section}.{key}: expected {type(default).__name__}, got {value!r}") from None
+        name = f"{section}.{key}"
+        if isinstance(default, tuple):
+            item = known[key].metadata.get("item", float)
+            items = value if isinstance(value, (list, tuple)) else [value]
+            out[key] = tuple(_scalar(item, v, f"{name}[{k}]") for k, v in enumerate(items))
+        else:
+            out[key] = _scalar(type(default), value, name)
     return replace(defaults, **out)
 
 
+def _vehicle(values: dict) -> VehicleConfig:
+    flexible = values.get("flexible_wheelsets", [])
+    flexible = tuple(_scalar(int, v, f"vehicle.flexible_wheelsets[{k}]")
+                     for k, v in enumerate(flexible if isinstance(flexible, (list, tuple)) else [flexible]))
+    params = []
+    for key, value in values.items():
+        if key == "flexible_wheelsets":
+            continue
+        name = f"vehicle.{key}"
+        if isinstance(value, dict):
+            raise ConfigError(f"{name}: a table is not a vehicle parameter value")
+        if isinstance(value, (list, tuple)):
+            value = tuple(_scalar(float, v, f"{name}[{k}]") for k, v in enumerate(value))
+        elif not isinstance(value, (bool, str)):
+            value = _scalar(float, value, name) if isinstance(value, float) else _scalar(int, value, name)
+        params.append((str(key), value))
+    return VehicleConfig(flexible, tuple(sorted(params)))
+
+
+def is_builtin_profile(name: str) -> bool:
+    return name.upper() in BUILTIN_RAILS + BUILTIN_WHEELS
+
+
+def _resolve_paths(data: dict, base: Path) -> None:
+    """Make the file names in a config's data absolute, relative to ``base`` (in place)."""
+    def absolute(value):
+        if isinstance(value, str) and value and not Path(value).is_absolute():
+            return str((base / value).resolve())
+        return value
+
+    profiles = data.get("profiles")
+    if isinstance(profiles, dict):
+        for key in ("rail_left", "rail_right", "wheel"):
+            if isinstance(profiles.get(key), str) and not is_builtin_profile(profiles[key]):
+                profiles[key] = absolute(profiles[key])
+        if isinstance(profiles.get("wheels"), list):
+            profiles["wheels"] = [v if not isinstance(v, str) or is_builtin_profile(v) else absolute(v)
+                                  for v in profiles["wheels"]]
+    study = data.get("study")
+    if isinstance(study, dict):
+        model = study.get("model")
+        if isinstance(model, str) and (model.endswith(".py") or "/" in model or "\\" in model):
+            study["model"] = absolute(model)
+    for section in ("roughness", "track_model"):
+        values = data.get(section)
+        if isinstance(values, dict) and isinstance(values.get("file"), str):
+            values["file"] = absolute(values["file"])
+
+
+def read_track_model_file(path) -> dict:
+    """Moving-track parameters from a TOML file (as written by ``corrsim track calibrate --out``): a
+    ``[track_model]`` table, or the parameters at the top level. Unknown keys are refused."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"cannot read track model file {path}: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"track model file {path} is not valid TOML: {exc}") from None
+    values = data.get("track_model", data)
+    if not isinstance(values, dict):
+        raise ConfigError(f"track model file {path}: [track_model] must be a table")
+    known = {f.name for f in fields(TrackParameters)}
+    unknown = [k for k in values if k not in known]
+    if unknown:
+        raise ConfigError(f"track model file {path}: unknown parameter {unknown[0]!r} (known: {', '.join(sorted(known))})")
+    return dict(values)
+
+
+def track_model_toml(parameters: dict, comment: str = "") -> str:
+    """A ``[track_model]`` TOML file of moving-track parameters (SI units), readable as ``[track_model] file``."""
+    lines = [f"# {line}" for line in comment.splitlines()] + ["[track_model]"]
+    lines += [f"{k} = {_toml_value(float(v))}" for k, v in parameters.items()]
+    return "\n".join(lines) + "\n"
+
+
 def load_config(path=None, overrides: dict | None = None) -> Config:
-    """Defaults <- TOML file <- ``overrides`` ({"study": {"friction": 0.3}, ...}); validated."""
+    """Defaults <- TOML file <- ``overrides`` ({"study": {"friction": 0.3}, ...}); validated. File names in the
+    file are relative to its folder, those in ``overrides`` to the working directory."""
     data = {}
     if path is not None:
         path = Path(path)
@@ -165,19 +368,32 @@ def load_config(path=None, overrides: dict | None = None) -> Config:
             raise ConfigError(f"cannot read config {path}: {exc}") from None
         except tomllib.TOMLDecodeError as exc:
             raise ConfigError(f"config {path} is not valid TOML: {exc}") from None
+        _resolve_paths(data, path.resolve().parent)
+    given = {}
     for section, values in (overrides or {}).items():
-        data.setdefault(section, {}).update({k: v for k, v in values.items() if v is not None})
+        given[section] = {k: v for k, v in values.items() if v is not None}
+    _resolve_paths(given, Path.cwd())
+    for section, values in given.items():
+        target = data.setdefault(section, {})
+        if not isinstance(target, dict):
+            raise ConfigError(f"config [{section}] must be a table")
+        target.update(values)
+    tm = data.get("track_model")
+    if isinstance(tm, dict) and isinstance(tm.get("file"), str) and tm["file"]:
+        # the file's parameters under the keys the config gives itself (a saved config.toml gives all of them,
+        # so a resumed run keeps its values even if the file changed since: its hash is in the manifest)
+        data["track_model"] = {**read_track_model_file(tm["file"]), **tm}
     parts = {}
     for section, values in data.items():
         if section not in _SECTIONS:
             raise ConfigError(f"unknown config section [{section}] (known: {', '.join(_SECTIONS)})")
         if not isinstance(values, dict):
-            raise ConfigError(f"config [{section}] must be a table")
-        parts[section] = _coerce(type(getattr(Config(), section)), section, values)
+            raise ConfigError(f"config [{section}] must be a table, got {values!r}")
+        if section == "vehicle":
+            parts[section] = _vehicle(values)
+        else:
+            parts[section] = _coerce(_SECTION_CLASSES[section], section, values)
     config = Config(**parts)
-    if config.study.model.endswith(".py"):
-        # a model file: absolute, so resumed runs and sweep workers in other directories find it
-        config = replace(config, study=replace(config.study, model=str(Path(config.study.model).resolve())))
     validate(config)
     return config
 
@@ -193,6 +409,47 @@ def validate(c: Config) -> None:
         raise ConfigError(f"friction must lie in (0, 2], got {s.friction}")
     if not (1 <= s.speed <= 200):
         raise ConfigError(f"speed must lie between 1 and 200 km/h, got {s.speed}")
+    if s.seed < 0:
+        raise ConfigError(f"study.seed must be a non-negative integer, got {s.seed}")
+    if not s.model:
+        raise ConfigError("study.model is empty")
+    t = c.track
+    if t.direction not in ("left", "right"):
+        raise ConfigError(f"track.direction must be left or right, got {t.direction!r}")
+    for name in ("tangent_length", "transition_length", "radius", "rail_distance", "gauge", "flange_back",
+                 "gauge_depth"):
+        if not getattr(t, name) > 0:
+            raise ConfigError(f"track.{name} must be positive, got {getattr(t, name)}")
+    if t.radius < 10.0:
+        raise ConfigError(f"track.radius {t.radius} m is below 10 m")
+    if not (0 <= t.cant < 0.2):
+        raise ConfigError(f"track.cant must be between 0 and 0.2 m, got {t.cant}")
+    if not (0 <= t.inclination <= 0.1):
+        raise ConfigError(f"track.inclination must be a slope from 0 to 0.1 (1:40 -> 0.025), got {t.inclination}")
+    if not (0.5 <= t.gauge <= 2.0 and 0.8 * t.gauge < t.flange_back < t.gauge):
+        raise ConfigError(f"track.gauge {t.gauge} m and flange_back {t.flange_back} m: the wheelset cannot fit "
+                          "(gauge 0.5-2 m, flange back between 0.8 gauge and the gauge)")
+    if not (0.5 * t.gauge < t.rail_distance < 1.5 * t.gauge):
+        raise ConfigError(f"track.rail_distance {t.rail_distance} m does not fit gauge {t.gauge} m")
+    pr = c.profiles
+    for name in ("rail_left", "rail_right", "wheel"):
+        if not getattr(pr, name):
+            raise ConfigError(f"profiles.{name} is empty")
+    if any(not w for w in pr.wheels):
+        raise ConfigError("profiles.wheels has an empty entry")
+    if not (0.1 <= pr.nominal_radius <= 1.0 and 0 < pr.taping_line_offset < 0.2 and pr.smoothing >= 0):
+        raise ConfigError("profiles: nominal_radius must lie in 0.1-1 m, taping_line_offset in (0, 0.2) m and "
+                          "smoothing >= 0")
+    mat = c.material
+    if not (1e9 <= mat.shear_modulus <= 1e12 and 0 <= mat.poisson_ratio < 0.5):
+        raise ConfigError(f"material: shear_modulus must lie in 1e9-1e12 Pa and poisson_ratio in [0, 0.5), got "
+                          f"{mat.shear_modulus}, {mat.poisson_ratio}")
+    tm = c.track_model
+    for f in fields(TrackParameters):
+        if not getattr(tm, f.name) > 0:
+            raise ConfigError(f"track_model.{f.name} must be positive, got {getattr(tm, f.name)}")
+    if any(w < 1 for w in c.vehicle.flexible_wheelsets):
+        raise ConfigError("vehicle.flexible_wheelsets must list wheelset numbers from 1")
     sec = c.section
     if not (sec.length > 0 and sec.start > 0 and sec.run_in_start >= 0 and sec.margin >= 0):
         raise ConfigError("section needs start > 0, length > 0, run_in_start >= 0 and margin >= 0")
@@ -206,7 +463,7 @@ def validate(c: Config) -> None:
     k = c.contact
     if not (k.element_size > 0 and k.half_length > k.element_size and k.half_width > k.element_size):
         raise ConfigError("contact grid needs element_size > 0 and half sizes larger than one element")
-    if not k.wheelsets or any(int(w) != w or w < 1 for w in k.wheelsets):
+    if not k.wheelsets or any(w < 1 for w in k.wheelsets):
         raise ConfigError("contact.wheelsets must list wheelset numbers from 1")
     if k.rail not in ("low", "high"):
         raise ConfigError(f"contact.rail must be low or high, got {k.rail!r}")
@@ -219,6 +476,10 @@ def validate(c: Config) -> None:
     m = c.mesh
     if not (m.dx > 0 and m.du > 0 and m.nu >= 2):
         raise ConfigError("mesh needs dx, du > 0 and nu >= 2")
+    nodes = (sec.length / m.dx + 1) * m.nu
+    if nodes > 5e7:
+        raise ConfigError(f"the rail mesh would have {nodes:.3g} nodes per rail (section length / dx x nu): "
+                          "more than 5e7; use a shorter section or a coarser mesh")
     ratio = m.dx / k.element_size
     if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
         raise ConfigError("rail mesh dx must be a whole multiple of the contact element size (not smaller): "

@@ -34,48 +34,47 @@ def format_wheelset(rep: dict) -> str:
     return "\n".join(lines)
 
 
-def coupled_report(rigid: bool = False, from_state=None, model: str = "c20", friction: float = 0.6,
-                   speed_kmh: float = 30.0, settle_from: float = 175.0, settle_to: float = 187.0,
+def coupled_report(study, from_state=None, settle_from: float = 175.0, settle_to: float = 187.0,
                    max_frequency: float = 1000.0, step: float = 2e-4) -> dict:
-    """Eigenfrequencies (Hz), damping ratios and modal energy of the vehicle-track system linearised in steady
-    curving on the reference curve, with each mode's share in the normal receptance of the leading wheelset's
-    low-rail (inner, left) tread contact.
+    """Eigenfrequencies (Hz), damping ratios and modal energy of the study's vehicle-track system linearised in
+    steady curving, with each mode's share in the normal receptance of the leading wheelset's low-rail tread
+    contact.
 
-    The steady state comes from a ``corrsim simulate`` run directory (``from_state``: its state.npz and
-    run.json) or from a run-in from ``settle_from`` to ``settle_to`` (m) on the circular curve.
+    The steady state comes from a ``corrsim simulate`` run directory (``from_state``: its state.npz; the run must
+    have been made with the same study: same vehicle model, parameters, speed, friction, track and profiles,
+    checked against its run.json) or from a run-in from ``settle_from`` to ``settle_to`` (m) on the curve. The
+    model is always the study's: a run directory never chooses code.
     """
     import json
     import math
     from pathlib import Path
 
     from models.linearise import coordinate_groups, linearise_by_flow, modal_energy
-    from models.runner import build_system, load_state, solve_explicit
-    from models.track_model import TrackParameters
+    from models.runner import load_state, solve_explicit
 
     from .errors import ConfigError
-    from .simulate import load_vehicle_module
-    from .track import TrackLayout
 
-    moving_track = True
     if from_state is not None:
         run_dir = Path(from_state)
         try:
             run = json.loads((run_dir / "run.json").read_text())
-        except (OSError, ValueError) as exc:
+            saved = run["config"]
+            settle_from = float(run["start"])
+        except (OSError, ValueError, KeyError, TypeError) as exc:
             raise ConfigError(f"{run_dir}: not a corrsim simulate run directory ({exc})") from None
-        model, friction, speed_kmh = run["model"], run["friction"], run["speed_kmh"]
-        settle_from = run["start"]
-        rigid = rigid or run.get("flexible") is False
-        moving_track = run.get("moving_track", True)
-    if not (0 < friction <= 2 and 1 <= speed_kmh <= 200):
-        raise ConfigError("friction must lie in (0, 2] and speed between 1 and 200 km/h")
-    module = load_vehicle_module(model)
-    speed = speed_kmh / 3.6
+        mine = study.config.to_dict()
+        differ = [f"{sec}.{k}" for sec in ("study", "track", "profiles", "material", "track_model", "vehicle")
+                  for k in set(mine[sec]) | set(saved.get(sec, {}))
+                  if not (sec == "study" and k in ("passes", "passes_per_iteration", "seed"))
+                  and mine[sec].get(k) != saved.get(sec, {}).get(k)]
+        if differ:
+            raise ConfigError(f"{run_dir} was simulated with another study ({', '.join(sorted(differ)[:6])} "
+                              "differ): give its config with --config")
+    speed = study.config.study.speed / 3.6
     period = 1e-3 / speed
     step = period / math.ceil(period / step - 1e-9)
-    layout = TrackLayout()
-    system = build_system(module, layout, speed, settle_from, friction, flexible=False if rigid else None,
-                          track_parameters=TrackParameters() if moving_track else None)
+    layout = study.layout
+    system = study.build_system(speed, settle_from)
     system.mbs.Assemble()
     if from_state is not None:
         t = load_state(system, Path(from_state) / "state.npz")
@@ -85,7 +84,7 @@ def coupled_report(rigid: bool = False, from_state=None, model: str = "c20", fri
         t = (settle_to - settle_from) / speed
         solve_explicit(system.mbs, t, step)
     position = float(system.element.arc.mean())
-    modes = linearise_by_flow(system.mbs, t, step, system.element, contact=(0, 0))
+    modes = linearise_by_flow(system.mbs, t, step, system.element, contact=(study.low_side, 0))
     groups = coordinate_groups(system)
     energy = modal_energy(modes, modes.mass, groups, float(layout.heading(position)))
     rows = []
@@ -100,9 +99,11 @@ def coupled_report(rigid: bool = False, from_state=None, model: str = "c20", fri
                      "contact_share": float(modes.contact_share[r]),
                      "label": ", ".join(f"{g} {100 * e:.0f} %" for g, e in top if e >= 0.05),
                      "energy": {g: float(e) for g, e in energy[r].items() if e >= 0.01}})
-    return {"wheelsets": "rigid" if rigid else "leading bogie flexible", "position": position, "time": t,
-            "friction": friction, "speed": speed, "step": step, "contact": "wheelset 1, low (left) rail, tread",
-            "modes": rows}
+    flexible = [w + 1 for w, f in enumerate(study.flexible_wheelsets) if f and study.config.study.flexible]
+    side = ("left", "right")[study.low_side]
+    return {"wheelsets": f"flexible {flexible}" if flexible else "rigid", "position": position, "time": t,
+            "friction": study.config.study.friction, "speed": speed, "step": step,
+            "contact": f"wheelset 1, low ({side}) rail, tread", "modes": rows}
 
 
 def format_coupled(rep: dict) -> str:

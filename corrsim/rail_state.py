@@ -91,10 +91,13 @@ class RailState:
 
     def height(self, side: int, profile_slope=None) -> np.ndarray:
         """Surface height above the design profile (nx, nu) (m) of one rail: irregularity - wear (- slope *
-        lateral shift when the rail has a lateral irregularity and ``profile_slope`` (nu,) is given)."""
+        lateral shift when the rail has a lateral irregularity and ``profile_slope`` is given: (nu,) for both
+        rails or (2, nu) per rail, the slope dz/du of the inclined profile at the mesh's u nodes)."""
         h = self.irregularity[side][:, None] - self.wear[side]
         if self.lateral is not None and profile_slope is not None:
-            h = h - self.lateral[side][:, None] * np.asarray(profile_slope)[None, :]
+            slope = np.asarray(profile_slope, dtype=float)
+            slope = slope[side] if slope.ndim == 2 else slope
+            h = h - self.lateral[side][:, None] * slope[None, :]
         return h
 
     def surface_grid(self, profile_slope=None):

@@ -22,10 +22,38 @@ def receptance_report(f_min: float = 10.0, f_max: float = 600.0, n: int = 60,
         d: [float(v) for v in natural_frequencies(p, d)] for d in ("vertical", "lateral")}, "receptance": rows}
 
 
-def calibration_report(path) -> dict:
-    """Fit the track parameters to a measured receptance CSV; returns fitted parameters and the fit error."""
+def calibration_report(path, out=None) -> dict:
+    """Fit the track parameters to a measured receptance CSV; returns fitted parameters and the fit error.
+    With ``out``, also writes them as a ``[track_model]`` TOML file for a study's ``[track_model] file``."""
+    from pathlib import Path
+
+    from .config import track_model_toml
+    from .store import atomic_write_text
+
     f, vert, lat = read_receptance_csv(path)
     fitted, res = calibrate(f, vert, lat)
     rms = float(np.sqrt(np.mean(res.fun ** 2)))
-    return {"parameters": fitted.to_dict(), "rms_log_error": rms, "evaluations": int(res.nfev),
-            "frequencies": [float(f.min()), float(f.max())]}
+    report = {"parameters": fitted.to_dict(), "rms_log_error": rms, "evaluations": int(res.nfev),
+              "frequencies": [float(f.min()), float(f.max())]}
+    if out is not None:
+        comment = (f"moving-track parameters fitted by corrsim track calibrate to {Path(path).name}\n"
+                   f"{f.min():g}-{f.max():g} Hz, rms log error {rms:.4g}")
+        atomic_write_text(writable_file(out), track_model_toml(fitted.to_dict(), comment))
+        report["written"] = str(out)
+    return report
+
+
+def writable_file(path):
+    """``path`` if its folder exists (or can be made) and is writable; else an InputError."""
+    from pathlib import Path
+
+    from contact.errors import InputError
+
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot write {path}: {exc.strerror or exc}") from None
+    if path.is_dir():
+        raise InputError(f"cannot write {path}: it is a directory")
+    return path

@@ -14,37 +14,29 @@ from pathlib import Path
 
 import numpy as np
 
-from .config import load_config
 from .errors import ConfigError
-from .iterate import _study_side, completed_iterations, final_summary, rail_line
+from .iterate import final_summary, load_results
 from .rail_state import RailState
+from .rundir import RunDirectory
+from .spectra import band_mean, kept, rail_line
 from .store import atomic_write_json
 
 
 def _save(fig, path: Path) -> None:
-    import os
-    import tempfile
+    from .store import atomic_write
 
-    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".png", dir=path.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=120)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write(path, lambda fh: fig.savefig(fh, dpi=120, format="png"))
 
 
 def transfer_functions(config, run: Path, side: int, iteration: int = 1) -> dict:
     """Per wheelset: its running band u (m, where its passage wear is largest across the head), the
     1/12-octave band centres (m) and H = dZ / R per passage between the rail roughness before the iteration and
     that wheelset's wear depth, both along its own running band (thesis eq. 4.1, fig. 4.11)."""
-    from .iterate import _band_mean
     from .roughness import transfer_function
 
     rail = RailState.load(run / "iterations" / f"{iteration - 1:04d}" / "rail.npz")
     wear = np.load(run / "iterations" / f"{iteration:04d}" / "wear.npz")
-    keep = rail.x >= rail.start + rail.ramp_length
+    keep = kept(rail)
     out = {}
     for key in sorted(k for k in wear.files if k.startswith("wheelset")):
         depth = wear[key]
@@ -53,7 +45,7 @@ def transfer_functions(config, run: Path, side: int, iteration: int = 1) -> dict
             continue
         band = float(rail.u[int(np.argmax(profile))])
         r_line = rail_line(rail, side, band)
-        dz = _band_mean(rail, depth, band)
+        dz = band_mean(rail, depth, band)
         wl, h = transfer_function(r_line[keep], dz[keep], rail.dx, config.roughness.shortest,
                                   config.roughness.longest, 12)
         out[key.replace("wheelset", "")] = (band, wl, h)
@@ -71,22 +63,30 @@ def _wavelength_axis(ax) -> None:
     ax.invert_xaxis()
 
 
-def make_report(run_dir) -> dict:
+def make_report(run_dir, study=None) -> dict:
+    """Figures (PNG) and ``summary.json`` of a run directory in ``RUN_DIR/report``; ``study`` defaults to the
+    one its ``config.toml`` describes."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .study import build_study
+
     run = Path(run_dir)
     if not (run / "config.toml").is_file():
         raise ConfigError(f"{run} is not a corrsim iterate run directory (no config.toml)")
-    config = load_config(run / "config.toml")
-    n = completed_iterations(run)
+    rundir = RunDirectory(run)
+    if study is None:
+        study = build_study(rundir.load_config())
+    config = study.config
+    results = load_results(rundir)
+    n = len(results)
     if n == 0:
         raise ConfigError(f"{run}: no completed iteration yet")
     out = run / "report"
     out.mkdir(exist_ok=True)
-    side = _study_side(config)
+    side = study.studied_side
     specs = [json.loads((run / "iterations" / f"{k:04d}" / "spectra.json").read_text()) for k in range(1, n + 1)]
     band_u = specs[0]["band_u"]
     shown = sorted({0, n // 4, n // 2, (3 * n) // 4, n})
@@ -106,7 +106,7 @@ def make_report(run_dir) -> dict:
     _save(fig, out / "rail_surface.png")
     plt.close(fig)
 
-    summary = final_summary(config, run)
+    summary = final_summary(study, rundir, results)
     fig, ax = plt.subplots(figsize=(7, 4.5))
     if summary.get("band_levels"):
         wl = np.array([b["wavelength"] for b in summary["band_levels"]])

@@ -9,13 +9,9 @@ versions).
 
 from __future__ import annotations
 
-import importlib
-import importlib.util
-import json
 import math
 import os
 import platform
-import tempfile
 import time
 from pathlib import Path
 
@@ -24,40 +20,7 @@ import numpy as np
 from contact.errors import InputError
 
 from .errors import ConfigError
-from .track import TrackLayout
-
-
-def load_vehicle_module(spec: str):
-    """A vehicle module from a file path, a dotted module name or an entry point of group ``corrsim.models``."""
-    if spec.endswith(".py") or os.path.sep in spec:
-        path = Path(spec)
-        if not path.is_file():
-            raise ConfigError(f"vehicle model file not found: {spec}")
-        mod_spec = importlib.util.spec_from_file_location(path.stem, path)
-        module = importlib.util.module_from_spec(mod_spec)
-        try:
-            mod_spec.loader.exec_module(module)
-        except Exception as exc:  # a broken model file is the user's input
-            raise ConfigError(f"vehicle model {spec} failed to load: {exc}") from None
-    else:
-        module = None
-        try:
-            from importlib.metadata import entry_points
-
-            for ep in entry_points(group="corrsim.models"):
-                if ep.name == spec:
-                    module = ep.load()
-        except Exception:
-            module = None
-        if module is None:
-            name = {"c20": "models.c20"}.get(spec, spec)
-            try:
-                module = importlib.import_module(name)
-            except ImportError:
-                raise ConfigError(f"unknown vehicle model {spec!r} (a .py file, a module name or an entry point)") from None
-    if not (hasattr(module, "build") and hasattr(module, "PARAMETERS")):
-        raise ConfigError(f"vehicle model {spec!r} lacks build(builder, parameters) or PARAMETERS")
-    return module
+from .store import atomic_write_json
 
 
 def _progress_bar(position0: float, to: float, start: float, speed: float, recorder):
@@ -125,43 +88,34 @@ def body_positions(system, layout) -> dict:
     return out
 
 
-def _write_json(path: Path, data) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=path.stem + ".", suffix=".tmp", dir=path.parent)
-    with os.fdopen(fd, "w") as fh:
-        json.dump(data, fh, indent=2, default=float)
-    os.replace(tmp, path)
-
-
-def simulate(out, model: str = "c20", friction: float = 0.6, speed_kmh: float = 30.0, start: float = 175.0,
-             to: float = 205.0, from_state=None, restart_at: float = 190.0, step: float = 2e-4,   # largest step
-             flexible: bool | None = None, sample_distance: float = 1e-3, summary_length: float = 0.5,
-             moving_track: bool = True, record_from: float | None = None, rail_surface=None) -> dict:
-    """Run one passage from ``start`` (or from the state in ``from_state``) to ``to`` (m, vehicle centre)."""
+def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=None, restart_at: float = 190.0,
+             step: float = 2e-4, sample_distance: float = 1e-3, summary_length: float = 0.5,
+             record_from: float | None = None, rail_surface=None) -> dict:
+    """Run one passage of the study's vehicle from ``start`` (or from the state in ``from_state``) to ``to``
+    (m, vehicle centre), at the study's speed and friction, on its track; ``step`` (s) is the largest RK44
+    step. Returns the summary (also written to ``out/summary.json``)."""
     import exudyn as exu
 
     from models.recorder import ContactRecorder
-    from models.runner import build_system, load_state, save_state, solve_explicit
+    from models.runner import load_state, save_state, solve_explicit
 
-    if not (0 < friction <= 2):
-        raise ConfigError(f"friction must lie in (0, 2], got {friction}")
-    if not (1 <= speed_kmh <= 200):
-        raise ConfigError(f"speed must lie between 1 and 200 km/h, got {speed_kmh}")
+    config = study.config
+    friction, speed_kmh = config.study.friction, config.study.speed
     if not (to > start >= 0):
         raise ConfigError(f"--to ({to} m) must lie beyond the start ({start} m)")
     if not (1e-5 <= step <= 1e-3):
         raise ConfigError(f"time step must lie between 1e-5 and 1e-3 s, got {step}")
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    module = load_vehicle_module(model)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"cannot create the run directory {out}: {exc.strerror or exc}") from None
     speed = speed_kmh / 3.6
     # a whole number of steps per sample, so the histories are sampled exactly every sample_distance
     period = sample_distance / speed
     step = period / math.ceil(period / step - 1e-9)
-    layout = TrackLayout()
-    from models.track_model import TrackParameters
-
-    system = build_system(module, layout, speed, start, friction, flexible=flexible,
-                          track_parameters=TrackParameters() if moving_track else None)
+    layout = study.layout
+    system = study.build_system(speed, start)
     if rail_surface is not None:
         system.element.set_rail_surface(*read_rail_surface(rail_surface))
     recorder = ContactRecorder(system.mbs, system.element, speed, sample_distance,
@@ -221,15 +175,15 @@ def simulate(out, model: str = "c20", friction: float = 0.6, speed_kmh: float = 
                    steps=steps, samples=int(df.t.nunique()), us_per_step=wall / steps * 1e6,
                    contact_element_s=system.element.evaluation_time,
                    contact_evaluations=system.element.evaluations)
-    _write_json(out / "summary.json", summary)
+    atomic_write_json(out / "summary.json", summary)
     import corrsim
 
-    _write_json(out / "run.json", {"model": model, "friction": friction, "speed_kmh": speed_kmh, "start": start,
-                                   "to": to, "from_state": None if from_state is None else str(from_state),
-                                   "restart_at": restart_at, "step": step, "flexible": flexible,
-                                   "sample_distance": sample_distance, "moving_track": moving_track, "record_from": record_from,
-                                   "rail_surface": None if rail_surface is None else str(rail_surface),
-                                   "parameters": module.PARAMETERS,
-                                   "versions": {"corrsim": corrsim.__version__, "exudyn": exu.__version__,
-                                                "numpy": np.__version__, "python": platform.python_version()}})
+    atomic_write_json(out / "run.json", {
+        "config": config.to_dict(), "study": study.describe(), "inputs": study.input_hashes(),
+        "start": start, "to": to, "from_state": None if from_state is None else str(from_state),
+        "restart_at": restart_at, "step": step, "sample_distance": sample_distance, "record_from": record_from,
+        "rail_surface": None if rail_surface is None else str(rail_surface),
+        "parameters": study.vehicle_parameters,
+        "versions": {"corrsim": corrsim.__version__, "exudyn": exu.__version__, "numpy": np.__version__,
+                     "python": platform.python_version()}})
     return summary

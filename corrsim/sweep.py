@@ -18,6 +18,7 @@ from pathlib import Path
 from .config import Config, load_config
 from .errors import ConfigError
 from .store import atomic_write_json
+from .study import build_study
 
 SWEEPABLE = ("friction", "speed", "passes", "passes_per_iteration", "seed")
 
@@ -26,10 +27,11 @@ def _run_one(job: dict) -> dict:
     """Worker entry point: one iterate run from a config dict and a directory."""
     from .config import load_config
     from .iterate import run_iterate
+    from .study import build_study
 
-    config = load_config(None, job["config"])
     try:
-        summary = run_iterate(config, job["out"], job["command"])
+        study = build_study(load_config(None, job["config"]))
+        summary = run_iterate(study, job["out"], job["command"])
         return {"out": job["out"], "values": job["values"], "ok": True, "summary": summary}
     except Exception as exc:       # one failed run must not lose the others' results
         return {"out": job["out"], "values": job["values"], "ok": False,
@@ -49,14 +51,16 @@ def plan(base: Config, values: dict, out) -> list:
         study = {k: v for k, v in zip(names, combo)}
         config = replace(base, study=replace(base.study, **study), contact=replace(base.contact, workers=1))
         data = config.to_dict()
-        load_config(None, data)                       # validate every combination before any run starts
+        build_study(load_config(None, data))          # validate every combination before any run starts
         label = ",".join(f"{k}={v!r}" for k, v in study.items())
         cmd = "corrsim sweep (" + label + ")"
         jobs.append({"config": data, "out": str(Path(out) / label), "values": study, "command": cmd})
     return jobs
 
 
-def run_sweep(base: Config, values: dict, out, workers: int = 2, scheduler: str | None = None) -> dict:
+def run_sweep(base, values: dict, out, workers: int = 2, scheduler: str | None = None) -> dict:
+    """Run the sweep over ``values`` around ``base`` (a :class:`corrsim.study.Study` or its Config)."""
+    base = getattr(base, "config", base)
     out = Path(out)
     jobs = plan(base, values, out)
     out.mkdir(parents=True, exist_ok=True)

@@ -23,26 +23,24 @@ class TrackLayout:
     """A curve: tangent of ``tangent_length``, clothoid of ``transition_length`` and a circle of ``radius``
     (m), ``cant`` (m) reached at the end of the transition, curve to the ``left`` (True) or right. The
     defaults are the reference curve of the seed thesis (Stockholm metro): 100 m tangent, 50 m clothoid,
-    R = 120 m, cant 90 mm, gauge 1435 mm, rail inclination 1:40."""
+    R = 120 m, cant 90 mm. ``rail_distance`` (m) is the lateral distance between the two rails' running
+    circles, over which the cant is measured. Gauge, flange back and rail inclination belong to the
+    wheel-rail geometry (:class:`contact.geometry.TrackSetup`)."""
 
     tangent_length: float = 100.0
     transition_length: float = 50.0
     radius: float = 120.0
     cant: float = 0.090
-    gauge: float = 1.435
-    inclination: float = 0.025
     rail_distance: float = 1.500
     left: bool = True
 
     def __post_init__(self):
-        for name in ("tangent_length", "transition_length", "radius", "gauge", "rail_distance"):
+        for name in ("tangent_length", "transition_length", "radius", "rail_distance"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise InputError(f"track {name} must be positive, got {v}")
         if not (math.isfinite(self.cant) and 0 <= self.cant < 0.2):
             raise InputError(f"track cant must be between 0 and 0.2 m, got {self.cant}")
-        if not (0 <= self.inclination <= 0.1):
-            raise InputError(f"rail inclination must be between 0 and 0.1, got {self.inclination}")
         if self.radius < 10.0:
             raise InputError(f"curve radius {self.radius} m is below 10 m")
 

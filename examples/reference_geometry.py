@@ -17,6 +17,7 @@ import numpy as np
 
 from contact import TrackSetup
 from contact.geometry import ContactGeometry, equivalent_conicity
+from corrsim import plots
 
 
 def main(outdir="out"):
@@ -29,7 +30,7 @@ def main(outdir="out"):
     cone = equivalent_conicity(geo, 0.003)
 
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 7), sharex=True)
-    table.plot(ax1)
+    plots.contact_table(table, ax1)
     ax1.set_title("S1002 on 50E3, 1:40, gauge 1435 mm")
     y = table.lateral_shift * 1e3
     ax2.plot(y, table.primary("wheel_lateral")[:, 1] * 1e3, label="right wheel S")

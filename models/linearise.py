@@ -44,8 +44,7 @@ class LinearModes:
 
 def _reset(element, arc):
     if element is not None:
-        element.arc[:] = arc
-        element._key = None
+        element.start_on_track(arc)
 
 
 def _solve_quiet(mbs, start: float, end: float, step: float):

@@ -19,18 +19,19 @@ contact candidate in contact:
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from contact.errors import InputError
 
-COLUMNS = ("t", "s", "wheelset", "side", "slot", "lateral", "normal_force", "xi", "eta", "phi", "semi_axis_a",
-           "semi_axis_b", "fx", "fy", "contact_y", "contact_angle", "rolling_radius", "penetration", "contact_x",
-           "rail_u", "wheel_s", "wheel_y",
-           "wheel_z", "yaw", "roll", "rail_y", "rail_z")
+from .wheel_rail import CONTACT_FIELDS
+
+# one row per wheel and contact slot: these, then the force element's contact record, then the wheel's pose
+_LEADING = ("t", "s", "wheelset", "side", "slot", "lateral")
+_PER_WHEEL = ("wheel_y", "wheel_z", "yaw", "roll", "rail_y", "rail_z")
+COLUMNS = _LEADING + CONTACT_FIELDS + _PER_WHEEL
+_NORMAL_FORCE = COLUMNS.index("normal_force")
 
 
 _SIDES = ("left", "right")
@@ -82,7 +83,7 @@ class ContactRecorder:
         rows = np.column_stack([np.full(self._slot.size, t), np.repeat(arc[w], 2), self._wheelset, self._side,
                                 self._slot, np.repeat(centre[w, 1], 2), el.contact.reshape(-1, el.contact.shape[2]),
                                 np.repeat(per_wheel, 2, axis=0)])
-        rows = rows[rows[:, 6] > 0.0]
+        rows = rows[rows[:, _NORMAL_FORCE] > 0.0]
         if self._size + rows.shape[0] > self._buffer.shape[0]:
             grown = np.zeros((2 * self._buffer.shape[0] + rows.shape[0], len(COLUMNS)))
             grown[:self._size] = self._buffer[:self._size]
@@ -102,13 +103,7 @@ class ContactRecorder:
 
     def to_parquet(self, path) -> Path:
         """Write the samples to a Parquet file through a temporary file and a rename."""
-        path = Path(path)
-        fd, tmp = tempfile.mkstemp(prefix=path.stem + ".", suffix=".tmp.parquet", dir=path.parent)
-        os.close(fd)
-        try:
-            self.to_pandas().to_parquet(tmp, index=False)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        return path
+        from contact.files import atomic_write
+
+        df = self.to_pandas()
+        return atomic_write(path, lambda fh: df.to_parquet(fh, index=False))

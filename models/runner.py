@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from contact.errors import InputError
 from contact.geometry import ContactGeometry, TrackSetup
 
 from .vehicle import GRAVITY, VehicleBuilder, assemble_vehicle
@@ -41,26 +42,49 @@ def track_frame(layout, s: float):
 
 def build_system(vehicle_module, layout, speed: float, s0: float, friction: float, parameters=None,
                  track_parameters=None, setup: TrackSetup | None = None, n_modes: int = 7, maxh: float = 0.05,
-                 flexible=None) -> SimulationSystem:
-    """Vehicle of ``vehicle_module`` on ``layout`` at ``s0`` (m, vehicle centre) moving at ``speed`` (m/s)."""
+                 flexible=None, tables=None, material=None, flexible_wheelsets=None,
+                 nominal_radius: float | None = None) -> SimulationSystem:
+    """Vehicle of ``vehicle_module`` on ``layout`` at ``s0`` (m, vehicle centre) moving at ``speed`` (m/s).
+
+    ``parameters``: the vehicle's parameters (default its PARAMETERS; a dict here replaces individual keys).
+    Wheel-rail geometry: ``tables`` one :class:`contact.geometry.ContactTable` per wheelset, or built here from
+    ``setup`` (default :class:`contact.geometry.TrackSetup`) for all. ``material``: (shear modulus Pa, Poisson's
+    ratio) of the contact. ``flexible_wheelsets``: per wheelset True (FFRF body) / False (rigid), default the
+    model's choice; ``flexible=False`` makes all rigid (``True``/None keep the model's choice). Rigid wheelsets
+    take the mass and inertia of the FE wheelset (the same design), unless the parameters give
+    ``wheelset_mass`` (kg) and ``wheelset_inertia`` (Ixx, Iyy, Izz kg m^2)."""
     import exudyn as exu
 
     params = dict(vehicle_module.PARAMETERS, **(parameters or {}))
-    if flexible is not None:
-        params["flexible_leading_bogie"] = bool(flexible)
+    if flexible is not None and "flexible_leading_bogie" in params:
+        params["flexible_leading_bogie"] = bool(flexible) and bool(params["flexible_leading_bogie"])
     builder = VehicleBuilder()
     vehicle_module.build(builder, params)
-    setup = setup or TrackSetup()
-    geo = ContactGeometry(setup)
-    table = geo.table(np.round(np.arange(-150, 151) * 1e-4, 10))
-    z_axle = geo.solve(0.0).vertical
-    r0 = setup.nominal_radius
+    n_wheelsets = len(builder.wheelsets)
+    if flexible_wheelsets is not None:
+        if len(flexible_wheelsets) != n_wheelsets:
+            raise InputError(f"flexible_wheelsets has {len(flexible_wheelsets)} entries for {n_wheelsets} wheelsets")
+        builder.wheelsets = [(name, x, bool(f)) for (name, x, _), f in zip(builder.wheelsets, flexible_wheelsets)]
+    if flexible is False:
+        builder.wheelsets = [(name, x, False) for name, x, _ in builder.wheelsets]
+    if tables is None:
+        setup = setup or TrackSetup()
+        table = ContactGeometry(setup).table(np.round(np.arange(-150, 151) * 1e-4, 10))
+        tables = [table] * n_wheelsets
+        r0 = setup.nominal_radius
+    else:
+        if len(tables) != n_wheelsets:
+            raise InputError(f"{len(tables)} contact tables for {n_wheelsets} wheelsets")
+        r0 = nominal_radius if nominal_radius is not None else TrackSetup.nominal_radius
     geometry = WheelsetGeometry()
     modes = None
-    if any(w[2] for w in builder.wheelsets):
+    explicit = "wheelset_mass" in params and "wheelset_inertia" in params
+    if any(w[2] for w in builder.wheelsets) or not explicit:
         modes, geometry = flexible_wheelset_model(n_modes, maxh, geometry)
-    mass = modes.mass if modes is not None else 790.0
-    inertia = modes.inertia if modes is not None else (390.0, 50.0, 390.0)
+    if explicit:
+        mass, inertia = float(params["wheelset_mass"]), tuple(map(float, params["wheelset_inertia"]))
+    else:
+        mass, inertia = modes.mass, modes.inertia
 
     def placement(x):
         origin, rot = track_frame(layout, s0 + x)
@@ -70,16 +94,24 @@ def build_system(vehicle_module, layout, speed: float, s0: float, friction: floa
         """Angular velocity of a body following the track at x: speed times curvature about the vertical."""
         return np.array([0.0, 0.0, speed * float(layout.curvature(s0 + x))])
 
-    def rigid(mbs, x):
+    # axle height of each wheelset's rigid contact at zero shift (its own wheel on the rails)
+    heights = [float(np.interp(0.0, t.lateral_shift, t.vertical)) for t in tables]
+    index = {name: k for k, (name, _, _) in enumerate(builder.wheelsets)}
+
+    def centre(x, name):
         origin, rot = placement(x)
-        return add_rigid_wheelset(mbs, mass, inertia, geometry, origin + rot[:, 2] * z_axle,
+        return origin + rot[:, 2] * heights[index[name]], rot
+
+    def rigid(mbs, x, name):
+        position, rot = centre(x, name)
+        return add_rigid_wheelset(mbs, mass, inertia, geometry, position,
                                   velocity=tuple(speed * rot[:, 0]),
                                   angular_velocity=tuple(rot[:, 1] * speed / r0 + turning(x)),
                                   rotation=rot, gravity=(0.0, 0.0, -GRAVITY))
 
-    def flex(mbs, x):
-        origin, rot = placement(x)
-        return add_flexible_wheelset(mbs, modes, geometry, origin + rot[:, 2] * z_axle,
+    def flex(mbs, x, name):
+        position, rot = centre(x, name)
+        return add_flexible_wheelset(mbs, modes, geometry, position,
                                      velocity=tuple(speed * rot[:, 0]),
                                      angular_velocity=tuple(rot[:, 1] * speed / r0 + turning(x)),
                                      rotation=rot, gravity=(0.0, 0.0, -GRAVITY))
@@ -87,11 +119,13 @@ def build_system(vehicle_module, layout, speed: float, s0: float, friction: floa
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
     vehicle = assemble_vehicle(mbs, builder, placement, speed, mass, inertia, rigid, flex, turning)
-    element = WheelRailElement(mbs, vehicle.wheelsets, table, speed, friction, track_parameters=track_parameters,
-                               layout=layout)
-    element.arc[:] = [s0 + w[1] for w in builder.wheelsets]
-    element._arc_ready = True
-    return SimulationSystem(sc, mbs, vehicle, element, table)
+    element_kwargs = {}
+    if material is not None:
+        element_kwargs = {"shear_modulus": float(material[0]), "poisson_ratio": float(material[1])}
+    element = WheelRailElement(mbs, vehicle.wheelsets, tables, speed, friction, track_parameters=track_parameters,
+                               layout=layout, **element_kwargs)
+    element.start_on_track([s0 + w[1] for w in builder.wheelsets])
+    return SimulationSystem(sc, mbs, vehicle, element, tables[0])
 
 
 def solve_explicit(mbs, end_time: float, step: float, sensor_period: float | None = None,
@@ -128,23 +162,13 @@ STATE_VERSION = 1
 def save_state(system: SimulationSystem, time: float, path) -> None:
     """Write the system state at ``time`` (s) for a continuation run: Exudyn's coordinates and velocities, the
     wheelsets' arc lengths on the track and a fingerprint of the model, atomically (temporary file + rename)."""
-    import os
-    import tempfile
-    from pathlib import Path
+    from contact.files import atomic_write_npz
 
     state = system.mbs.systemData.GetSystemState()
     arrays = {f"state_{k}": np.asarray(v, dtype=float) for k, v in enumerate(state)}
     sizes = np.array([len(v) for v in state])
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=path.stem + ".", suffix=".tmp.npz", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, version=STATE_VERSION, time=float(time), arc=system.element.arc, sizes=sizes,
+    atomic_write_npz(path, version=STATE_VERSION, time=float(time), arc=system.element.arc, sizes=sizes,
                      n_wheels=len(system.element.markers), **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def load_state(system: SimulationSystem, path) -> float:
@@ -169,7 +193,5 @@ def load_state(system: SimulationSystem, path) -> float:
     # the solver starts from the initial configuration
     system.mbs.systemData.SetSystemState([list(v) for v in state], configuration=exu.ConfigurationType.Initial)
     system.mbs.systemData.SetSystemState([list(v) for v in state], configuration=exu.ConfigurationType.Current)
-    system.element.arc[:] = arc
-    system.element._arc_ready = True
-    system.element._key = None
+    system.element.start_on_track(arc)
     return time

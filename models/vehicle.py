@@ -103,8 +103,8 @@ def assemble_vehicle(mbs, builder: VehicleBuilder, placement, speed: float, whee
     """Create the vehicle's Exudyn items.
 
     ``placement(x_vehicle) -> (origin (3,), rotation (3, 3))`` gives the track frame (forward, left, up) at a
-    point x along the vehicle; ``rigid_wheelset(mbs, position, rotation, velocity, omega)`` and
-    ``flexible_wheelset(...)`` create wheelsets and return :class:`models.wheelset.WheelsetHandles`;
+    point x along the vehicle; ``rigid_wheelset(mbs, x, name)`` and ``flexible_wheelset(mbs, x, name)`` create
+    the wheelset ``name`` at x and return :class:`models.wheelset.WheelsetHandles`;
     ``turning(x) -> (3,)`` the angular velocity of a body following the track at x (curves).
     """
     import exudyn as exu
@@ -128,7 +128,7 @@ def assemble_vehicle(mbs, builder: VehicleBuilder, placement, speed: float, whee
     index = {}
     for name, x, flexible in builder.wheelsets:
         make = flexible_wheelset if flexible else rigid_wheelset
-        ws = make(mbs, x)
+        ws = make(mbs, x, name)
         handles.append(ws)
         index[name] = ws
     springs = {}

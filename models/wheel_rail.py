@@ -35,19 +35,30 @@ from time import perf_counter as _clock
 import numpy as np
 from numba import njit
 
-from contact.creep import _TABLE, kalker_cij
+from contact.creep import COEFFICIENT_TABLE, kalker_cij
 from contact.errors import InputError
-from contact.fastsim import _fastsim_kernel
+from contact.fastsim import fastsim_kernel
 from contact.geometry import ContactTable
-from contact.hertz import hertz_from_curvatures
+from contact.hertz import STEEL_POISSON_RATIO, STEEL_SHEAR_MODULUS, hertz_from_curvatures
 
 # curvatures below this (1/m) are treated as this value: conformal flange-root contacts are outside Hertz
 _MIN_CURVATURE = 0.5
 
+# what the element records per wheel and contact slot (``WheelRailElement.contact[..., k]``), SI units: normal
+# force (N), creepages xi, eta (-) and spin phi (1/m), Hertz semi-axes (m), FASTSIM forces fx, fy (N, contact
+# frame), contact point's lateral position on the track (m, + left), contact angle (rad), rolling radius (m),
+# penetration (m), the contact point's track arc length (m), its rail profile coordinate u and wheel profile
+# coordinate S (m)
+CONTACT_FIELDS = ("normal_force", "xi", "eta", "phi", "semi_axis_a", "semi_axis_b", "fx", "fy", "contact_y",
+                  "contact_angle", "rolling_radius", "penetration", "contact_x", "rail_u", "wheel_s")
+# their positions, compile-time constants of the kernel
+_N, _XI, _ETA, _PHI, _A, _B, _FX, _FY, _CY, _ANGLE, _RADIUS, _PEN, _CX, _U, _S = range(len(CONTACT_FIELDS))
+
 
 @dataclass
 class ContactTableArrays:
-    """Arrays (n_shift, 2 sides, 2 slots) for the compiled force element, plus Hertz scale factors."""
+    """Arrays (n_tables, n_shift, 2 sides, 2 slots) for the compiled force element, plus Hertz scale factors;
+    ``vertical`` and ``roll`` are (n_tables, n_shift), ``shift`` (n_shift,) is shared by all tables."""
 
     shift: np.ndarray
     vertical: np.ndarray
@@ -63,8 +74,21 @@ class ContactTableArrays:
     delta1: np.ndarray    # Hertz approach at N = 1 N (m)
 
 
-def table_arrays(table: ContactTable, shear_modulus: float, poisson_ratio: float) -> ContactTableArrays:
-    """Prepare a contact table for the force element (Hertz at 1 N for every entry; absent slots: NaN gap)."""
+def table_arrays(tables, shear_modulus: float, poisson_ratio: float) -> ContactTableArrays:
+    """Stack contact tables (one or a list, all over the same lateral shifts) for the force element (Hertz at
+    1 N for every entry; absent slots: infinite gap)."""
+    if isinstance(tables, ContactTable):
+        tables = [tables]
+    shifts = tables[0].lateral_shift
+    if any(t.lateral_shift.shape != shifts.shape or np.any(t.lateral_shift != shifts) for t in tables):
+        raise InputError("the contact tables of one vehicle must share their lateral shifts")
+    parts = [_one_table(t, shear_modulus, poisson_ratio) for t in tables]
+    stacked = {f: np.ascontiguousarray(np.stack([getattr(p, f) for p in parts]))
+               for f in ContactTableArrays.__dataclass_fields__ if f != "shift"}
+    return ContactTableArrays(shift=shifts.copy(), **stacked)
+
+
+def _one_table(table: ContactTable, shear_modulus: float, poisson_ratio: float) -> ContactTableArrays:
     d = table.data
     n = table.lateral_shift.size
     a1 = np.full((n, 2, 2), np.nan)
@@ -106,20 +130,21 @@ def _surface_height(dz, origin, step, x, y):
 
 
 @njit(cache=True)
-def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, speed, shift_tab, vertical_tab,
-                   roll_tab, gap_tab, lat_tab, radius_tab, angle_tab, a1_tab, b1_tab, d1_tab, friction,
-                   shear_modulus, nu, normal_damping, grid, out_force, out_torque, out_contact,
-                   wheel_arc, rail_lat_tab, wheel_lat_tab, surface_origin, surface_step, surface_dz):
+def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, speed, table_of, shift_tab,
+                   vertical_tabs, roll_tabs, gap_tabs, lat_tabs, radius_tabs, angle_tabs, a1_tabs, b1_tabs,
+                   d1_tabs, friction, shear_modulus, nu, normal_damping, grid, out_force, out_torque, out_contact,
+                   wheel_arc, rail_lat_tabs, wheel_lat_tabs, surface_origin, surface_step, surface_dz):
     """Contact forces on n wheels in one call.
+
+    Geometry: wheel k uses contact table ``table_of[k]`` of the stacked tables (``*_tabs``, see
+    :class:`ContactTableArrays`), all over the lateral shifts ``shift_tab``.
 
     Per wheel k (arrays (n, 3), ground frame, x forward, y left, z up): ``pos``, ``vel``, ``omega`` of the wheel
     marker (the wheel's centre on the axle), ``axle`` the unit axle direction (towards the left wheel);
     ``offset[k]`` the marker's position along the axle from the wheelset centre (m, + left) and ``side_of[k]``
     0 for a left, 1 for a right wheel; ``rail`` / ``rail_rate`` (n, 2): displacement and velocity (lateral along
     y, vertical) of the rail under wheel k (zeros for rigid rails). Results: ``out_force`` / ``out_torque`` (n, 3) on the wheel about its
-    marker; ``out_contact`` (n, 2 slots, CONTACT_FIELDS): normal force, xi, eta, phi, a, b, fx, fy, contact point
-    lateral position on the track (m, + left), contact angle (rad), rolling radius (m), penetration (m), contact
-    point's track arc length (m), its rail profile coordinate u and wheel profile coordinate S (m).
+    marker; ``out_contact`` (n, 2 slots, len(CONTACT_FIELDS)): the fields named in :data:`CONTACT_FIELDS`.
     Returns -1 - k if wheel k left the table's range of lateral shift (or its state is not finite), else n.
 
     Rail surface: ``surface_dz`` (2 sides, nx, ny) is the height of the rail surface above its design profile
@@ -139,6 +164,10 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, spee
             out_torque[k, c] = 0.0
         side = side_of[k]
         sgn = 1.0 if side == 1 else -1.0                     # + for the right wheel
+        tab = table_of[k]
+        vertical_tab, roll_tab, gap_tab, lat_tab = vertical_tabs[tab], roll_tabs[tab], gap_tabs[tab], lat_tabs[tab]
+        radius_tab, angle_tab, a1_tab, b1_tab = radius_tabs[tab], angle_tabs[tab], a1_tabs[tab], b1_tabs[tab]
+        d1_tab, rail_lat_tab, wheel_lat_tab = d1_tabs[tab], rail_lat_tabs[tab], wheel_lat_tabs[tab]
         # the wheelset centre this wheel implies (lateral and vertical), and its lateral shift (+ to the right)
         cy = pos[k, 1] - offset[k] * axle[k, 1] - rail[k, 0]   # relative to the rail under this wheel
         cz = pos[k, 2] - offset[k] * axle[k, 2] - rail[k, 1]
@@ -204,11 +233,11 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, spee
             xi = vx / speed
             eta = (vy * ty + vz * tz) / speed
             phi = (omega[k, 1] * ny + omega[k, 2] * nz) / speed
-            cij = kalker_cij(a / b, nu, _TABLE_CONST)
+            cij = kalker_cij(a / b, nu, _COEFFICIENTS)
             l1 = 8.0 * a / (3.0 * cij[0] * shear_modulus)
             l2 = 8.0 * a / (3.0 * cij[1] * shear_modulus)
             l3 = math.pi * a * math.sqrt(a / b) / (4.0 * cij[2] * shear_modulus)
-            fx, fy, mz, nsl = _fastsim_kernel(a, b, xi, eta, phi, l1, l2, l3, friction, normal, grid, grid,
+            fx, fy, mz, nsl = fastsim_kernel(a, b, xi, eta, phi, l1, l2, l3, friction, normal, grid, grid,
                                               False, False, dummy, dummy, dummy, dummy, dummy)
             f0 = fx
             f1 = fy * ty + normal * ny
@@ -220,15 +249,14 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, spee
             out_torque[k, 1] += rz * f0 - rx * f2 + mz * ny   # FASTSIM's spin moment about the normal
             out_torque[k, 2] += rx * f1 - ry * f0 + mz * nz
             rec = out_contact[k, slot]
-            rec[0], rec[1], rec[2], rec[3] = normal, xi, eta, phi
-            rec[4], rec[5], rec[6], rec[7] = a, b, fx, fy
-            rec[8], rec[9], rec[10], rec[11] = -yc, dlt, rc, pen
-            rec[12], rec[13], rec[14] = xc, uc, _lerp(wheel_lat_tab[:, side, slot], i0, wt)
+            rec[_N], rec[_XI], rec[_ETA], rec[_PHI] = normal, xi, eta, phi
+            rec[_A], rec[_B], rec[_FX], rec[_FY] = a, b, fx, fy
+            rec[_CY], rec[_ANGLE], rec[_RADIUS], rec[_PEN] = -yc, dlt, rc, pen
+            rec[_CX], rec[_U], rec[_S] = xc, uc, _lerp(wheel_lat_tab[:, side, slot], i0, wt)
     return n
 
 
-_TABLE_CONST = _TABLE
-CONTACT_FIELDS = 15
+_COEFFICIENTS = COEFFICIENT_TABLE
 
 
 @njit(cache=True)
@@ -288,31 +316,42 @@ class WheelRailElement:
     force and torque load user functions of every wheel share it.
     """
 
-    def __init__(self, mbs, wheelsets, table: ContactTable, speed: float, friction: float,
-                 shear_modulus: float = 8.2e10, poisson_ratio: float = 0.28, normal_damping: float = 2e-4,
+    def __init__(self, mbs, wheelsets, table, speed: float, friction: float,
+                 shear_modulus: float = STEEL_SHEAR_MODULUS, poisson_ratio: float = STEEL_POISSON_RATIO,
+                 normal_damping: float = 2e-4,
                  grid: int = 10, track_parameters=None, layout=None, max_lift_time: float = 0.05):
         import exudyn as exu
         import exudyn.itemInterface as eii
 
         if not (speed > 0 and friction >= 0):
             raise InputError("speed must be positive and friction >= 0")
-        shifts = table.lateral_shift
+        tables = [table] * len(wheelsets) if isinstance(table, ContactTable) else list(table)
+        if len(tables) != len(wheelsets):
+            raise InputError(f"{len(tables)} contact tables for {len(wheelsets)} wheelsets")
+        distinct = []
+        for t in tables:
+            if not any(t is d for d in distinct):
+                distinct.append(t)
+        shifts = tables[0].lateral_shift
         if shifts.size < 3 or np.ptp(np.diff(shifts)) > 1e-9 * (shifts[1] - shifts[0]) + 1e-15:
             raise InputError("the contact table needs uniformly spaced lateral shifts")
         self.exu = exu
         self.mbs = mbs
-        self.arrays = table_arrays(table, shear_modulus, poisson_ratio)
+        self.arrays = table_arrays(distinct, shear_modulus, poisson_ratio)
+        per_wheelset = [next(i for i, d in enumerate(distinct) if d is t) for t in tables]
         self.speed, self.friction = float(speed), float(friction)
         self.material = (float(shear_modulus), float(poisson_ratio))
         self.normal_damping = float(normal_damping)
         self.grid = int(grid)
         self.markers = [m for ws in wheelsets for m in ws.wheel_markers]
         self.sides = np.array([side for ws in wheelsets for side in range(len(ws.wheel_markers))], dtype=np.int64)
+        self.table_of = np.array([per_wheelset[w] for w, ws in enumerate(wheelsets) for _ in ws.wheel_markers],
+                                 dtype=np.int64)
         self.offsets = None
         n = len(self.markers)
         self.force = np.zeros((n, 3))
         self.torque = np.zeros((n, 3))
-        self.contact = np.zeros((n, 2, CONTACT_FIELDS))
+        self.contact = np.zeros((n, 2, len(CONTACT_FIELDS)))
         self._key = None
         self.evaluations = 0           # distinct states evaluated (one per Runge-Kutta stage)
         self.evaluation_time = 0.0     # s spent in them (marker reads, transforms, contact kernel)
@@ -354,6 +393,17 @@ class WheelRailElement:
         if not (dx > 0 and dy > 0 and np.all(np.isfinite(dz))):
             raise InputError("rail surface needs positive spacings and finite heights")
         self._surface = (np.array([x0, y0], dtype=float), np.array([dx, dy], dtype=float), dz)
+        self._key = None
+
+    def start_on_track(self, arc) -> None:
+        """Set each wheelset's arc length (m) on the track centre line (the Newton search of the track frame
+        starts from it) and forget the cached evaluation: for a new start or a restored state."""
+        self.arc[:] = np.asarray(arc, dtype=float)
+        self._arc_ready = True
+        self._key = None
+
+    def invalidate(self) -> None:
+        """Forget the cached evaluation, so the next one recomputes the forces (after a state was set)."""
         self._key = None
 
     def _fail(self, message: str):
@@ -453,7 +503,7 @@ class WheelRailElement:
         a = self.arrays
         wheel_arc = np.repeat(self.arc, 2) if self.layout is not None else np.zeros(len(self.markers))
         status = contact_forces(pos, vel, om, axle, self.offsets, self.sides, self.rail, self.rail_rate,
-                                self.speed, a.shift, a.vertical,
+                                self.speed, self.table_of, a.shift, a.vertical,
                                 a.roll, a.gap, a.track_lateral, a.rolling_radius, a.contact_angle, a.a1, a.b1,
                                 a.delta1, self.friction, self.material[0], self.material[1],
                                 self.normal_damping, self.grid, self.force, self.torque, self.contact,

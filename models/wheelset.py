@@ -157,13 +157,10 @@ def flexible_wheelset_model(n_modes: int = 7, maxh: float = 0.05, geometry: Whee
         pass
     modes = wheelset_modes(geometry, n_modes=n_modes, maxh=maxh)
     try:
-        import tempfile
+        from contact.files import atomic_write
 
         folder.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=folder)
-        with os.fdopen(fd, "wb") as fh:
-            pickle.dump(modes, fh, protocol=pickle.HIGHEST_PROTOCOL)
-        os.replace(tmp, path)
+        atomic_write(path, lambda fh: pickle.dump(modes, fh, protocol=pickle.HIGHEST_PROTOCOL))
     except OSError:
         pass            # a read-only home: run without the cache
     return modes, geometry

@@ -32,7 +32,10 @@ def test_flow_linearisation_reproduces_a_linear_system():
 def coupled_rigid():
     from corrsim.modes import coupled_report
 
-    return coupled_report(rigid=True, settle_from=175.0, settle_to=179.0, max_frequency=400.0)
+    from corrsim.study import study_from
+
+    study = study_from(None, {"study": {"flexible": False}})
+    return coupled_report(study, settle_from=175.0, settle_to=179.0, max_frequency=400.0)
 
 
 def test_coupled_modes_list_p2_and_track_modes(coupled_rigid):
@@ -43,5 +46,8 @@ def test_coupled_modes_list_p2_and_track_modes(coupled_rigid):
           and sum(e for g, e in m["energy"].items() if g.startswith("wheelset1") and g.split()[-1] in ("z", "roll"))
           + sum(e for g, e in m["energy"].items() if g.startswith("track1")) > 0.5]
     assert p2, "no P2-like mode of the leading wheelset on the track"
-    shares = sum(m["contact_share"] for m in modes)
-    assert 0 < shares <= 1 + 1e-12
+    # the contact's receptance: below 400 Hz the P2-like modes take the largest share (measured 3.2 % at 57 Hz,
+    # 2.5 % at 70 Hz); most of it lies in the contact resonance near 680 Hz, above the listed range
+    top = max(modes, key=lambda m: m["contact_share"])
+    assert top in p2 and 0.02 <= top["contact_share"] <= 0.1
+    assert sum(m["contact_share"] for m in modes) < 0.5

@@ -22,8 +22,23 @@ def test_c20_car_stands_on_its_eight_wheels():
     loads = np.mean(history[-200:], axis=0)
     # the springs start preloaded, so the car stands in equilibrium: every wheel carries an eighth of the weight
     np.testing.assert_allclose(loads, system.vehicle.mass * 9.81 / 8, rtol=0.01)
-    assert system.vehicle.mass == pytest.approx(c20.PARAMETERS["car_mass"] + 2 * c20.PARAMETERS["bogie_mass"] + 4 * 790.0)
+    # rigid wheelsets have the FE wheelset's mass (the same design as the flexible ones: 790.1 kg, thesis 790)
+    from models.wheelset import flexible_wheelset_model
+
+    wheelset = flexible_wheelset_model()[0].mass
+    assert wheelset == pytest.approx(790.0, rel=1e-3)
+    assert system.vehicle.mass == pytest.approx(c20.PARAMETERS["car_mass"] + 2 * c20.PARAMETERS["bogie_mass"]
+                                                + 4 * wheelset, rel=1e-12)
     assert len(system.vehicle.wheelsets) == 4 and len(system.vehicle.springs) == 12
+
+
+def test_rigid_wheelsets_take_the_mass_the_model_gives():
+    params = dict(c20.PARAMETERS, wheelset_mass=900.0, wheelset_inertia=(420.0, 60.0, 420.0))
+    system = build_system(c20, TrackLayout(tangent_length=1000.0), 8.0, 20.0, 0.6, parameters=params,
+                          flexible=False)
+    assert system.vehicle.mass == pytest.approx(c20.PARAMETERS["car_mass"] + 2 * c20.PARAMETERS["bogie_mass"]
+                                                + 4 * 900.0, rel=1e-12)
+    assert all(ws.mass == 900.0 and ws.inertia == (420.0, 60.0, 420.0) for ws in system.vehicle.wheelsets)
 
 
 def test_builder_refuses_bad_parts():

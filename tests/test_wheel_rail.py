@@ -12,7 +12,7 @@ import exudyn.itemInterface as eii  # noqa: E402
 from contact import InputError, Profile, TrackSetup  # noqa: E402
 from contact.geometry import ContactGeometry  # noqa: E402
 from models.runner import solve_explicit  # noqa: E402
-from models.wheel_rail import WheelRailElement  # noqa: E402
+from models.wheel_rail import CONTACT_FIELDS, WheelRailElement  # noqa: E402
 from models.wheelset import add_rigid_wheelset  # noqa: E402
 from models.wheelset_fe import WheelsetGeometry  # noqa: E402
 
@@ -197,8 +197,7 @@ def test_curved_track_frame_is_consistent():
         ws = WheelsetHandles("rigid", res["nodeNumber"], res["bodyNumber"], markers, markers, 800.0, (400, 50, 400))
         element = WheelRailElement(mbs, [ws], table, speed, 0.6, layout=layout if s0 is not None else None)
         if s0 is not None:
-            element.arc[:] = s0
-            element._arc_ready = True
+            element.start_on_track([s0])
         mbs.Assemble()
         element.evaluate(0.0)
         return rot, element.force.copy(), element.torque.copy(), element.contact.copy()
@@ -207,10 +206,11 @@ def test_curved_track_frame_is_consistent():
     for s0 in (120.0, 190.0):   # in the transition and in the circle
         rot, f_cur, m_cur, c_cur = forces(s0)
         assert c_tan[:, :, 0].sum() > 1e4
-        same = np.r_[0:12, 13:c_cur.shape[2]]        # field 12 is the contact point's track arc length
+        arc = CONTACT_FIELDS.index("contact_x")       # the contact point's track arc length moves with s0
+        same = [k for k in range(len(CONTACT_FIELDS)) if k != arc]
         np.testing.assert_allclose(c_cur[..., same], c_tan[..., same], rtol=1e-5, atol=1e-9)
-        loaded = c_cur[..., 0] > 0
-        np.testing.assert_allclose(c_cur[..., 12][loaded], s0 + c_tan[..., 12][loaded], atol=1e-6)
+        loaded = c_cur[..., CONTACT_FIELDS.index("normal_force")] > 0
+        np.testing.assert_allclose(c_cur[..., arc][loaded], s0 + c_tan[..., arc][loaded], atol=1e-6)
         np.testing.assert_allclose(f_cur, (rot @ f_tan.T).T, rtol=1e-5, atol=1e-3)
         np.testing.assert_allclose(m_cur, (rot @ m_tan.T).T, rtol=1e-5, atol=1e-3)
 

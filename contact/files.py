@@ -1,0 +1,59 @@
+"""Atomic file writing, the one writer every file of the project goes through.
+
+A file is written to a temporary file in the same directory and renamed over its name only when complete, so
+a reader (or a resumed run) never sees a half-written file and a failed write leaves the old file in place.
+Used by the run directories, the restart states, the contact histories, the figures and the caches.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+
+def atomic_write(path, write) -> Path:
+    """Write ``path`` atomically: ``write(fh)`` fills a binary file object; returns the path."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            write(fh)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def atomic_write_text(path, text: str) -> Path:
+    return atomic_write(path, lambda fh: fh.write(text.encode()))
+
+
+def atomic_write_json(path, data) -> Path:
+    """JSON with numpy scalars and arrays as numbers and lists; non-finite numbers are refused (strict JSON)."""
+    return atomic_write_text(path, json.dumps(data, indent=2, default=_json_default, allow_nan=False) + "\n")
+
+
+def atomic_write_npz(path, compressed: bool = False, **arrays) -> Path:
+    save = np.savez_compressed if compressed else np.savez
+    return atomic_write(path, lambda fh: save(fh, **arrays))
+
+
+def _json_default(value):
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.floating):
+        return float(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, tuple):
+        return list(value)
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")

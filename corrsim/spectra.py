@@ -1,0 +1,75 @@
+"""Rail roughness along a running band and its spectra: 1/3-octave levels and the transfer function of wear.
+
+The rail roughness of one rail along its running band is the irregularity minus the wear averaged over the
+mesh nodes within ``half_band`` (3 mm) of the band's rail coordinate u. Levels and transfer functions leave
+out the irregularity's ramp-in at the section start (:mod:`corrsim.roughness` computes them).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .rail_state import RailState
+
+HALF_BAND = 3e-3     # m, half width of the running band averaged across the head
+
+
+def band_nodes(rail: RailState, band_u: float, half_band: float = HALF_BAND) -> np.ndarray:
+    """Mask of the mesh's u nodes within ``half_band`` of ``band_u`` (the nearest node if none)."""
+    near = np.abs(rail.u - band_u) <= half_band
+    if not near.any():
+        near = np.abs(rail.u - band_u) == np.min(np.abs(rail.u - band_u))
+    return near
+
+
+def band_mean(rail: RailState, depth: np.ndarray, band_u: float, half_band: float = HALF_BAND) -> np.ndarray:
+    """Mean over the running band of a depth field (nx, nu) on the rail mesh: (nx,)."""
+    return depth[:, band_nodes(rail, band_u, half_band)].mean(axis=1)
+
+
+def rail_line(rail: RailState, side: int, band_u: float, half_band: float = HALF_BAND) -> np.ndarray:
+    """Longitudinal rail roughness (m) of one rail along its running band: irregularity minus band-mean wear."""
+    return rail.irregularity[side] - band_mean(rail, rail.wear[side], band_u, half_band)
+
+
+def band_u(contacts, side_name: str, wheelset: int, start: float, end: float) -> float:
+    """Force-weighted mean rail coordinate u (m) of one wheelset's contacts on one rail between two track
+    positions (m); 0 if it has none there."""
+    sel = contacts[(contacts.side == side_name) & (contacts.wheelset == wheelset)
+                   & (contacts.contact_x >= start) & (contacts.contact_x <= end)]
+    if len(sel) == 0:
+        return 0.0
+    return float(np.average(sel.rail_u, weights=sel.normal_force))
+
+
+def kept(rail: RailState) -> np.ndarray:
+    """Mask of the mesh's x nodes beyond the irregularity's ramp-in."""
+    return rail.x >= rail.start + rail.ramp_length
+
+
+def spectra(rail: RailState, side: int, band: float, shortest: float, longest: float, previous_line=None,
+            wear_lines=None) -> dict:
+    """1/3-octave levels (dB re 1 um) of the rail roughness along the band, and, given the roughness before the
+    passage and each wheelset's wear depth along the band, the transfer function H = dZ / R per wheelset in
+    1/12-octave bands (magnitude, phase)."""
+    from .roughness import third_octave_levels, transfer_function
+
+    keep = kept(rail)
+    line = rail_line(rail, side, band)
+    centres, levels = third_octave_levels(line[keep], rail.dx, shortest, longest)
+    out = {"band_u": band, "third_octave": [{"wavelength": float(c),
+                                             "level_db": float(v) if np.isfinite(v) else None}
+                                            for c, v in zip(centres, levels)]}
+    if previous_line is not None and wear_lines:
+        out["transfer_function"] = {}
+        for w, wear_line in wear_lines.items():
+            c12, h = transfer_function(previous_line[keep], wear_line[keep], rail.dx, shortest, longest, 12)
+            out["transfer_function"][str(w)] = [{"wavelength": float(c), "magnitude": float(abs(v)),
+                                                 "phase": float(np.angle(v))}
+                                                for c, v in zip(c12, h) if np.isfinite(v)]
+    return out
+
+
+def levels_of(spec: dict) -> np.ndarray:
+    """The 1/3-octave levels of a :func:`spectra` result (NaN where a band has no content)."""
+    return np.array([np.nan if b["level_db"] is None else b["level_db"] for b in spec["third_octave"]])

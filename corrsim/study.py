@@ -1,0 +1,388 @@
+"""One study, every stage: the :class:`Study` built once from a :class:`corrsim.config.Config`.
+
+The study holds everything the stages need, resolved from the configuration alone: the curve
+(:class:`corrsim.track.TrackLayout`), the rail profile of each side and the inclination applied to it, the wheel
+profile of each wheelset, the wheel-rail geometry (:class:`contact.geometry.TrackSetup` per wheelset) and its
+contact tables, the material, the moving-track parameters, the vehicle module with its parameters and flexible
+wheelsets, and the re-evaluation settings. ``simulate``, ``modes coupled``, ``iterate``, ``report`` and ``sweep``
+take it, so the re-evaluation sees exactly the rail, wheel, inclination and material that the dynamics saw.
+
+Input files (profiles, a track-model file, a model file, a roughness file) are named in the configuration;
+:meth:`Study.input_hashes` gives their SHA-256 for the run manifest. A vehicle model file is Python code that
+runs: only name files you trust.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.util
+import math
+import os
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+
+from contact.errors import InputError
+from contact.geometry import ContactGeometry, TrackSetup, check_profile_orientation
+from contact.profiles import Profile, rail_50e3, rail_60e1, read_profile, wheel_s1002
+
+from .config import BUILTIN_RAILS, BUILTIN_WHEELS, Config, is_builtin_profile
+from .errors import ConfigError
+from .track import TrackLayout
+
+LEFT, RIGHT = 0, 1
+SIDES = ("left", "right")
+
+# lateral shifts (m) of the dynamics' contact tables: +/- 15 mm every 0.1 mm (resolves the flange jump)
+TABLE_SHIFTS = np.round(np.arange(-150, 151) * 1e-4, 10)
+
+
+# --------------------------------------------------------------------------------------- vehicle models
+def load_vehicle_module(spec: str):
+    """A vehicle module from a file path, a dotted module name or an entry point of group ``corrsim.models``.
+
+    A model file is Python code and runs here; a model that fails to load, calls ``sys.exit`` or lacks
+    ``build(builder, parameters)`` and a ``PARAMETERS`` dict is refused with a :class:`ConfigError`."""
+    if spec.endswith(".py") or os.path.sep in spec:
+        path = Path(spec)
+        if not path.is_file():
+            raise ConfigError(f"vehicle model file not found: {spec}")
+        mod_spec = importlib.util.spec_from_file_location(path.stem, path)
+        module = importlib.util.module_from_spec(mod_spec)
+        try:
+            mod_spec.loader.exec_module(module)
+        except (Exception, SystemExit) as exc:  # a broken model file is the user's input
+            raise ConfigError(f"vehicle model {spec} failed to load: {_first_line(exc)}") from None
+    else:
+        module = None
+        try:
+            from importlib.metadata import entry_points
+
+            for ep in entry_points(group="corrsim.models"):
+                if ep.name == spec:
+                    module = ep.load()
+        except Exception:
+            module = None
+        if module is None:
+            name = {"c20": "models.c20"}.get(spec, spec)
+            try:
+                module = importlib.import_module(name)
+            except ImportError:
+                raise ConfigError(f"unknown vehicle model {spec!r} (a .py file, a module name or an entry point)") from None
+            except (Exception, SystemExit) as exc:
+                raise ConfigError(f"vehicle model {spec} failed to load: {_first_line(exc)}") from None
+    if not (callable(getattr(module, "build", None)) and isinstance(getattr(module, "PARAMETERS", None), dict)):
+        raise ConfigError(f"vehicle model {spec!r} lacks build(builder, parameters) or a PARAMETERS dict")
+    return module
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
+def merge_vehicle_parameters(module, overrides: dict, spec: str = "") -> dict:
+    """The model's PARAMETERS with the ``[vehicle]`` overrides, each checked against the model's keys and the
+    type (number, list of the same length, bool, string) of its default."""
+    params = dict(module.PARAMETERS)
+    unknown = [k for k in overrides if k not in params]
+    if unknown:
+        raise ConfigError(f"vehicle.{unknown[0]}: the model {spec or module.__name__!r} has no such parameter "
+                          f"(its parameters: {', '.join(sorted(params))})")
+    for key, value in overrides.items():
+        default = params[key]
+        ok = True
+        if isinstance(default, bool):
+            ok = isinstance(value, bool)
+        elif isinstance(default, (int, float)):
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        elif isinstance(default, (list, tuple)):
+            ok = isinstance(value, (list, tuple)) and len(value) == len(default)
+            value = tuple(value) if ok and isinstance(default, tuple) else value
+        elif isinstance(default, str):
+            ok = isinstance(value, str)
+        if not ok:
+            raise ConfigError(f"vehicle.{key} = {value!r} does not match the model's default {default!r}")
+        params[key] = value
+    return params
+
+
+def describe_vehicle(module, parameters: dict, spec: str = ""):
+    """Run the model's ``build`` on a :class:`models.vehicle.VehicleBuilder` (no Exudyn): its description, or
+    a :class:`ConfigError` naming the failure."""
+    from models.vehicle import VehicleBuilder
+
+    builder = VehicleBuilder()
+    try:
+        module.build(builder, dict(parameters))
+    except InputError:
+        raise
+    except (Exception, SystemExit) as exc:
+        raise ConfigError(f"vehicle model {spec or module.__name__!r}: build() failed: {_first_line(exc)}") from None
+    if not builder.wheelsets:
+        raise ConfigError(f"vehicle model {spec or module.__name__!r} describes no wheelsets")
+    return builder
+
+
+# --------------------------------------------------------------------------------------- profiles
+def load_profile(spec: str, kind: str, mirror: bool = False, smoothing: float = 0.0, key: str = "") -> Profile:
+    """A built-in profile by name (50E3, 60E1 rails; S1002 wheel; case-insensitive) or a profile file."""
+    where = f"profiles.{key}: " if key else ""
+    name = spec.upper()
+    if name in BUILTIN_RAILS + BUILTIN_WHEELS:
+        builtin = {"50E3": rail_50e3, "60E1": rail_60e1, "S1002": wheel_s1002}[name]
+        profile = builtin()
+        if profile.kind != kind:
+            raise ConfigError(f"{where}{spec} is a {profile.kind} profile, expected a {kind} profile")
+        return profile
+    path = Path(spec)
+    if not path.is_file():
+        raise ConfigError(f"{where}{spec!r} is neither a built-in profile ({', '.join(BUILTIN_RAILS if kind == 'rail' else BUILTIN_WHEELS)}) "
+                          "nor a profile file")
+    try:
+        return read_profile(path, kind=kind, mirror=mirror, smoothing=smoothing)
+    except InputError as exc:
+        raise ConfigError(f"{where}{exc}") from None
+
+
+@dataclass(frozen=True)
+class ProfileData:
+    """A profile as plain arrays (for worker processes): rebuilt with :meth:`profile`."""
+
+    lateral: np.ndarray
+    height: np.ndarray
+    kind: str
+    name: str
+    smoothing: float = 0.0
+
+    @classmethod
+    def of(cls, profile: Profile) -> "ProfileData":
+        return cls(profile.points_lateral.copy(), profile.points_height.copy(), profile.kind, profile.name,
+                   profile.smoothing)
+
+    def profile(self) -> Profile:
+        return Profile(self.lateral, self.height, self.kind, self.name, self.smoothing)
+
+
+# --------------------------------------------------------------------------------------- the study
+@dataclass(frozen=True)
+class Study:
+    """Everything a stage needs, built once from a configuration by :func:`build_study` (plain data apart from
+    the vehicle module). Units SI."""
+
+    config: Config
+    layout: TrackLayout
+    rails: tuple                     # (left, right) rail profiles, upright, each in its own side's terms
+    inclinations: tuple              # (left, right) inclination slope applied to each rail (0 if canted)
+    wheels: tuple                    # one wheel profile per wheelset of the vehicle
+    material: tuple                  # (shear modulus Pa, Poisson's ratio)
+    track_parameters: object         # models.track_model.TrackParameters, or None for rigid rails
+    vehicle_module: object
+    vehicle_parameters: dict
+    flexible_wheelsets: tuple        # per wheelset: FFRF body (True) or rigid
+    wheelset_offsets: tuple          # m, from the vehicle centre, + forward
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    # ------------------------------------------------------------------ sides
+    @property
+    def low_side(self) -> int:
+        """Index of the low (inner) rail: the left one on a left-hand curve."""
+        return LEFT if self.layout.left else RIGHT
+
+    @property
+    def studied_side(self) -> int:
+        """Index of the rail whose contacts are re-evaluated and worn (``contact.rail``)."""
+        return self.low_side if self.config.contact.rail == "low" else 1 - self.low_side
+
+    def inclined_rail(self, side: int) -> Profile:
+        """The rail of ``side`` inclined towards the track centre by its inclination (as in the dynamics)."""
+        key = ("inclined", side)
+        if key not in self._cache:
+            self._cache[key] = self.rails[side].transformed(angle=math.atan(self.inclinations[side]))
+        return self._cache[key]
+
+    # ------------------------------------------------------------------ wheel-rail geometry
+    def setup(self, wheelset: int = 1) -> TrackSetup:
+        """The wheel-rail geometry of wheelset ``wheelset`` (from 1): its wheel on both rails."""
+        t, p = self.config.track, self.config.profiles
+        return TrackSetup(wheel=self.wheels[wheelset - 1], rail=self.rails[LEFT], rail_right=self.rails[RIGHT],
+                          gauge=t.gauge, inclination=self.inclinations[LEFT],
+                          inclination_right=self.inclinations[RIGHT], flange_back=t.flange_back,
+                          nominal_radius=p.nominal_radius, taping_line_offset=p.taping_line_offset,
+                          gauge_depth=t.gauge_depth)
+
+    def contact_tables(self) -> list:
+        """One :class:`contact.geometry.ContactTable` per wheelset over :data:`TABLE_SHIFTS` (wheelsets with the
+        same wheel profile share one); built on first use."""
+        if "tables" not in self._cache:
+            by_wheel = {}
+            tables = []
+            for w in range(len(self.wheels)):
+                key = id(self.wheels[w])
+                if key not in by_wheel:
+                    setup = self.setup(w + 1)
+                    try:
+                        check_profile_orientation(setup)
+                        by_wheel[key] = ContactGeometry(setup).table(TABLE_SHIFTS)
+                    except InputError as exc:
+                        raise ConfigError(f"wheel-rail geometry of wheelset {w + 1} ({self.wheels[w].name} on "
+                                          f"{self.rails[0].name}/{self.rails[1].name}): {exc}") from None
+                tables.append(by_wheel[key])
+            self._cache["tables"] = tables
+        return self._cache["tables"]
+
+    # ------------------------------------------------------------------ dynamics
+    def build_system(self, speed: float, s0: float, friction: float | None = None, rigid: bool = False):
+        """The Exudyn system of this study (:func:`models.runner.build_system`): the vehicle at ``s0`` (m,
+        vehicle centre) at ``speed`` (m/s); ``rigid`` makes every wheelset rigid."""
+        from models.runner import build_system
+
+        flexible = tuple(False for _ in self.flexible_wheelsets) if rigid else self.flexible_wheelsets
+        return build_system(self.vehicle_module, self.layout, speed, s0,
+                            self.config.study.friction if friction is None else friction,
+                            parameters=self.vehicle_parameters, track_parameters=self.track_parameters,
+                            tables=self.contact_tables(), material=self.material, flexible_wheelsets=flexible,
+                            nominal_radius=self.config.profiles.nominal_radius)
+
+    @property
+    def rail_profile_slopes(self):
+        """(2, nu) profile slope dz/du of each inclined rail at the rail mesh's u nodes (the lateral
+        irregularity enters the surface height as -slope * shift)."""
+        m = self.config.mesh
+        u = m.u_min + m.du * np.arange(m.nu)
+        return np.stack([self.inclined_rail(side).height_slope(u)[1] for side in (LEFT, RIGHT)])
+
+    # ------------------------------------------------------------------ re-evaluation
+    def reevaluation_settings(self, side: int):
+        """Kalker re-evaluation settings of the contacts on rail ``side``: grid from ``[contact]``, material,
+        friction, nominal radius and the rail's inclination from the study."""
+        from contact.reevaluate import ReevaluationSettings
+
+        k = self.config.contact
+        return ReevaluationSettings(element_size=k.element_size, half_length=k.half_length,
+                                    half_width=k.half_width, shear_modulus=self.material[0],
+                                    poisson_ratio=self.material[1], friction=self.config.study.friction,
+                                    nominal_radius=self.config.profiles.nominal_radius,
+                                    inclination=self.inclinations[side], tolerance=k.tolerance)
+
+    # ------------------------------------------------------------------ provenance
+    def input_files(self) -> dict:
+        """Input files named by the configuration: {config key: absolute path}."""
+        c = self.config
+        out = {}
+        for key in ("rail_left", "rail_right", "wheel"):
+            value = getattr(c.profiles, key)
+            if not is_builtin_profile(value):
+                out[f"profiles.{key}"] = value
+        for k, value in enumerate(c.profiles.wheels):
+            if not is_builtin_profile(value):
+                out[f"profiles.wheels[{k}]"] = value
+        if c.study.model.endswith(".py") or os.path.sep in c.study.model:
+            out["study.model"] = c.study.model
+        elif getattr(self.vehicle_module, "__file__", None):
+            out["study.model"] = self.vehicle_module.__file__
+        if c.roughness.kind == "file" and c.roughness.file:
+            out["roughness.file"] = c.roughness.file
+        if c.track_model.file:
+            out["track_model.file"] = c.track_model.file
+        return out
+
+    def input_hashes(self) -> dict:
+        """SHA-256 of every input file: {config key: {"path": ..., "sha256": ...}}."""
+        return {k: {"path": str(p), "sha256": sha256_file(p, k.replace(".file", "") + " file")}
+                for k, p in self.input_files().items()}
+
+    def describe(self) -> dict:
+        """What the study resolved beyond its config: profiles, inclinations, wheelsets (for manifests)."""
+        return {"rails": [r.name for r in self.rails], "rail_inclinations": list(self.inclinations),
+                "rails_canted": [bool(r.canted) for r in self.rails], "wheels": [w.name for w in self.wheels],
+                "flexible_wheelsets": [w + 1 for w, f in enumerate(self.flexible_wheelsets) if f],
+                "wheelset_offsets": list(self.wheelset_offsets), "curve": "left" if self.layout.left else "right",
+                "moving_track": self.track_parameters is not None}
+
+
+def sha256_file(path, what: str = "input file") -> str:
+    digest = hashlib.sha256()
+    try:
+        with open(path, "rb") as fh:
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                digest.update(block)
+    except OSError as exc:
+        raise ConfigError(f"cannot read {what} {path}: {exc.strerror or exc}") from None
+    return digest.hexdigest()
+
+
+def build_study(config: Config) -> Study:
+    """Resolve a configuration into a :class:`Study`: read the profiles, load the vehicle model and check its
+    parameters, build the layout and the track parameters. Every input error is a :class:`ConfigError`
+    raised before any work is done (contact tables are built on first use)."""
+    from models.track_model import TrackParameters
+
+    t, p = config.track, config.profiles
+    try:
+        layout = TrackLayout(tangent_length=t.tangent_length, transition_length=t.transition_length,
+                             radius=t.radius, cant=t.cant, rail_distance=t.rail_distance,
+                             left=t.direction == "left")
+    except InputError as exc:
+        raise ConfigError(f"track: {exc}") from None
+    rails = (load_profile(p.rail_left, "rail", p.mirror_rail_left, p.smoothing, "rail_left"),
+             load_profile(p.rail_right, "rail", p.mirror_rail_right, p.smoothing, "rail_right"))
+    if p.rail_right == p.rail_left and p.mirror_rail_right == p.mirror_rail_left:
+        rails = (rails[0], rails[0])            # one profile object: the contact geometry shares its placement
+    inclinations = tuple(0.0 if r.canted else t.inclination for r in rails)
+    module = load_vehicle_module(config.study.model)
+    parameters = merge_vehicle_parameters(module, config.vehicle.overrides, config.study.model)
+    builder = describe_vehicle(module, parameters, config.study.model)
+    n = len(builder.wheelsets)
+    if p.wheels and len(p.wheels) != n:
+        raise ConfigError(f"profiles.wheels lists {len(p.wheels)} wheels; the vehicle has {n} wheelsets")
+    wheel_specs = list(p.wheels) if p.wheels else [p.wheel] * n
+    loaded = {}
+    wheels = []
+    for w, spec in enumerate(wheel_specs):
+        if spec not in loaded:
+            loaded[spec] = load_profile(spec, "wheel", p.mirror_wheel, p.smoothing,
+                                        f"wheels[{w}]" if p.wheels else "wheel")
+        wheels.append(loaded[spec])
+    if config.vehicle.flexible_wheelsets:
+        bad = [w for w in config.vehicle.flexible_wheelsets if w > n]
+        if bad:
+            raise ConfigError(f"vehicle.flexible_wheelsets: wheelset {bad[0]} does not exist (the vehicle has {n})")
+        flexible = tuple(w + 1 in config.vehicle.flexible_wheelsets for w in range(n))
+    else:
+        flexible = tuple(bool(f) for _, _, f in builder.wheelsets)
+    if not config.study.flexible:
+        flexible = tuple(False for _ in flexible)
+    bad = [w for w in config.contact.wheelsets if w > n]
+    if bad:
+        raise ConfigError(f"contact.wheelsets {list(config.contact.wheelsets)}: the model has {n} wheelsets")
+    tm = config.track_model
+    track_parameters = None
+    if tm.moving:
+        try:
+            track_parameters = TrackParameters(**{f.name: getattr(tm, f.name) for f in fields(TrackParameters)})
+        except InputError as exc:
+            raise ConfigError(f"track_model: {exc}") from None
+    material = (config.material.shear_modulus, config.material.poisson_ratio)
+    study = Study(config, layout, rails, inclinations, tuple(wheels), material, track_parameters, module,
+                  parameters, flexible, tuple(float(x) for _, x, _ in builder.wheelsets))
+    # the geometry must be possible (rail reaches the gauge depth, wheel fits the gauge): check it now
+    for w in range(n):
+        setup = study.setup(w + 1)
+        try:
+            check_profile_orientation(setup)
+            ContactGeometry(setup).solve(0.0)
+        except InputError as exc:
+            raise ConfigError(f"wheel-rail geometry of wheelset {w + 1} ({wheels[w].name} on {rails[0].name}/"
+                              f"{rails[1].name}, gauge {t.gauge} m, flange back {t.flange_back} m): {exc}") from None
+    return study
+
+
+def study_from(config_file=None, overrides: dict | None = None) -> Study:
+    """The study of a TOML file (or the defaults) with command-line ``overrides`` ({section: {key: value}},
+    None values ignored): :func:`corrsim.config.load_config` then :func:`build_study`."""
+    from .config import load_config
+
+    return build_study(load_config(config_file, overrides))
