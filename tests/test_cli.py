@@ -174,7 +174,10 @@ def test_geometry_bad_options(args, message):
 
 
 @pytest.mark.parametrize("text, message", [
-    ("0,0\n2,1\n1,2\n3,3\n4,4\n", "not strictly monotone"),
+    # a zigzag deep in a flank: the hidden point is dropped, the rest is too coarse for the spline
+    ("0,0\n2,1\n1,2\n3,3\n4,4\n", "too irregular"),
+    # a zigzag on the running surface (0.5 mm below the top): disordered points, refused as such
+    ("-4,0\n-2,3.5\n-3,3.7\n0,4\n3,3\n4,0\n", "not strictly monotone"),
     ("0,0\n1,0\n. .\n2,0\n3,0\n", "not two numbers"),
     ("0,0\n1,0\n1.2.3, 4\n2,0\n3,0\n", "not two numbers"),
     ("0,0\n1e12,0\n2e12,0\n3e12,0\n", "units mm"),
