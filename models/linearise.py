@@ -104,6 +104,8 @@ def linearise_by_flow(mbs, time: float, step: float, element=None, n_steps: int 
         solver = exu.MainSolverStatic()
         settings = exu.SimulationSettings()
         settings.staticSolver.verboseMode = 0
+        settings.solution.file.write = False      # InitializeSolver would write solution/ into the working dir
+        settings.solution.file.writeInitialValues = False
         previous = exu.config.printToConsole
         exu.config.printToConsole = False
         try:
