@@ -10,7 +10,7 @@ configuration is saved with every run (``config.toml``): that file alone describ
     [profiles]    rail_left, rail_right, wheel: a built-in name (50E3, 60E1, S1002) or a profile file (.prr,
                   .prw, .ban, .csv); wheels = [...] one per wheelset (overrides wheel); nominal_radius,
                   taping_line_offset (m); mirror_rail_left, mirror_rail_right, mirror_wheel (flip a file's
-                  lateral axis); smoothing (m^3, for measured profiles)
+                  lateral axis); smoothing (m^3, of the splines through profile files: measured profiles)
     [material]    shear_modulus (Pa), poisson_ratio
     [track_model] moving (false: rigid rails), file (a parameter file of ``corrsim track calibrate``), or any
                   parameter of :class:`models.track_model.TrackParameters`

@@ -132,6 +132,8 @@ def load_profile(spec: str, kind: str, mirror: bool = False, smoothing: float = 
     where = f"profiles.{key}: " if key else ""
     name = spec.upper()
     if name in BUILTIN_RAILS + BUILTIN_WHEELS:
+        if mirror:
+            raise ConfigError(f"{where}mirroring applies to profile files, not to the built-in {spec}")
         builtin = {"50E3": rail_50e3, "60E1": rail_60e1, "S1002": wheel_s1002}[name]
         profile = builtin()
         if profile.kind != kind:
@@ -368,15 +370,27 @@ def build_study(config: Config) -> Study:
     material = (config.material.shear_modulus, config.material.poisson_ratio)
     study = Study(config, layout, rails, inclinations, tuple(wheels), material, track_parameters, module,
                   parameters, flexible, tuple(float(x) for _, x, _ in builder.wheelsets))
-    # the geometry must be possible (rail reaches the gauge depth, wheel fits the gauge): check it now
-    for w in range(n):
+    # the geometry must be possible (rail reaches the gauge depth, the wheelset fits the gauge, its flanges
+    # stop it within the contact tables' shifts): check it now, before any work
+    edge = float(TABLE_SHIFTS[-1]) - 1e-3
+    first_of = {}
+    for w, wheel in enumerate(wheels):
+        first_of.setdefault(id(wheel), w)
+    for w in first_of.values():
         setup = study.setup(w + 1)
+        where = (f"wheel-rail geometry of wheelset {w + 1} ({wheels[w].name} on {rails[0].name}/{rails[1].name}, "
+                 f"gauge {t.gauge} m, flange back {t.flange_back} m)")
         try:
             check_profile_orientation(setup)
-            ContactGeometry(setup).solve(0.0)
+            geometry = ContactGeometry(setup)
+            geometry.solve(0.0)
+            flanges = [max(p.contact_angle for p in geometry.solve(sign * edge).candidates[side])
+                       for sign, side in ((1.0, "right"), (-1.0, "left"))]
         except InputError as exc:
-            raise ConfigError(f"wheel-rail geometry of wheelset {w + 1} ({wheels[w].name} on {rails[0].name}/"
-                              f"{rails[1].name}, gauge {t.gauge} m, flange back {t.flange_back} m): {exc}") from None
+            raise ConfigError(f"{where}: {exc}") from None
+        if min(flanges) < 0.5:
+            raise ConfigError(f"{where}: no flange contact within a lateral shift of +/- {edge * 1e3:.0f} mm: the "
+                              "wheelset is too loose in this track (gauge too wide for the wheels)")
     return study
 
 
