@@ -7,7 +7,7 @@ import sys
 
 import click
 
-from contact.errors import InputError
+from contact.errors import ConvergenceError, InputError
 
 
 class _Group(click.Group):
@@ -19,6 +19,9 @@ class _Group(click.Group):
         except InputError as exc:
             click.echo(f"error: {exc}", err=True)
             sys.exit(2)
+        except ConvergenceError as exc:          # not the user's input: a solver gave up
+            click.echo(f"error: {exc} (a solver did not converge)", err=True)
+            sys.exit(1)
 
     def main(self, *args, **kwargs):
         # click's own usage errors (bad option values, missing arguments) as one line too

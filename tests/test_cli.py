@@ -205,7 +205,20 @@ def test_bench_quick_json():
     res = run("bench", "--quick", "--skip-dynamics", "--json")
     assert res.exit_code == 0, res.output
     out = json.loads(res.output)
-    assert out["fastsim_solves_per_s"] > 0 and out["geometry_table_build_s"] > 0
+    timings = ("fastsim_solves_per_s", "fastsim_solves_per_s_40x40", "fastsim_single_call_us",
+               "geometry_table_build_s", "kalker_transient_steps_per_s")
+    assert all(math.isfinite(out[k]) and out[k] > 0 for k in timings)
+    assert "continuation_190_205_wall_s" not in out and "full_run_0_205_wall_s" not in out   # --skip-dynamics
+    # the Kalker scaling cases: the metro case's grids at 1 and 0.5 mm, their memory and the time split
+    one, half = out["kalker_scaling"]
+    assert (one["element_size"], one["grid"], half["element_size"], half["grid"]) == (0.001, [15, 13], 0.0005, [30, 26])
+    # the influence coefficients of a regular grid are stored per element offset: memory grows as the number
+    # of elements (4 times for half the element size), not as its square
+    assert 3.5 < half["influence_bytes"] / one["influence_bytes"] < 4.5
+    for case in (one, half):
+        assert case["normal_ms_per_step"] + case["tangential_ms_per_step"] <= case["ms_per_step"] * 1.0001
+        assert case["normal_ms_per_step"] + case["tangential_ms_per_step"] >= 0.5 * case["ms_per_step"]
+        assert case["tolerance"] == 1e-8 and case["steady_ms_per_case"] > 0
 
 
 def test_console_script_installed():

@@ -5,7 +5,7 @@ import csv
 import pytest
 
 from contact import InputError, kalker_coefficients, linear_creep_forces
-from contact.creep import _TABLE
+from contact.creep import COEFFICIENT_TABLE as _TABLE
 
 
 def _reference_rows(reference_dir):

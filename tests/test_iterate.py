@@ -104,9 +104,22 @@ def test_report_writes_figures_and_summary(finished_run):
     res = CliRunner().invoke(main, ["report", str(out)])
     assert res.exit_code == 0, res.output
     summary = json.loads(res.stdout)
-    for name in ("rail_surface.png", "spectra.png", "transfer_function.png", "wear.png", "summary.json"):
-        assert (out / "report" / name).stat().st_size > 1000 or name == "summary.json"
-    assert summary["dominant_wavelength"] > 0 and summary["wear_volume"]["1"] > 0
+    import matplotlib.image
+
+    # each figure is a PNG of the size it is drawn at (inches x 120 dpi)
+    for name, size in (("rail_surface.png", (600, 1080)), ("spectra.png", (540, 840)),
+                       ("transfer_function.png", (540, 840)), ("wear.png", (480, 1200))):
+        assert (out / "report" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+        assert matplotlib.image.imread(out / "report" / name).shape[:2] == size, name
+    # the report's totals are the run's, and it adds the transfer-function peaks of both re-evaluated wheelsets
+    run_summary = json.loads((out / "summary.json").read_text())
+    assert json.loads((out / "report" / "summary.json").read_text()) == summary
+    for key in ("wear_volume", "dominant_wavelength", "band_levels", "growth_per_iteration_db", "max_wear_depth"):
+        assert summary[key] == run_summary[key], key
+    assert set(summary["transfer_function_peaks"]) == {"1", "2"}
+    for peak in summary["transfer_function_peaks"].values():
+        assert 0.02 <= peak["wavelength"] <= 0.64 and peak["magnitude_per_passage"] > 0
+        assert -0.035 <= peak["running_band_u"] <= 0.035
 
 
 @pytest.mark.parametrize("args, message", [
@@ -147,11 +160,22 @@ def test_friction_sweep_on_a_dask_local_cluster(small_config, tmp_path):
     assert res.exit_code == 0, res.output
     summary = json.loads(res.stdout)
     assert [r["friction"] for r in summary["runs"]] == [0.3, 0.6] and all(r["ok"] for r in summary["runs"])
-    for mu in ("0.3", "0.6"):
-        name = f"friction={mu},passes=2000"                 # one directory per combination of the lists
-        assert (out / name / "iterations" / "0001" / "summary.json").is_file()
-        assert f"friction = {mu}" in (out / name / "config.toml").read_text()
-    assert (out / "sweep.json").is_file()
+    import pandas as pd
+
+    ratio = {}
+    for row, mu in zip(summary["runs"], (0.3, 0.6)):
+        run = out / f"friction={mu!r},passes=2000"           # one directory per combination of the lists
+        assert row["out"] == str(run)
+        assert f"friction = {mu!r}" in (run / "config.toml").read_text()
+        # the sweep's row is that run's result, and the friction reached its dynamics: FASTSIM's creep force
+        # never exceeds mu N, and at 0.6 the curving leading wheelset uses more than 0.3 of it
+        assert row["wear_volume"] == json.loads((run / "summary.json").read_text())["wear_volume"]
+        c = pd.read_parquet(run / "iterations" / "0001" / "dynamics" / "contacts.parquet")
+        ratio[mu] = float((np.hypot(c.fx, c.fy) / c.normal_force).max())
+        assert ratio[mu] <= mu * (1 + 1e-9)
+    assert ratio[0.6] > 0.3 * 1.05
+    assert summary["runs"][0]["wear_volume"] != summary["runs"][1]["wear_volume"]
+    assert json.loads((out / "sweep.json").read_text()) == summary
     res = CliRunner().invoke(main, ["sweep", "--friction", "0.3,-1", "--out", str(tmp_path / "bad")])
     assert res.exit_code == 2 and "friction" in res.output
     res = CliRunner().invoke(main, ["sweep", "--out", str(tmp_path / "bad")])

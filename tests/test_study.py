@@ -259,3 +259,42 @@ def test_unreadable_profile_file_is_one_error_line(tmp_path):
     res = CliRunner().invoke(main, ["iterate", "--config", str(cfg), "--out", str(tmp_path / "run")])
     assert res.exit_code == 2 and res.output.startswith("error: profiles.rail_left: ") and "4 points" in res.output
     assert not (tmp_path / "run").exists()
+
+
+def test_other_curve_example_runs_short(tmp_path):
+    """examples/other_curve.toml (R = 300 m right-hand curve, 60E1 at 1:20, a worn wheel from a file, 50 km/h)
+    on a short section with rigid wheelsets: the run directory describes that study, the low rail is the right
+    one and only it wears."""
+    import json
+    import tomllib
+
+    from cli import main
+
+    data = tomllib.loads((EXAMPLES / "other_curve.toml").read_text())
+    data["profiles"]["wheel"] = str(EXAMPLES / data["profiles"]["wheel"])
+    data["study"]["flexible"] = False
+    data["section"].update(start=215.0, length=0.3, run_in_start=207.0, margin=0.2)
+    data["mesh"] = {"ramp_length": 0.05, "transition_length": 0.5}
+    data["contact"] = {"workers": 1}
+    cfg = tmp_path / "short.toml"
+    cfg.write_text(load_config(None, data).to_toml())
+    out = tmp_path / "run"
+    res = CliRunner().invoke(main, ["iterate", "--config", str(cfg), "--passes", "2000", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    saved = load_config(out / "config.toml")
+    assert saved.track.radius == 300.0 and saved.track.direction == "right" and saved.study.speed == 50.0
+    assert saved.profiles.rail_left == saved.profiles.rail_right == "60E1"
+    assert saved.profiles.wheel == str(WORN) and saved.track.inclination == 0.05
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["inputs"]["profiles.wheel"]["sha256"] == hashlib.sha256(WORN.read_bytes()).hexdigest()
+    assert manifest["study"]["curve"] == "right" and manifest["study"]["rail_inclinations"] == [0.05, 0.05]
+    rail = RailState.load(out / "iterations" / "0001" / "rail.npz")
+    assert rail.wear[RIGHT].max() > 0 and rail.wear[LEFT].max() == 0
+    summary = json.loads((out / "iterations" / "0001" / "summary.json").read_text())
+    assert summary["side"] == "right" and summary["reevaluated_steps"] > 500
+    # skipped steps are counted by kind; here the normal solver gives up on a few conformal samples (worn
+    # hollow tread on the 1:20 crown: 5 of 647 when written)
+    assert summary["skipped_steps"] == summary["skipped_grid"] + summary["skipped_convergence"]
+    assert summary["skipped_steps"] <= 0.02 * summary["reevaluated_steps"]
+    run = json.loads((out / "iterations" / "0001" / "dynamics" / "run.json").read_text())
+    assert run["config"]["track"]["radius"] == 300.0 and run["study"]["wheels"][0] == "worn_s1002"
