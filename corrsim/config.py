@@ -236,6 +236,30 @@ BUILTIN_RAILS = ("50E3", "60E1")
 BUILTIN_WHEELS = ("S1002",)
 
 
+def finite_number(value, name: str) -> float:
+    """``value`` (an int or float of a parsed file, not a bool) as a finite float, or a ConfigError naming it."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{name} must be a number, got {value!r}")
+    try:
+        number = float(value)
+    except OverflowError:
+        raise ConfigError(f"{name} is too large (beyond the range of a float)") from None
+    if not math.isfinite(number):
+        raise ConfigError(f"{name} must be finite, got {value!r}")
+    return number
+
+
+def read_toml(path, what: str = "config") -> dict:
+    """A TOML file's tables, or one ConfigError line saying why it cannot be read."""
+    path = Path(path)
+    try:
+        return tomllib.loads(path.read_text())
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"cannot read {what} {path}: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{what} {path} is not valid TOML: {exc}") from None
+
+
 def _scalar(kind, value, name: str):
     """``value`` as a ``kind`` (bool, int, float or str), or ConfigError."""
     bad = ConfigError(f"{name}: expected {kind.__name__}, got {value!r}")
@@ -249,12 +273,7 @@ def _scalar(kind, value, name: str):
         return value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise bad
-    try:
-        number = float(value)
-    except OverflowError:
-        raise ConfigError(f"{name}: {str(value)[:20]}... is beyond the range of a float") from None
-    if not math.isfinite(number):
-        raise ConfigError(f"{name}: {value!r} is not finite")
+    number = finite_number(value, name)
     if kind is int:
         if not number.is_integer() or abs(value) > 2**53:
             raise bad
@@ -333,12 +352,7 @@ def read_track_model_file(path) -> dict:
     """Moving-track parameters from a TOML file (as written by ``corrsim track calibrate --out``): a
     ``[track_model]`` table, or the parameters at the top level. Unknown keys are refused."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot read track model file {path}: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"track model file {path} is not valid TOML: {exc}") from None
+    data = read_toml(path, "track model file")
     values = data.get("track_model", data)
     if not isinstance(values, dict):
         raise ConfigError(f"track model file {path}: [track_model] must be a table")
@@ -362,12 +376,7 @@ def load_config(path=None, overrides: dict | None = None) -> Config:
     data = {}
     if path is not None:
         path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text())
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ConfigError(f"cannot read config {path}: {exc}") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ConfigError(f"config {path} is not valid TOML: {exc}") from None
+        data = read_toml(path)
         _resolve_paths(data, path.resolve().parent)
     given = {}
     for section, values in (overrides or {}).items():

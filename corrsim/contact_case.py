@@ -38,6 +38,7 @@ from contact.errors import InputError
 from contact.kalker import Grid, KalkerSolver, hertz_undeformed_distance
 
 from .errors import ConfigError
+from .config import finite_number
 
 METHODS = ("hertz", "linear", "fastsim", "kalker")
 KALKER_MODES = ("normal", "shift", "steady", "transient")
@@ -79,15 +80,7 @@ class ContactCase:
 
 
 def _number(value, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{where} must be a number, got {value!r}")
-    try:
-        value = float(value)
-    except OverflowError:
-        raise ConfigError(f"{where} is too large") from None
-    if not math.isfinite(value):
-        raise ConfigError(f"{where} must be finite, got {value}")
-    return value
+    return finite_number(value, where)
 
 
 def _vector(value, n: int, where: str) -> tuple:
