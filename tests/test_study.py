@@ -298,3 +298,24 @@ def test_other_curve_example_runs_short(tmp_path):
     assert summary["skipped_steps"] <= 0.02 * summary["reevaluated_steps"]
     run = json.loads((out / "iterations" / "0001" / "dynamics" / "run.json").read_text())
     assert run["config"]["track"]["radius"] == 300.0 and run["study"]["wheels"][0] == "worn_s1002"
+
+
+def test_simulate_and_modes_coupled_take_the_study_config(tmp_path):
+    """``corrsim simulate --config`` runs the file's study; ``modes coupled --from-state`` refuses a state
+    simulated with another study (the model and the track come from the command line, never from a run)."""
+    import json
+
+    from cli import main
+
+    cfg = tmp_path / "study.toml"
+    cfg.write_text('[study]\nflexible = false\n[track]\nradius = 200.0\n[profiles]\nrail_left = "60E1"\n'
+                   '[track_model]\nmoving = false\n')
+    out = tmp_path / "sim"
+    res = CliRunner().invoke(main, ["simulate", "--config", str(cfg), "--from", "175", "--to", "175.05",
+                                    "--restart-at", "175.04", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    run = json.loads((out / "run.json").read_text())
+    assert run["config"]["track"]["radius"] == 200.0 and run["study"]["rails"] == ["60E1", "50E3"]
+    assert run["study"]["moving_track"] is False and run["study"]["flexible_wheelsets"] == []
+    res = CliRunner().invoke(main, ["modes", "coupled", "--rigid", "--from-state", str(out)])
+    assert res.exit_code == 2 and "simulated with another study" in res.output and "track.radius" in res.output
