@@ -22,6 +22,8 @@ from contact.errors import InputError
 from .errors import ConfigError
 from .store import atomic_write_json
 
+FLANGE_ANGLE = 0.6    # rad (34 deg): a patch steeper than this is on the flange (S1002: root 29 deg, flank 70 deg)
+
 
 def _progress_bar(position0: float, to: float, start: float, speed: float, recorder):
     """A tqdm bar over the simulated distance (m) on a terminal; None otherwise (or without tqdm)."""
@@ -167,7 +169,8 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
             entry[side] = {"normal_force": float(by_time.normal_force.sum().mean()),
                            "lateral_force": float(by_time.fy.sum().mean()),
                            "xi": float(g.xi.mean()), "eta": float(g.eta.mean()), "phi": float(g.phi.mean()),
-                           "flange_contact": bool((g.slot == 1).any())}
+                           "flange_contact": bool((g.contact_angle > FLANGE_ANGLE).any()),
+                           "patches": int(by_time.size().max())}
         summary["wheelsets"].append(entry)
     summary["bodies"] = body_positions(system, layout)
     steps = int(round((t_end - t0) / step))

@@ -215,6 +215,15 @@ class Study:
                           nominal_radius=p.nominal_radius, taping_line_offset=p.taping_line_offset,
                           gauge_depth=t.gauge_depth)
 
+    def setups(self) -> list:
+        """One :class:`contact.geometry.TrackSetup` per wheelset (wheelsets with the same wheel share one)."""
+        if "setups" not in self._cache:
+            by_wheel = {}
+            for w, wheel in enumerate(self.wheels):
+                by_wheel.setdefault(id(wheel), self.setup(w + 1))
+            self._cache["setups"] = [by_wheel[id(wheel)] for wheel in self.wheels]
+        return self._cache["setups"]
+
     def contact_tables(self) -> list:
         """One :class:`contact.geometry.ContactTable` per wheelset over :data:`TABLE_SHIFTS` (wheelsets with the
         same wheel profile share one); built on first use."""
@@ -245,8 +254,7 @@ class Study:
         return build_system(self.vehicle_module, self.layout, speed, s0,
                             self.config.study.friction if friction is None else friction,
                             parameters=self.vehicle_parameters, track_parameters=self.track_parameters,
-                            tables=self.contact_tables(), material=self.material, flexible_wheelsets=flexible,
-                            nominal_radius=self.config.profiles.nominal_radius)
+                            setups=self.setups(), material=self.material, flexible_wheelsets=flexible)
 
     @property
     def rail_profile_slopes(self):

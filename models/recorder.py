@@ -4,8 +4,8 @@
 re-evaluation resolution: 8320 Hz at 30 km/h) from Exudyn's pre-step hook and collects one row per wheel and
 contact candidate in contact:
 
-    t (s), s (m, arc length of the wheelset), wheelset, side ("left"/"right"), slot (0 tread side, 1 flange
-    side), lateral (m, wheelset centre relative to the track, + left), normal_force (N), xi, eta (-),
+    t (s), s (m, arc length of the wheelset), wheelset, side ("left"/"right"), slot (the wheel's contact patch,
+    numbered from the tread towards the flange), lateral (m, wheelset centre relative to the track, + left), normal_force (N), xi, eta (-),
     phi (1/m), semi_axis_a, semi_axis_b (m), fx, fy (N, contact frame), contact_y (m, contact point on the
     track, + left), contact_angle (rad, + leaning towards the track centre), rolling_radius (m), penetration
     (m, Hertz approach), contact_x (m, track arc length of the contact point), rail_u, wheel_s (m, the contact
@@ -54,10 +54,11 @@ class ContactRecorder:
         self.on_sample = None           # optional callable(t), e.g. a progress bar
         self._buffer = np.zeros((1024, len(COLUMNS)))
         self._size = 0
-        n = element.contact.shape[0]
-        self._wheelset = np.repeat(np.arange(n) // 2 + 1, 2).astype(float)
-        self._side = np.repeat(np.arange(n) % 2, 2).astype(float)
-        self._slot = np.tile([0.0, 1.0], n)
+        n, slots = element.contact.shape[:2]
+        self._slots = slots
+        self._wheelset = np.repeat(np.arange(n) // 2 + 1, slots).astype(float)
+        self._side = np.repeat(np.arange(n) % 2, slots).astype(float)
+        self._slot = np.tile(np.arange(slots, dtype=float), n)
         mbs.SetPreStepUserFunction(self._sample)
 
     def _sample(self, mbs, t_reached):
@@ -80,9 +81,10 @@ class ContactRecorder:
         per_wheel = np.column_stack([pos[:, 1], pos[:, 2], np.arctan2(-axle[:, 0], axle[:, 1]),
                                      np.arcsin(np.clip(axle[:, 2], -1.0, 1.0)), el.rail[:, 0], el.rail[:, 1]])
         w = np.arange(pos.shape[0]) // 2
-        rows = np.column_stack([np.full(self._slot.size, t), np.repeat(arc[w], 2), self._wheelset, self._side,
-                                self._slot, np.repeat(centre[w, 1], 2), el.contact.reshape(-1, el.contact.shape[2]),
-                                np.repeat(per_wheel, 2, axis=0)])
+        m = self._slots
+        rows = np.column_stack([np.full(self._slot.size, t), np.repeat(arc[w], m), self._wheelset, self._side,
+                                self._slot, np.repeat(centre[w, 1], m), el.contact.reshape(-1, el.contact.shape[2]),
+                                np.repeat(per_wheel, m, axis=0)])
         rows = rows[rows[:, _NORMAL_FORCE] > 0.0]
         if self._size + rows.shape[0] > self._buffer.shape[0]:
             grown = np.zeros((2 * self._buffer.shape[0] + rows.shape[0], len(COLUMNS)))

@@ -27,7 +27,7 @@ class SimulationSystem:
     mbs: object
     vehicle: object
     element: WheelRailElement
-    table: object
+    setups: list         # the wheel-rail geometry of each wheelset
 
 
 def track_frame(layout, s: float):
@@ -42,13 +42,12 @@ def track_frame(layout, s: float):
 
 def build_system(vehicle_module, layout, speed: float, s0: float, friction: float, parameters=None,
                  track_parameters=None, setup: TrackSetup | None = None, n_modes: int = 7, maxh: float = 0.05,
-                 flexible=None, tables=None, material=None, flexible_wheelsets=None,
-                 nominal_radius: float | None = None) -> SimulationSystem:
+                 flexible=None, setups=None, material=None, flexible_wheelsets=None) -> SimulationSystem:
     """Vehicle of ``vehicle_module`` on ``layout`` at ``s0`` (m, vehicle centre) moving at ``speed`` (m/s).
 
     ``parameters``: the vehicle's parameters (default its PARAMETERS; a dict here replaces individual keys).
-    Wheel-rail geometry: ``tables`` one :class:`contact.geometry.ContactTable` per wheelset, or built here from
-    ``setup`` (default :class:`contact.geometry.TrackSetup`) for all. ``material``: (shear modulus Pa, Poisson's
+    Wheel-rail geometry: ``setups`` one :class:`contact.geometry.TrackSetup` per wheelset, or ``setup`` (default
+    :class:`contact.geometry.TrackSetup`) for all. ``material``: (shear modulus Pa, Poisson's
     ratio) of the contact. ``flexible_wheelsets``: per wheelset True (FFRF body) / False (rigid), default the
     model's choice; ``flexible=False`` makes all rigid (``True``/None keep the model's choice). Rigid wheelsets
     take the mass and inertia of the FE wheelset (the same design), unless the parameters give
@@ -67,15 +66,11 @@ def build_system(vehicle_module, layout, speed: float, s0: float, friction: floa
         builder.wheelsets = [(name, x, bool(f)) for (name, x, _), f in zip(builder.wheelsets, flexible_wheelsets)]
     if flexible is False:
         builder.wheelsets = [(name, x, False) for name, x, _ in builder.wheelsets]
-    if tables is None:
-        setup = setup or TrackSetup()
-        table = ContactGeometry(setup).table(np.round(np.arange(-150, 151) * 1e-4, 10))
-        tables = [table] * n_wheelsets
-        r0 = setup.nominal_radius
-    else:
-        if len(tables) != n_wheelsets:
-            raise InputError(f"{len(tables)} contact tables for {n_wheelsets} wheelsets")
-        r0 = nominal_radius if nominal_radius is not None else TrackSetup.nominal_radius
+    if setups is None:
+        setups = [setup or TrackSetup()] * n_wheelsets
+    if len(setups) != n_wheelsets:
+        raise InputError(f"{len(setups)} wheel-rail setups for {n_wheelsets} wheelsets")
+    r0 = setups[0].nominal_radius
     geometry = WheelsetGeometry()
     modes = None
     explicit = "wheelset_mass" in params and "wheelset_inertia" in params
@@ -95,7 +90,11 @@ def build_system(vehicle_module, layout, speed: float, s0: float, friction: floa
         return np.array([0.0, 0.0, speed * float(layout.curvature(s0 + x))])
 
     # axle height of each wheelset's rigid contact at zero shift (its own wheel on the rails)
-    heights = [float(np.interp(0.0, t.lateral_shift, t.vertical)) for t in tables]
+    solved = {}
+    for st in setups:
+        if id(st) not in solved:
+            solved[id(st)] = float(ContactGeometry(st).solve(0.0).vertical)
+    heights = [solved[id(st)] for st in setups]
     index = {name: k for k, (name, _, _) in enumerate(builder.wheelsets)}
 
     def centre(x, name):
@@ -122,10 +121,10 @@ def build_system(vehicle_module, layout, speed: float, s0: float, friction: floa
     element_kwargs = {}
     if material is not None:
         element_kwargs = {"shear_modulus": float(material[0]), "poisson_ratio": float(material[1])}
-    element = WheelRailElement(mbs, vehicle.wheelsets, tables, speed, friction, track_parameters=track_parameters,
+    element = WheelRailElement(mbs, vehicle.wheelsets, setups, speed, friction, track_parameters=track_parameters,
                                layout=layout, **element_kwargs)
     element.start_on_track([s0 + w[1] for w in builder.wheelsets])
-    return SimulationSystem(sc, mbs, vehicle, element, tables[0])
+    return SimulationSystem(sc, mbs, vehicle, element, setups)
 
 
 def solve_explicit(mbs, end_time: float, step: float, sensor_period: float | None = None,

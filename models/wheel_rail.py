@@ -1,35 +1,36 @@
-"""Wheel-rail force element for Exudyn: contact geometry tables, Hertz normal force and FASTSIM creep forces.
+"""Wheel-rail force element for Exudyn: multi-point contact search, Hertz normal forces, FASTSIM creep forces.
 
-For every wheelset the element reads its reference-frame state (position, velocity, angular velocity, axle
-direction) and evaluates, in one compiled call for all wheelsets, both wheels and both contact candidates
-(tread and flange) per wheel:
+For every wheel the element reads its state (position, velocity, angular velocity, axle direction) and, in one
+compiled call for all wheels, finds every contact patch the wheel has on its rail at its actual pose (lateral
+shift, height, roll and yaw relative to the rail under it) with :func:`contact.search.wheel_patches`: the local
+minima of the gap between the wheel and rail profiles (tread, gauge corner or flange root, flange; up to
+``MAX_PATCHES``), each on both profiles, with its own gap, contact angle, rolling radius, curvatures and
+longitudinal position (the contact point's lead under yaw). No force is ever applied at an interpolated point.
+Each patch is loaded by its own penetration:
 
-* geometry from a :class:`contact.geometry.ContactTable` over the lateral shift of the wheelset relative to the
-  track: contact point, rolling radius, contact angle, curvatures and the rigid-contact height and roll;
-* normal force from Hertz: the normal penetration of each candidate follows from the wheelset height and roll
-  against the rigid-contact ones (minus the candidate's remaining gap), N = (delta / delta_1)^(3/2) with
-  delta_1 the Hertz approach at 1 N (semi-axes scale as N^(1/3)); a normal damping c = normal_damping *
+* normal force from Hertz: penetration along the contact normal delta = (-gap + dz) cos(contact angle), dz the
+  rail surface's height above the design profile there; N = (delta / delta_1)^(3/2) with delta_1 the Hertz
+  approach at 1 N of the patch's curvatures (semi-axes scale as N^(1/3)); a normal damping c = normal_damping *
   dN/d(delta) (default 2e-4 s, about 13 % of critical for a wheel bouncing at 200 Hz) keeps the contact from
-  ringing: with 2e-5 s the leading wheels chattered against the gauge corner in curving runs;
-* tangential forces from FASTSIM with the creepages of the wheel's contact point in the contact frame
+  ringing;
+* tangential forces from FASTSIM with the creepages of the patch's contact point in the contact frame
   (x forward, t lateral in the contact plane, n normal into the wheel): xi = v.x / V, eta = v.t / V,
-  phi = omega.n / V, with v the wheel material velocity at the contact point and V the reference speed.
+  phi = omega.n / V, with v the wheel material velocity at the contact point relative to the rail and V the
+  reference speed.
 
-Frames: Exudyn ground frame with x along the (straight) track, y to the left, z up; the geometry tables use a
-lateral shift positive to the right, so shift = -y. The rails are rigid here; the moving track model adds its
-rail displacements later. The loads are evaluated in Exudyn load user functions at every Runge-Kutta stage;
-integrate with an explicit method (RK44, about 2e-4 s steps): the stiff Hertz contact set as a load once per
-step (pre-step function) made the implicit solvers bounce the wheelset off the rail. Verified against
-Klingel's kinematic oscillation of a free conical wheelset (tests/test_wheel_rail.py). Flexible wheelsets
-take their wheel state from the wheel markers, so the contact sees the wheel's own motion including the
-deformation modes; the contact geometry of each wheel is looked up with the wheelset centre that wheel
-implies.
+Frames: the track frame of each wheelset (x forward along the track, y left, z up, origin on the centre line at
+top-of-rail height); the moving track model's rail displacements are subtracted from the wheel's pose, and the
+forces act on the wheel markers at the contact points (lever arms from the marker, including the lead).
+The loads are evaluated in Exudyn load user functions at every Runge-Kutta stage; integrate with an explicit
+method (RK44, about 2e-4 s steps). Verified against Klingel's kinematic oscillation of a free conical wheelset
+and against :class:`contact.geometry.ContactGeometry` at rigid-contact poses (tests/test_wheel_rail.py).
+Flexible wheelsets take their wheel state from the wheel markers, so the contact sees the wheel's own motion
+including the deformation modes.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from time import perf_counter as _clock
 
 import numpy as np
@@ -38,13 +39,21 @@ from numba import njit
 from contact.creep import COEFFICIENT_TABLE, kalker_cij
 from contact.errors import InputError
 from contact.fastsim import fastsim_kernel
-from contact.geometry import ContactTable
-from contact.hertz import STEEL_POISSON_RATIO, STEEL_SHEAR_MODULUS, hertz_from_curvatures
+from contact.geometry import ContactGeometry, TrackSetup
+from contact.hertz import STEEL_POISSON_RATIO, STEEL_SHEAR_MODULUS
+from contact.search import (HERTZ_TABLE, MAX_PATCHES, P_A, P_ANGLE, P_B, P_GAP, P_RADIUS, P_S, P_U, P_X, P_Y, P_Z,
+                            PATCH_FIELDS, SearchTables, hertz_unit, wheel_patches)
 
 # curvatures below this (1/m) are treated as this value: conformal flange-root contacts are outside Hertz
 _MIN_CURVATURE = 0.5
+# the coarse pass of the contact search every this many wheel samples (1 mm at 0.05 mm), and the distance (m,
+# in the wheel profile coordinate) below which two gap minima are one patch
+_SEARCH_STRIDE = 20
+_PATCH_SEPARATION = 2.0e-3
+_MAX_GAP = 1.0e-2      # m: minima with a larger gap are not candidates
+_MAX_SHIFT = 0.04      # m: a wheelset this far off the track centre has derailed
 
-# what the element records per wheel and contact slot (``WheelRailElement.contact[..., k]``), SI units: normal
+# what the element records per wheel and contact patch (``WheelRailElement.contact[..., k]``), SI units: normal
 # force (N), creepages xi, eta (-) and spin phi (1/m), Hertz semi-axes (m), FASTSIM forces fx, fy (N, contact
 # frame), contact point's lateral position on the track (m, + left), contact angle (rad), rolling radius (m),
 # penetration (m), the contact point's track arc length (m), its rail profile coordinate u and wheel profile
@@ -55,63 +64,35 @@ CONTACT_FIELDS = ("normal_force", "xi", "eta", "phi", "semi_axis_a", "semi_axis_
 _N, _XI, _ETA, _PHI, _A, _B, _FX, _FY, _CY, _ANGLE, _RADIUS, _PEN, _CX, _U, _S = range(len(CONTACT_FIELDS))
 
 
-@dataclass
-class ContactTableArrays:
-    """Arrays (n_tables, n_shift, 2 sides, 2 slots) for the compiled force element, plus Hertz scale factors;
-    ``vertical`` and ``roll`` are (n_tables, n_shift), ``shift`` (n_shift,) is shared by all tables."""
-
-    shift: np.ndarray
-    vertical: np.ndarray
-    roll: np.ndarray
-    gap: np.ndarray
-    track_lateral: np.ndarray
-    rolling_radius: np.ndarray
-    contact_angle: np.ndarray
-    rail_lateral: np.ndarray   # contact point in the rail profile's coordinate u (m, + field side)
-    wheel_lateral: np.ndarray  # contact point in the wheel profile's coordinate S (m, from the taping line)
-    a1: np.ndarray        # semi-axis along x at N = 1 N (m)
-    b1: np.ndarray
-    delta1: np.ndarray    # Hertz approach at N = 1 N (m)
-
-
-def table_arrays(tables, shear_modulus: float, poisson_ratio: float) -> ContactTableArrays:
-    """Stack contact tables (one or a list, all over the same lateral shifts) for the force element (Hertz at
-    1 N for every entry; absent slots: infinite gap)."""
-    if isinstance(tables, ContactTable):
-        tables = [tables]
-    shifts = tables[0].lateral_shift
-    if any(t.lateral_shift.shape != shifts.shape or np.any(t.lateral_shift != shifts) for t in tables):
-        raise InputError("the contact tables of one vehicle must share their lateral shifts")
-    parts = [_one_table(t, shear_modulus, poisson_ratio) for t in tables]
-    stacked = {f: np.ascontiguousarray(np.stack([getattr(p, f) for p in parts]))
-               for f in ContactTableArrays.__dataclass_fields__ if f != "shift"}
-    return ContactTableArrays(shift=shifts.copy(), **stacked)
-
-
-def _one_table(table: ContactTable, shear_modulus: float, poisson_ratio: float) -> ContactTableArrays:
-    d = table.data
-    n = table.lateral_shift.size
-    a1 = np.full((n, 2, 2), np.nan)
-    b1 = np.full((n, 2, 2), np.nan)
-    delta1 = np.full((n, 2, 2), np.nan)
-    for i in range(n):
-        for j in range(2):
-            for k in range(2):
-                if not np.isfinite(d["gap"][i, j, k]):
-                    continue
-                A = max(d["curvature_a"][i, j, k], _MIN_CURVATURE)
-                B = max(d["curvature_b"][i, j, k], _MIN_CURVATURE)
-                hz = hertz_from_curvatures(A, B, 1.0, shear_modulus, poisson_ratio)
-                a1[i, j, k], b1[i, j, k], delta1[i, j, k] = hz.a, hz.b, hz.approach
-    gap = np.where(np.isfinite(d["gap"]), d["gap"], np.inf)
-    return ContactTableArrays(table.lateral_shift.copy(), table.vertical.copy(), table.roll.copy(), gap,
-                              d["track_lateral"], d["rolling_radius"], d["contact_angle"], d["rail_lateral"],
-                              d["wheel_lateral"], a1, b1, delta1)
-
-
-@njit(cache=True)
-def _lerp(arr, i0, w):
-    return (1.0 - w) * arr[i0] + w * arr[i0 + 1]
+def search_arrays(setups):
+    """Stacked search tables for the kernel from one :class:`contact.geometry.TrackSetup` per wheelset (or one
+    for all): ``wheel_of`` (per wheelset, index of its wheel's table), wheel tables (n_wheels, n_s, 3) with
+    (s0, ds, n, taping_y) per wheel, rail tables (2 sides, n_y, 4) with (y0, dy, n) per side."""
+    setups = list(setups)
+    distinct = []
+    for st in setups:
+        if not any(st is d for d in distinct):
+            distinct.append(st)
+    wheel_of = np.array([next(i for i, d in enumerate(distinct) if d is st) for st in setups], dtype=np.int64)
+    tabs = [SearchTables.of(st, "right") for st in distinct]
+    rails = [SearchTables.of(distinct[0], side) for side in ("left", "right")]
+    for st in distinct[1:]:
+        if st.side("left") != distinct[0].side("left") or st.side("right") != distinct[0].side("right") \
+                or (st.gauge, st.flange_back) != (distinct[0].gauge, distinct[0].flange_back):
+            raise InputError("the wheelsets of one vehicle must run on the same rails and gauge")
+    ns = max(t.wheel.shape[0] for t in tabs)
+    wheels = np.full((len(tabs), ns, 3), np.nan)
+    wheel_meta = np.zeros((len(tabs), 4))
+    for i, t in enumerate(tabs):
+        wheels[i, :t.wheel.shape[0]] = t.wheel
+        wheel_meta[i] = (t.s0, t.ds, t.wheel.shape[0], t.taping_y)
+    ny = max(t.rail.shape[0] for t in rails)
+    rail = np.full((2, ny, 4), np.nan)
+    rail_meta = np.zeros((2, 3))
+    for j, t in enumerate(rails):
+        rail[j, :t.rail.shape[0]] = t.rail
+        rail_meta[j] = (t.y0, t.dy, t.rail.shape[0])
+    return wheel_of, wheels, wheel_meta, rail, rail_meta
 
 
 @njit(cache=True)
@@ -130,22 +111,22 @@ def _surface_height(dz, origin, step, x, y):
 
 
 @njit(cache=True)
-def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, speed, table_of, shift_tab,
-                   vertical_tabs, roll_tabs, gap_tabs, lat_tabs, radius_tabs, angle_tabs, a1_tabs, b1_tabs,
-                   d1_tabs, friction, shear_modulus, nu, normal_damping, grid, out_force, out_torque, out_contact,
-                   wheel_arc, rail_lat_tabs, wheel_lat_tabs, surface_origin, surface_step, surface_dz):
+def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, speed, wheel_of, wheels, wheel_meta,
+                   rails, rail_meta, friction, shear_modulus, nu, normal_damping, grid, out_force, out_torque,
+                   out_contact, wheel_arc, surface_origin, surface_step, surface_dz, hertz_table, patches):
     """Contact forces on n wheels in one call.
 
-    Geometry: wheel k uses contact table ``table_of[k]`` of the stacked tables (``*_tabs``, see
-    :class:`ContactTableArrays`), all over the lateral shifts ``shift_tab``.
-
-    Per wheel k (arrays (n, 3), ground frame, x forward, y left, z up): ``pos``, ``vel``, ``omega`` of the wheel
-    marker (the wheel's centre on the axle), ``axle`` the unit axle direction (towards the left wheel);
-    ``offset[k]`` the marker's position along the axle from the wheelset centre (m, + left) and ``side_of[k]``
-    0 for a left, 1 for a right wheel; ``rail`` / ``rail_rate`` (n, 2): displacement and velocity (lateral along
-    y, vertical) of the rail under wheel k (zeros for rigid rails). Results: ``out_force`` / ``out_torque`` (n, 3) on the wheel about its
-    marker; ``out_contact`` (n, 2 slots, len(CONTACT_FIELDS)): the fields named in :data:`CONTACT_FIELDS`.
-    Returns -1 - k if wheel k left the table's range of lateral shift (or its state is not finite), else n.
+    Per wheel k (arrays (n, 3), track axes, x forward, y left, z up, positions relative to the track centre
+    point): ``pos``, ``vel``, ``omega`` of the wheel marker (the wheel's centre on the axle), ``axle`` the unit
+    axle direction (towards the left wheel); ``offset[k]`` the marker's position along the axle from the
+    wheelset centre (m, + left), ``side_of[k]`` 0 for a left, 1 for a right wheel and ``wheel_of[k]`` the index
+    of its wheel's search table (:func:`search_arrays`); ``rail`` / ``rail_rate`` (n, 2): displacement and
+    velocity (lateral along y, vertical) of the rail under wheel k (zeros for rigid rails). Results:
+    ``out_force`` / ``out_torque`` (n, 3) on the wheel about its marker; ``out_contact`` (n, MAX_PATCHES,
+    len(CONTACT_FIELDS)): the fields named in :data:`CONTACT_FIELDS` of each loaded patch (zeros elsewhere),
+    patches ordered from the tread to the flange. ``patches`` (MAX_PATCHES, len(PATCH_FIELDS)) is work space.
+    Returns -1 - k if wheel k is beyond +/- _MAX_SHIFT off the track centre (derailed) or its state is not
+    finite, else n.
 
     Rail surface: ``surface_dz`` (2 sides, nx, ny) is the height of the rail surface above its design profile
     (m, irregularity minus wear) on a grid with origin ``surface_origin`` = (x0, y0) and spacing ``surface_step``
@@ -156,78 +137,73 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, spee
     (nx < 2) means a smooth design rail.
     """
     n = pos.shape[0]
-    ns = shift_tab.size
     dummy = np.zeros((1, 1))
+    estar = shear_modulus / (1.0 - nu)
     for k in range(n):
         for c in range(3):
             out_force[k, c] = 0.0
             out_torque[k, c] = 0.0
-        side = side_of[k]
-        sgn = 1.0 if side == 1 else -1.0                     # + for the right wheel
-        tab = table_of[k]
-        vertical_tab, roll_tab, gap_tab, lat_tab = vertical_tabs[tab], roll_tabs[tab], gap_tabs[tab], lat_tabs[tab]
-        radius_tab, angle_tab, a1_tab, b1_tab = radius_tabs[tab], angle_tabs[tab], a1_tabs[tab], b1_tabs[tab]
-        d1_tab, rail_lat_tab, wheel_lat_tab = d1_tabs[tab], rail_lat_tabs[tab], wheel_lat_tabs[tab]
-        # the wheelset centre this wheel implies (lateral and vertical), and its lateral shift (+ to the right)
-        cy = pos[k, 1] - offset[k] * axle[k, 1] - rail[k, 0]   # relative to the rail under this wheel
-        cz = pos[k, 2] - offset[k] * axle[k, 2] - rail[k, 1]
-        shift = -cy
-        if not (shift > shift_tab[0] and shift < shift_tab[ns - 1] and math.isfinite(cz)):
-            return -1 - k
-        fpos = (shift - shift_tab[0]) / (shift_tab[1] - shift_tab[0])
-        i0 = min(int(fpos), ns - 2)
-        wt = fpos - i0
-        z0 = _lerp(vertical_tab, i0, wt)
-        roll0 = _lerp(roll_tab, i0, wt)
-        roll = -math.asin(max(-1.0, min(1.0, axle[k, 2])))  # geometry roll: + raises the right wheel
-        for slot in range(2):
+        for slot in range(out_contact.shape[1]):
             for q in range(out_contact.shape[2]):
                 out_contact[k, slot, q] = 0.0
-            gap = _lerp(gap_tab[:, side, slot], i0, wt)
-            if not (gap < 1e-2):
-                continue
-            yc = _lerp(lat_tab[:, side, slot], i0, wt)          # track lateral of the point, + right
-            rc = _lerp(radius_tab[:, side, slot], i0, wt)
-            dlt = _lerp(angle_tab[:, side, slot], i0, wt)
-            arm = yc - shift                                     # from the wheelset centre, + right
-            rise = (cz - z0) + arm * (roll - roll0)
-            cos_d = math.cos(dlt)
-            pen = (-rise - gap) * cos_d
+        side = side_of[k]
+        sgn = 1.0 if side == 1 else -1.0                     # + for the right wheel
+        # the wheelset centre this wheel implies, relative to the rail under it, and its pose
+        cx = pos[k, 0] - offset[k] * axle[k, 0]
+        cy = pos[k, 1] - offset[k] * axle[k, 1] - rail[k, 0]
+        cz = pos[k, 2] - offset[k] * axle[k, 2] - rail[k, 1]
+        if not (math.isfinite(cx) and math.isfinite(cy) and math.isfinite(cz) and math.isfinite(axle[k, 0])):
+            return -1 - k
+        shift = -cy                                          # + to the right
+        if abs(shift) > _MAX_SHIFT:
+            return -1 - k
+        roll = -math.asin(max(-1.0, min(1.0, axle[k, 2])))   # + raises the right wheel
+        yaw = math.atan2(-axle[k, 0], axle[k, 1])            # + moves the right wheel forward
+        if side == 1:
+            shift_l, roll_l, yaw_l = shift, roll, -yaw
+        else:
+            shift_l, roll_l, yaw_l = -shift, -roll, yaw
+        w = wheel_of[k]
+        nw = int(wheel_meta[w, 2])
+        nr = int(rail_meta[side, 2])
+        n_p = wheel_patches(wheels[w, :nw], wheel_meta[w, 0], wheel_meta[w, 1], wheel_meta[w, 3],
+                            rails[side, :nr], rail_meta[side, 0], rail_meta[side, 1], shift_l, cz, roll_l, yaw_l,
+                            _SEARCH_STRIDE, _PATCH_SEPARATION, _MAX_GAP, patches)
+        for slot in range(n_p):          # none: the wheel is more than _MAX_GAP above its rail (lift-off watch)
+            pt = patches[slot]
+            dlt = pt[P_ANGLE]
+            cos_d, s_ = math.cos(dlt), math.sin(dlt)
+            lateral = -sgn * pt[P_Y]                         # contact point, track lateral + left
+            xc = wheel_arc[k] + cx + pt[P_X]
+            uc = pt[P_U]
+            pen = -pt[P_GAP] * cos_d
             surface_rate = 0.0
-            xc = wheel_arc[k] + pos[k, 0] + (-arm - offset[k]) * axle[k, 0]
-            uc = _lerp(rail_lat_tab[:, side, slot], i0, wt)
             if surface_dz.shape[1] > 1:
                 dz, dzdx = _surface_height(surface_dz[side], surface_origin, surface_step, xc, uc)
                 pen += dz * cos_d
                 surface_rate = speed * dzdx * cos_d
             if pen <= 0.0:
                 continue
-            d1 = _lerp(d1_tab[:, side, slot], i0, wt)
+            A = max(pt[P_A], _MIN_CURVATURE)
+            B = max(pt[P_B], _MIN_CURVATURE)
+            a1, b1, d1 = hertz_unit(A, B, estar, hertz_table)
             normal = (pen / d1) ** 1.5
-            # contact point relative to the wheel marker (ground frame, y left): along the axle by the lateral
-            # offset from the marker, and rc down the wheel's radial direction (perpendicular to the axle, in
-            # its vertical plane); building it from the wheelset centre instead would add the marker's height
-            # change under roll as a false lever for the spin
-            along = -arm - offset[k]
-            ax0, ax1, ax2 = axle[k, 0], axle[k, 1], axle[k, 2]
-            dx_, dy_, dz_ = -ax2 * ax0, -ax2 * ax1, 1.0 - ax2 * ax2   # z minus its axle component
-            norm = math.sqrt(dx_ * dx_ + dy_ * dy_ + dz_ * dz_)
-            rx = along * ax0 - rc * dx_ / norm
-            ry = along * ax1 - rc * dy_ / norm
-            rz = along * ax2 - rc * dz_ / norm
+            # contact point relative to the wheel marker (track axes)
+            rx = cx + pt[P_X] - pos[k, 0]
+            ry = lateral + rail[k, 0] - pos[k, 1]
+            rz = pt[P_Z] + rail[k, 1] - pos[k, 2]
             # wheel material velocity at the contact point relative to the rail
             vx = vel[k, 0] + omega[k, 1] * rz - omega[k, 2] * ry
             vy = vel[k, 1] + omega[k, 2] * rx - omega[k, 0] * rz - rail_rate[k, 0]
             vz = vel[k, 2] + omega[k, 0] * ry - omega[k, 1] * rx - rail_rate[k, 1]
-            s_ = math.sin(dlt)
             ny, nz = sgn * s_, cos_d
             pen_rate = -(vy * ny + vz * nz) + surface_rate   # approach speed along the normal
             normal += normal_damping * 1.5 * normal / pen * pen_rate
             if normal <= 0.0:
                 continue
             scale = normal ** (1.0 / 3.0)
-            a = _lerp(a1_tab[:, side, slot], i0, wt) * scale
-            b = _lerp(b1_tab[:, side, slot], i0, wt) * scale
+            a = a1 * scale
+            b = b1 * scale
             # contact frame (x, t, n) right-handed, n into the wheel, leaning towards the track centre
             ty, tz = cos_d, -sgn * s_
             xi = vx / speed
@@ -238,7 +214,7 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, spee
             l2 = 8.0 * a / (3.0 * cij[1] * shear_modulus)
             l3 = math.pi * a * math.sqrt(a / b) / (4.0 * cij[2] * shear_modulus)
             fx, fy, mz, nsl = fastsim_kernel(a, b, xi, eta, phi, l1, l2, l3, friction, normal, grid, grid,
-                                              False, False, dummy, dummy, dummy, dummy, dummy)
+                                             False, False, dummy, dummy, dummy, dummy, dummy)
             f0 = fx
             f1 = fy * ty + normal * ny
             f2 = fy * tz + normal * nz
@@ -251,8 +227,8 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, spee
             rec = out_contact[k, slot]
             rec[_N], rec[_XI], rec[_ETA], rec[_PHI] = normal, xi, eta, phi
             rec[_A], rec[_B], rec[_FX], rec[_FY] = a, b, fx, fy
-            rec[_CY], rec[_ANGLE], rec[_RADIUS], rec[_PEN] = -yc, dlt, rc, pen
-            rec[_CX], rec[_U], rec[_S] = xc, uc, _lerp(wheel_lat_tab[:, side, slot], i0, wt)
+            rec[_CY], rec[_ANGLE], rec[_RADIUS], rec[_PEN] = lateral, dlt, pt[P_RADIUS], pen
+            rec[_CX], rec[_U], rec[_S] = xc, uc, pt[P_S]
     return n
 
 
@@ -316,42 +292,40 @@ class WheelRailElement:
     force and torque load user functions of every wheel share it.
     """
 
-    def __init__(self, mbs, wheelsets, table, speed: float, friction: float,
+    def __init__(self, mbs, wheelsets, geometry, speed: float, friction: float,
                  shear_modulus: float = STEEL_SHEAR_MODULUS, poisson_ratio: float = STEEL_POISSON_RATIO,
                  normal_damping: float = 2e-4,
                  grid: int = 10, track_parameters=None, layout=None, max_lift_time: float = 0.05):
+        """``geometry``: the wheel-rail geometry, a :class:`contact.geometry.TrackSetup` (or a
+        :class:`contact.geometry.ContactGeometry`) for all wheelsets, or a list of them, one per wheelset."""
         import exudyn as exu
         import exudyn.itemInterface as eii
 
         if not (speed > 0 and friction >= 0):
             raise InputError("speed must be positive and friction >= 0")
-        tables = [table] * len(wheelsets) if isinstance(table, ContactTable) else list(table)
-        if len(tables) != len(wheelsets):
-            raise InputError(f"{len(tables)} contact tables for {len(wheelsets)} wheelsets")
-        distinct = []
-        for t in tables:
-            if not any(t is d for d in distinct):
-                distinct.append(t)
-        shifts = tables[0].lateral_shift
-        if shifts.size < 3 or np.ptp(np.diff(shifts)) > 1e-9 * (shifts[1] - shifts[0]) + 1e-15:
-            raise InputError("the contact table needs uniformly spaced lateral shifts")
+        items = list(geometry) if isinstance(geometry, (list, tuple)) else [geometry] * len(wheelsets)
+        setups = [g.setup if isinstance(g, ContactGeometry) else g for g in items]
+        if len(setups) != len(wheelsets) or not all(isinstance(st, TrackSetup) for st in setups):
+            raise InputError(f"give one TrackSetup for all wheelsets or one per wheelset ({len(wheelsets)})")
         self.exu = exu
         self.mbs = mbs
-        self.arrays = table_arrays(distinct, shear_modulus, poisson_ratio)
-        per_wheelset = [next(i for i, d in enumerate(distinct) if d is t) for t in tables]
+        wheel_of, self._wheels, self._wheel_meta, self._rails, self._rail_meta = search_arrays(setups) if setups \
+            else (np.zeros(0, dtype=np.int64), np.zeros((1, 2, 3)), np.zeros((1, 4)), np.zeros((2, 2, 4)),
+                  np.zeros((2, 3)))
         self.speed, self.friction = float(speed), float(friction)
         self.material = (float(shear_modulus), float(poisson_ratio))
         self.normal_damping = float(normal_damping)
         self.grid = int(grid)
         self.markers = [m for ws in wheelsets for m in ws.wheel_markers]
         self.sides = np.array([side for ws in wheelsets for side in range(len(ws.wheel_markers))], dtype=np.int64)
-        self.table_of = np.array([per_wheelset[w] for w, ws in enumerate(wheelsets) for _ in ws.wheel_markers],
+        self.wheel_of = np.array([wheel_of[w] for w, ws in enumerate(wheelsets) for _ in ws.wheel_markers],
                                  dtype=np.int64)
+        self._patches = np.zeros((MAX_PATCHES, len(PATCH_FIELDS)))
         self.offsets = None
         n = len(self.markers)
         self.force = np.zeros((n, 3))
         self.torque = np.zeros((n, 3))
-        self.contact = np.zeros((n, 2, len(CONTACT_FIELDS)))
+        self.contact = np.zeros((n, MAX_PATCHES, len(CONTACT_FIELDS)))
         self._key = None
         self.evaluations = 0           # distinct states evaluated (one per Runge-Kutta stage)
         self.evaluation_time = 0.0     # s spent in them (marker reads, transforms, contact kernel)
@@ -500,19 +474,17 @@ class WheelRailElement:
                             for m in self.markers])
             half = 0.5 * np.linalg.norm(ref[0::2] - ref[1::2], axis=1)
             self.offsets = np.column_stack([half, -half]).ravel()
-        a = self.arrays
-        wheel_arc = np.repeat(self.arc, 2) if self.layout is not None else np.zeros(len(self.markers))
         status = contact_forces(pos, vel, om, axle, self.offsets, self.sides, self.rail, self.rail_rate,
-                                self.speed, self.table_of, a.shift, a.vertical,
-                                a.roll, a.gap, a.track_lateral, a.rolling_radius, a.contact_angle, a.a1, a.b1,
-                                a.delta1, self.friction, self.material[0], self.material[1],
+                                self.speed, self.wheel_of, self._wheels, self._wheel_meta, self._rails,
+                                self._rail_meta, self.friction, self.material[0], self.material[1],
                                 self.normal_damping, self.grid, self.force, self.torque, self.contact,
-                                wheel_arc, a.rail_lateral, a.wheel_lateral, *self._surface)
+                                np.repeat(self.arc, 2) if self.layout is not None else np.zeros(len(self.markers)),
+                                *self._surface, HERTZ_TABLE, self._patches)
         if status < 0:
             k = -status - 1
-            self._fail(f"wheel {k} (wheelset {k // 2 + 1}) left the contact table at t = {t:.4f} s"
-                             f"{self._where(k)} (lateral shift beyond +/- {a.shift[-1] * 1e3:.1f} mm or a "
-                             "non-finite state): derailment or solver divergence")
+            self._fail(f"wheel {k} (wheelset {k // 2 + 1}) derailed at t = {t:.4f} s{self._where(k)} (lateral "
+                       f"shift beyond +/- {_MAX_SHIFT * 1e3:.0f} mm, or a non-finite state): derailment or solver "
+                       "divergence")
         lifted = self.contact[:, :, 0].sum(axis=1) <= 0.0
         self._lift_since[~lifted] = np.nan
         self._lift_since[lifted & np.isnan(self._lift_since)] = t

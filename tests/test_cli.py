@@ -352,8 +352,8 @@ def test_simulate_short_passage_and_continuation(tmp_path):
         assert (first / name).is_file()
     df = pd.read_parquet(first / "contacts.parquet")
     # one sample per millimetre of the 50 mm travelled, eight wheels in contact each time after the first
-    # sample (the placed car, its wheels just touching the rails)
-    assert abs(df.t.nunique() - 50) <= 2 and df.t.min() == 0.0
+    # sample (the placed car, its wheels just touching the rails, carries no load yet: no rows at t = 0)
+    assert abs(df.t.nunique() - 50) <= 2 and df.t.min() == pytest.approx(1e-3 / (30 / 3.6), rel=1e-9)
     assert (df.normal_force > 0).all() and df[df.t > 0].groupby("t").size().min() >= 8
     second = tmp_path / "run2"
     res = run("simulate", "--rigid", "--from", "175", "--to", "175.05", "--from-state", first, "--out", second)

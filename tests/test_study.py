@@ -36,11 +36,15 @@ def dynamics_inputs(study, monkeypatch) -> dict:
     monkeypatch.setattr(models.runner, "build_system", lambda *args, **kwargs: seen.update(args=args, **kwargs))
     study.build_system(30 / 3.6, 180.0)
     layout = seen["args"][1]
-    tables = [_digest(t.lateral_shift, t.vertical, t.roll, *[t.data[k] for k in sorted(t.data)])
-              for t in seen["tables"]]
+    from models.wheel_rail import search_arrays
+
+    # the wheel-rail geometry the force element searches: wheel and rail tables, placed
+    wheel_of, wheels, wheel_meta, rails, rail_meta = search_arrays(seen["setups"])
+    tables = [_digest(wheels[i], wheel_meta[i], rails, rail_meta) for i in wheel_of]
+    tables.append(_digest([st.nominal_radius for st in seen["setups"]]))
     return {"layout": repr(layout), "friction": seen["args"][4], "tables": tables, "material": seen["material"],
             "parameters": repr(sorted(seen["parameters"].items())), "track": repr(seen["track_parameters"]),
-            "flexible": seen["flexible_wheelsets"], "nominal_radius": seen["nominal_radius"],
+            "flexible": seen["flexible_wheelsets"],
             "surface_slopes": _digest(study.rail_profile_slopes)}
 
 

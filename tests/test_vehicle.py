@@ -64,9 +64,11 @@ def test_contact_recorder_samples_per_millimetre(tmp_path):
     solve_explicit(system.mbs, 0.02, 2e-4)
     df = recorder.to_pandas()
     # one sample per 1 mm of travel (0.125 ms at 8 m/s, i.e. every step of 0.2 ms here) of the accepted states
-    # t = 0, 0.2 ms, ...; after the first (wheels placed just touching the rails) all 8 wheels are in contact
+    # t = 0, 0.2 ms, ...; the wheels are placed just touching the rails (no load at t = 0, so no rows then), from
+    # the next sample on all 8 wheels are in contact
     assert set(df.columns) >= {"t", "s", "wheelset", "side", "slot", "normal_force", "xi", "eta", "phi", "fx", "fy"}
-    assert df.t.min() == 0.0
+    assert df.t.min() == pytest.approx(2e-4, abs=1e-12)
+    np.testing.assert_allclose(df.t / 2e-4, np.round(df.t / 2e-4), atol=1e-9)   # on the sampling grid from t = 0
     per_time = df[df.t > 0].groupby("t")
     assert per_time.size().min() == 8 and len(per_time) >= 90
     assert np.allclose(np.diff(sorted(df.t.unique())), 2e-4, rtol=1e-6)

@@ -27,7 +27,7 @@ def cone_track():
                        rail=Profile(u, np.sqrt(HEAD**2 - u**2) - HEAD, "rail", "round"),
                        inclination=0.0, gauge_depth=0.005, nominal_radius=R0)
     geo = ContactGeometry(setup)
-    return geo, geo.table(np.linspace(-0.008, 0.008, 321))
+    return geo, geo.setup
 
 
 def run_free_wheelset(geo, table, speed, y0, t_end, load=50e3, step=2e-4, surface=None):
@@ -70,8 +70,8 @@ def test_klingel_kinematic_oscillation(cone_track):
 
 def test_derailment_is_reported(cone_track):
     geo, table = cone_track
-    with pytest.raises(Exception, match="left the contact table"):
-        run_free_wheelset(geo, table, 10.0, 0.0099, 0.01)
+    with pytest.raises(Exception, match="derailed at t ="):
+        run_free_wheelset(geo, table, 10.0, 0.045, 0.01)
 
 
 def test_lost_contact_is_reported(cone_track):
@@ -110,7 +110,7 @@ def test_flexible_wheelset_on_s1002_50e3_carries_its_load():
     from models.wheelset import add_flexible_wheelset, flexible_wheelset_model
 
     geo = ContactGeometry(TrackSetup())
-    table = geo.table(np.round(np.arange(-100, 101) * 1e-4, 10))
+    table = geo.setup
     modes, geom = flexible_wheelset_model(n_modes=7, maxh=0.07)
     speed = 30 / 3.6
     sc = exu.SystemContainer()
@@ -139,7 +139,7 @@ def test_wheelset_on_the_moving_track_deflects_it_statically():
     from models.track_model import TrackParameters
 
     geo = ContactGeometry(TrackSetup())
-    table = geo.table(np.round(np.arange(-100, 101) * 1e-4, 10))
+    table = geo.setup
     params = TrackParameters()
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
@@ -170,7 +170,7 @@ def test_curved_track_frame_is_consistent():
     from exudyn.utilities import RigidBodyInertia
 
     geo = ContactGeometry(TrackSetup())
-    table = geo.table(np.round(np.arange(-100, 101) * 1e-4, 10))
+    table = geo.setup
     layout = TrackLayout()
     speed, r0, shift_left = 8.0, 0.4125, 0.002
     rel_vel = np.array([speed, 0.003, -0.001])

@@ -1,0 +1,297 @@
+"""Compiled multi-point contact search of a wheel on its rail at any lateral shift, height, roll and yaw.
+
+Inside the time integration every wheel needs, at every evaluation, all of its contact patches: tread, gauge
+corner or flange root, flange. A table over lateral shift (:class:`contact.geometry.ContactTable`) cannot give
+them where the geometry jumps (a new local minimum of the gap takes over): interpolating across the jump places
+a point on neither profile. This module searches the gap function itself, at the wheel's actual pose, the way
+:class:`contact.geometry.ContactGeometry` does for a rigid wheelset (same frames, the same equivalent-profile
+treatment of yaw, the same sampled rail and parabolic refinement), so that at a rigid-contact pose it returns
+that module's contact points, and between such poses the true local minima, each with its own gap, position,
+contact angle, rolling radius and curvatures.
+
+Frames (one wheel, "right-like" local frame of :class:`contact.geometry._SideGeometry`): Y lateral from the
+track centre towards this wheel's field side, Z up, top of rail at Z = 0; the wheelset's pose is its lateral
+shift (m, towards this wheel), the height of its axle centre above the top-of-rail plane (m), its roll (rad, +
+raises this wheel) and its yaw (rad, + moves this wheel forward... as ``ContactGeometry._local``).
+
+Method: the gap (vertical distance wheel - rail) is evaluated on the wheel's profile samples every
+``stride`` samples (a coarse pass); every local minimum of the coarse pass is refined on the fine samples
+around it and by a parabola through the three samples at the fine minimum. Minima closer than
+``separation`` in S to a deeper one are the same patch. Up to ``MAX_PATCHES`` minima with a gap below
+``max_gap`` are returned, ordered from the tread to the flange (S decreasing).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from .errors import InputError
+
+MAX_PATCHES = 3
+RAIL_SPACING = 1.0e-5      # m, of the rail tables
+# fields of one found patch, per patch row of :func:`wheel_patches`' output
+PATCH_FIELDS = ("gap", "wheel_lateral", "track_lateral", "track_vertical", "longitudinal", "contact_angle",
+                "rolling_radius", "curvature_a", "curvature_b", "rail_lateral")
+(P_GAP, P_S, P_Y, P_Z, P_X, P_ANGLE, P_RADIUS, P_A, P_B, P_U) = range(len(PATCH_FIELDS))
+_BIG_GAP = 1.0
+_WINDOW = 8                # fine samples searched on each side of the coarse parabola's minimum
+
+
+@dataclass(frozen=True)
+class SearchTables:
+    """Sampled wheel and rail of one wheel-rail pair for :func:`wheel_patches` (SI units).
+
+    ``wheel`` (n, 3): radius r0 + F, slope dF/dS, signed curvature of the wheel profile at S = s0 + k ds.
+    ``rail`` (m, 4): height (track Z), contact angle (rad, the inclined rail's slope angle), signed
+    curvature and rail profile coordinate u, at track Y = y0 + k dy, of the inclined, placed rail (every
+    10 um: linear interpolation errs by dy^2 kappa / 8, below 1 nm on a 13 mm gauge corner).
+    ``taping_y``: track Y of the taping line for a centred wheelset."""
+
+    wheel: np.ndarray
+    s0: float
+    ds: float
+    rail: np.ndarray
+    y0: float
+    dy: float
+    taping_y: float
+
+    @classmethod
+    def of(cls, setup, side: str = "right") -> "SearchTables":
+        """Tables of ``setup``'s wheel on its ``side`` rail, placed as :class:`contact.geometry.ContactGeometry`
+        places them (gauge point at gauge / 2, inclination, flange back)."""
+        from .geometry import _SideGeometry
+
+        sg = _SideGeometry(setup, side)
+        wheel = np.column_stack([sg.radius, sg.df, setup.wheel.evaluate(sg.s)[2]])
+        y_rot, z_rot = sg.rail_rot.sample(RAIL_SPACING)
+        y, z = y_rot + sg.rail_offset_y, z_rot + sg.rail_offset_z
+        u = math.cos(sg.beta) * y_rot + math.sin(sg.beta) * z_rot
+        _, dv, kappa = sg.rail.evaluate(np.clip(u, sg.rail.lateral_min, sg.rail.lateral_max))
+        rail = np.column_stack([z, np.arctan(dv) + sg.beta, kappa, u])
+        return cls(np.ascontiguousarray(wheel), float(sg.s[0]), float(sg.s[1] - sg.s[0]), np.ascontiguousarray(rail),
+                   float(y[0]), float(y[1] - y[0]), float(sg.taping_y))
+
+
+@njit(cache=True, fastmath=False)
+def _point(wheel, s0, ds, taping_y, fi, shift, vertical, c_roll, s_roll, c_yaw, s_yaw, out):
+    """Wheel surface point at the fractional sample index ``fi`` (linear between samples): fills out[0..2]
+    with track Y, Z and X of the point and returns the radius and wheel slope there."""
+    i = int(fi)
+    if i >= wheel.shape[0] - 1:
+        i = wheel.shape[0] - 2
+    w = fi - i
+    r = wheel[i, 0] + w * (wheel[i + 1, 0] - wheel[i, 0])
+    df = wheel[i, 1] + w * (wheel[i + 1, 1] - wheel[i, 1])
+    axial = taping_y + s0 + fi * ds
+    t = -df * s_yaw                      # tan(theta) of the contact point's angle on the wheel circle
+    inv = 1.0 / math.sqrt(1.0 + t * t)
+    sin_t, cos_t = t * inv, inv
+    y_eff = r * sin_t * s_yaw + axial * c_yaw
+    z_eff = -r * cos_t
+    x_eff = r * sin_t * c_yaw - axial * s_yaw
+    out[0] = c_roll * y_eff - s_roll * z_eff + shift
+    out[1] = s_roll * y_eff + c_roll * z_eff + vertical
+    out[2] = x_eff
+    return r, df
+
+
+@njit(cache=True)
+def _rail_at(rail, y0, dy, y, column):
+    f = (y - y0) / dy
+    if not (f >= 0.0 and f <= rail.shape[0] - 1):
+        return np.nan
+    i = int(f)
+    if i >= rail.shape[0] - 1:
+        i = rail.shape[0] - 2
+    w = f - i
+    return rail[i, column] + w * (rail[i + 1, column] - rail[i, column])
+
+
+@njit(cache=True, inline="always")
+def _gap(wheel, s0, ds, taping_y, rail, y0, dy, k, shift, vertical, c_roll, s_roll, c_yaw, s_yaw, tmp):
+    """Gap (m) at wheel sample k: the sample's values directly (no interpolation), cos/sin of theta from a
+    series in t^2 = tan^2(theta) <= (0.1 slope... 3 x 0.03)^2 (error below 1e-9 relative)."""
+    r = wheel[k, 0]
+    axial = taping_y + s0 + k * ds
+    t = -wheel[k, 1] * s_yaw
+    x = t * t
+    cos_t = 1.0 - x * (0.5 - x * (0.375 - 0.3125 * x))
+    y_eff = r * t * cos_t * s_yaw + axial * c_yaw
+    z_eff = -r * cos_t
+    y = c_roll * y_eff - s_roll * z_eff + shift
+    f = (y - y0) / dy
+    if not (f >= 0.0 and f < rail.shape[0] - 1):
+        return _BIG_GAP
+    i = int(f)
+    zr = rail[i, 0] + (f - i) * (rail[i + 1, 0] - rail[i, 0])
+    return s_roll * y_eff + c_roll * z_eff + vertical - zr
+
+
+@njit(cache=True)
+def wheel_patches(wheel, s0, ds, taping_y, rail, y0, dy, shift, vertical, roll, yaw, stride, separation,
+                  max_gap, out):
+    """Contact patches of one wheel at a wheelset pose (local frame, module docstring): fills ``out``
+    (MAX_PATCHES, len(PATCH_FIELDS)) from the first row and returns their number (ordered tread -> flange).
+    ``stride`` (samples) of the coarse pass, ``separation`` (m, in S) between distinct patches, ``max_gap``
+    (m): larger gaps are not patches."""
+    n = wheel.shape[0]
+    c_roll, s_roll = math.cos(roll), math.sin(roll)
+    c_yaw, s_yaw = math.cos(yaw), math.sin(yaw)
+    tmp = np.empty(3)
+    n_coarse = (n - 1) // stride + 1
+    coarse = np.empty(n_coarse)
+    for c in range(n_coarse):
+        coarse[c] = _gap(wheel, s0, ds, taping_y, rail, y0, dy, c * stride, shift, vertical, c_roll, s_roll,
+                         c_yaw, s_yaw, tmp)
+    found_t = np.empty(n_coarse)
+    found_g = np.empty(n_coarse)
+    n_found = 0
+    for c in range(n_coarse):
+        g = coarse[c]
+        if not (g < max_gap):
+            continue
+        left = coarse[c - 1] if c > 0 else np.inf
+        right = coarse[c + 1] if c < n_coarse - 1 else np.inf
+        if not (g <= left and g < right):
+            continue
+        if not (left < 0.5 * _BIG_GAP and right < 0.5 * _BIG_GAP):
+            continue        # beside the end of the rail profile: not a minimum of the surfaces' gap
+        # the fine minimum near this coarse one (first guessed by a parabola through the coarse neighbours),
+        # then a parabola through the fine samples around it
+        guess = c * stride
+        if 0 < c < n_coarse - 1:
+            den = left - 2.0 * g + right
+            if den > 0.0:        # (both neighbours lie on the rail: checked above)
+                guess = int(round((c + 0.5 * (left - right) / den) * stride))
+        lo = max(0, max((c - 1) * stride, guess - _WINDOW))
+        hi = min(n - 1, min((c + 1) * stride, guess + _WINDOW))
+        best_k, best_g = lo, np.inf
+        for k in range(lo, hi + 1):
+            gk = _gap(wheel, s0, ds, taping_y, rail, y0, dy, k, shift, vertical, c_roll, s_roll, c_yaw, s_yaw, tmp)
+            if gk < best_g:
+                best_k, best_g = k, gk
+        # walk downhill from the window's minimum until it is bracketed (a window edge need not be a minimum)
+        gm = gp = np.inf
+        for _ in range(2 * stride):
+            gm = _gap(wheel, s0, ds, taping_y, rail, y0, dy, best_k - 1, shift, vertical, c_roll, s_roll, c_yaw,
+                      s_yaw, tmp) if best_k > 0 else np.inf
+            gp = _gap(wheel, s0, ds, taping_y, rail, y0, dy, best_k + 1, shift, vertical, c_roll, s_roll, c_yaw,
+                      s_yaw, tmp) if best_k < n - 1 else np.inf
+            if gm < best_g and gm <= gp:
+                best_k, best_g = best_k - 1, gm
+            elif gp < best_g:
+                best_k, best_g = best_k + 1, gp
+            else:
+                break
+        t, g_min = float(best_k), best_g
+        den = gm - 2.0 * best_g + gp
+        if den > 0.0 and gm < 0.5 * _BIG_GAP and gp < 0.5 * _BIG_GAP:
+            tt = 0.5 * (gm - gp) / den       # within +/- 1/2 for a bracketed minimum
+            if abs(tt) <= 1.0:
+                t = best_k + tt
+                g_min = best_g - 0.25 * (gm - gp) * tt
+        found_t[n_found] = t
+        found_g[n_found] = g_min
+        n_found += 1
+    # distinct patches: deepest first, dropping minima within ``separation`` of a deeper one
+    order = np.argsort(found_g[:n_found])
+    keep_t = np.empty(MAX_PATCHES)
+    keep_g = np.empty(MAX_PATCHES)
+    n_keep = 0
+    min_sep = separation / ds
+    for j in range(n_found):
+        t = found_t[order[j]]
+        close = False
+        for q in range(n_keep):
+            if abs(t - keep_t[q]) < min_sep:
+                close = True
+        if close:
+            continue
+        keep_t[n_keep] = t
+        keep_g[n_keep] = found_g[order[j]]
+        n_keep += 1
+        if n_keep == MAX_PATCHES:
+            break
+    # tread first: S decreasing
+    idx = np.argsort(-keep_t[:n_keep])
+    for row in range(n_keep):
+        t = keep_t[idx[row]]
+        r, df = _point(wheel, s0, ds, taping_y, t, shift, vertical, c_roll, s_roll, c_yaw, s_yaw, tmp)
+        i = min(int(t), n - 2)
+        w = t - i
+        kappa_w = wheel[i, 2] + w * (wheel[i + 1, 2] - wheel[i, 2])
+        o = out[row]
+        o[P_GAP] = max(keep_g[idx[row]], -1.0)
+        o[P_S] = s0 + t * ds
+        o[P_Y] = tmp[0]
+        o[P_Z] = tmp[1]
+        o[P_X] = tmp[2]
+        o[P_ANGLE] = _rail_at(rail, y0, dy, tmp[0], 1)
+        o[P_RADIUS] = r
+        o[P_A] = math.cos(math.atan(-df)) / (2.0 * r)
+        o[P_B] = 0.5 * (kappa_w + _rail_at(rail, y0, dy, tmp[0], 2))
+        o[P_U] = _rail_at(rail, y0, dy, tmp[0], 3)
+    return n_keep
+
+
+# ----------------------------------------------------------------------------------------------- Hertz
+# dimensionless Hertz functions over the curvature ratio rho = B_big / B_small >= 1 (ln rho sampled uniformly):
+# long semi-axis = g_long (3 N / (2 pi E* A_small))^(1/3), short = long * g_ratio, approach = 3 N K / (2 pi E*
+# long) -> stored as g_k = K(m). Checked against :func:`contact.hertz.hertz_from_curvatures` (tests).
+_HERTZ_LN_MAX = math.log(5.0e3)
+_HERTZ_N = 20001
+
+
+def _hertz_tables():
+    """The functions on a dense grid of the eccentricity m = 1 - (short / long)^2 (vectorised), resampled onto
+    ln rho: rho(m) = (E / (1 - m) - K) / (K - E) (Johnson 1985, section 4.2; as :mod:`contact.hertz`)."""
+    from scipy.special import ellipe, ellipk
+
+    m = np.concatenate(([0.0], 1.0 - np.exp(-np.linspace(np.log(1.0 / (1.0 - 1e-7)), 14.0, 200000))))
+    K, E = ellipk(m), ellipe(m)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rho = np.where(m > 0, (E / (1.0 - m) - K) / (K - E), 1.0)
+        k_minus_e_over_m = np.where(m > 0, (K - E) / m, math.pi / 4.0)
+    ln_rho = np.linspace(0.0, _HERTZ_LN_MAX, _HERTZ_N)
+    x = np.log(rho)
+    keep = np.concatenate(([True], np.diff(x) > 0))          # strictly increasing for the interpolation
+    x, m, K, km = x[keep], m[keep], K[keep], k_minus_e_over_m[keep]
+    table = np.column_stack([np.interp(ln_rho, x, np.cbrt(km)), np.interp(ln_rho, x, np.sqrt(1.0 - m)),
+                             np.interp(ln_rho, x, K)])
+    return np.ascontiguousarray(table)
+
+
+HERTZ_TABLE = _hertz_tables()
+
+
+@njit(cache=True)
+def hertz_unit(A, B, estar, table):
+    """Hertz semi-axes (a along x, b along y) and approach at N = 1 N for curvatures A, B (1/m) and the
+    combined modulus E* (Pa), from :data:`HERTZ_TABLE` (semi-axes scale as N^(1/3), the approach as N^(2/3))."""
+    small, big = (A, B) if A <= B else (B, A)
+    lr = math.log(big / small)
+    f = lr / _HERTZ_LN_MAX * (table.shape[0] - 1)
+    if f > table.shape[0] - 1:
+        f = table.shape[0] - 1.0
+    i = int(f)
+    if i >= table.shape[0] - 1:
+        i = table.shape[0] - 2
+    w = f - i
+    g_long = table[i, 0] + w * (table[i + 1, 0] - table[i, 0])
+    g_ratio = table[i, 1] + w * (table[i + 1, 1] - table[i, 1])
+    g_k = table[i, 2] + w * (table[i + 1, 2] - table[i, 2])
+    long_axis = g_long * (3.0 / (2.0 * math.pi * estar * small)) ** (1.0 / 3.0)
+    short_axis = long_axis * g_ratio
+    approach = 3.0 * g_k / (2.0 * math.pi * estar * long_axis)
+    if A <= B:
+        return long_axis, short_axis, approach      # the long axis lies along the smaller curvature
+    return short_axis, long_axis, approach
+
+
+def check_tables(tables: SearchTables) -> None:
+    if not (np.all(np.isfinite(tables.wheel)) and tables.ds > 0 and tables.dy > 0):
+        raise InputError("wheel-rail search tables must be finite with positive spacings")
