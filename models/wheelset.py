@@ -61,14 +61,22 @@ def _ring(fem, centre_y: float, radius: float, max_nodes: int = 24):
     return [int(n) for n in nodes], weights
 
 
+# modal damping ratio of the flexible wheelset's modes (structural damping of steel wheelsets: 0.1-1 %)
+DAMPING_RATIO = 0.005
+
+
 def add_flexible_wheelset(mbs, modes: WheelsetModes, geometry: WheelsetGeometry, position,
                           velocity=(0.0, 0.0, 0.0), angular_velocity=(0.0, 0.0, 0.0),
-                          damping: float = 1e-4, rotation=None, gravity=(0.0, 0.0, 0.0)) -> WheelsetHandles:
+                          damping_ratio: float = DAMPING_RATIO, rotation=None,
+                          gravity=(0.0, 0.0, 0.0)) -> WheelsetHandles:
     """Add the FFRF reduced-order wheelset of ``modes`` (FE model with its eigenmodes) to ``mbs``.
 
-    ``damping`` is the stiffness-proportional (Rayleigh) factor of the flexible modes (s): 1e-4 gives about
-    2.5 % of critical damping at 80 Hz.
+    ``damping_ratio``: modal damping of every flexible mode (fraction of critical), applied as the diagonal
+    modal damping matrix c_i = 2 zeta sqrt(k_i m_i) of the (M- and K-orthogonal) eigenmodes. Default 0.5 %:
+    solid steel wheelsets have about 0.1-1 % structural damping; a stiffness-proportional factor would instead
+    rise with frequency (1e-4 s gave 2.3 % at 74 Hz and 14 % at 449 Hz).
     """
+    import exudyn as exu
     import exudyn.itemInterface as eii
     from exudyn.FEM import ObjectFFRFreducedOrderInterface
 
@@ -78,8 +86,13 @@ def add_flexible_wheelset(mbs, modes: WheelsetModes, geometry: WheelsetGeometry,
     obj = cms.AddObjectFFRFreducedOrder(mbs, positionRef=list(position), initialVelocity=list(velocity),
                                         rotationMatrixRef=[] if rotation is None else np.asarray(rotation),
                                         initialAngularVelocity=list(angular_velocity),
-                                        stiffnessProportionalDamping=damping, gravity=list(gravity))
+                                        gravity=list(gravity))
     body = obj["oFFRFreducedOrder"]
+    if damping_ratio > 0:
+        m, k = np.diag(cms.massMatrixReduced), np.diag(cms.stiffnessMatrixReduced)
+        damping = exu.MatrixContainer()
+        damping.SetWithDenseMatrix(np.diag(2.0 * damping_ratio * np.sqrt(np.abs(k) * m)), useDenseMatrix=False)
+        mbs.SetObjectParameter(body, "dampingMatrixReduced", damping)
     g = geometry
 
     def marker(ring):

@@ -36,3 +36,22 @@ def test_ffrf_body_reproduces_fe_modes_and_markers(model):
             p = mbs.GetMarkerOutput(marker, exu.OutputVariableType.Position, configuration=exu.ConfigurationType.Reference)
             np.testing.assert_allclose(p, [x0, side * geom.journal_end, 0.4125], atol=1e-4)
     assert flex.mass == rigid.mass and flex.kind == "flexible" and rigid.kind == "rigid"
+
+
+def test_flexible_modes_have_the_modal_damping_ratio(model):
+    """Every flexible mode of the free wheelset decays with the modal damping ratio (0.5 % of critical), whatever
+    its frequency (a stiffness-proportional factor would give 2 % at 80 Hz and 10 % at 450 Hz)."""
+    from models.linearise import linearise_by_flow
+    from models.wheelset import DAMPING_RATIO
+
+    modes, geom = model
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    add_flexible_wheelset(mbs, modes, geom, [0.0, 0.0, 0.4125])
+    mbs.Assemble()
+    lin = linearise_by_flow(mbs, 0.0, 2e-5)
+    # the oscillating modes (the free body's rotation-vector coordinates add a few real eigenvalues)
+    flexible = (lin.frequency > 10.0) & (np.abs(lin.eigenvalues.imag) > 1e-6)
+    np.testing.assert_allclose(np.sort(lin.frequency[flexible & (lin.eigenvalues.imag > 0)]),
+                               np.sort(modes.frequencies), rtol=1e-3)
+    np.testing.assert_allclose(lin.damping_ratio[flexible], DAMPING_RATIO, rtol=1e-3)
