@@ -44,6 +44,37 @@ from contact.hertz import STEEL_POISSON_RATIO, STEEL_SHEAR_MODULUS
 from contact.search import (HERTZ_TABLE, MAX_PATCHES, P_A, P_ANGLE, P_B, P_GAP, P_RADIUS, P_S, P_U, P_X, P_Y, P_Z,
                             PATCH_FIELDS, SearchTables, hertz_unit, wheel_patches)
 
+def _drop_stale_kernel_cache() -> None:
+    """numba's on-disk cache of this module's kernels is keyed on this file alone, but the kernel compiles in
+    the contact search, FASTSIM and the creep coefficients of :mod:`contact`: when one of those files changed
+    since the cache was written, remove this module's cache files so the kernel is compiled afresh."""
+    import hashlib
+    from pathlib import Path
+
+    import contact
+
+    here = Path(__file__)
+    digest = hashlib.sha256()
+    for name in ("search.py", "fastsim.py", "creep.py"):
+        try:
+            digest.update((Path(contact.__file__).parent / name).read_bytes())
+        except OSError:
+            return
+    cache = here.parent / "__pycache__"
+    stamp = cache / f"{here.stem}.contact-sources"
+    try:
+        if stamp.is_file() and stamp.read_text() == digest.hexdigest():
+            return
+        for old in cache.glob(f"{here.stem}.*.nb[ic]"):
+            old.unlink(missing_ok=True)
+        cache.mkdir(exist_ok=True)
+        stamp.write_text(digest.hexdigest())
+    except OSError:
+        pass            # a read-only installation: its cache was written with its own sources
+
+
+_drop_stale_kernel_cache()
+
 # curvatures below this (1/m) are treated as this value: conformal flange-root contacts are outside Hertz
 _MIN_CURVATURE = 0.5
 # the coarse pass of the contact search every this many wheel samples (1 mm at 0.05 mm), and the distance (m,
