@@ -86,7 +86,8 @@ def contact_solve(case, as_json, fields):
 @contact.command("geometry")
 @click.option("--rail", type=click.Path(dir_okay=False), help="Rail profile (.prr, .ban, .csv); default 50E3.")
 @click.option("--wheel", type=click.Path(dir_okay=False), help="Wheel profile (.prw, .ban, .csv); default S1002.")
-@click.option("--inclination", type=float, default=0.025, show_default=True, help="Rail inclination (slope).")
+@click.option("--inclination", type=float,
+              help="Rail inclination (slope)  [default: 0.025, or 0 for a rail file that says it is canted].")
 @click.option("--gauge", type=float, default=1.435, show_default=True, help="Track gauge (m).")
 @click.option("--flange-back", type=float, default=1.360, show_default=True, help="Flange back distance (m).")
 @click.option("--nominal-radius", type=float, default=0.4125, show_default=True, help="Nominal rolling radius (m).")

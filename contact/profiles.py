@@ -42,11 +42,14 @@ _WALL_SLOPE = 0.01
 # a point must lie this much (m) further out than the last kept one: a flank that is vertical to within the
 # file's rounding would otherwise leave a zigzag of sub-micrometre steps that the spline cannot follow
 _MIN_LATERAL_STEP = 1.0e-7
+# a rail's running surface: the upper 15 mm of its head (crown and gauge corner); the whole of a wheel beside its
+# flange tip on the tread side is running surface
+_RUNNING_DEPTH = 0.015
 # hidden points closer than this below the profile's top (m) mean disordered data, not an overhanging flank
 _MIN_OVERHANG_DEPTH = 1.0e-3
 
 
-def _visible_part(y, z, label: str):
+def _visible_part(y, z, label: str, kind: str = "rail"):
     """The profile as the partner body sees it, looking along the height axis (rails from above, wheels from
     the rail): points ordered along the curve, lateral coordinate increasing overall. Walking outwards from the
     top (largest height) on each side, a point whose lateral coordinate does not move further out than the last
@@ -70,6 +73,14 @@ def _visible_part(y, z, label: str):
             if (y[k] - extreme) * direction > max(_MIN_LATERAL_STEP, _WALL_SLOPE * (z[lip] - z[k])):
                 extreme, lip = y[k], k
                 continue
+            running = (kind == "wheel" and direction > 0) or (kind == "rail" and z[top] - z[k] < _RUNNING_DEPTH)
+            if running and z[lip] - z[k] < abs(y[k] - y[lip]):
+                # not under a steep flank of the last kept point: a step back on a running surface (a wheel's tread
+                # and field side, a rail's upper 15 mm)
+                raise ProfileError(
+                    f"profile {label}: lateral coordinate is not strictly monotone at point {k + 1} "
+                    f"(y = {y[k] * 1e3:.6g} mm): a step back on the running surface, not an overhanging flank; "
+                    "are the points in order?")
             keep[k] = False
             hidden.append(k)
         if hidden:
@@ -79,8 +90,9 @@ def _visible_part(y, z, label: str):
                     f"profile {label}: lateral coordinate is not strictly monotone at point {k + 1} "
                     f"(y = {y[k] * 1e3:.6g} mm), {(z[top] - z[k]) * 1e3:.3g} mm below the top: not an "
                     "overhanging flank; are the points in order?")
-            z_low = float(np.min(z[hidden]))
             ends_profile = hidden[-1] == (0 if direction < 0 else y.size - 1)
+            last_run = [k for k in hidden if (k - lip) * direction > 0]       # after the last kept point
+            z_low = float(np.min(z[last_run])) if last_run else float(z[lip])
             if ends_profile and z_low < z[lip]:
                 # points along the wall as dense as the profile's, so the arc-length spline does not overshoot
                 spacing = float(np.median(np.hypot(np.diff(y), np.diff(z))))
@@ -133,7 +145,7 @@ class Profile:
             y, z = y[::-1].copy(), z[::-1].copy()
         self.hidden_points = 0
         if np.any(np.diff(y) <= 0.0):      # a vertical or overhanging flank: keep what the partner can touch
-            y, z, self.hidden_points = _visible_part(y, z, label)
+            y, z, self.hidden_points = _visible_part(y, z, label, kind)
         step = np.diff(y)
         bad = np.flatnonzero(step <= 0.0)
         if bad.size:
@@ -568,4 +580,4 @@ def read_profile(path, kind: str | None = None, mirror: bool = False, smoothing:
 
 
 # a SIMPACK comment such as 'UIC60 rail profile ... - already canted' (the Manchester benchmark's rail)
-_CANTED = re.compile(r"\b(already|pre-?)\s*(canted|inclined)\b", re.IGNORECASE)
+_CANTED = re.compile(r"(?<!not )(?<!n't )\b(already|pre-?)\s*(canted|inclined)\b", re.IGNORECASE)

@@ -39,9 +39,12 @@ SAMPLE_FIELDS = ("contact_x", "rail_u", "wheel_s", "normal_force", "xi", "eta", 
 def inclined_lateral(inclined_profile: Profile, u, beta: float) -> np.ndarray:
     """Lateral coordinate (m) in the inclined rail frame of the points with profile coordinate ``u`` (m) of the
     un-inclined profile: y = u cos(beta) - z(u) sin(beta), z(u) taken from the inclined profile to first order
-    in beta (z_inclined(u) - u tan(beta)); the error is of order beta^2 |u| (0.02 mm at 35 mm, 1:40)."""
+    in beta (z_inclined(u) - u tan(beta)); the error is of order beta^2 |u| (0.02 mm at 35 mm, 1:40). Where u lies
+    beyond the inclined profile's lateral range (the mesh's edge nodes on a steeply inclined rail) the height is
+    taken at the range's end."""
     u = np.asarray(u, dtype=float)
-    z = inclined_profile.height(u) - u * math.tan(beta)
+    z = inclined_profile.height(np.clip(u, inclined_profile.lateral_min, inclined_profile.lateral_max)) \
+        - u * math.tan(beta)
     return u * math.cos(beta) - z * math.sin(beta)
 
 

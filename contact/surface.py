@@ -220,7 +220,7 @@ def undeformed_distance(rail: RailSurface, wheel: Profile, nominal_radius: float
     error, or with ``outside`` (m) get that gap above the smallest one.
     """
     if not (math.isfinite(contact_angle) and abs(contact_angle) < 1.2):
-        raise InputError(f"contact angle must lie within +/- 1.2 rad, got {contact_angle}")
+        raise ContactGridError(f"contact angle must lie within +/- 1.2 rad, got {contact_angle}")
     X, S = grid.mesh()
     xr = origin[0] + X
     yr = origin[1] + S * math.cos(contact_angle)

@@ -388,9 +388,10 @@ def load_config(path=None, overrides: dict | None = None) -> Config:
             raise ConfigError(f"config [{section}] must be a table")
         target.update(values)
     tm = data.get("track_model")
-    if isinstance(tm, dict) and isinstance(tm.get("file"), str) and tm["file"]:
-        # the file's parameters under the keys the config gives itself (a saved config.toml gives all of them,
-        # so a resumed run keeps its values even if the file changed since: its hash is in the manifest)
+    if isinstance(tm, dict) and isinstance(tm.get("file"), str) and tm["file"] \
+            and not {f.name for f in fields(TrackParameters)} <= set(tm):
+        # the file's parameters under the keys the config gives itself; a saved config.toml gives all of them
+        # and the file is not read again (it may have moved: config.toml alone reproduces the run)
         data["track_model"] = {**read_track_model_file(tm["file"]), **tm}
     parts = {}
     for section, values in data.items():
@@ -472,6 +473,10 @@ def validate(c: Config) -> None:
     k = c.contact
     if not (k.element_size > 0 and k.half_length > k.element_size and k.half_width > k.element_size):
         raise ConfigError("contact grid needs element_size > 0 and half sizes larger than one element")
+    cells = math.ceil(2 * k.half_length / k.element_size - 1e-9) * math.ceil(2 * k.half_width / k.element_size - 1e-9)
+    if cells > 200_000:
+        raise ConfigError(f"the re-evaluation grid would have {cells} elements (more than 200000): use a larger "
+                          "contact.element_size or smaller half sizes")
     if not k.wheelsets or any(w < 1 for w in k.wheelsets):
         raise ConfigError("contact.wheelsets must list wheelset numbers from 1")
     if k.rail not in ("low", "high"):

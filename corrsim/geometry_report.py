@@ -35,11 +35,14 @@ def parse_range(text: str) -> np.ndarray:
     return start + step * np.arange(n)
 
 
-def build_setup(rail=None, wheel=None, inclination=0.025, gauge=1.435, flange_back=1.360,
+def build_setup(rail=None, wheel=None, inclination=None, gauge=1.435, flange_back=1.360,
                 nominal_radius=0.4125, mirror_rail=False, mirror_wheel=False) -> TrackSetup:
-    """TrackSetup from optional profile files (default S1002 on 50E3) and track dimensions (m)."""
+    """TrackSetup from optional profile files (default S1002 on 50E3) and track dimensions (m); the inclination
+    defaults to 1:40, or 0 for a rail file that says it is already canted."""
     rail_p = read_profile(rail, kind="rail", mirror=mirror_rail) if rail else rail_50e3()
     wheel_p = read_profile(wheel, kind="wheel", mirror=mirror_wheel) if wheel else wheel_s1002()
+    if inclination is None:
+        inclination = 0.0 if rail_p.canted else TrackSetup.inclination
     setup = TrackSetup(wheel=wheel_p, rail=rail_p, gauge=gauge, inclination=inclination,
                        flange_back=flange_back, nominal_radius=nominal_radius)
     check_profile_orientation(setup)
@@ -79,7 +82,7 @@ def format_table(rows, conicity: dict | None = None) -> str:
     return "\n".join(lines)
 
 
-def geometry_report(rail=None, wheel=None, inclination=0.025, gauge=1.435, flange_back=1.360,
+def geometry_report(rail=None, wheel=None, inclination=None, gauge=1.435, flange_back=1.360,
                     nominal_radius=0.4125, shifts="-0.010:0.010:0.001", yaw=0.0, mirror_rail=False,
                     mirror_wheel=False):
     """Rows and equivalent conicity (3 mm) for the CLI."""

@@ -56,7 +56,9 @@ def initial_rail(study: Study) -> RailState:
     m, r, sec = config.mesh, config.roughness, config.section
     rail = RailState(sec.start, sec.length, m.dx, m.u_min, m.du, m.nu, m.ramp_length, m.transition_length)
     length = max(sec.length + 2 * m.dx, 10.0)     # the realisation is exact over its own length
-    sides = (LEFT, RIGHT) if r.both_rails else (study.studied_side,)
+    # the studied rail first: it gets the seed itself (and a harmonic roughness its given phases), so a mirrored
+    # study (a right-hand curve) has mirrored input
+    sides = (study.studied_side, 1 - study.studied_side) if r.both_rails else (study.studied_side,)
     for k, side in enumerate(sides):
         seed = config.study.seed + k
         if r.kind == "none":
@@ -124,6 +126,9 @@ def run_iterate(study: Study, out, command: str = "corrsim iterate") -> dict:
     config = study.config
     run = RunDirectory(out)
     positions = run_positions(study)
+    rail0 = run.iteration(0) / "rail.npz"
+    # the initial rail reads the roughness file: before anything is written, so bad input leaves nothing behind
+    initial = None if rail0.exists() else initial_rail(study)
     manifest = run.prepare(study, command, positions)
     n_iter = config.iterations
     side = study.studied_side
@@ -136,10 +141,9 @@ def run_iterate(study: Study, out, command: str = "corrsim iterate") -> dict:
         simulate(study, run.run_in, config.section.run_in_start, manifest["restart"], restart_at=manifest["restart"],
                  record_from=max(config.section.run_in_start, manifest["restart"] - 1.0))   # histories unused
         run_in_s = time.perf_counter() - t0
-    rail0 = run.iteration(0) / "rail.npz"
     if not rail0.exists():
         rail0.parent.mkdir(parents=True, exist_ok=True)
-        initial_rail(study).save(rail0)
+        (initial or initial_rail(study)).save(rail0)
     results = [IterationResult.from_dict(run.read_json(f"iterations/{k:04d}/summary.json"))
                for k in range(1, done + 1)]
     pool = None

@@ -34,7 +34,7 @@ def format_wheelset(rep: dict) -> str:
     return "\n".join(lines)
 
 
-def coupled_report(study, from_state=None, settle_from: float = 175.0, settle_to: float = 187.0,
+def coupled_report(study, from_state=None, settle_from: float | None = None, settle_to: float | None = None,
                    max_frequency: float = 1000.0, step: float = 2e-4) -> dict:
     """Eigenfrequencies (Hz), damping ratios and modal energy of the study's vehicle-track system linearised in
     steady curving, with each mode's share in the normal receptance of the leading wheelset's low-rail tread
@@ -42,8 +42,9 @@ def coupled_report(study, from_state=None, settle_from: float = 175.0, settle_to
 
     The steady state comes from a ``corrsim simulate`` run directory (``from_state``: its state.npz; the run must
     have been made with the same study: same vehicle model, parameters, speed, friction, track and profiles,
-    checked against its run.json) or from a run-in from ``settle_from`` to ``settle_to`` (m) on the curve. The
-    model is always the study's: a run directory never chooses code.
+    checked against its run.json) or from a run-in from ``settle_from`` to ``settle_to`` (m; default 25 m into
+    the study's circular curve for 12 m: 175 -> 187 m on the reference curve). The model is always the study's:
+    a run directory never chooses code.
     """
     import json
     import math
@@ -58,11 +59,14 @@ def coupled_report(study, from_state=None, settle_from: float = 175.0, settle_to
         run_dir = Path(from_state)
         try:
             run = json.loads((run_dir / "run.json").read_text())
-            saved = run["config"]
             settle_from = float(run["start"])
         except (OSError, ValueError, KeyError, TypeError) as exc:
             raise ConfigError(f"{run_dir}: not a corrsim simulate run directory ({exc})") from None
-        mine = study.config.to_dict()
+        saved = run.get("config")
+        if not isinstance(saved, dict):
+            raise ConfigError(f"{run_dir}: its run.json records no study config (made by an older corrsim); "
+                              "simulate it again")
+        mine = json.loads(json.dumps(study.config.to_dict()))       # tuples as lists, as read back
         differ = [f"{sec}.{k}" for sec in ("study", "track", "profiles", "material", "track_model", "vehicle")
                   for k in set(mine[sec]) | set(saved.get(sec, {}))
                   if not (sec == "study" and k in ("passes", "passes_per_iteration", "seed"))
@@ -70,6 +74,10 @@ def coupled_report(study, from_state=None, settle_from: float = 175.0, settle_to
         if differ:
             raise ConfigError(f"{run_dir} was simulated with another study ({', '.join(sorted(differ)[:6])} "
                               "differ): give its config with --config")
+    if settle_from is None:
+        settle_from = study.layout.curve_start + 25.0
+    if settle_to is None:
+        settle_to = settle_from + 12.0
     speed = study.config.study.speed / 3.6
     period = 1e-3 / speed
     step = period / math.ceil(period / step - 1e-9)

@@ -110,7 +110,7 @@ def make_jobs(study, contacts, rail: RailState, side: int) -> list:
     # a lateral shift of the profile lowers the surface by slope * shift: carried as extra "wear" on the mesh
     removed = rail.wear[side]
     if rail.lateral is not None:
-        removed = removed + rail.lateral[side][:, None] * inclined.height_slope(rail.u)[1][None, :]
+        removed = removed + rail.lateral[side][:, None] * inclined.height_slope(wear_y)[1][None, :]
     rail_data = ProfileData.of(study.rails[side])
     wheels = {}
     jobs = []

@@ -108,24 +108,30 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
     if not (1e-5 <= step <= 1e-3):
         raise ConfigError(f"time step must lie between 1e-5 and 1e-3 s, got {step}")
     out = Path(out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ConfigError(f"cannot create the run directory {out}: {exc.strerror or exc}") from None
+    surface = read_rail_surface(rail_surface) if rail_surface is not None else None   # inputs before outputs
+    state_file = None
+    if from_state is not None:
+        state_file = Path(from_state) / "state.npz" if Path(from_state).is_dir() else Path(from_state)
+        if not state_file.is_file():
+            raise ConfigError(f"no restart state at {state_file}")
     speed = speed_kmh / 3.6
     # a whole number of steps per sample, so the histories are sampled exactly every sample_distance
     period = sample_distance / speed
     step = period / math.ceil(period / step - 1e-9)
     layout = study.layout
     system = study.build_system(speed, start)
-    if rail_surface is not None:
-        system.element.set_rail_surface(*read_rail_surface(rail_surface))
+    if surface is not None:
+        system.element.set_rail_surface(*surface)
     recorder = ContactRecorder(system.mbs, system.element, speed, sample_distance,
                                start_time=0.0 if record_from is None else (record_from - start) / speed, step=step)
     system.mbs.Assemble()
     t0 = 0.0
-    if from_state is not None:
-        t0 = load_state(system, Path(from_state) / "state.npz" if Path(from_state).is_dir() else from_state)
+    if state_file is not None:
+        t0 = load_state(system, state_file)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"cannot create the run directory {out}: {exc.strerror or exc}") from None
     position0 = start + speed * t0
     t_end = (to - start) / speed
     bar = _progress_bar(position0, to, start, speed, recorder)

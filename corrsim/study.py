@@ -109,12 +109,12 @@ def merge_vehicle_parameters(module, overrides: dict, spec: str = "") -> dict:
     return params
 
 
-def describe_vehicle(module, parameters: dict, spec: str = ""):
+def describe_vehicle(module, parameters: dict, spec: str = "", wheel_radius: float = 0.4125):
     """Run the model's ``build`` on a :class:`models.vehicle.VehicleBuilder` (no Exudyn): its description, or
     a :class:`ConfigError` naming the failure."""
     from models.vehicle import VehicleBuilder
 
-    builder = VehicleBuilder()
+    builder = VehicleBuilder(wheel_radius=wheel_radius)
     try:
         module.build(builder, dict(parameters))
     except InputError:
@@ -260,9 +260,13 @@ class Study:
     def rail_profile_slopes(self):
         """(2, nu) profile slope dz/du of each inclined rail at the rail mesh's u nodes (the lateral
         irregularity enters the surface height as -slope * shift)."""
+        from contact.reevaluate import inclined_lateral
+
         m = self.config.mesh
         u = m.u_min + m.du * np.arange(m.nu)
-        return np.stack([self.inclined_rail(side).height_slope(u)[1] for side in (LEFT, RIGHT)])
+        return np.stack([self.inclined_rail(side).height_slope(
+            inclined_lateral(self.inclined_rail(side), u, math.atan(self.inclinations[side])))[1]
+            for side in (LEFT, RIGHT)])
 
     # ------------------------------------------------------------------ re-evaluation
     def reevaluation_settings(self, side: int):
@@ -344,7 +348,7 @@ def build_study(config: Config) -> Study:
     inclinations = tuple(0.0 if r.canted else t.inclination for r in rails)
     module = load_vehicle_module(config.study.model)
     parameters = merge_vehicle_parameters(module, config.vehicle.overrides, config.study.model)
-    builder = describe_vehicle(module, parameters, config.study.model)
+    builder = describe_vehicle(module, parameters, config.study.model, p.nominal_radius)
     n = len(builder.wheelsets)
     if p.wheels and len(p.wheels) != n:
         raise ConfigError(f"profiles.wheels lists {len(p.wheels)} wheels; the vehicle has {n} wheelsets")
@@ -365,6 +369,13 @@ def build_study(config: Config) -> Study:
         flexible = tuple(bool(f) for _, _, f in builder.wheelsets)
     if not config.study.flexible:
         flexible = tuple(False for _ in flexible)
+    if any(flexible):
+        from models.wheelset_fe import WheelsetGeometry
+
+        rim = WheelsetGeometry().rim_outer_radius
+        if abs(p.nominal_radius - rim) > 0.01:
+            raise ConfigError(f"profiles.nominal_radius {p.nominal_radius} m: the flexible (FE) wheelset's wheels have "
+                              f"a {rim} m rim; give a radius within 10 mm of it or make the wheelsets rigid")
     bad = [w for w in config.contact.wheelsets if w > n]
     if bad:
         raise ConfigError(f"contact.wheelsets {list(config.contact.wheelsets)}: the model has {n} wheelsets")
@@ -378,6 +389,13 @@ def build_study(config: Config) -> Study:
     material = (config.material.shear_modulus, config.material.poisson_ratio)
     study = Study(config, layout, rails, inclinations, tuple(wheels), material, track_parameters, module,
                   parameters, flexible, tuple(float(x) for _, x, _ in builder.wheelsets))
+    m = config.mesh
+    u_max = m.u_min + m.du * (m.nu - 1)
+    for name, rail in zip(("rail_left", "rail_right"), rails):
+        if m.u_min < rail.lateral_min - 1e-9 or u_max > rail.lateral_max + 1e-9:
+            raise ConfigError(f"the rail mesh across the head ({m.u_min * 1e3:.1f} to {u_max * 1e3:.1f} mm: [mesh] "
+                              f"u_min, du, nu) reaches beyond profiles.{name} {rail.name} ({rail.lateral_min * 1e3:.1f} "
+                              f"to {rail.lateral_max * 1e3:.1f} mm); narrow the mesh")
     # the geometry must be possible (rail reaches the gauge depth, the wheelset fits the gauge, its flanges
     # stop it within the contact tables' shifts): check it now, before any work
     edge = float(TABLE_SHIFTS[-1]) - 1e-3
@@ -398,7 +416,8 @@ def build_study(config: Config) -> Study:
             raise ConfigError(f"{where}: {exc}") from None
         if min(flanges) < 0.5:
             raise ConfigError(f"{where}: no flange contact within a lateral shift of +/- {edge * 1e3:.0f} mm: the "
-                              "wheelset is too loose in this track (gauge too wide for the wheels)")
+                              "gauge does not fit the wheels (too wide: the wheelset is too loose; or so tight that "
+                              "the wheel rides on its flange)")
     return study
 
 

@@ -35,7 +35,7 @@ PARAMETERS = {
 
 def build(builder, p):
     """Describe the car with the :class:`models.vehicle.VehicleBuilder`."""
-    r0 = 0.4125
+    r0 = builder.wheel_radius                 # axle height: the study's nominal wheel radius
     g = 9.81
     air_spring_load = p["car_mass"] * g / 4                              # on the car, upwards
     axle_box_load = -(p["car_mass"] + 2 * p["bogie_mass"]) * g / 8       # on the wheelset, downwards

@@ -58,6 +58,10 @@ def build_system(vehicle_module, layout, speed: float, s0: float, friction: floa
     if flexible is not None and "flexible_leading_bogie" in params:
         params["flexible_leading_bogie"] = bool(flexible) and bool(params["flexible_leading_bogie"])
     builder = VehicleBuilder()
+    if setups is not None:
+        builder.wheel_radius = float(setups[0].nominal_radius)
+    elif setup is not None:
+        builder.wheel_radius = float(setup.nominal_radius)
     vehicle_module.build(builder, params)
     n_wheelsets = len(builder.wheelsets)
     if flexible_wheelsets is not None:

@@ -16,7 +16,8 @@ top-of-rail height, under the vehicle centre) with three calls on the :class:`Ve
                                                   # frame; preload = static force on body_b at the reference
                                                   # position (so the vehicle starts in equilibrium)
 
-Wheelset bodies are named by their wheelset name; a spring attaches to a wheelset's axle box with
+``builder.wheel_radius`` (m) is the study's nominal wheel radius: the axle centre's height above the rails, for
+placing axle-box springs. Wheelset bodies are named by their wheelset name; a spring attaches to a wheelset's axle box with
 ``point = ("axlebox", side)`` (side "left" or "right"). The framework owns the track, the moving track, the
 wheel-rail contact and the output: a new vehicle needs no contact code.
 """
@@ -59,6 +60,7 @@ class VehicleBuilder:
     bodies: list = field(default_factory=list)
     wheelsets: list = field(default_factory=list)   # (name, x, flexible)
     springs: list = field(default_factory=list)
+    wheel_radius: float = 0.4125    # m, the wheels' nominal rolling radius (the study's): axle height over the rails
 
     def _check_name(self, name):
         names = [b.name for b in self.bodies] + [w[0] for w in self.wheelsets]

@@ -96,7 +96,7 @@ CHANGES = {
     ("profiles", "rail_right"): ("60E1", "d"),
     ("profiles", "wheel"): (str(WORN), "dr"),
     ("profiles", "wheels"): ([str(WORN), "S1002", "S1002", "S1002"], "dr"),
-    ("profiles", "nominal_radius"): (0.43, "dr"),
+    ("profiles", "nominal_radius"): (0.42, "dr"),      # within 10 mm of the FE wheelset's rim
     ("profiles", "taping_line_offset"): (0.071, "d"),
     ("material", "shear_modulus"): (8.0e10, "dr"),
     ("material", "poisson_ratio"): (0.30, "dr"),
@@ -214,7 +214,8 @@ def test_canted_profile_file_is_used_without_inclination(profiles_dir):
     """The Manchester benchmark's UIC60 says it is already canted: the study applies no inclination to it; its
     vertical gauge face, which a further inclination makes overhang, no longer stops the geometry."""
     study = study_from(None, {"profiles": {"rail_left": str(profiles_dir / "MBench_UIC60_v3.prr"),
-                                           "rail_right": str(profiles_dir / "MBench_UIC60_v3.prr")}})
+                                           "rail_right": str(profiles_dir / "MBench_UIC60_v3.prr")},
+                              "mesh": {"nu": 66}})           # the file's field side ends at u = 30.6 mm
     assert study.inclinations == (0.0, 0.0) and study.rails[0].canted
     assert study.reevaluation_settings(LEFT).inclination == 0.0
     table = study.contact_tables()[0]
@@ -238,6 +239,9 @@ def test_canted_profile_file_is_used_without_inclination(profiles_dir):
     ('[material]\npoisson_ratio = 0.6\n', "poisson_ratio"),
     ('[track_model]\nfile = "none.toml"\n', "cannot read track model file"),
     ('[track_model]\nrail_mass = -1.0\n', "track_model.rail_mass must be positive"),
+    ('[contact]\nelement_size = 5e-5\n[mesh]\ndx = 1e-4\n', "more than 200000"),
+    ('[mesh]\nnu = 90\n', "reaches beyond profiles.rail_left"),
+    ('[profiles]\nnominal_radius = 0.46\n', "flexible (FE) wheelset"),
 ])
 def test_bad_study_input_writes_nothing(tmp_path, toml, message):
     from cli import main
