@@ -242,6 +242,7 @@ def test_canted_profile_file_is_used_without_inclination(profiles_dir):
     ('[contact]\nelement_size = 5e-5\n[mesh]\ndx = 1e-4\n', "more than 200000"),
     ('[mesh]\nnu = 90\n', "reaches beyond profiles.rail_left"),
     ('[profiles]\nnominal_radius = 0.46\n', "flexible (FE) wheelset"),
+    ('[roughness]\nkind = "file"\nfile = "bad.csv"\n', "bad.csv"),
 ])
 def test_bad_study_input_writes_nothing(tmp_path, toml, message):
     from cli import main
@@ -327,3 +328,8 @@ def test_simulate_and_modes_coupled_take_the_study_config(tmp_path):
     assert run["study"]["moving_track"] is False and run["study"]["flexible_wheelsets"] == []
     res = CliRunner().invoke(main, ["modes", "coupled", "--rigid", "--from-state", str(out)])
     assert res.exit_code == 2 and "simulated with another study" in res.output and "track.radius" in res.output
+    res = CliRunner().invoke(main, ["modes", "coupled", "--config", str(cfg), "--from-state", str(out),
+                                    "--max-frequency", "100", "--json"])
+    assert res.exit_code == 0, res.output
+    modes = json.loads(res.output)
+    assert modes["wheelsets"] == "rigid" and modes["position"] == pytest.approx(175.04, abs=0.01) and modes["modes"]
