@@ -13,9 +13,10 @@ the rail head, whose height above the pad is neglected).
 The direct receptance H = u / F at a rail (m/N, complex) follows from (K - w^2 M + i w C) u = F. Parameters
 live in one place, :class:`TrackParameters`; :func:`calibrate` fits them to a measured receptance (magnitude
 and phase) with scipy's least squares, as the thesis did with particle swarm optimisation (50-600 Hz).
-Default values: vertical pad and ballast from Zhai et al. (JSV 270, 2004) as listed in
-``../shared/reference/vehicle_track.md``; masses and lateral values are assumptions of this model, to be
-calibrated against measured receptances.
+Default values (the reference curve; the thesis' measured receptances are published only as a figure, so
+each value's basis is given in :class:`TrackParameters`): vertical pad and ballast damping from Zhai et al.
+(JSV 270, 2004) as listed in ``../shared/reference/vehicle_track.md``; the vertical ballast stiffness and the
+lateral pad are chosen to reproduce what the thesis reports for the reference curve's track.
 """
 
 from __future__ import annotations
@@ -30,16 +31,32 @@ from contact.errors import InputError
 
 @dataclass(frozen=True)
 class TrackParameters:
-    """Moving-track parameters (SI units: kg, kg m^2, N/m, N s/m, m)."""
+    """Moving-track parameters (SI units: kg, kg m^2, N/m, N s/m, m).
+
+    Basis of the defaults (the reference curve of the seed thesis, Stockholm metro):
+
+    * ``ballast_stiffness_vertical`` 55 MN/m per rail seat: chosen so that the P2 resonance of the vehicle-track
+      system with rigid wheelsets lies at about 50 Hz, as the thesis reports for this track (section 4.3.1):
+      ``corrsim modes coupled --rigid`` gives the leading wheelset's bounce on the track at 50.8 Hz and its roll
+      at 52.5 Hz (Zhai's 137.75 MN/m gave 59 Hz). Within the range of ballast stiffness per sleeper end in the
+      literature (about 20-200 MN/m).
+    * ``pad_stiffness_lateral`` 73 MN/m and ``pad_damping_lateral`` 7 kN s/m: chosen to reproduce the poorly
+      damped peak of the reference curve's measured lateral receptance near 185 Hz (thesis fig. 3.3b and
+      section 4.3.2): the rails' lateral mode on their pads lies at 184.9 Hz with 5 % of critical damping
+      (the earlier assumed 40 MN/m and 50 kN s/m gave modes at 142 and 170 Hz with 47 and 60 %).
+    * vertical pad stiffness and damping, ballast damping, sleeper mass: Zhai et al. (JSV 270, 2004).
+    * rail mass (the rail moving with one wheel), sleeper roll inertia, lateral ballast and the rail-to-ground
+      springs (the continuous rail's bending stiffness, undamped as in the thesis): assumptions of this model.
+    """
 
     rail_mass: float = 60.0                  # effective rail mass per rail moving with the wheel
     sleeper_mass: float = 251.0              # whole sleeper (Zhai: 125.5 kg per half)
     sleeper_roll_inertia: float = 80.0       # about the track axis
     pad_stiffness_vertical: float = 65e6     # per rail (Zhai)
     pad_damping_vertical: float = 75e3
-    pad_stiffness_lateral: float = 40e6      # assumption
-    pad_damping_lateral: float = 50e3
-    ballast_stiffness_vertical: float = 137.75e6   # per rail seat (Zhai)
+    pad_stiffness_lateral: float = 73e6      # lateral receptance peak near 185 Hz (thesis fig. 3.3b)
+    pad_damping_lateral: float = 7e3
+    ballast_stiffness_vertical: float = 55e6       # per rail seat: P2 at about 50 Hz (thesis 4.3.1)
     ballast_damping_vertical: float = 58.8e3
     ballast_stiffness_lateral: float = 50e6        # whole sleeper, assumption
     ballast_damping_lateral: float = 40e3
@@ -125,6 +142,19 @@ def natural_frequencies(p: TrackParameters, direction: str = "vertical"):
     M, _, K = vertical_matrices(p) if direction == "vertical" else lateral_matrices(p)
     w2 = np.linalg.eigvals(np.linalg.solve(M, K))
     return np.sort(np.sqrt(np.abs(w2.real))) / (2 * math.pi)
+
+
+def damped_modes(p: TrackParameters, direction: str = "vertical"):
+    """Damped modes of a track set: natural frequencies |lambda| / 2 pi (Hz) and damping ratios -Re(lambda) /
+    |lambda| of the oscillating eigenvalues of (M s^2 + C s + K) u = 0, sorted by frequency."""
+    M, C, K = vertical_matrices(p) if direction == "vertical" else lateral_matrices(p)
+    n = M.shape[0]
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, K), -np.linalg.solve(M, C)]])
+    lam = np.linalg.eigvals(A)
+    lam = lam[lam.imag > 1e-9]
+    order = np.argsort(np.abs(lam))
+    lam = lam[order]
+    return np.abs(lam) / (2 * math.pi), -lam.real / np.abs(lam)
 
 
 CALIBRATED = ("rail_mass", "sleeper_mass", "pad_stiffness_vertical", "pad_damping_vertical",

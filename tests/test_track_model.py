@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from contact import InputError
-from models.track_model import (CALIBRATED, TrackParameters, calibrate, natural_frequencies,
+from models.track_model import (CALIBRATED, TrackParameters, calibrate, damped_modes, natural_frequencies,
                                 read_receptance_csv, receptance)
 
 
@@ -62,3 +62,16 @@ def test_bad_parameters():
         TrackParameters(rail_mass=-1.0)
     with pytest.raises(InputError):
         receptance(TrackParameters(), [0.0])
+
+
+def test_reference_track_has_the_poorly_damped_lateral_peak_near_185_hz():
+    """The defaults reproduce the reference curve's lateral receptance feature (thesis fig. 3.3b, 4.3.2): the
+    rails' lateral mode on their pads near 185 Hz, lightly damped, and the receptance peaking there."""
+    p = TrackParameters()
+    f, zeta = damped_modes(p, "lateral")
+    k = int(np.argmin(np.abs(f - 185.0)))
+    assert f[k] == pytest.approx(185.0, abs=3.0) and zeta[k] < 0.1
+    freq = np.linspace(100, 300, 2001)
+    h = np.abs(receptance(p, freq, "lateral"))
+    assert freq[np.argmax(h)] == pytest.approx(185.0, abs=5.0)
+    assert h.max() > 3 * h[freq <= 120].max()          # a resonance peak, not a falling receptance
