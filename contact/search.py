@@ -76,16 +76,24 @@ class SearchTables:
                    float(y[0]), float(y[1] - y[0]), float(sg.taping_y))
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, inline="always")
+def _interp(table, f, column):
+    """``table[:, column]`` interpolated linearly at the fractional row ``f`` (clamped to the table's rows)."""
+    n = table.shape[0]
+    if f <= 0.0:
+        return table[0, column]
+    if f >= n - 1:
+        return table[n - 1, column]
+    i = int(f)
+    return table[i, column] + (f - i) * (table[i + 1, column] - table[i, column])
+
+
+@njit(cache=True)
 def _point(wheel, s0, ds, taping_y, fi, shift, vertical, c_roll, s_roll, c_yaw, s_yaw, out):
     """Wheel surface point at the fractional sample index ``fi`` (linear between samples): fills out[0..2]
     with track Y, Z and X of the point and returns the radius and wheel slope there."""
-    i = int(fi)
-    if i >= wheel.shape[0] - 1:
-        i = wheel.shape[0] - 2
-    w = fi - i
-    r = wheel[i, 0] + w * (wheel[i + 1, 0] - wheel[i, 0])
-    df = wheel[i, 1] + w * (wheel[i + 1, 1] - wheel[i, 1])
+    r = _interp(wheel, fi, 0)
+    df = _interp(wheel, fi, 1)
     axial = taping_y + s0 + fi * ds
     t = -df * s_yaw                      # tan(theta) of the contact point's angle on the wheel circle
     inv = 1.0 / math.sqrt(1.0 + t * t)
@@ -104,11 +112,7 @@ def _rail_at(rail, y0, dy, y, column):
     f = (y - y0) / dy
     if not (f >= 0.0 and f <= rail.shape[0] - 1):
         return np.nan
-    i = int(f)
-    if i >= rail.shape[0] - 1:
-        i = rail.shape[0] - 2
-    w = f - i
-    return rail[i, column] + w * (rail[i + 1, column] - rail[i, column])
+    return _interp(rail, f, column)
 
 
 @njit(cache=True, inline="always")
@@ -221,9 +225,7 @@ def wheel_patches(wheel, s0, ds, taping_y, rail, y0, dy, shift, vertical, roll, 
     for row in range(n_keep):
         t = keep_t[idx[row]]
         r, df = _point(wheel, s0, ds, taping_y, t, shift, vertical, c_roll, s_roll, c_yaw, s_yaw, tmp)
-        i = min(int(t), n - 2)
-        w = t - i
-        kappa_w = wheel[i, 2] + w * (wheel[i + 1, 2] - wheel[i, 2])
+        kappa_w = _interp(wheel, t, 2)
         o = out[row]
         o[P_GAP] = max(keep_g[idx[row]], -1.0)
         o[P_S] = s0 + t * ds
@@ -275,15 +277,7 @@ def hertz_unit(A, B, estar, table):
     small, big = (A, B) if A <= B else (B, A)
     lr = math.log(big / small)
     f = lr / _HERTZ_LN_MAX * (table.shape[0] - 1)
-    if f > table.shape[0] - 1:
-        f = table.shape[0] - 1.0
-    i = int(f)
-    if i >= table.shape[0] - 1:
-        i = table.shape[0] - 2
-    w = f - i
-    g_long = table[i, 0] + w * (table[i + 1, 0] - table[i, 0])
-    g_ratio = table[i, 1] + w * (table[i + 1, 1] - table[i, 1])
-    g_k = table[i, 2] + w * (table[i + 1, 2] - table[i, 2])
+    g_long, g_ratio, g_k = _interp(table, f, 0), _interp(table, f, 1), _interp(table, f, 2)
     long_axis = g_long * (3.0 / (2.0 * math.pi * estar * small)) ** (1.0 / 3.0)
     short_axis = long_axis * g_ratio
     approach = 3.0 * g_k / (2.0 * math.pi * estar * long_axis)
