@@ -16,9 +16,13 @@ raises this wheel) and its yaw (rad, + moves this wheel forward... as ``ContactG
 
 Method: the gap (vertical distance wheel - rail) is evaluated on the wheel's profile samples every
 ``stride`` samples (a coarse pass); every local minimum of the coarse pass is refined on the fine samples
-around it and by a parabola through the three samples at the fine minimum. Minima closer than
-``separation`` in S to a deeper one are the same patch. Up to ``MAX_PATCHES`` minima with a gap below
-``max_gap`` are returned, ordered from the tread to the flange (S decreasing).
+around it (walking downhill until bracketed) and by a parabola through the three samples at the fine minimum.
+A minimum less than ``prominence`` below the hump to a deeper one is noise. Up to ``MAX_PATCHES`` minima with
+a gap below ``max_gap`` are returned, ordered from the tread to the flange (S decreasing), each with its
+saddle (the gap at the hump to the nearest deeper minimum) and the vertical penetration it carries. Where the
+hump itself penetrates, the two minima are one connected contact region: the part of the penetration above
+the hump is counted once and shared in proportion to the minima's depths below it, so that a patch born or
+dying at a merging minimum and hump carries no force, and two equally deep minima share alike.
 """
 
 from __future__ import annotations
@@ -31,12 +35,12 @@ from numba import njit
 
 from .errors import InputError
 
-MAX_PATCHES = 3
+MAX_PATCHES = 4
 RAIL_SPACING = 1.0e-5      # m, of the rail tables
 # fields of one found patch, per patch row of :func:`wheel_patches`' output
 PATCH_FIELDS = ("gap", "wheel_lateral", "track_lateral", "track_vertical", "longitudinal", "contact_angle",
-                "rolling_radius", "curvature_a", "curvature_b", "rail_lateral")
-(P_GAP, P_S, P_Y, P_Z, P_X, P_ANGLE, P_RADIUS, P_A, P_B, P_U) = range(len(PATCH_FIELDS))
+                "rolling_radius", "curvature_a", "curvature_b", "rail_lateral", "saddle", "penetration")
+(P_GAP, P_S, P_Y, P_Z, P_X, P_ANGLE, P_RADIUS, P_A, P_B, P_U, P_SADDLE, P_PEN) = range(len(PATCH_FIELDS))
 _BIG_GAP = 1.0
 _WINDOW = 8                # fine samples searched on each side of the coarse parabola's minimum
 
@@ -136,12 +140,14 @@ def _gap(wheel, s0, ds, taping_y, rail, y0, dy, k, shift, vertical, c_roll, s_ro
 
 
 @njit(cache=True)
-def wheel_patches(wheel, s0, ds, taping_y, rail, y0, dy, shift, vertical, roll, yaw, stride, separation,
+def wheel_patches(wheel, s0, ds, taping_y, rail, y0, dy, shift, vertical, roll, yaw, stride, prominence,
                   max_gap, out):
     """Contact patches of one wheel at a wheelset pose (local frame, module docstring): fills ``out``
     (MAX_PATCHES, len(PATCH_FIELDS)) from the first row and returns their number (ordered tread -> flange).
-    ``stride`` (samples) of the coarse pass, ``separation`` (m, in S) between distinct patches, ``max_gap``
-    (m): larger gaps are not patches."""
+    ``stride`` (samples) of the coarse pass; ``prominence`` (m): a minimum must lie this far below the hump
+    that separates it from a deeper one (shallower ones are noise, as in ContactGeometry); ``max_gap`` (m):
+    larger gaps are not patches. Each patch's ``saddle`` is the gap at the lowest hump between it and a
+    deeper minimum (``inf`` for the deepest): a contact force must count only the penetration below it."""
     n = wheel.shape[0]
     c_roll, s_roll = math.cos(roll), math.sin(roll)
     c_yaw, s_yaw = math.cos(yaw), math.sin(yaw)
@@ -153,6 +159,7 @@ def wheel_patches(wheel, s0, ds, taping_y, rail, y0, dy, shift, vertical, roll, 
                          c_yaw, s_yaw, tmp)
     found_t = np.empty(n_coarse)
     found_g = np.empty(n_coarse)
+    found_c = np.empty(n_coarse, dtype=np.int64)
     n_found = 0
     for c in range(n_coarse):
         g = coarse[c]
@@ -162,14 +169,12 @@ def wheel_patches(wheel, s0, ds, taping_y, rail, y0, dy, shift, vertical, roll, 
         right = coarse[c + 1] if c < n_coarse - 1 else np.inf
         if not (g <= left and g < right):
             continue
-        if not (left < 0.5 * _BIG_GAP and right < 0.5 * _BIG_GAP):
-            continue        # beside the end of the rail profile: not a minimum of the surfaces' gap
-        # the fine minimum near this coarse one (first guessed by a parabola through the coarse neighbours),
-        # then a parabola through the fine samples around it
+        # the fine minimum near this coarse one (first guessed by a parabola through the coarse neighbours
+        # where both lie on the rail), then a parabola through the fine samples around it
         guess = c * stride
-        if 0 < c < n_coarse - 1:
+        if 0 < c < n_coarse - 1 and left < 0.5 * _BIG_GAP and right < 0.5 * _BIG_GAP:
             den = left - 2.0 * g + right
-            if den > 0.0:        # (both neighbours lie on the rail: checked above)
+            if den > 0.0:
                 guess = int(round((c + 0.5 * (left - right) / den) * stride))
         lo = max(0, max((c - 1) * stride, guess - _WINDOW))
         hi = min(n - 1, min((c + 1) * stride, guess + _WINDOW))
@@ -180,6 +185,7 @@ def wheel_patches(wheel, s0, ds, taping_y, rail, y0, dy, shift, vertical, roll, 
                 best_k, best_g = k, gk
         # walk downhill from the window's minimum until it is bracketed (a window edge need not be a minimum)
         gm = gp = np.inf
+        bracketed = False
         for _ in range(2 * stride):
             gm = _gap(wheel, s0, ds, taping_y, rail, y0, dy, best_k - 1, shift, vertical, c_roll, s_roll, c_yaw,
                       s_yaw, tmp) if best_k > 0 else np.inf
@@ -190,44 +196,80 @@ def wheel_patches(wheel, s0, ds, taping_y, rail, y0, dy, shift, vertical, roll, 
             elif gp < best_g:
                 best_k, best_g = best_k + 1, gp
             else:
+                bracketed = True
                 break
+        if not bracketed or not (gm < 0.5 * _BIG_GAP and gp < 0.5 * _BIG_GAP):
+            continue        # on the last sample of the rail or the wheel: not a minimum of the surfaces' gap
         t, g_min = float(best_k), best_g
         den = gm - 2.0 * best_g + gp
-        if den > 0.0 and gm < 0.5 * _BIG_GAP and gp < 0.5 * _BIG_GAP:
+        if den > 0.0:
             tt = 0.5 * (gm - gp) / den       # within +/- 1/2 for a bracketed minimum
             if abs(tt) <= 1.0:
                 t = best_k + tt
                 g_min = best_g - 0.25 * (gm - gp) * tt
         found_t[n_found] = t
         found_g[n_found] = g_min
+        found_c[n_found] = c
         n_found += 1
-    # distinct patches: deepest first, dropping minima within ``separation`` of a deeper one
-    order = np.argsort(found_g[:n_found])
-    keep_t = np.empty(MAX_PATCHES)
-    keep_g = np.empty(MAX_PATCHES)
-    n_keep = 0
-    min_sep = separation / ds
+    # the hump to the nearest deeper minimum on either side (the coarse samples between them); the saddle is
+    # the lower of the two (a minimum with no deeper one has none)
+    saddle = np.full(n_found, np.inf)
+    partner = np.full(n_found, -1, dtype=np.int64)
     for j in range(n_found):
-        t = found_t[order[j]]
-        close = False
-        for q in range(n_keep):
-            if abs(t - keep_t[q]) < min_sep:
-                close = True
-        if close:
+        for direction in (-1, 1):
+            hump = -np.inf
+            q = j + direction
+            while 0 <= q < n_found:
+                lo_c, hi_c = (found_c[q], found_c[j]) if direction < 0 else (found_c[j], found_c[q])
+                for c in range(lo_c + 1, hi_c):
+                    hump = max(hump, coarse[c])
+                if found_g[q] < found_g[j]:
+                    if hump < saddle[j]:
+                        saddle[j], partner[j] = hump, q
+                    break
+                q += direction
+    # the vertical penetration each minimum carries: its depth, except where the hump to its deeper partner
+    # penetrates too (one connected contact region): then the part above the hump (-hump) is counted once and
+    # shared in proportion to the two minima's depths below the hump, so that a patch born or dying (depth below
+    # the hump -> 0) carries nothing and two equally deep minima share alike (continuous at an exchange)
+    pen = np.empty(n_found)
+    for j in range(n_found):
+        pen[j] = -found_g[j]
+    for j in range(n_found):
+        q = partner[j]
+        h = saddle[j]
+        if q < 0 or not (h < 0.0):
             continue
-        keep_t[n_keep] = t
-        keep_g[n_keep] = found_g[order[j]]
+        p_j = max(h - found_g[j], 0.0)
+        p_q = max(h - found_g[q], 0.0)
+        if p_j + p_q <= 0.0:
+            continue
+        w_j = p_j / (p_j + p_q)
+        pen[j] -= -h * (1.0 - w_j)
+        pen[q] -= -h * w_j
+    # keep the prominent minima, deepest first
+    order = np.argsort(found_g[:n_found])
+    keep = np.empty(MAX_PATCHES, dtype=np.int64)
+    n_keep = 0
+    for j in order:
+        if saddle[j] - found_g[j] < prominence:
+            continue
+        keep[n_keep] = j
         n_keep += 1
         if n_keep == MAX_PATCHES:
             break
     # tread first: S decreasing
-    idx = np.argsort(-keep_t[:n_keep])
+    kept_t = np.empty(n_keep)
     for row in range(n_keep):
-        t = keep_t[idx[row]]
+        kept_t[row] = found_t[keep[row]]
+    idx = np.argsort(-kept_t)
+    for row in range(n_keep):
+        j = keep[idx[row]]
+        t = found_t[j]
         r, df = _point(wheel, s0, ds, taping_y, t, shift, vertical, c_roll, s_roll, c_yaw, s_yaw, tmp)
         kappa_w = _interp(wheel, t, 2)
         o = out[row]
-        o[P_GAP] = max(keep_g[idx[row]], -1.0)
+        o[P_GAP] = max(found_g[j], -1.0)
         o[P_S] = s0 + t * ds
         o[P_Y] = tmp[0]
         o[P_Z] = tmp[1]
@@ -237,6 +279,8 @@ def wheel_patches(wheel, s0, ds, taping_y, rail, y0, dy, shift, vertical, roll, 
         o[P_A] = math.cos(math.atan(-df)) / (2.0 * r)
         o[P_B] = 0.5 * (kappa_w + _rail_at(rail, y0, dy, tmp[0], 2))
         o[P_U] = _rail_at(rail, y0, dy, tmp[0], 3)
+        o[P_SADDLE] = saddle[j]
+        o[P_PEN] = pen[j]
     return n_keep
 
 

@@ -92,7 +92,7 @@ def coupled_report(study, from_state=None, settle_from: float | None = None, set
         t = (settle_to - settle_from) / speed
         solve_explicit(system.mbs, t, step)
     position = float(system.element.arc.mean())
-    modes = linearise_by_flow(system.mbs, t, step, system.element, contact=(study.low_side, 0))
+    modes = linearise_by_flow(system.mbs, t, step, system.element, contact=(study.low_side, None))
     groups = coordinate_groups(system)
     energy = modal_energy(modes, modes.mass, groups, float(layout.heading(position)))
     rows = []
@@ -111,7 +111,7 @@ def coupled_report(study, from_state=None, settle_from: float | None = None, set
     side = ("left", "right")[study.low_side]
     return {"wheelsets": f"flexible {flexible}" if flexible else "rigid", "position": position, "time": t,
             "friction": study.config.study.friction, "speed": speed, "step": step,
-            "contact": f"wheelset 1, low ({side}) rail, tread", "modes": rows}
+            "contact": f"wheelset 1, low ({side}) rail, all patches", "modes": rows}
 
 
 def format_coupled(rep: dict) -> str:

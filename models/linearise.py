@@ -58,8 +58,8 @@ def linearise_by_flow(mbs, time: float, step: float, element=None, n_steps: int 
                       min_frequency: float = 1.0) -> LinearModes:
     """Linear modes of the assembled system ``mbs`` in its current state at ``time`` (s), from the
     state-transition matrix over ``n_steps`` RK44 steps of ``step`` s. With the wheel-rail ``element``,
-    ``contact`` = (wheel index, slot) is the contact whose modal shares are wanted. The system's state (and the
-    element's track arc lengths) are restored afterwards."""
+    ``contact`` = (wheel index, slot, or None for all its patches) is the contact whose modal shares are
+    wanted. The system's state (and the element's track arc lengths) are restored afterwards."""
     import exudyn as exu
 
     data = mbs.systemData
@@ -83,6 +83,9 @@ def linearise_by_flow(mbs, time: float, step: float, element=None, n_steps: int 
         data.SetSystemState(lists, configuration=cur)
         _reset(element, arc0)
         element.evaluate(time)
+        # slot None: the wheel's total normal force (patch numbers are no identity: a patch may appear)
+        if contact[1] is None:
+            return float(element.contact[contact[0], :, 0].sum())
         return element.contact[contact[0], contact[1], 0]
 
     phi = np.zeros((2 * n, 2 * n))

@@ -5,7 +5,8 @@ re-evaluation resolution: 8320 Hz at 30 km/h) from Exudyn's pre-step hook and co
 contact candidate in contact:
 
     t (s), s (m, arc length of the wheelset), wheelset, side ("left"/"right"), slot (the wheel's contact patch,
-    numbered from the tread towards the flange), lateral (m, wheelset centre relative to the track, + left), normal_force (N), xi, eta (-),
+    numbered from the tread towards the flange among the gap's minima: a number, not an identity, with gaps
+    where a minimum carries no load), lateral (m, wheelset centre relative to the track, + left), normal_force (N), xi, eta (-),
     phi (1/m), semi_axis_a, semi_axis_b (m), fx, fy (N, contact frame), contact_y (m, contact point on the
     track, + left), contact_angle (rad, + leaning towards the track centre), rolling_radius (m), penetration
     (m, Hertz approach), contact_x (m, track arc length of the contact point), rail_u, wheel_s (m, the contact

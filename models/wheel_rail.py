@@ -6,7 +6,9 @@ shift, height, roll and yaw relative to the rail under it) with :func:`contact.s
 minima of the gap between the wheel and rail profiles (tread, gauge corner or flange root, flange; up to
 ``MAX_PATCHES``), each on both profiles, with its own gap, contact angle, rolling radius, curvatures and
 longitudinal position (the contact point's lead under yaw). No force is ever applied at an interpolated point.
-Each patch is loaded by its own penetration:
+Each patch is loaded by its own penetration (a shallower patch whose hump to a deeper one penetrates too, so
+that both are one connected contact region, counts only its depth below the hump: a patch appears and vanishes
+at zero force):
 
 * normal force from Hertz: penetration along the contact normal delta = (-gap + dz) cos(contact angle), dz the
   rail surface's height above the design profile there; N = (delta / delta_1)^(3/2) with delta_1 the Hertz
@@ -41,8 +43,8 @@ from contact.errors import InputError
 from contact.fastsim import fastsim_kernel
 from contact.geometry import ContactGeometry, TrackSetup
 from contact.hertz import STEEL_POISSON_RATIO, STEEL_SHEAR_MODULUS
-from contact.search import (HERTZ_TABLE, MAX_PATCHES, P_A, P_ANGLE, P_B, P_GAP, P_RADIUS, P_S, P_U, P_X, P_Y, P_Z,
-                            PATCH_FIELDS, SearchTables, hertz_unit, wheel_patches)
+from contact.search import (HERTZ_TABLE, MAX_PATCHES, P_A, P_ANGLE, P_B, P_GAP, P_RADIUS, P_S, P_U, P_X,
+                            P_PEN, P_Y, P_Z, PATCH_FIELDS, SearchTables, hertz_unit, wheel_patches)
 
 def _drop_stale_kernel_cache() -> None:
     """numba's on-disk cache of this module's kernels is keyed on this file alone, but the kernel compiles in
@@ -80,7 +82,8 @@ _MIN_CURVATURE = 0.5
 # the coarse pass of the contact search every this many wheel samples (1 mm at 0.05 mm), and the distance (m,
 # in the wheel profile coordinate) below which two gap minima are one patch
 _SEARCH_STRIDE = 20
-_PATCH_SEPARATION = 2.0e-3
+_PATCH_PROMINENCE = 1.0e-7     # m, as ContactGeometry's candidate search
+_MAX_YAW = 0.1                 # rad: the equivalent-profile treatment of yaw holds for small angles only
 _MAX_GAP = 1.0e-2      # m: minima with a larger gap are not candidates
 _MAX_SHIFT = 0.04      # m: a wheelset this far off the track centre has derailed
 
@@ -156,8 +159,8 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, spee
     ``out_force`` / ``out_torque`` (n, 3) on the wheel about its marker; ``out_contact`` (n, MAX_PATCHES,
     len(CONTACT_FIELDS)): the fields named in :data:`CONTACT_FIELDS` of each loaded patch (zeros elsewhere),
     patches ordered from the tread to the flange. ``patches`` (MAX_PATCHES, len(PATCH_FIELDS)) is work space.
-    Returns -1 - k if wheel k is beyond +/- _MAX_SHIFT off the track centre (derailed) or its state is not
-    finite, else n.
+    Returns -1 - k if wheel k is beyond +/- _MAX_SHIFT off the track centre (derailed), yawed beyond
+    _MAX_YAW or its state is not finite, else n.
 
     Rail surface: ``surface_dz`` (2 sides, nx, ny) is the height of the rail surface above its design profile
     (m, irregularity minus wear) on a grid with origin ``surface_origin`` = (x0, y0) and spacing ``surface_step``
@@ -186,7 +189,7 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, spee
         if not (math.isfinite(cx) and math.isfinite(cy) and math.isfinite(cz) and math.isfinite(axle[k, 0])):
             return -1 - k
         shift = -cy                                          # + to the right
-        if abs(shift) > _MAX_SHIFT:
+        if abs(shift) > _MAX_SHIFT or abs(axle[k, 0]) > math.sin(_MAX_YAW):
             return -1 - k
         roll = -math.asin(max(-1.0, min(1.0, axle[k, 2])))   # + raises the right wheel
         yaw = math.atan2(-axle[k, 0], axle[k, 1])            # + moves the right wheel forward
@@ -199,7 +202,7 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, spee
         nr = int(rail_meta[side, 2])
         n_p = wheel_patches(wheels[w, :nw], wheel_meta[w, 0], wheel_meta[w, 1], wheel_meta[w, 3],
                             rails[side, :nr], rail_meta[side, 0], rail_meta[side, 1], shift_l, cz, roll_l, yaw_l,
-                            _SEARCH_STRIDE, _PATCH_SEPARATION, _MAX_GAP, patches)
+                            _SEARCH_STRIDE, _PATCH_PROMINENCE, _MAX_GAP, patches)
         for slot in range(n_p):          # none: the wheel is more than _MAX_GAP above its rail (lift-off watch)
             pt = patches[slot]
             dlt = pt[P_ANGLE]
@@ -207,13 +210,14 @@ def contact_forces(pos, vel, omega, axle, offset, side_of, rail, rail_rate, spee
             lateral = -sgn * pt[P_Y]                         # contact point, track lateral + left
             xc = wheel_arc[k] + cx + pt[P_X]
             uc = pt[P_U]
-            pen = -pt[P_GAP] * cos_d
+            # the patch's share of the vertical penetration (contact.search: shared within a connected region)
+            pen = pt[P_PEN] * cos_d
             surface_rate = 0.0
             if surface_dz.shape[1] > 1:
                 dz, dzdx = _surface_height(surface_dz[side], surface_origin, surface_step, xc, uc)
                 pen += dz * cos_d
                 surface_rate = speed * dzdx * cos_d
-            if pen <= 0.0:
+            if not (pen > 0.0):
                 continue
             A = max(pt[P_A], _MIN_CURVATURE)
             B = max(pt[P_B], _MIN_CURVATURE)
@@ -514,8 +518,8 @@ class WheelRailElement:
         if status < 0:
             k = -status - 1
             self._fail(f"wheel {k} (wheelset {k // 2 + 1}) derailed at t = {t:.4f} s{self._where(k)} (lateral "
-                       f"shift beyond +/- {_MAX_SHIFT * 1e3:.0f} mm, or a non-finite state): derailment or solver "
-                       "divergence")
+                       f"shift beyond +/- {_MAX_SHIFT * 1e3:.0f} mm, yaw beyond {_MAX_YAW:g} rad, or a non-finite "
+                       "state): derailment or solver divergence")
         lifted = self.contact[:, :, 0].sum(axis=1) <= 0.0
         self._lift_since[~lifted] = np.nan
         self._lift_since[lifted & np.isnan(self._lift_since)] = t

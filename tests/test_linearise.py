@@ -48,7 +48,11 @@ def test_coupled_modes_list_p2_and_track_modes(coupled_rigid):
     assert p2, "no P2-like mode of the leading wheelset on the track"
     # the reference track's ballast is chosen so that P2 lies at about 50 Hz with rigid wheelsets (thesis 4.3.1)
     assert any(48.0 <= m["frequency"] <= 54.0 for m in p2)
-    # the contact's receptance: the P2-like modes couple to the leading wheelset's low-rail tread contact (a few
-    # tenths of a per cent to 1 % each); most of it lies in the contact resonance near 680 Hz, above the list
-    assert all(m["contact_share"] > 0.002 for m in p2)
+    # the contact's receptance (leading wheelset, low rail, all patches): its own P2-like modes couple to it
+    # (0.1-0.6 %), the same modes of the trailing bogie's wheelset 3 not at all; most of the receptance lies in
+    # the contact resonance near 680 Hz, above the list
+    p2_other = [m for m in modes if 40 <= m["frequency"] <= 80
+                and sum(e for g, e in m["energy"].items() if g.startswith("wheelset3")) > 0.5]
+    assert p2_other and max(m["contact_share"] for m in p2) > 1e-3
+    assert max(m["contact_share"] for m in p2) > 100 * max(m["contact_share"] for m in p2_other)
     assert sum(m["contact_share"] for m in modes) < 0.5

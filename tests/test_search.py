@@ -7,7 +7,7 @@ import pytest
 
 from contact import TrackSetup, hertz_from_curvatures
 from contact.geometry import ContactGeometry
-from contact.search import (HERTZ_TABLE, MAX_PATCHES, P_ANGLE, P_GAP, P_RADIUS, P_S, P_U, P_X, P_Y, P_Z,
+from contact.search import (HERTZ_TABLE, MAX_PATCHES, P_ANGLE, P_GAP, P_PEN, P_RADIUS, P_S, P_U, P_X, P_Y, P_Z,
                             PATCH_FIELDS, SearchTables, hertz_unit, wheel_patches)
 
 
@@ -20,7 +20,7 @@ def reference():
 def _patches(tables, shift, vertical, roll, yaw):
     out = np.zeros((MAX_PATCHES, len(PATCH_FIELDS)))
     t = tables
-    n = wheel_patches(t.wheel, t.s0, t.ds, t.taping_y, t.rail, t.y0, t.dy, shift, vertical, roll, yaw, 20, 2e-3,
+    n = wheel_patches(t.wheel, t.s0, t.ds, t.taping_y, t.rail, t.y0, t.dy, shift, vertical, roll, yaw, 20, 1e-7,
                       1e-2, out)
     return out[:n]
 
@@ -98,3 +98,32 @@ def test_hertz_table_matches_hertz(A, B):
     a, b, delta = hertz_unit(A, B, hz.combined_modulus, HERTZ_TABLE)
     assert a == pytest.approx(hz.a, rel=1e-7) and b == pytest.approx(hz.b, rel=1e-7)
     assert delta == pytest.approx(hz.approach, rel=1e-7)
+
+
+def _wheel_force(tables, geo, shift, press=8e-5):
+    """Sum over a wheel's patches of (normal penetration)^1.5 (proportional to the Hertz force) at the rigid pose
+    of ``shift`` pressed ``press`` (m) into the rails."""
+    wc = geo.solve(float(shift))
+    found = _patches(tables, float(shift), wc.vertical - press, wc.roll, 0.0)
+    normal = np.maximum(found[:, P_PEN], 0.0) * np.cos(found[:, P_ANGLE])
+    return float(np.sum(normal ** 1.5)), found
+
+
+def test_a_pressed_flange_contact_is_never_lost(reference):
+    """Over the flange range (6.0-7.5 mm, every 0.01 mm) a wheel pressed 80 um into its rail always has a
+    loaded patch: a flange minimum near the end of the rail table is a minimum, not an edge artefact."""
+    geo, tables = reference
+    for shift in np.arange(0.0060, 0.0075, 1e-5):
+        force, found = _wheel_force(tables["right"], geo, shift)
+        assert force > 0 and np.any(found[:, P_PEN] > 7e-5), shift
+
+
+@pytest.mark.parametrize("lo, hi", [(-0.0012, -0.0002), (0.0040, 0.0055)])
+def test_patches_appear_and_vanish_without_force_jumps(reference, lo, hi):
+    """Where the gap has minima that appear, merge and exchange (the conformal tread near the centre, the gauge
+    corner and flange root), the wheel's force changes continuously with the shift: every 2 um by less than
+    5 % (one connected region's penetration above the hump is counted once, shared by depth)."""
+    geo, tables = reference
+    forces = np.array([_wheel_force(tables["right"], geo, s)[0] for s in np.arange(lo, hi, 2e-6)])
+    assert np.max(np.abs(np.diff(forces))) < 0.05 * forces.mean()
+    assert forces.min() > 0.5 * forces.mean()
