@@ -136,6 +136,26 @@ def add_rigid_wheelset(mbs, mass: float, inertia, geometry: WheelsetGeometry, po
     return WheelsetHandles("rigid", node, body, wheels, boxes, float(mass), tuple(float(v) for v in inertia))
 
 
+def trusted_cache_file(path) -> bool:
+    """Whether a cache file may be unpickled: a regular file (not a link) owned by this user, and neither it nor
+    its folder writable by anyone else, so another user cannot plant code in it (as ssh treats its keys). The
+    cache is still a pickle (Exudyn's FE data has no pickle-free format); this keeps it to what this user wrote."""
+    import os
+    import stat
+    from pathlib import Path
+
+    path = Path(path)
+    try:
+        info = os.lstat(path)
+        folder = os.stat(path.parent)
+    except OSError:
+        return False
+    uid = os.getuid() if hasattr(os, "getuid") else info.st_uid
+    open_to_others = stat.S_IWGRP | stat.S_IWOTH
+    return (stat.S_ISREG(info.st_mode) and info.st_uid == uid and not info.st_mode & open_to_others
+            and folder.st_uid == uid and not folder.st_mode & open_to_others)
+
+
 def flexible_wheelset_model(n_modes: int = 7, maxh: float = 0.05, geometry: WheelsetGeometry | None = None,
                             cache: bool = True):
     """FE wheelset with ``n_modes`` free-free modes, ready for :func:`add_flexible_wheelset`.
@@ -162,6 +182,8 @@ def flexible_wheelset_model(n_modes: int = 7, maxh: float = 0.05, geometry: Whee
     folder = Path(os.environ.get("CORRSIM_CACHE", Path.home() / ".cache" / "corrsim"))
     path = folder / f"wheelset-{key}.pkl"
     try:
+        if not trusted_cache_file(path):
+            raise OSError("cache file not trusted")
         with open(path, "rb") as fh:
             modes = pickle.load(fh)
         if int(modes.frequencies.size) == n_modes:

@@ -87,3 +87,26 @@ def test_mode_basis_is_reproducible_and_cached(tmp_path, monkeypatch):
     files[0].write_bytes(b"damaged")
     rebuilt, _ = flexible_wheelset_model(7, 0.08)
     np.testing.assert_allclose(rebuilt.frequencies, first.frequencies, rtol=1e-6)   # eigensolver tolerance
+
+
+def test_cache_files_others_can_write_are_not_unpickled(tmp_path):
+    """The FE cache is a pickle: a file (or folder) that another user could have written is not trusted."""
+    import os
+
+    from models.wheelset import trusted_cache_file
+
+    folder = tmp_path / "cache"
+    folder.mkdir(mode=0o700)
+    path = folder / "wheelset-x.pkl"
+    path.write_bytes(b"x")
+    os.chmod(path, 0o600)
+    assert trusted_cache_file(path)
+    os.chmod(path, 0o666)
+    assert not trusted_cache_file(path)
+    os.chmod(path, 0o600)
+    os.chmod(folder, 0o777)
+    assert not trusted_cache_file(path)
+    os.chmod(folder, 0o700)
+    link = folder / "wheelset-y.pkl"
+    link.symlink_to(path)
+    assert not trusted_cache_file(link) and not trusted_cache_file(folder / "missing.pkl")
