@@ -33,7 +33,6 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .errors import InputError
 
 MAX_PATCHES = 4
 RAIL_SPACING = 1.0e-5      # m, of the rail tables
@@ -328,8 +327,3 @@ def hertz_unit(A, B, estar, table):
     if A <= B:
         return long_axis, short_axis, approach      # the long axis lies along the smaller curvature
     return short_axis, long_axis, approach
-
-
-def check_tables(tables: SearchTables) -> None:
-    if not (np.all(np.isfinite(tables.wheel)) and tables.ds > 0 and tables.dy > 0):
-        raise InputError("wheel-rail search tables must be finite with positive spacings")
