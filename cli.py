@@ -329,6 +329,21 @@ def report_cmd(run_dir):
     _json(make_report(run_dir))
 
 
+@main.command("validate")
+@click.option("--out", required=True, type=click.Path(file_okay=False),
+              help="Validation directory: report.md, figures, summary.json, runs/ (resumable).")
+@click.option("--quick", is_flag=True, help="Leave out the 40,000-passage reference run (fig. 4.16).")
+@click.option("--reference-run", type=click.Path(exists=True, file_okay=False),
+              help="A complete corrsim iterate run of the reference study to use for fig. 4.16 instead of a new one.")
+@click.option("--workers", type=int, default=2, show_default=True, help="Runs in parallel (processes).")
+def validate(out, quick, reference_run, workers):
+    """Re-run the thesis' chapter 4 (figs. 4.2-4.16) and compare, statement by statement."""
+    from corrsim.validate import run_validation
+
+    summary = run_validation(out, quick=quick, workers=workers, reference_run=reference_run)
+    click.echo(f"{summary['holds']} of {summary['assessed']} assessed statements hold; report: {out}/report.md")
+
+
 @main.command("bench")
 @click.option("--json", "as_json", is_flag=True, help="Print machine-readable figures.")
 @click.option("--quick", is_flag=True, help="Fewer repeats; the dynamics run in from 185 m, no full run.")

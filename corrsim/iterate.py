@@ -28,6 +28,11 @@ from .store import atomic_write_json, atomic_write_npz
 from .study import SIDES, Study
 
 
+# m of travel between the run-in's recorded samples: its curving histories (entry, transition, curve; thesis figs
+# 4.2-4.5) at 20 samples per metre; the time step stays that of the 1 mm sampling, so the motion is unchanged
+RUN_IN_RECORD_DISTANCE = 0.05
+
+
 def _log(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
@@ -139,7 +144,7 @@ def run_iterate(study: Study, out, command: str = "corrsim iterate") -> dict:
         _log(f"run-in {config.section.run_in_start:g} -> {manifest['restart']:.3f} m")
         t0 = time.perf_counter()
         simulate(study, run.run_in, config.section.run_in_start, manifest["restart"], restart_at=manifest["restart"],
-                 record_from=max(config.section.run_in_start, manifest["restart"] - 1.0))   # histories unused
+                 record_from=config.section.run_in_start, record_distance=RUN_IN_RECORD_DISTANCE)
         run_in_s = time.perf_counter() - t0
     if not rail0.exists():
         rail0.parent.mkdir(parents=True, exist_ok=True)

@@ -37,8 +37,8 @@ def format_wheelset(rep: dict) -> str:
 def coupled_report(study, from_state=None, settle_from: float | None = None, settle_to: float | None = None,
                    max_frequency: float = 1000.0, step: float = 2e-4) -> dict:
     """Eigenfrequencies (Hz), damping ratios and modal energy of the study's vehicle-track system linearised in
-    steady curving, with each mode's share in the normal receptance of the leading wheelset's low-rail tread
-    contact.
+    steady curving, with each mode's share in the normal receptance of the leading wheelset's low-rail wheel
+    (all its patches; ``contact_share``) and of the second wheelset's (``contact_share_wheelset2``).
 
     The steady state comes from a ``corrsim simulate`` run directory (``from_state``: its state.npz; the run must
     have been made with the same study: same vehicle model, parameters, speed, friction, track and profiles,
@@ -92,7 +92,9 @@ def coupled_report(study, from_state=None, settle_from: float | None = None, set
         t = (settle_to - settle_from) / speed
         solve_explicit(system.mbs, t, step)
     position = float(system.element.arc.mean())
-    modes = linearise_by_flow(system.mbs, t, step, system.element, contact=(study.low_side, None))
+    # the low-rail wheel of each of the first two wheelsets (the leading bogie's): wheel index 2 (w - 1) + side
+    modes = linearise_by_flow(system.mbs, t, step, system.element, contact=(study.low_side, None),
+                              more_contacts=[(2 + study.low_side, None)])
     groups = coordinate_groups(system)
     energy = modal_energy(modes, modes.mass, groups, float(layout.heading(position)))
     rows = []
@@ -105,6 +107,7 @@ def coupled_report(study, from_state=None, settle_from: float | None = None, set
         rows.append({"frequency": f, "damped_frequency": float(lam.imag / (2 * np.pi)),
                      "damping_ratio": float(modes.damping_ratio[r]),
                      "contact_share": float(modes.contact_share[r]),
+                     "contact_share_wheelset2": float(modes.contact_shares[1, r]),
                      "label": ", ".join(f"{g} {100 * e:.0f} %" for g, e in top if e >= 0.05),
                      "energy": {g: float(e) for g, e in energy[r].items() if e >= 0.01}})
     flexible = [w + 1 for w, f in enumerate(study.flexible_wheelsets) if f and study.config.study.flexible]

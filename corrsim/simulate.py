@@ -92,10 +92,13 @@ def body_positions(system, layout) -> dict:
 
 def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=None, restart_at: float = 190.0,
              step: float = 2e-4, sample_distance: float = 1e-3, summary_length: float = 0.5,
-             record_from: float | None = None, rail_surface=None) -> dict:
+             record_from: float | None = None, rail_surface=None, record_distance: float | None = None) -> dict:
     """Run one passage of the study's vehicle from ``start`` (or from the state in ``from_state``) to ``to``
     (m, vehicle centre), at the study's speed and friction, on its track; ``step`` (s) is the largest RK44
-    step. Returns the summary (also written to ``out/summary.json``)."""
+    step, shortened to a whole number of steps per ``sample_distance`` (m of travel). The histories keep one
+    sample per ``record_distance`` (m, a whole multiple of ``sample_distance``; default ``sample_distance``):
+    a coarser record of a long run that leaves the time step, and so the motion, unchanged. Returns the
+    summary (also written to ``out/summary.json``)."""
     import exudyn as exu
 
     from models.recorder import ContactRecorder
@@ -118,11 +121,15 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
     # a whole number of steps per sample, so the histories are sampled exactly every sample_distance
     period = sample_distance / speed
     step = period / math.ceil(period / step - 1e-9)
+    every = 1 if record_distance is None else round(record_distance / sample_distance)
+    if every < 1 or abs(every * sample_distance - (record_distance or sample_distance)) > 1e-9 * every:
+        raise ConfigError(f"the record distance ({record_distance} m) must be a whole multiple of the sample "
+                          f"distance ({sample_distance} m)")
     layout = study.layout
     system = study.build_system(speed, start)
     if surface is not None:
         system.element.set_rail_surface(*surface)
-    recorder = ContactRecorder(system.mbs, system.element, speed, sample_distance,
+    recorder = ContactRecorder(system.mbs, system.element, speed, every * sample_distance,
                                start_time=0.0 if record_from is None else (record_from - start) / speed, step=step)
     system.mbs.Assemble()
     t0 = 0.0
@@ -191,6 +198,7 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
         "config": config.to_dict(), "study": study.describe(), "inputs": study.input_hashes(),
         "start": start, "to": to, "from_state": None if from_state is None else str(from_state),
         "restart_at": restart_at, "step": step, "sample_distance": sample_distance, "record_from": record_from,
+        "record_distance": every * sample_distance,
         "rail_surface": None if rail_surface is None else str(rail_surface),
         "parameters": study.vehicle_parameters,
         "versions": {"corrsim": corrsim.__version__, "exudyn": exu.__version__, "numpy": np.__version__,

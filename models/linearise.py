@@ -31,6 +31,7 @@ class LinearModes:
     contact_share: np.ndarray     # per eigenvalue: share in the contact's normal receptance (see module doc)
     n_ode2: int
     mass: np.ndarray              # mass matrix in velocity coordinates (n_ode2, n_ode2)
+    contact_shares: np.ndarray | None = None   # (contacts, eigenvalues): the same for every contact asked for
 
     @property
     def frequency(self) -> np.ndarray:
@@ -55,11 +56,12 @@ def _solve_quiet(mbs, start: float, end: float, step: float):
 
 def linearise_by_flow(mbs, time: float, step: float, element=None, n_steps: int = 2, contact=(0, 0),
                       position_eps: float = 1e-7, velocity_eps: float = 1e-5,
-                      min_frequency: float = 1.0) -> LinearModes:
+                      min_frequency: float = 1.0, more_contacts=()) -> LinearModes:
     """Linear modes of the assembled system ``mbs`` in its current state at ``time`` (s), from the
     state-transition matrix over ``n_steps`` RK44 steps of ``step`` s. With the wheel-rail ``element``,
     ``contact`` = (wheel index, slot, or None for all its patches) is the contact whose modal shares are
-    wanted. The system's state (and the element's track arc lengths) are restored afterwards."""
+    wanted; ``more_contacts`` further ones (``contact_shares`` holds all, ``contact`` first). The system's state
+    (and the element's track arc lengths) are restored afterwards."""
     import exudyn as exu
 
     data = mbs.systemData
@@ -78,18 +80,19 @@ def linearise_by_flow(mbs, time: float, step: float, element=None, n_steps: int 
         out = data.GetSystemState(configuration=cur)
         return np.concatenate([np.asarray(out[0]), np.asarray(out[1])])
 
+    contacts = [contact, *more_contacts]
+
     def normal_force(state):
         lists = [list(v) for v in state]
         data.SetSystemState(lists, configuration=cur)
         _reset(element, arc0)
         element.evaluate(time)
         # slot None: the wheel's total normal force (patch numbers are no identity: a patch may appear)
-        if contact[1] is None:
-            return float(element.contact[contact[0], :, 0].sum())
-        return element.contact[contact[0], contact[1], 0]
+        return np.array([float(element.contact[w, :, 0].sum()) if slot is None else element.contact[w, slot, 0]
+                         for w, slot in contacts])
 
     phi = np.zeros((2 * n, 2 * n))
-    jac = np.zeros(n)
+    jacs = np.zeros((len(contacts), n))
     try:
         for j in range(2 * n):
             eps = position_eps if j < n else velocity_eps
@@ -99,7 +102,7 @@ def linearise_by_flow(mbs, time: float, step: float, element=None, n_steps: int 
             minus[j // n][j % n] -= eps
             phi[:, j] = (run(plus) - run(minus)) / (2 * eps)
             if j >= n and element is not None:
-                jac[j - n] = (normal_force(plus) - normal_force(minus)) / (2 * eps)
+                jacs[:, j - n] = (normal_force(plus) - normal_force(minus)) / (2 * eps)
         # mass matrix in velocity coordinates, for the input of a contact force
         lists = [list(v) for v in base]
         data.SetSystemState(lists, configuration=init)
@@ -124,19 +127,22 @@ def linearise_by_flow(mbs, time: float, step: float, element=None, n_steps: int 
         _reset(element, arc0)
     mu, vectors = np.linalg.eig(phi)
     lam = np.log(mu.astype(complex)) / dt
-    output = np.concatenate([np.zeros(n), jac])
-    inp = np.concatenate([np.zeros(n), np.linalg.solve(mass, jac)])
-    left = np.linalg.solve(vectors, inp)              # modal coordinates of the input
-    # receptance (approach per normal force) = mobility / s: residue / lambda per mode; a complex pair shares
-    # its residue, so both halves count on the Im >= 0 member; modes below min_frequency (the free rolling
-    # and drift modes, lambda -> 0) are left out of the shares
-    residue = np.abs((output @ vectors) * left) / np.maximum(np.abs(lam), 1e-300) if element is not None \
-        else np.zeros(lam.size)
     counted = (lam.imag >= 0) & (np.abs(lam) >= 2 * np.pi * min_frequency)
-    share = np.where(counted, residue * np.where(np.abs(lam.imag) > 1e-9, 2.0, 1.0), 0.0)
-    total = share.sum()
-    share = share / total if total > 0 else share
-    return LinearModes(lam, vectors, share, n, mass)
+    shares = np.zeros((len(contacts), lam.size))
+    for k, jac in enumerate(jacs):
+        if element is None:
+            break
+        output = np.concatenate([np.zeros(n), jac])
+        inp = np.concatenate([np.zeros(n), np.linalg.solve(mass, jac)])
+        left = np.linalg.solve(vectors, inp)              # modal coordinates of the input
+        # receptance (approach per normal force) = mobility / s: residue / lambda per mode; a complex pair
+        # shares its residue, so both halves count on the Im >= 0 member; modes below min_frequency (the free
+        # rolling and drift modes, lambda -> 0) are left out of the shares
+        residue = np.abs((output @ vectors) * left) / np.maximum(np.abs(lam), 1e-300)
+        share = np.where(counted, residue * np.where(np.abs(lam.imag) > 1e-9, 2.0, 1.0), 0.0)
+        total = share.sum()
+        shares[k] = share / total if total > 0 else share
+    return LinearModes(lam, vectors, shares[0], n, mass, shares)
 
 
 TRACK_COORDINATES = ("z_rail_left", "z_rail_right", "z_sleeper", "roll_sleeper", "y_rail_left", "y_rail_right",
@@ -146,7 +152,8 @@ _RIGID_COORDINATES = ("x", "y", "z", "roll", "spin/pitch", "yaw")
 
 def coordinate_groups(system) -> list:
     """A group name for every ODE2 coordinate: '<body> <direction>' for vehicle bodies and wheelsets (x, y, z
-    along the track axes, roll, spin/pitch, yaw), '<wheelset> flexible mode k', 'track<k> vertical' /
+    along the track axes, roll, spin/pitch, yaw), '<wheelset> <shape label of its flexible mode k>' (e.g.
+    'wheelset1 first antisymmetric bending (longitudinal)'), 'track<k> vertical' /
     'track<k> lateral'. Translations are Exudyn ground-axis coordinates; :func:`modal_energy` turns them into
     track axes."""
     mbs = system.mbs
@@ -167,7 +174,8 @@ def coordinate_groups(system) -> list:
                 if node != ws.node:
                     first = mbs.GetNodeODE2Index(node)
                     for k in range(ws.n_modes):
-                        names[first + k] = f"wheelset{w + 1} flexible mode {k + 1}"
+                        label = ws.mode_labels[k] if k < len(ws.mode_labels) else f"flexible mode {k + 1}"
+                        names[first + k] = f"wheelset{w + 1} {label}"
     for w, track in enumerate(system.element.tracks):
         first = mbs.GetNodeODE2Index(track.node)
         for i, c in enumerate(TRACK_COORDINATES):

@@ -33,6 +33,7 @@ class WheelsetHandles:
     mass: float
     inertia: tuple
     n_modes: int = 0
+    mode_labels: tuple = ()   # shape label of each flexible mode ("first symmetric bending (vertical)", ...)
 
 
 def _ring(fem, centre_y: float, radius: float, max_nodes: int = 24):
@@ -105,7 +106,7 @@ def add_flexible_wheelset(mbs, modes: WheelsetModes, geometry: WheelsetGeometry,
     wheels = tuple(marker(_ring(fem, s * wheel_y, g.rim_inner_radius)) for s in (1.0, -1.0))  # (left, right): +y is left
     boxes = tuple(marker(_ring(fem, s * g.journal_end, g.journal_diameter / 2)) for s in (1.0, -1.0))  # (left, right): +y is left
     return WheelsetHandles("flexible", obj["nRigidBody"], body, wheels, boxes, modes.mass, modes.inertia,
-                           int(modes.frequencies.size))
+                           int(modes.frequencies.size), tuple(modes.labels))
 
 
 def add_rigid_wheelset(mbs, mass: float, inertia, geometry: WheelsetGeometry, position,

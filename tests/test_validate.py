@@ -1,0 +1,212 @@
+"""The validation study's analysis: TF peaks and their modes, band phase and translation, per-wheel histories,
+curving verdicts, Kalker against Hertz on a tread contact, and its command-line errors."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from corrsim.validate import (band_phase, case_config, CASES, curving_statements, in_band, per_wheel,
+                              reference_config, steady_values, tf_peaks, tie_mode)
+
+SPEED = 30 / 3.6
+
+
+def _bands():
+    """1/12-octave band centres from 2 to 31.5 cm."""
+    return 0.02 * 2.0 ** (np.arange(0, 48) / 12.0)
+
+
+def test_tf_peaks_finds_distinct_peaks_largest_first_and_ties_them_to_modes():
+    wl = _bands()
+    mag = 1e-6 + 5e-5 / (1 + ((wl - 0.045) / 0.002) ** 2) + 2e-5 / (1 + ((wl - 0.07) / 0.004) ** 2)
+    modes = [{"frequency": SPEED / 0.0455, "contact_share": 0.3},       # 1 % from the 4.5 cm peak
+             {"frequency": SPEED / 0.07 * 1.08, "contact_share": 0.5},  # 8 % from the 7 cm one: too far
+             {"frequency": SPEED / 0.07, "contact_share": 1e-4}]        # exact but no share in the contact
+    peaks = tf_peaks(wl, mag, SPEED, modes)
+    assert len(peaks) == 2
+    first, second = peaks
+    assert first["magnitude"] > second["magnitude"]
+    assert abs(first["wavelength"] / 0.045 - 1) < 2 ** (1 / 24) - 1
+    assert abs(second["wavelength"] / 0.07 - 1) < 2 ** (1 / 24) - 1
+    assert first["frequency"] == pytest.approx(SPEED / first["wavelength"])
+    assert first["coupled_mode"] == pytest.approx(SPEED / 0.0455)
+    assert second["coupled_mode"] is None
+
+
+def test_tf_peaks_ignores_ripple_below_the_prominence():
+    wl = _bands()
+    mag = 1e-5 * (1 + 0.05 * np.sin(np.arange(wl.size)))        # 5 % ripple: no distinct peak
+    assert tf_peaks(wl, mag, SPEED) == []
+
+
+def test_tie_mode_takes_the_nearest_within_tolerance():
+    modes = [{"frequency": 180.0, "contact_share": 0.1}, {"frequency": 190.0, "contact_share": 0.1}]
+    assert tie_mode(187.0, modes) == 190.0
+    assert tie_mode(100.0, modes) is None
+
+
+def test_in_band_uses_the_band_edges():
+    assert in_band(0.0398, 0.04, 0.05)          # the "4.0 cm" band reaches into 4-5 cm
+    assert not in_band(0.0375, 0.04, 0.05)
+
+
+def test_band_phase_recovers_a_known_shift():
+    x = np.arange(0, 10, 1e-3)
+    wl = 0.04
+    line = 1e-5 * np.cos(2 * math.pi * x / wl - 0.3) + 1e-6 * np.cos(2 * math.pi * x / 0.1)
+    shift = -0.004                              # 4 mm backwards
+    moved = 1e-5 * np.cos(2 * math.pi * (x - shift) / wl - 0.3)
+    d = band_phase(moved, x, wl) - band_phase(line, x, wl)
+    d = (d + math.pi) % (2 * math.pi) - math.pi
+    assert d * wl / (2 * math.pi) == pytest.approx(shift, abs=2e-5)
+
+
+def _contacts():
+    rows = []
+    for t in (0.0, 0.1):
+        # wheelset 1: two patches on the left rail, one on the right; creepages corrsim-signed (+ left)
+        rows.append(dict(t=t, s=180.0 + t, wheelset=1, side="left", normal_force=30e3, xi=0.004, eta=0.01,
+                         fx=1e3, fy=2e3, rail_u=0.004, contact_angle=0.02, lateral=-0.008, yaw=-0.014))
+        rows.append(dict(t=t, s=180.0 + t, wheelset=1, side="left", normal_force=10e3, xi=0.008, eta=0.02,
+                         fx=0.0, fy=1e3, rail_u=-0.016, contact_angle=0.3, lateral=-0.008, yaw=-0.014))
+        rows.append(dict(t=t, s=180.0 + t, wheelset=1, side="right", normal_force=45e3, xi=-0.004, eta=0.01,
+                         fx=-1e3, fy=-5e3, rail_u=-0.02, contact_angle=1.1, lateral=-0.008, yaw=-0.014))
+    return pd.DataFrame(rows)
+
+
+def test_per_wheel_sums_forces_and_weights_creepages_in_the_thesis_signs():
+    w = per_wheel(_contacts())
+    left = w[(w.side == "left")].iloc[0]
+    assert left.normal_force == pytest.approx(40e3)
+    assert left.xi == pytest.approx((0.004 * 30 + 0.008 * 10) / 40)
+    assert left.eta == pytest.approx((0.01 * 30 + 0.02 * 10) / 40)          # left rail: + left is field side
+    assert left.tangential_force == pytest.approx(math.hypot(1e3, 3e3))
+    assert left.patches == 2 and left.max_angle == pytest.approx(0.3)
+    right = w[(w.side == "right")].iloc[0]
+    assert right.eta == pytest.approx(-0.01)                                 # right rail: field side is - left
+
+
+class _StudyStub:
+    """The two things the verdicts read of a study: which rail is low, which way the curve turns."""
+
+    low_side = 0
+
+    class config:
+        class track:
+            direction = "left"
+
+
+def _history(lateral1, yaw1, xi1, eta1, yaw2=-0.001):
+    """A per-wheel history of two wheelsets on a left-hand curve (low rail left) over the steady range."""
+    rows = []
+    for s in np.arange(176.0, 186.0, 0.5):
+        for w, lat, yaw, xi, eta, u in ((1, lateral1, yaw1, xi1, eta1, 0.005), (2, 0.004, yaw2, 0.001, 0.001, -0.015)):
+            rows.append(dict(s=s, wheelset=w, side="left", normal_force=35e3, tangential_force=5e3, xi=xi, eta=eta,
+                             u=u, max_angle=0.05, lateral=lat, yaw=yaw))
+            rows.append(dict(s=s, wheelset=w, side="right", normal_force=38e3, tangential_force=9e3, xi=-xi,
+                             eta=0.0, u=-0.02, max_angle=1.1 if w == 1 else 0.05, lateral=lat, yaw=yaw))
+    return pd.DataFrame(rows)
+
+
+def test_steady_values_and_curving_verdicts_follow_the_signs():
+    study = _StudyStub()
+    lo = steady_values(_history(-0.008, -0.017, 0.001, 0.016), study, {"bogie1": {"yaw": -0.0088}})
+    hi = steady_values(_history(-0.009, -0.0145, 0.005, 0.013), study, {"bogie1": {"yaw": -0.0076}})
+    assert hi[1]["lateral_to_high"] == pytest.approx(0.009)             # high rail is right: - left
+    assert hi[1]["under_steering_yaw"] == pytest.approx(0.0145)        # left curve: clockwise yaw is under-steering
+    rows = curving_statements({0.2: lo, 0.6: hi}, {0.2: 112.0, 0.6: 110.0})
+
+    def verdict(prefix):
+        (row,) = [r for r in rows if r["statement"].startswith(prefix)]
+        return row["holds"]
+
+    assert verdict("higher friction displaces") is True
+    assert verdict("higher friction reduces") is False              # xi rises with mu in this history
+    assert verdict("higher friction increases") is False            # eta falls with mu
+    assert verdict("the bogie frame has about half") is True
+    assert verdict("lower friction increases the yaw") is True
+    assert verdict("the leading wheelset develops a flange") is True
+    assert verdict("the leading wheelset's low-rail contact lies on the rail crown") is True   # |u| 5 mm
+
+
+def test_case_configs_are_the_reference_but_for_wheelsets_friction_and_one_iteration():
+    base = reference_config()
+    assert len(CASES) == 8 and len({c.key for c in CASES}) == 8
+    for case in CASES:
+        c = case_config(base, case)
+        assert c.study.friction == case.friction and c.study.flexible == case.flexible
+        assert c.iterations == 1 and c.contact.workers == 1
+        assert c.section.run_in_start == (0.0 if case.full_length else 90.0)
+        assert c.roughness == base.roughness and c.track == base.track and c.vehicle == base.vehicle
+
+
+def test_kalker_matches_hertz_on_a_tread_contact():
+    """A non-conformal tread contact (S1002 on 50E3 at 1:40, wheelset 3 mm to the left: the gap is within 12 %
+    of the Hertz parabola 4.5 mm either side of the point; centred, it is nearly conformal towards the field
+    side): Kalker's method on the true surfaces, rolled to steady state, carries the normal force and gives the
+    Hertz line load within the 1 mm grid's resolution; with small creepages the wear lies in the slip area at
+    the trailing edge."""
+    from contact.geometry import ContactGeometry
+    from contact.hertz import hertz_from_curvatures
+
+    from corrsim.study import study_from
+    from corrsim.validate import kalker_against_hertz
+
+    study = study_from(None, {"study": {"friction": 0.3}})
+    p = ContactGeometry(study.setup(2)).solve(-0.003).left[0]
+    n = 40e3
+    h = hertz_from_curvatures(*p.curvatures, n, *study.material)
+    row = dict(t=0.0, s=100.0, wheelset=2, side="left", slot=0, contact_x=100.0, rail_u=p.rail_lateral,
+               wheel_s=p.wheel_lateral, normal_force=n, xi=-1.5e-3, eta=1e-3, phi=0.0, contact_angle=p.contact_angle,
+               yaw=0.0, roll=0.0, semi_axis_a=h.a, semi_axis_b=h.b)
+    r = kalker_against_hertz(study, pd.DataFrame([row]), 100.0)
+    du = np.diff(r["u"]).mean()
+    assert r["q_kalker"].sum() * du == pytest.approx(n * math.cos(p.contact_angle), rel=0.02)
+    assert r["q_hertz"].sum() * du == pytest.approx(n * math.cos(p.contact_angle), rel=0.05)
+    # 1 mm elements on a patch of semi-axes 5.5 x 2.9 mm (6 columns): the line loads agree within 6 % (L1;
+    # 2.8 % measured), the peak pressures within 3 % (0.9 %)
+    assert r["pressure_difference"] < 0.06
+    assert r["max_pressure"] == pytest.approx(r["hertz_max_pressure"], rel=0.03)
+    assert r["slip_wear_share"] == pytest.approx(1.0)       # adhesion elements do not slip, so do not wear
+    assert r["trailing_wear_share"] > 0.8
+
+
+def test_cli_refuses_bad_reference_runs(tmp_path):
+    from click.testing import CliRunner
+
+    from cli import main
+
+    runner = CliRunner()
+    res = runner.invoke(main, ["validate", "--out", str(tmp_path / "v"), "--reference-run", str(tmp_path)])
+    assert res.exit_code == 2 and "not a corrsim iterate run directory" in res.output
+    res = runner.invoke(main, ["validate", "--out", str(tmp_path / "v"), "--quick", "--reference-run", str(tmp_path)])
+    assert res.exit_code == 2 and "--reference-run is for the full validation" in res.output
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    res = runner.invoke(main, ["validate", "--out", str(blocker / "v"), "--quick"])
+    assert res.exit_code == 2 and res.output.startswith("error: cannot create the validation directory")
+
+
+def test_mode_verdicts_read_the_energy_groups_by_shape_name():
+    from corrsim.validate import mode_statements
+
+    def mode(f, share, **energy):
+        return {"frequency": f, "damping_ratio": 0.05, "contact_share": share,
+                "energy": {k.replace("__", " ").replace("_", " "): v for k, v in energy.items()}}
+
+    rigid = [mode(50.8, 0.2, track1__vertical=0.6, wheelset1__z=0.3),
+             mode(70.0, 0.05, wheelset1__y=0.4, track1__lateral=0.3),
+             mode(184.8, 0.1, track1__lateral=0.7)]
+    sym = "wheelset1 first symmetric bending (vertical)"
+    anti = "wheelset1 first antisymmetric bending (vertical)"
+    flexible = [dict(mode(56.0, 0.2, track1__vertical=0.5), energy={"track1 vertical": 0.5, sym: 0.2}),
+                dict(mode(125.0, 0.01), energy={sym: 0.5, "track1 lateral": 0.3}),
+                # an antisymmetric mode must not count as symmetric bending
+                dict(mode(130.0, 0.02), energy={anti: 0.9}),
+                dict(mode(209.0, 0.1), energy={"track1 lateral": 0.5, anti: 0.3})]
+    rows = {r["figure"]: r["holds"] for r in mode_statements(rigid, flexible)}
+    assert rows == {"4.6": True, "4.6a": True, "4.6b-d": True, "4.7a": True, "4.7b": True, "4.7c-e": True}
+    flexible[1]["energy"] = {anti: 0.9}
+    assert {r["figure"]: r["holds"] for r in mode_statements(rigid, flexible)}["4.7b"] is False
