@@ -43,9 +43,10 @@ KALKER_POSITIONS = (80.0, 125.0, 180.0)  # m, thesis figs. 4.8-4.10 (tangent, tr
 KALKER_WHEELSET = 2                      # the leading bogie's trailing wheelset, low rail, mu 0.2 (thesis 4.2.3)
 STEADY_RANGE = (175.0, 186.0)            # m, wheelset position: steady curving on the smooth rail of the run-in
 FLANGE_ANGLE = 0.6                       # rad, as corrsim.simulate: a steeper patch is on the flange
+ROOT_ANGLE = 0.3                         # rad: a steeper patch is on the gauge corner or flange root (S1002/50E3)
 CROWN_HALF_WIDTH = 0.010                 # m: the rail crown, |u| below this (50E3's head is 72 mm wide)
 TIE_TOLERANCE = 0.05                     # frequency x wavelength = speed within 5 % (the issue's criterion)
-MIN_CONTACT_SHARE = 0.002                # a mode below this share of the contact's receptance is not tied
+MIN_OWN_ENERGY = 0.3                     # a mode of a wheelset's subsystem: this much energy in it and its track
 PEAK_PROMINENCE = math.log(1.25)         # a distinct TF peak rises 25 % above the valleys beside it
 
 
@@ -133,22 +134,30 @@ def check_reference_run(path, base: Config) -> Path:
 
 
 # ---------------------------------------------------------------------------------------------- transfer functions
-def tie_mode(frequency: float, modes: list, share_key: str = "contact_share", tolerance: float = TIE_TOLERANCE,
-             min_share: float = MIN_CONTACT_SHARE):
-    """The coupled mode (frequency in Hz) a TF peak at ``frequency`` (Hz) is tied to: of the modes (rows of
-    ``corrsim modes coupled``) with at least ``min_share`` of the wheel's contact receptance, the nearest one
-    within ``tolerance`` (relative); None if there is none."""
+def own_energy(mode: dict, wheelset: int) -> float:
+    """Share of a mode's kinetic energy in ``wheelset`` and the track under it (its rigid motion, its bending
+    and torsion, the rails and sleeper of its moving track)."""
+    return sum(e for g, e in mode.get("energy", {}).items()
+               if g.startswith(f"wheelset{wheelset} ") or g.startswith(f"track{wheelset} "))
+
+
+def tie_mode(frequency: float, modes: list, wheelset: int = 1, tolerance: float = TIE_TOLERANCE,
+             min_energy: float = MIN_OWN_ENERGY):
+    """The coupled mode (frequency in Hz) a TF peak of ``wheelset`` at ``frequency`` (Hz) is tied to: of the
+    modes (rows of ``corrsim modes coupled``) with at least ``min_energy`` of their energy in that wheelset and
+    its track, the nearest one within ``tolerance`` (relative); None if there is none. A mode of the wheelset's
+    own subsystem, not its share in the normal receptance: lateral and torsional modes act on the wear through
+    the creepages, which the normal receptance does not see."""
     best = None
     for m in modes:
         f = m["frequency"]
-        if m.get(share_key, 0.0) >= min_share and abs(f - frequency) <= tolerance * frequency:
+        if own_energy(m, wheelset) >= min_energy and abs(f - frequency) <= tolerance * frequency:
             if best is None or abs(f - frequency) < abs(best - frequency):
                 best = f
     return best
 
 
-def tf_peaks(wavelength, magnitude, speed: float, modes=None, share_key: str = "contact_share",
-             n: int = 6) -> list:
+def tf_peaks(wavelength, magnitude, speed: float, modes=None, wheelset: int = 1, n: int = 6) -> list:
     """Distinct peaks of a TF magnitude over 1/12-octave bands (wavelength in m, any order): local maxima whose
     prominence on a log scale is at least :data:`PEAK_PROMINENCE` (scipy.signal.find_peaks), largest first, at
     most ``n``; each {wavelength (m), frequency (Hz) = speed / wavelength, magnitude, coupled_mode (Hz or
@@ -169,16 +178,23 @@ def tf_peaks(wavelength, magnitude, speed: float, modes=None, share_key: str = "
     for i in idx:
         f = speed / wl[i]
         out.append({"wavelength": float(wl[i]), "frequency": float(f), "magnitude": float(mag[i]),
-                    "coupled_mode": tie_mode(f, modes or [], share_key)})
+                    "coupled_mode": tie_mode(f, modes or [], wheelset)})
     return out
 
 
 def transfer_function_of(run: Path) -> dict:
-    """{wheelset: (wavelength (m), magnitude, phase (rad))} of a run's first iteration (its spectra.json)."""
-    spec = json.loads((run / "iterations" / "0001" / "spectra.json").read_text())
+    """{wheelset: (wavelength (m), magnitude, phase (rad))} of a run's first iteration, each wheelset's along its
+    own running band (where its wear is largest across the head: a trailing wheelset at mu 0.2 runs 20 mm from
+    the leading one), as ``corrsim report`` draws it."""
+    from .report import transfer_functions
+    from .rundir import RunDirectory
+    from .study import build_study
+
+    study = build_study(RunDirectory(run).load_config())
     out = {}
-    for w, rows in spec.get("transfer_function", {}).items():
-        out[int(w)] = tuple(np.array([r[k] for r in rows]) for k in ("wavelength", "magnitude", "phase"))
+    for w, (_, wl, h) in transfer_functions(study.config, run, study.studied_side).items():
+        ok = np.isfinite(h)
+        out[int(w)] = (wl[ok], np.abs(h[ok]), np.angle(h[ok]))
     return out
 
 
@@ -270,12 +286,12 @@ def steady_values(history, study, body_yaws: dict | None = None, span=STEADY_RAN
     return out
 
 
-def flange_onset(history, study, wheelset: int = 1) -> float | None:
-    """Track position (m) where the wheelset's high-rail wheel first carries a flange patch and keeps one over
-    the next 5 m."""
+def flange_onset(history, study, wheelset: int = 1, angle: float = FLANGE_ANGLE) -> float | None:
+    """Track position (m) where the wheelset's high-rail wheel first carries a patch steeper than ``angle`` (rad;
+    default a flange patch) and keeps one over the next 5 m."""
     high = ("left", "right")[1 - study.low_side]
     h = history[(history.wheelset == wheelset) & (history.side == high)].sort_values("s")
-    flange = (h.max_angle > FLANGE_ANGLE).to_numpy()
+    flange = (h.max_angle > angle).to_numpy()
     s = h.s.to_numpy()
     for i in np.flatnonzero(flange):
         ahead = (s >= s[i]) & (s <= s[i] + 5.0)
@@ -395,15 +411,21 @@ def _row(figure, statement, thesis, corrsim, holds):
             "holds": None if holds is None else bool(holds)}
 
 
-def curving_statements(steady: dict, onset: dict) -> list:
+def curving_statements(steady: dict, onset: dict, root_onset: dict | None = None) -> list:
     """Rows for figs. 4.2-4.5 from :func:`steady_values` per friction ({0.2: ..., 0.6: ...}) and the flange
-    onset of the leading wheelset per friction."""
+    onset (and gauge-corner onset) of the leading wheelset per friction."""
     lo, hi = steady[0.2], steady[0.6]
     rows = []
     on = onset.get(0.6)
+    root = root_onset or {}
+
+    def at(v):
+        return f"{v:.1f} m" if v is not None else "nowhere"
+
     rows.append(_row("4.2", "the leading wheelset develops a flange contact on the high rail in the transition "
                      "curve (100-150 m)", "at about 110 m",
-                     f"from {on:.1f} m (mu 0.6), {onset.get(0.2) or float('nan'):.1f} m (mu 0.2)" if on else "none",
+                     f"flange patch (> {FLANGE_ANGLE} rad) from {at(on)} (mu 0.6), {at(onset.get(0.2))} (mu 0.2); "
+                     f"gauge corner / flange root (> {ROOT_ANGLE} rad) from {at(root.get(0.6))}, {at(root.get(0.2))}",
                      on is not None and 100.0 <= on <= 150.0))
     rows.append(_row("4.2", "higher friction displaces the leading wheelset further towards the high rail "
                      "(severer flange contact)", "further at mu 0.6",
@@ -473,7 +495,7 @@ def _energy(mode: dict, *needles: str) -> float:
 
 
 def _find_mode(modes: list, low: float, high: float, score) -> dict | None:
-    cands = [m for m in modes if low <= m["frequency"] <= high and m["contact_share"] >= MIN_CONTACT_SHARE]
+    cands = [m for m in modes if low <= m["frequency"] <= high and own_energy(m, 1) >= MIN_OWN_ENERGY]
     return max(cands, key=score) if cands else None
 
 
@@ -569,13 +591,19 @@ def tf_statements(tfs: dict, ratios: dict, growth: dict, speed: float) -> list:
                      "distinct peaks (3-20 cm, leading wheelset)", "significant, more distinct",
                      f"largest |H| flexible/rigid {ratio:.2f}; distinct peaks {nf} flexible, {nr} rigid",
                      abs(math.log(ratio)) > math.log(1.3) and nf >= nr))
-    hits = {}
+    hits, texts = {}, []
     for f in (70.0, 185.0):
         cand = [p for p in rig["peaks"] if abs(p["frequency"] / f - 1) <= 0.10]
         hits[f] = max(cand, key=lambda p: p["magnitude"]) if cand else None
-    rows.append(_row("4.13", "rigid wheelsets, mu 0.6: distinct leading-wheelset peaks at 70 Hz and 185 Hz",
-                     "70 Hz (11.9 cm) and 185 Hz (4.5 cm)",
-                     "; ".join(f"{f:.0f} Hz: {fmt(p)}" for f, p in hits.items()), all(hits.values())))
+        if hits[f] is not None:
+            texts.append(f"{f:.0f} Hz: {fmt(hits[f])}")
+        elif rig["peaks"]:
+            near = min(rig["peaks"], key=lambda p: abs(math.log(p["frequency"] / f)))
+            texts.append(f"{f:.0f} Hz: none within 10 %; nearest {fmt(near)}")
+        else:
+            texts.append(f"{f:.0f} Hz: no distinct peak")
+    rows.append(_row("4.13", "rigid wheelsets, mu 0.6: distinct leading-wheelset peaks at 70 Hz and 185 Hz "
+                     "(within 10 %)", "70 Hz (11.9 cm) and 185 Hz (4.5 cm)", "; ".join(texts), all(hits.values())))
     lo_mu = tfs["flexible_mu0.2"][1]
     vals = {f: (band_value(lo_mu["wavelength"], lo_mu["magnitude"], speed / f),
                 band_value(flex["wavelength"], flex["magnitude"], speed / f)) for f in (50.0, 120.0, 185.0)}
@@ -586,14 +614,16 @@ def tf_statements(tfs: dict, ratios: dict, growth: dict, speed: float) -> list:
                      and 0.7 <= vals[185.0][0] / vals[185.0][1] <= 1.3))
     low_peaks = {mu: top(tfs[f"flexible_mu{mu:g}"][1]) for mu in (0.2, 0.3)}
     g6 = growth.get("flexible_mu0.6")
-    rows.append(_row("4.14", "mu <= 0.3: the leading wheelset's TF peaks and the growth far below those at mu 0.6 "
-                     "(predecessor model and field tests with a friction modifier)", "almost no growth below 0.3",
+    rows.append(_row("4.14", "mu <= 0.3: the leading wheelset's TF peaks at most half those at mu 0.6 "
+                     "(predecessor model; field tests with a friction modifier)", "almost no growth below 0.3",
                      "largest |H| (3-20 cm) " + ", ".join(f"mu {mu}: {v / top(flex):.2f}" for mu, v in low_peaks.items())
-                     + " of mu 0.6; first-iteration growth of the dominant band "
-                     + ", ".join(f"mu {mu}: {growth.get(f'flexible_mu{mu:g}', float('nan')):+.2f} dB"
-                                 for mu in (0.2, 0.3, 0.6)),
-                     all(v <= 0.5 * top(flex) for v in low_peaks.values())
-                     and all(growth.get(f"flexible_mu{mu:g}", 0) <= 0.5 * (g6 or 0) for mu in (0.2, 0.3))))
+                     + " of mu 0.6", all(v <= 0.5 * top(flex) for v in low_peaks.values())))
+    rows.append(_row("4.14", "mu <= 0.3: the dominant band grows at most half as fast as at mu 0.6 (first "
+                     "iteration)", "almost no growth below 0.3",
+                     ", ".join(f"mu {mu}: {growth.get(f'flexible_mu{mu:g}', float('nan')):+.2f} dB"
+                               for mu in (0.2, 0.3, 0.6)) + " per 2000 passages",
+                     g6 is not None and g6 > 0
+                     and all(growth.get(f"flexible_mu{mu:g}", 0) <= 0.5 * g6 for mu in (0.2, 0.3))))
     worst = max(top(tfs[f"flexible_mu{mu:g}"][2]) / top(tfs[f"flexible_mu{mu:g}"][1]) for mu in FRICTIONS)
     rows.append(_row("4.15", "the trailing wheelset's TF stays below the leading's at every friction",
                      "leading dominates", f"largest |H| trailing/leading at most {worst:.2f}", worst < 1.0))
@@ -708,9 +738,8 @@ def run_validation(out, quick: bool = False, workers: int = 2, reference_run=Non
         growth[case.key] = levels[0]
         tfs[case.key] = {}
         for w, (wl, mag, phase) in transfer_function_of(run).items():
-            share = "contact_share" if w == 1 else "contact_share_wheelset2"
             tfs[case.key][w] = {"wavelength": wl, "magnitude": mag, "phase": phase,
-                                "peaks": tf_peaks(wl, mag, speed, modes[case.key], share)}
+                                "peaks": tf_peaks(wl, mag, speed, modes[case.key], w)}
     transfer = {}
     for key, per_ws in tfs.items():
         for w, entry in per_ws.items():
@@ -719,7 +748,7 @@ def run_validation(out, quick: bool = False, workers: int = 2, reference_run=Non
             transfer[name] = {"peaks": entry["peaks"], "coupled_mode": main["coupled_mode"] if main else None}
 
     # curving
-    histories, steady, onset = {}, {}, {}
+    histories, steady, onset, root_onset = {}, {}, {}, {}
     for mu in CURVING_FRICTIONS:
         key = Case(True, mu).key
         run = out / "runs" / key
@@ -729,13 +758,14 @@ def run_validation(out, quick: bool = False, workers: int = 2, reference_run=Non
         bodies = json.loads((run / "run_in" / "summary.json").read_text()).get("bodies", {})
         steady[mu] = steady_values(history, study, bodies)
         onset[mu] = flange_onset(history, study)
+        root_onset[mu] = flange_onset(history, study, angle=ROOT_ANGLE)
 
     # Kalker against Hertz
     key02 = Case(True, 0.2).key
     run_in02 = pd.read_parquet(out / "runs" / key02 / "run_in" / "contacts.parquet")
     kalker = {p: kalker_against_hertz(studies[key02], run_in02, p) for p in KALKER_POSITIONS}
 
-    statements = (curving_statements(steady, onset) + mode_statements(modes["rigid_mu0.6"], modes["flexible_mu0.6"])
+    statements = (curving_statements(steady, onset, root_onset) + mode_statements(modes["rigid_mu0.6"], modes["flexible_mu0.6"])
                   + kalker_statements(kalker) + tf_statements(tfs, ratios, growth, speed))
     long_term = None
     if reference is not None:
@@ -758,10 +788,11 @@ def run_validation(out, quick: bool = False, workers: int = 2, reference_run=Non
                                                                                  if s["holds"] is not None),
                "curving": {str(mu): {str(k): v for k, v in s.items()} for mu, s in steady.items()},
                "flange_onset": {str(mu): v for mu, v in onset.items()},
+               "gauge_corner_onset": {str(mu): v for mu, v in root_onset.items()},
                "wear_ratio": ratios, "first_iteration_growth_db": growth,
                "kalker": {str(p): {k: v for k, v in r.items() if not isinstance(v, np.ndarray)}
                           for p, r in kalker.items()},
-               "modes": {k: [m for m in v if m["frequency"] >= 30.0 and m["contact_share"] >= MIN_CONTACT_SHARE]
+               "modes": {k: [m for m in v if 30.0 <= m["frequency"] <= 400.0 and own_energy(m, 1) >= MIN_OWN_ENERGY]
                          for k, v in modes.items() if k in ("rigid_mu0.6", "flexible_mu0.6")},
                "long_term": None if long_term is None else {
                    "run": long_term["run"], "dominant_wavelength": long_term["summary"].get("dominant_wavelength"),
@@ -776,7 +807,7 @@ def run_validation(out, quick: bool = False, workers: int = 2, reference_run=Non
 
 
 def _cell(text) -> str:
-    return str(text).replace("|", "/").replace("\n", " ")
+    return str(text).replace("|", "\\|").replace("\n", " ")
 
 
 def report_markdown(summary: dict) -> str:
@@ -801,5 +832,7 @@ def report_markdown(summary: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["CASES", "Case", "case_config", "run_validation", "tf_peaks", "tie_mode", "band_phase",
-           "translation_per_iteration", "kalker_against_hertz", "steady_values", "per_wheel"]
+__all__ = ["CASES", "Case", "case_config", "run_validation", "tf_peaks", "tie_mode", "own_energy", "band_phase",
+           "translation_per_iteration", "kalker_against_hertz", "steady_values", "per_wheel", "curving_history",
+           "flange_onset", "curving_statements", "mode_statements", "tf_statements", "kalker_statements",
+           "long_term_statements", "report_markdown"]

@@ -139,13 +139,13 @@ def _group_of(name: str) -> str:
 
 
 def mode_figure(path: Path, modes: list, title: str, n: int = 8) -> Path:
-    """Figs. 4.6-4.7 as the composition of the lowest ``n`` coupled modes above 30 Hz with a share in the
-    leading wheelset's low-rail receptance: kinetic-energy shares of the leading wheelset (rigid motion, bending)
-    and its track, per mode."""
-    from .validate import MIN_CONTACT_SHARE
+    """Figs. 4.6-4.7 as the composition of the lowest ``n`` coupled modes above 30 Hz of the leading wheelset
+    and its track (at least 30 % of their energy there): kinetic-energy shares of the wheelset (rigid motion,
+    bending) and its track, per mode, with the mode's share in the wheelset's low-rail normal receptance."""
+    from .validate import MIN_OWN_ENERGY, own_energy
 
     plt = _plt()
-    shown = [m for m in modes if m["frequency"] >= 30.0 and m["contact_share"] >= MIN_CONTACT_SHARE][:n]
+    shown = [m for m in modes if m["frequency"] >= 30.0 and own_energy(m, 1) >= MIN_OWN_ENERGY][:n]
     fig, ax = plt.subplots(figsize=(9, 0.5 * len(shown) + 1.6))
     for i, m in enumerate(shown):
         parts = {}
@@ -265,7 +265,7 @@ def draw_all(out: Path, histories: dict, study_of, modes: dict, kalker: dict, tf
                                               n=6)
     paths["fig4_7_modes_flexible"] = mode_figure(out / "fig4_7_modes_flexible.png", modes["flexible_mu0.6"],
                                                  "fig. 4.7: coupled modes, flexible wheelsets, mu 0.6 "
-                                                 "(energy composition)")
+                                                 "(energy composition)", n=12)
     for figure, position in zip(("4.8", "4.9", "4.10"), sorted(kalker)):
         name = f"fig{figure.replace('.', '_')}_kalker_{position:.0f}m"
         paths[name] = kalker_figure(out / f"{name}.png", kalker[position], study_of, figure)

@@ -21,9 +21,10 @@ def _bands():
 def test_tf_peaks_finds_distinct_peaks_largest_first_and_ties_them_to_modes():
     wl = _bands()
     mag = 1e-6 + 5e-5 / (1 + ((wl - 0.045) / 0.002) ** 2) + 2e-5 / (1 + ((wl - 0.07) / 0.004) ** 2)
-    modes = [{"frequency": SPEED / 0.0455, "contact_share": 0.3},       # 1 % from the 4.5 cm peak
-             {"frequency": SPEED / 0.07 * 1.08, "contact_share": 0.5},  # 8 % from the 7 cm one: too far
-             {"frequency": SPEED / 0.07, "contact_share": 1e-4}]        # exact but no share in the contact
+    mine = {"track1 lateral": 0.5, "wheelset1 first antisymmetric bending (vertical)": 0.3, "bogie1 yaw": 0.2}
+    modes = [{"frequency": SPEED / 0.0455, "energy": mine},               # 1 % from the 4.5 cm peak
+             {"frequency": SPEED / 0.07 * 1.08, "energy": mine},          # 8 % from the 7 cm one: too far
+             {"frequency": SPEED / 0.07, "energy": {"track2 lateral": 0.9, "wheelset1 y": 0.1}}]   # not its own
     peaks = tf_peaks(wl, mag, SPEED, modes)
     assert len(peaks) == 2
     first, second = peaks
@@ -41,10 +42,13 @@ def test_tf_peaks_ignores_ripple_below_the_prominence():
     assert tf_peaks(wl, mag, SPEED) == []
 
 
-def test_tie_mode_takes_the_nearest_within_tolerance():
-    modes = [{"frequency": 180.0, "contact_share": 0.1}, {"frequency": 190.0, "contact_share": 0.1}]
-    assert tie_mode(187.0, modes) == 190.0
-    assert tie_mode(100.0, modes) is None
+def test_tie_mode_takes_the_nearest_own_mode_within_tolerance():
+    own = {"wheelset2 yaw": 0.2, "track2 vertical": 0.2}
+    modes = [{"frequency": 180.0, "energy": own}, {"frequency": 190.0, "energy": own},
+             {"frequency": 187.0, "energy": {"track1 lateral": 1.0}}]
+    assert tie_mode(187.0, modes, wheelset=2) == 190.0
+    assert tie_mode(187.0, modes, wheelset=1) == 187.0
+    assert tie_mode(100.0, modes, wheelset=2) is None
 
 
 def test_in_band_uses_the_band_edges():
