@@ -138,9 +138,9 @@ def add_rigid_wheelset(mbs, mass: float, inertia, geometry: WheelsetGeometry, po
 
 
 def trusted_cache_file(path) -> bool:
-    """Whether a cache file may be unpickled: a regular file (not a link) owned by this user, and neither it nor
-    its folder writable by anyone else, so another user cannot plant code in it (as ssh treats its keys). The
-    cache is still a pickle (Exudyn's FE data has no pickle-free format); this keeps it to what this user wrote."""
+    """Whether a cache file may be used: a regular file (not a link) owned by this user, and neither it nor its
+    folder writable by anyone else (as ssh treats its keys). The file is plain data and cannot run code; this
+    keeps another user from feeding a study a wheelset of their making."""
     import os
     import stat
     from pathlib import Path
@@ -157,22 +157,42 @@ def trusted_cache_file(path) -> bool:
             and folder.st_uid == uid and not folder.st_mode & open_to_others)
 
 
+def _modes_to_tree(modes: WheelsetModes, key: str) -> dict:
+    """The cache content: the key it was made for, the modes' summary and the FEM interface's data."""
+    return {"key": key, "mass": float(modes.mass), "inertia": [float(v) for v in modes.inertia],
+            "frequencies": np.asarray(modes.frequencies, dtype=float), "labels": list(modes.labels),
+            "n_nodes": int(modes.n_nodes), "fem": dict(vars(modes.fem))}
+
+
+def _modes_from_tree(tree: dict, key: str) -> WheelsetModes:
+    from exudyn.FEM import FEMinterface
+
+    if tree.get("key") != key:
+        raise ValueError("cache file made for another model")
+    fem = FEMinterface()
+    fem.__dict__.update(tree["fem"])
+    return WheelsetModes(tree["mass"], tuple(tree["inertia"]), tree["frequencies"], list(tree["labels"]),
+                         tree["n_nodes"], fem)
+
+
 def flexible_wheelset_model(n_modes: int = 7, maxh: float = 0.05, geometry: WheelsetGeometry | None = None,
                             cache: bool = True):
     """FE wheelset with ``n_modes`` free-free modes, ready for :func:`add_flexible_wheelset`.
 
     Meshing and the eigen solve take 10-15 s; with ``cache`` the result is kept in ``$CORRSIM_CACHE`` (default
     ``~/.cache/corrsim``, about 75 MB per model) under a key of the inputs and of the FE code's source, so every
-    continuation run of a study reuses it. The mode basis is canonical (:func:`models.wheelset_fe.
-    canonical_modes`), so a cached and a fresh model are the same. An unusable cache is rebuilt.
+    continuation run of a study reuses it. The file is plain data (:mod:`models.plain_data`: JSON and numeric
+    arrays, read without pickle) with its key inside, so a planted or damaged file cannot run code. The mode
+    basis is canonical (:func:`models.wheelset_fe.canonical_modes`), so a cached and a fresh model are the same.
+    An unusable cache is rebuilt.
     """
     import dataclasses
     import hashlib
     import os
-    import pickle
     from pathlib import Path
 
     from . import wheelset_fe
+    from .plain_data import load_tree, save_tree
 
     geometry = geometry or WheelsetGeometry()
     if not cache:
@@ -181,22 +201,19 @@ def flexible_wheelset_model(n_modes: int = 7, maxh: float = 0.05, geometry: Whee
     key = hashlib.sha256(repr((n_modes, maxh, dataclasses.asdict(geometry), wheelset_fe.STEEL)).encode()
                          + source).hexdigest()[:20]
     folder = Path(os.environ.get("CORRSIM_CACHE", Path.home() / ".cache" / "corrsim"))
-    path = folder / f"wheelset-{key}.pkl"
+    path = folder / f"wheelset-{key}.npz"
     try:
         if not trusted_cache_file(path):
             raise OSError("cache file not trusted")
-        with open(path, "rb") as fh:
-            modes = pickle.load(fh)
+        modes = _modes_from_tree(load_tree(path), key)
         if int(modes.frequencies.size) == n_modes:
             return modes, geometry
-    except Exception:   # missing, truncated or from another version: build again
+    except Exception:   # missing, truncated, planted or from another version: build again
         pass
     modes = wheelset_modes(geometry, n_modes=n_modes, maxh=maxh)
     try:
-        from contact.files import atomic_write
-
         folder.mkdir(parents=True, exist_ok=True)
-        atomic_write(path, lambda fh: pickle.dump(modes, fh, protocol=pickle.HIGHEST_PROTOCOL))
-    except OSError:
-        pass            # a read-only home: run without the cache
+        save_tree(path, _modes_to_tree(modes, key))
+    except (OSError, ValueError):
+        pass            # a read-only home, or data that is not plain: run without the cache
     return modes, geometry

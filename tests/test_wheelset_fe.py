@@ -74,7 +74,7 @@ def test_mode_basis_is_reproducible_and_cached(tmp_path, monkeypatch):
 
     monkeypatch.setenv("CORRSIM_CACHE", str(tmp_path))
     first, _ = flexible_wheelset_model(7, 0.08)
-    files = list(tmp_path.glob("wheelset-*.pkl"))
+    files = list(tmp_path.glob("wheelset-*.npz"))
     assert len(files) == 1
     fresh, _ = flexible_wheelset_model(7, 0.08, cache=False)
     a, b = np.asarray(first.fem.modeBasis["matrix"]), np.asarray(fresh.fem.modeBasis["matrix"])
@@ -89,15 +89,76 @@ def test_mode_basis_is_reproducible_and_cached(tmp_path, monkeypatch):
     np.testing.assert_allclose(rebuilt.frequencies, first.frequencies, rtol=1e-6)   # eigensolver tolerance
 
 
-def test_cache_files_others_can_write_are_not_unpickled(tmp_path):
-    """The FE cache is a pickle: a file (or folder) that another user could have written is not trusted."""
+def test_a_planted_cache_file_cannot_run_code(tmp_path, monkeypatch):
+    """A pickle planted under the cache's name (and one with an object array) is not unpickled: the model is
+    rebuilt, and the planted code never runs."""
+    import pickle
+
+    from models.plain_data import PlainDataError, load_tree, save_tree
+    from models.wheelset import flexible_wheelset_model
+
+    monkeypatch.setenv("CORRSIM_CACHE", str(tmp_path))
+    first, _ = flexible_wheelset_model(7, 0.08)
+    (path,) = tmp_path.glob("wheelset-*.npz")
+    marker = tmp_path / "ran"
+
+    class Payload:
+        def __reduce__(self):
+            return (open, (str(marker), "w"))
+
+    path.write_bytes(pickle.dumps(Payload()))
+    again, _ = flexible_wheelset_model(7, 0.08)
+    assert not marker.exists()
+    np.testing.assert_allclose(again.frequencies, first.frequencies, rtol=1e-6)
+    np.savez(path, __tree__=np.array('{"array": 0}'), a0=np.array([Payload()], dtype=object))
+    with pytest.raises(ValueError):
+        load_tree(path)
+    assert not marker.exists()
+    with pytest.raises(PlainDataError):
+        save_tree(tmp_path / "x.npz", {"code": Payload()})
+    # a cache file of another key is refused by its content, not only its name
+    save_tree(path, {"key": "another", "fem": {}})
+    flexible_wheelset_model(7, 0.08)
+    assert load_tree(path)["key"] != "another"
+
+
+def test_plain_data_round_trip(tmp_path):
+    from scipy.sparse import csr_matrix
+
+    from models.plain_data import load_tree, save_tree
+
+    value = {"a": [1, 2.5, None, True, "s", (3, 4)], "m": csr_matrix(np.eye(3)), "x": np.arange(4.0),
+             "nested": {"inf": float("inf"), "empty": []}}
+    save_tree(tmp_path / "t.npz", value)
+    back = load_tree(tmp_path / "t.npz")
+    assert back["a"] == [1, 2.5, None, True, "s", (3, 4)] and back["nested"]["empty"] == []
+    assert back["nested"]["inf"] == float("inf")
+    np.testing.assert_array_equal(back["m"].toarray(), np.eye(3))
+    np.testing.assert_array_equal(back["x"], np.arange(4.0))
+
+
+def test_no_module_of_the_project_imports_pickle():
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    sources = [p for d in ("corrsim", "contact", "wear", "models") for p in (root / d).rglob("*.py")]
+    sources += [root / "cli.py"] + list((root / "examples").glob("*.py"))
+    pattern = re.compile(r"^\s*(import\s+(c?pickle|dill|shelve|marshal)\b|from\s+(c?pickle|dill|shelve|marshal)\s+import)",
+                         re.M)
+    offenders = [str(p.relative_to(root)) for p in sources if pattern.search(p.read_text())]
+    assert len(sources) > 30 and offenders == []
+
+
+def test_cache_files_others_can_write_are_not_trusted(tmp_path):
+    """A cache file (or folder) that another user could have written is not used."""
     import os
 
     from models.wheelset import trusted_cache_file
 
     folder = tmp_path / "cache"
     folder.mkdir(mode=0o700)
-    path = folder / "wheelset-x.pkl"
+    path = folder / "wheelset-x.npz"
     path.write_bytes(b"x")
     os.chmod(path, 0o600)
     assert trusted_cache_file(path)
@@ -107,6 +168,6 @@ def test_cache_files_others_can_write_are_not_unpickled(tmp_path):
     os.chmod(folder, 0o777)
     assert not trusted_cache_file(path)
     os.chmod(folder, 0o700)
-    link = folder / "wheelset-y.pkl"
+    link = folder / "wheelset-y.npz"
     link.symlink_to(path)
-    assert not trusted_cache_file(link) and not trusted_cache_file(folder / "missing.pkl")
+    assert not trusted_cache_file(link) and not trusted_cache_file(folder / "missing.npz")
