@@ -14,15 +14,23 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import InputError
+
 
 def atomic_write(path, write) -> Path:
     """Write ``path`` atomically: ``write(fh)`` fills a binary file object; returns the path."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=path.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=path.parent)
+    except OSError as exc:              # no such folder, a file in the way, no permission: the user's path
+        raise InputError(f"cannot write {path}: {exc.strerror or exc}") from None
     try:
         with os.fdopen(fd, "wb") as fh:
             write(fh)
         os.replace(tmp, path)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        raise InputError(f"cannot write {path}: {exc.strerror or exc}") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
@@ -57,3 +65,14 @@ def _json_default(value):
     if isinstance(value, tuple):
         return list(value)
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def read_npz(path, what: str = "file") -> dict:
+    """All arrays of an ``.npz`` file, read eagerly without pickle; a missing, truncated or damaged file (or
+    one with object arrays) raises :class:`InputError` naming ``what`` and the path."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return {k: np.asarray(z[k]) for k in z.files}
+    except Exception as exc:          # OSError, BadZipFile, EOFError, ValueError, KeyError, zlib.error, ...
+        reason = (str(exc).splitlines() or [""])[0] or type(exc).__name__
+        raise InputError(f"cannot read {what} {path}: {reason}") from None

@@ -470,10 +470,15 @@ class ContactTable:
 
     @classmethod
     def load(cls, path) -> "ContactTable":
-        with np.load(path) as z:
-            data = {k[5:]: z[k] for k in z.files if k.startswith("data_")}
+        from .files import read_npz
+
+        z = read_npz(path, "contact table")
+        data = {k[5:]: v for k, v in z.items() if k.startswith("data_")}
+        try:
             return cls(z["lateral_shift"], float(z["yaw"]), z["roll"], z["vertical"], data,
                        float(z["contact_tolerance"]))
+        except (KeyError, ValueError, TypeError) as exc:
+            raise InputError(f"cannot read contact table {path}: {type(exc).__name__}: {exc}") from None
 
 
 

@@ -443,6 +443,7 @@ def _simpack(path: Path):
     settings: dict[str, float] = {}
     rows = []
     in_points = False
+    ended = False
     block = ""
     for raw in _read_text(path).splitlines():
         line = raw.split("!", 1)[0].strip()
@@ -453,25 +454,36 @@ def _simpack(path: Path):
             continue
         if line == "point.begin":
             in_points = True
+            ended = False
             continue
         if line == "point.end":
             in_points = False
+            ended = True
             continue
         if in_points:
             parts = line.replace(",", " ").split()
             try:
-                rows.append((float(parts[0]), float(parts[1])))
+                row = (float(parts[0]), float(parts[1]))
             except (ValueError, IndexError):
                 raise ProfileError(f"{path.name}: unreadable point line {raw.strip()!r}") from None
+            if not all(math.isfinite(v) for v in row):
+                raise ProfileError(f"{path.name}: non-finite point {raw.strip()!r}")
+            rows.append(row)
         elif "=" in line:
             key, value = (t.strip() for t in line.split("=", 1))
             try:
-                settings[f"{block}.{key}" if block == "header" else key] = float(value)
+                number = float(value)
             except ValueError:
                 if key == "comment":
                     settings["comment"] = value.strip("'\"")
+                continue
+            if not math.isfinite(number):
+                raise ProfileError(f"{path.name}: setting {key} = {value} is not a finite number")
+            settings[f"{block}.{key}" if block == "header" else key] = number
     if not rows:
         raise ProfileError(f"{path.name}: no point.begin ... point.end block with profile points")
+    if not ended:
+        raise ProfileError(f"{path.name}: the point block has no point.end (the file is cut short?)")
     pts = np.array(rows)
     return pts[:, 0], pts[:, 1], settings
 
@@ -502,15 +514,30 @@ def _apply_simpack_settings(y, z, st):
 
 
 def _miniprof(path: Path):
+    """X, Y rows after the ``key=value`` header; every other non-empty line must be a point, and their count
+    the header's ``XYPoints`` where it gives one."""
     rows = []
-    for raw in _read_text(path).splitlines():
+    declared = None
+    for number, raw in enumerate(_read_text(path).splitlines(), start=1):
         if "=" in raw:
+            key, _, value = raw.partition("=")
+            if key.strip().lower() == "xypoints" and value.strip():
+                try:
+                    declared = int(value.strip())
+                except ValueError:
+                    raise ProfileError(f"{path.name}: XYPoints = {value.strip()!r} is not a whole number") from None
+            continue
+        if not raw.strip():
             continue
         m = _NUMBER_ROW.match(raw)
-        if m:
-            rows.append((float(m.group(1)), float(m.group(2))))
+        if m is None:
+            raise ProfileError(f"{path.name}: line {number} is not an X,Y point: {raw.strip()!r}")
+        rows.append((float(m.group(1)), float(m.group(2))))
     if not rows:
         raise ProfileError(f"{path.name}: no X,Y points found in MiniProf file")
+    if declared is not None and declared != len(rows):
+        raise ProfileError(f"{path.name}: the header declares {declared} points (XYPoints), the file has "
+                           f"{len(rows)} (cut short or edited?)")
     pts = np.array(rows)
     return pts[:, 0] * 1e-3, pts[:, 1] * 1e-3
 

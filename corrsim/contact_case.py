@@ -247,17 +247,15 @@ def load_case(path) -> ContactCase:
 
 def _load_undeformed_distance(path: str):
     """x (nx,), y (ny,), h (nx, ny) from an .npz file, checked: uniform spacing, matching shapes, finite."""
-    try:
-        z = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, EOFError) as exc:
-        raise ConfigError(f"cannot read undeformed distance {path}: {exc}") from None
-    if not isinstance(z, np.lib.npyio.NpzFile):
+    from contact.files import read_npz
+
+    if not str(path).endswith(".npz"):
         raise ConfigError(f"{Path(path).name}: not an .npz archive with arrays x, y, h")
-    with z:
-        missing = [k for k in ("x", "y", "h") if k not in z.files]
-        if missing:
-            raise ConfigError(f"{Path(path).name}: missing array(s) {', '.join(missing)} (need x, y, h)")
-        arrays = [z[k] for k in ("x", "y", "h")]
+    z = read_npz(path, "undeformed distance")
+    missing = [k for k in ("x", "y", "h") if k not in z]
+    if missing:
+        raise ConfigError(f"{Path(path).name}: missing array(s) {', '.join(missing)} (need x, y, h)")
+    arrays = [z[k] for k in ("x", "y", "h")]
     for name, a in zip("xyh", arrays):
         if not np.issubdtype(a.dtype, np.floating) and not np.issubdtype(a.dtype, np.integer):
             raise ConfigError(f"{Path(path).name}: array {name} must hold real numbers, got {a.dtype}")
@@ -376,6 +374,10 @@ def solve_case_file(path, fields=None) -> dict:
             raise ConfigError("--fields needs method 'kalker'")
         _check_writable(fields)
     out = solve_case(case, keep_result=fields is not None)
+    bad = _non_finite(out)
+    if bad:
+        raise ConfigError(f"{path}: the case gives a non-finite result ({bad}); check its material, load and "
+                          "geometry for values out of physical range")
     if fields is not None:
         res = out.pop("_result")
         arrays = dict(res.fields(), x=res.grid.x, y=res.grid.y)
@@ -383,6 +385,24 @@ def solve_case_file(path, fields=None) -> dict:
             arrays["slip_velocity_x"], arrays["slip_velocity_y"] = res.slip_velocity()
         write_npz_atomic(fields, arrays)
     return out
+
+
+def _non_finite(value, name: str = "") -> str:
+    """The name of the first non-finite number in a result (nested dicts and lists), or ''."""
+    if isinstance(value, dict):
+        for k, v in value.items():
+            if k != "_result":
+                found = _non_finite(v, f"{name}.{k}" if name else str(k))
+                if found:
+                    return found
+    elif isinstance(value, (list, tuple, np.ndarray)):
+        for i, v in enumerate(value):
+            found = _non_finite(v, f"{name}[{i}]")
+            if found:
+                return found
+    elif isinstance(value, (float, np.floating)) and not math.isfinite(value):
+        return f"{name} = {value}"
+    return ""
 
 
 def _check_writable(path) -> None:

@@ -134,50 +134,50 @@ def run_iterate(study: Study, out, command: str = "corrsim iterate") -> dict:
     rail0 = run.iteration(0) / "rail.npz"
     # the initial rail reads the roughness file: before anything is written, so bad input leaves nothing behind
     initial = None if rail0.exists() else initial_rail(study)
-    manifest = run.prepare(study, command, positions)
-    n_iter = config.iterations
-    side = study.studied_side
-    done = run.completed_iterations()
-    started = time.perf_counter()
-    run_in_s = 0.0
-    if not (run.run_in / "summary.json").exists():
-        _log(f"run-in {config.section.run_in_start:g} -> {manifest['restart']:.3f} m")
-        t0 = time.perf_counter()
-        simulate(study, run.run_in, config.section.run_in_start, manifest["restart"], restart_at=manifest["restart"],
-                 record_from=config.section.run_in_start, record_distance=RUN_IN_RECORD_DISTANCE)
-        run_in_s = time.perf_counter() - t0
-    if not rail0.exists():
-        rail0.parent.mkdir(parents=True, exist_ok=True)
-        (initial or initial_rail(study)).save(rail0)
-    results = [IterationResult.from_dict(run.read_json(f"iterations/{k:04d}/summary.json"))
-               for k in range(1, done + 1)]
-    pool = None
-    if config.contact.workers > 1 and done < n_iter:
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
+    with run.locked():                  # one process per run directory
+        manifest = run.prepare(study, command, positions)
+        n_iter = config.iterations
+        side = study.studied_side
+        done = run.completed_iterations()
+        started = time.perf_counter()
+        run_in_s = 0.0
+        if not (run.run_in / "summary.json").exists():
+            _log(f"run-in {config.section.run_in_start:g} -> {manifest['restart']:.3f} m")
+            t0 = time.perf_counter()
+            simulate(study, run.run_in, config.section.run_in_start, manifest["restart"], restart_at=manifest["restart"],
+                     record_from=config.section.run_in_start, record_distance=RUN_IN_RECORD_DISTANCE)
+            run_in_s = time.perf_counter() - t0
+        if not rail0.exists():
+            rail0.parent.mkdir(parents=True, exist_ok=True)
+            (initial or initial_rail(study)).save(rail0)
+        results = [IterationResult.from_dict(run.read_json(f"iterations/{k:04d}/summary.json"))
+                   for k in range(1, done + 1)]
+        pool = None
+        if config.contact.workers > 1 and done < n_iter:
+            from .pool import process_pool
 
-        pool = ProcessPoolExecutor(config.contact.workers, mp_context=mp.get_context("spawn"))
-    bar = _progress(n_iter, done)
-    try:
-        for k in range(done + 1, n_iter + 1):
-            result = run_iteration(study, run, manifest, k, side, pool, simulate)
-            results.append(result)
+            pool = process_pool(config.contact.workers)
+        bar = _progress(n_iter, done)
+        try:
+            for k in range(done + 1, n_iter + 1):
+                result = run_iteration(study, run, manifest, k, side, pool, simulate)
+                results.append(result)
+                if bar is not None:
+                    bar.update(1)
+                else:
+                    _log(f"iteration {k}/{n_iter}: dynamics {result.timings['dynamics_s']:.1f} s, "
+                         f"re-evaluation {result.timings['reevaluation_s']:.1f} s, wear volume "
+                         f"{result.wear_volume_per_passage_total:.3e} m^3 per passage")
+        finally:
             if bar is not None:
-                bar.update(1)
-            else:
-                _log(f"iteration {k}/{n_iter}: dynamics {result.timings['dynamics_s']:.1f} s, "
-                     f"re-evaluation {result.timings['reevaluation_s']:.1f} s, wear volume "
-                     f"{result.wear_volume_per_passage_total:.3e} m^3 per passage")
-    finally:
-        if bar is not None:
-            bar.close()
-        if pool is not None:
-            pool.shutdown()
-    final = final_summary(study, run, results)
-    final["wall_time_this_call_s"] = time.perf_counter() - started
-    final["timings"]["run_in_s"] = run_in_s or final["timings"].get("run_in_s", 0.0)
-    atomic_write_json(run.path / "summary.json", final)
-    return final
+                bar.close()
+            if pool is not None:
+                pool.shutdown()
+        final = final_summary(study, run, results)
+        final["wall_time_this_call_s"] = time.perf_counter() - started
+        final["timings"]["run_in_s"] = run_in_s or final["timings"].get("run_in_s", 0.0)
+        atomic_write_json(run.path / "summary.json", final)
+        return final
 
 
 def run_iteration(study: Study, run: RunDirectory, manifest: dict, k: int, side: int, pool, simulate) -> IterationResult:

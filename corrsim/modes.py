@@ -85,7 +85,7 @@ def coupled_report(study, from_state=None, settle_from: float | None = None, set
     system = study.build_system(speed, settle_from)
     system.mbs.Assemble()
     if from_state is not None:
-        t = load_state(system, Path(from_state) / "state.npz")
+        t = load_state(system, Path(from_state) / "state.npz", study.state_fingerprint())
     else:
         if not settle_to > settle_from:
             raise ConfigError("the run-in must end beyond its start")

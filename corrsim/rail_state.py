@@ -137,14 +137,19 @@ class RailState:
 
     @classmethod
     def load(cls, path) -> "RailState":
+        from contact.files import read_npz
+
+        z = read_npz(path, "rail state")
         try:
-            with np.load(path) as z:
-                m = z["meta"]
-                return cls(float(m[0]), float(m[1]), float(m[2]), float(m[3]), float(m[4]), int(m[5]), float(m[6]),
-                           float(m[7]), np.array(z["irregularity"]), np.array(z["wear"]),
-                           np.array(z["lateral"]) if "lateral" in z else None)
-        except (OSError, KeyError, ValueError, IndexError) as exc:
-            raise ConfigError(f"cannot read rail state {path}: {exc}") from None
+            m = z["meta"]
+            state = cls(float(m[0]), float(m[1]), float(m[2]), float(m[3]), float(m[4]), int(m[5]), float(m[6]),
+                        float(m[7]), np.array(z["irregularity"], dtype=float), np.array(z["wear"], dtype=float),
+                        np.array(z["lateral"], dtype=float) if "lateral" in z else None)
+        except (KeyError, ValueError, IndexError, TypeError) as exc:
+            raise ConfigError(f"cannot read rail state {path}: {type(exc).__name__}: {exc}") from None
+        if not (np.all(np.isfinite(state.irregularity)) and np.all(np.isfinite(state.wear))):
+            raise ConfigError(f"rail state {path} holds non-finite values")
+        return state
 
     def save_surface_grid(self, path, profile_slope=None) -> Path:
         """The dynamics' rail surface file (``corrsim simulate --rail-surface``)."""

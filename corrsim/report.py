@@ -28,6 +28,16 @@ def _save(fig, path: Path) -> None:
     atomic_write(path, lambda fh: fig.savefig(fh, dpi=120, format="png"))
 
 
+def _wear_file(path) -> dict:
+    """The arrays of an iteration's wear.npz (u, x, wheelset<k>), checked: a damaged file is an error line."""
+    from contact.files import read_npz
+
+    arrays = read_npz(path, "wear file")
+    if "u" not in arrays or not any(k.startswith("wheelset") for k in arrays):
+        raise ConfigError(f"{path}: not a wear file (needs u and wheelset<k> arrays); the run directory is damaged")
+    return arrays
+
+
 def transfer_functions(config, run: Path, side: int, iteration: int = 1) -> dict:
     """Per wheelset: its running band u (m, where its passage wear is largest across the head), the
     1/12-octave band centres (m) and H = dZ / R per passage between the rail roughness before the iteration and
@@ -35,10 +45,10 @@ def transfer_functions(config, run: Path, side: int, iteration: int = 1) -> dict
     from .roughness import transfer_function
 
     rail = RailState.load(run / "iterations" / f"{iteration - 1:04d}" / "rail.npz")
-    wear = np.load(run / "iterations" / f"{iteration:04d}" / "wear.npz")
+    wear = _wear_file(run / "iterations" / f"{iteration:04d}" / "wear.npz")
     keep = kept(rail)
     out = {}
-    for key in sorted(k for k in wear.files if k.startswith("wheelset")):
+    for key in sorted(k for k in wear if k.startswith("wheelset")):
         depth = wear[key]
         profile = depth.mean(axis=0)
         if not np.any(profile > 0):
@@ -155,8 +165,8 @@ def make_report(run_dir, study=None) -> dict:
     volumes = summary.get("wear_volume", {})
     a1.bar([f"wheelset {w}" for w in volumes], [v * 1e9 for v in volumes.values()])
     a1.set_ylabel("worn volume over the section (mm^3)")
-    last = np.load(run / "iterations" / f"{n:04d}" / "wear.npz")
-    for key in sorted(k for k in last.files if k.startswith("wheelset")):
+    last = _wear_file(run / "iterations" / f"{n:04d}" / "wear.npz")
+    for key in sorted(k for k in last if k.startswith("wheelset")):
         a2.plot(last["u"] * 1e3, last[key].mean(axis=0) * 1e9, label=f"{key} (one passage)")
     a2.set_xlabel("rail profile coordinate u (mm, + field side)")
     a2.set_ylabel("mean wear depth per passage (nm)")

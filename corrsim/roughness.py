@@ -267,6 +267,8 @@ def generate_irregularity(mode, wavelengths, amplitudes, from_file, length: floa
         raise ConfigError("choose exactly one of --iso3095, --wavelengths/--amplitudes, --from-file")
     if not (math.isfinite(length) and math.isfinite(dx)):
         raise ConfigError("length and dx must be finite")
+    if not 0 <= seed < 2 ** 63:
+        raise ConfigError(f"--seed must be a non-negative integer below 2^63, got {seed}")
     if sources[0]:
         irr = iso3095_realisation(length, dx, seed)
     elif sources[1]:

@@ -18,8 +18,10 @@ configuration (or other input files) is refused before anything in it is touched
 from __future__ import annotations
 
 import json
+import math
 import platform
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +31,7 @@ from .errors import ConfigError
 from .store import atomic_write_json, atomic_write_text
 
 MANIFEST_VERSION = 2
+LOCK_FILE = ".corrsim.lock"
 
 
 def versions() -> dict:
@@ -54,6 +57,39 @@ def _results_relevant(config: Config) -> dict:
     d = config.to_dict()
     d["contact"].pop("workers")
     return d
+
+
+def _lock_holder(lock: Path) -> str:
+    """'process N' holding a flock on ``lock`` (from Linux's /proc/locks), or 'another process'."""
+    import os
+
+    try:
+        inode = os.stat(lock).st_ino
+        for line in Path("/proc/locks").read_text().splitlines():
+            fields = line.split()
+            if "FLOCK" in fields and fields[-3].rsplit(":", 1)[-1] == str(inode):
+                return f"process {fields[-4]}"
+    except (OSError, IndexError):
+        pass
+    return "another process"
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool):
+        return math.isclose(a, b, rel_tol=1e-12, abs_tol=1e-12)
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    return a == b
+
+
+def _check_derived(path, manifest: dict, positions: dict, described: dict) -> None:
+    """On resume: the manifest's derived values (run positions, what the study resolved) must be what the config
+    gives now; an edited manifest would silently change the result (another end position, another wheel)."""
+    fresh = json.loads(json.dumps({**positions, "study": described}))
+    for key, value in fresh.items():
+        if key not in manifest or not _same(manifest[key], value):
+            raise ConfigError(f"{path}: manifest.json's {key} ({manifest.get(key)!r:.60}) is not what the config "
+                              f"gives ({value!r:.60}): the run directory was edited or damaged; use another --out")
 
 
 class RunDirectory:
@@ -89,6 +125,39 @@ class RunDirectory:
     def is_initialised(self) -> bool:
         return self.config_file.exists()
 
+    @contextmanager
+    def locked(self):
+        """Hold this directory for one process: a second ``corrsim iterate`` on it is refused at once, naming
+        the holder. The lock (``flock`` on the empty file ``.corrsim.lock``) ends with its process, however that
+        ends, so a killed run never blocks the next; taking it writes nothing into a directory."""
+        import fcntl
+
+        created = not self.path.exists()
+        lock = self.path / LOCK_FILE
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+            fh = open(lock, "a")
+        except OSError as exc:
+            raise ConfigError(f"cannot create the run directory {self.path}: {exc.strerror or exc}") from None
+        mine = False
+        try:
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                raise ConfigError(f"{self.path} is in use by {_lock_holder(lock)} (another corrsim run); wait for "
+                                  "it to finish or use another --out") from None
+            mine = True
+            yield self
+        finally:
+            if mine and not self.config_file.exists():     # nothing was made here: leave no trace
+                lock.unlink(missing_ok=True)
+                if created:
+                    try:
+                        self.path.rmdir()
+                    except OSError:
+                        pass
+            fh.close()
+
     def load_config(self) -> Config:
         try:
             return load_config(self.config_file)
@@ -117,13 +186,16 @@ class RunDirectory:
                 raise ConfigError(f"{self.path} was made with a different config ({', '.join(diff)} differ); use "
                                   "another --out or the same options")
             manifest = self.read_json("manifest.json")
+            if not isinstance(manifest, dict):
+                raise ConfigError(f"{self.path}: manifest.json is not a JSON object; the run directory is damaged")
+            _check_derived(self.path, manifest, positions, study.describe())
             saved = manifest.get("inputs", {})
             changed = [k for k, v in hashes.items() if k in saved and saved[k].get("sha256") != v["sha256"]]
             if changed:
                 raise ConfigError(f"{self.path}: input file {hashes[changed[0]]['path']} ({changed[0]}) changed "
                                   "since the run began (its SHA-256 differs); use another --out")
             return manifest
-        if self.path.exists() and any(p.name != "manifest.json" for p in self.path.iterdir()):
+        if self.path.exists() and any(p.name not in ("manifest.json", LOCK_FILE) for p in self.path.iterdir()):
             raise ConfigError(f"{self.path} exists and is not a corrsim iterate run directory (no config.toml)")
         try:
             self.path.mkdir(parents=True, exist_ok=True)

@@ -53,11 +53,13 @@ def read_rail_surface(path):
     """(x0, dx, y0, dy, dz) from a rail surface file (.npz with scalars x0, dx, y0, dy in m and dz of shape
     (2 rails [left, right], nx, ny) in m: height above the design profile at track arc length x0 + i dx and rail
     profile coordinate y0 + j dy)."""
+    from contact.files import read_npz
+
+    z = read_npz(path, "rail surface")
     try:
-        with np.load(path) as z:
-            values = tuple(float(z[k]) for k in ("x0", "dx", "y0", "dy")) + (np.array(z["dz"], dtype=float),)
-    except (OSError, KeyError, ValueError) as exc:
-        raise ConfigError(f"cannot read rail surface {path}: {exc}") from None
+        values = tuple(float(z[k]) for k in ("x0", "dx", "y0", "dy")) + (np.array(z["dz"], dtype=float),)
+    except (KeyError, ValueError, TypeError) as exc:
+        raise ConfigError(f"cannot read rail surface {path}: {type(exc).__name__}: {exc}") from None
     dz = values[4]
     if dz.ndim != 3 or dz.shape[0] != 2 or min(dz.shape[1:]) < 2 or not np.all(np.isfinite(dz)) \
             or not (values[1] > 0 and values[3] > 0):
@@ -108,6 +110,10 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
     friction, speed_kmh = config.study.friction, config.study.speed
     if not (to > start >= 0):
         raise ConfigError(f"--to ({to} m) must lie beyond the start ({start} m)")
+    layout_end = study.layout.curve_start + 2 * math.pi * study.layout.radius
+    if to > layout_end:
+        raise ConfigError(f"--to ({to:g} m) lies beyond the track layout, which ends at {layout_end:.1f} m "
+                          "(tangent, transition and one full circle)")
     if not (1e-5 <= step <= 1e-3):
         raise ConfigError(f"time step must lie between 1e-5 and 1e-3 s, got {step}")
     out = Path(out)
@@ -134,7 +140,7 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
     system.mbs.Assemble()
     t0 = 0.0
     if state_file is not None:
-        t0 = load_state(system, state_file)
+        t0 = load_state(system, state_file, study.state_fingerprint())
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -152,11 +158,11 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
     try:
         if t0 < t_restart < t_end:
             solve_explicit(system.mbs, t_restart, step, start_time=t0)
-            save_state(system, t_restart, staged)
+            save_state(system, t_restart, staged, study.state_fingerprint())
             solve_explicit(system.mbs, t_end, step, start_time=t_restart)
         else:
             solve_explicit(system.mbs, t_end, step, start_time=t0)
-            save_state(system, t_end, staged)
+            save_state(system, t_end, staged, study.state_fingerprint())
     except InputError:
         staged.unlink(missing_ok=True)
         raise

@@ -282,6 +282,20 @@ class Study:
                                     inclination=self.inclinations[side], tolerance=k.tolerance)
 
     # ------------------------------------------------------------------ provenance
+    def state_fingerprint(self) -> dict:
+        """What a saved vehicle state belongs to (checked by ``--from-state``): the vehicle model (module name,
+        and the SHA-256 of its source file) and a hash of its resolved parameters and flexible wheelsets."""
+        import json
+
+        module = self.vehicle_module
+        source = getattr(module, "__file__", None)
+        model = getattr(module, "__name__", "?")
+        if source:
+            model += " sha256:" + sha256_file(source, "vehicle model file")[:16]
+        flexible = [bool(f and self.config.study.flexible) for f in self.flexible_wheelsets]
+        text = json.dumps({"parameters": self.vehicle_parameters, "flexible": flexible}, sort_keys=True, default=repr)
+        return {"vehicle_model": model, "vehicle_parameters": hashlib.sha256(text.encode()).hexdigest()[:16]}
+
     def input_files(self) -> dict:
         """Input files named by the configuration: {config key: absolute path}."""
         c = self.config

@@ -21,6 +21,7 @@ from .store import atomic_write_json
 from .study import build_study
 
 SWEEPABLE = ("friction", "speed", "passes", "passes_per_iteration", "seed")
+SCHEDULER_TIMEOUT = 10.0     # s to reach a Dask scheduler before giving up
 
 
 def _run_one(job: dict) -> dict:
@@ -55,6 +56,10 @@ def plan(base: Config, values: dict, out) -> list:
         label = ",".join(f"{k}={v!r}" for k, v in study.items())
         cmd = "corrsim sweep (" + label + ")"
         jobs.append({"config": data, "out": str(Path(out) / label), "values": study, "command": cmd})
+    outs = [j["out"] for j in jobs]
+    if len(set(outs)) < len(outs):
+        twice = sorted({o for o in outs if outs.count(o) > 1})[0]
+        raise ConfigError(f"the sweep lists one run twice ({Path(twice).name}): give each value once")
     return jobs
 
 
@@ -72,7 +77,11 @@ def run_sweep(base, values: dict, out, workers: int = 2, scheduler: str | None =
                                    dashboard_address=None)
             client = Client(cluster)
         else:
-            cluster, client = None, Client(scheduler)
+            try:
+                cluster, client = None, Client(scheduler, timeout=SCHEDULER_TIMEOUT)
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise ConfigError(f"cannot connect to the Dask scheduler at {scheduler} "
+                                  f"({(str(exc).splitlines() or [type(exc).__name__])[0]})") from None
         try:
             futures = client.map(_run_one, jobs, pure=False)
             results = client.gather(futures)
@@ -81,10 +90,9 @@ def run_sweep(base, values: dict, out, workers: int = 2, scheduler: str | None =
             if cluster is not None:
                 cluster.close()
     elif workers > 1 and len(jobs) > 1:
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
+        from .pool import process_pool
 
-        with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=mp.get_context("spawn")) as pool:
+        with process_pool(min(workers, len(jobs))) as pool:
             results = list(pool.map(_run_one, jobs))
     else:
         results = [_run_one(j) for j in jobs]
@@ -117,6 +125,11 @@ def parse_list(text: str | None, kind=float, name: str = "") -> list | None:
         raise ConfigError(f"--{name} must be a comma-separated list of numbers, got {text!r}") from None
     if not values:
         raise ConfigError(f"--{name} is empty")
+    seen = set()
+    for v in values:
+        if v in seen:
+            raise ConfigError(f"--{name} lists {v!r} twice ({text}): each value would be the same run")
+        seen.add(v)
     return values
 
 

@@ -645,10 +645,9 @@ def long_term_statements(summary: dict, shifts: list, wavelength: float) -> list
 # ---------------------------------------------------------------------------------------------------- the study
 def _pool_map(function, jobs: list, workers: int) -> list:
     if workers > 1 and len(jobs) > 1:
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
+        from .pool import process_pool
 
-        with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=mp.get_context("spawn")) as pool:
+        with process_pool(min(workers, len(jobs))) as pool:
             return list(pool.map(function, jobs))
     return [function(j) for j in jobs]
 

@@ -159,38 +159,68 @@ def solve_explicit(mbs, end_time: float, step: float, sensor_period: float | Non
         exu.config.printToConsole = previous
 
 
-STATE_VERSION = 1
+STATE_VERSION = 2
 
 
-def save_state(system: SimulationSystem, time: float, path) -> None:
+def coordinate_layout(system: SimulationSystem) -> list:
+    """The system's coordinate layout: per node, its type and number of reference coordinates, in order."""
+    mbs = system.mbs
+    out = []
+    for i in range(mbs.systemData.NumberOfNodes()):
+        node = mbs.GetNode(i)
+        out.append(f"{node['nodeType']}:{len(node.get('referenceCoordinates', []))}")
+    return out
+
+
+def save_state(system: SimulationSystem, time: float, path, fingerprint: dict | None = None) -> None:
     """Write the system state at ``time`` (s) for a continuation run: Exudyn's coordinates and velocities, the
-    wheelsets' arc lengths on the track and a fingerprint of the model, atomically (temporary file + rename)."""
+    wheelsets' arc lengths on the track and a fingerprint (the caller's: model identity and a hash of its
+    parameters; and the coordinate layout), atomically (temporary file + rename)."""
+    import json
+
     from contact.files import atomic_write_npz
 
     state = system.mbs.systemData.GetSystemState()
     arrays = {f"state_{k}": np.asarray(v, dtype=float) for k, v in enumerate(state)}
     sizes = np.array([len(v) for v in state])
+    stamp = dict(fingerprint or {}, layout=coordinate_layout(system))
     atomic_write_npz(path, version=STATE_VERSION, time=float(time), arc=system.element.arc, sizes=sizes,
-                     n_wheels=len(system.element.markers), **arrays)
+                     n_wheels=len(system.element.markers), fingerprint=np.array(json.dumps(stamp, sort_keys=True)),
+                     **arrays)
 
 
-def load_state(system: SimulationSystem, path) -> float:
+def load_state(system: SimulationSystem, path, fingerprint: dict | None = None) -> float:
     """Restore a state written by :func:`save_state` into an assembled ``system``; returns its time (s).
-    Refuses a state of a different model (coordinate counts or wheel count differ)."""
+    Refuses a damaged file, a state of another coordinate layout, and, given ``fingerprint``, one saved with
+    another model or other model parameters."""
+    import json
+
     from contact.errors import InputError
 
     try:
-        with np.load(path) as z:
-            if int(z["version"]) != STATE_VERSION:
-                raise InputError(f"{path}: state file version {int(z['version'])}, expected {STATE_VERSION}")
+        with np.load(path, allow_pickle=False) as z:
+            version = int(z["version"])
+            if version != STATE_VERSION:
+                raise InputError(f"{path}: state file version {version}, expected {STATE_VERSION} (made by "
+                                 "another corrsim version: run it again)")
             sizes = z["sizes"]
-            state = [z[f"state_{k}"] for k in range(sizes.size)]
-            time, arc, n_wheels = float(z["time"]), z["arc"], int(z["n_wheels"])
-    except (OSError, KeyError, ValueError) as exc:
-        raise InputError(f"cannot read state file {path}: {exc}") from None
+            state = [np.asarray(z[f"state_{k}"], dtype=float) for k in range(sizes.size)]
+            time, arc, n_wheels = float(z["time"]), np.asarray(z["arc"], dtype=float), int(z["n_wheels"])
+            stamp = json.loads(str(z["fingerprint"]))
+    except InputError:
+        raise
+    except Exception as exc:         # truncated zip, missing or object arrays, bad JSON: all the same to the user
+        raise InputError(f"cannot read state file {path}: {type(exc).__name__}: {exc}") from None
     current = system.mbs.systemData.GetSystemState()
-    if [len(v) for v in current] != list(sizes) or n_wheels != len(system.element.markers):
-        raise InputError(f"{path}: the state belongs to a different model (coordinate counts differ)")
+    if [len(v) for v in current] != list(sizes) or n_wheels != len(system.element.markers) \
+            or stamp.get("layout") != coordinate_layout(system):
+        raise InputError(f"{path}: the state belongs to a different model (its coordinate layout differs)")
+    for key in sorted(fingerprint or {}):
+        if stamp.get(key) != fingerprint[key]:
+            raise InputError(f"{path}: the state was saved with another {key.replace('_', ' ')} "
+                             f"({stamp.get(key)!r:.60}, this run: {fingerprint[key]!r:.60})")
+    if not (np.isfinite(time) and all(np.all(np.isfinite(v)) for v in state) and np.all(np.isfinite(arc))):
+        raise InputError(f"{path}: the state holds non-finite values")
     import exudyn as exu
 
     # the solver starts from the initial configuration

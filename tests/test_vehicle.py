@@ -105,8 +105,25 @@ def test_continuation_equals_one_run(tmp_path):
 
     other = build_system(c20, layout, speed, 175.0, 0.6, flexible=False, parameters={})
     other_builder_state = tmp_path / "bad.npz"
-    np.savez(other_builder_state, version=1, time=0.0, arc=np.zeros(4), sizes=np.array([1, 1, 1, 1]), n_wheels=8,
-             state_0=[0.0], state_1=[0.0], state_2=[0.0], state_3=[0.0])
+    np.savez(other_builder_state, version=2, time=0.0, arc=np.zeros(4), sizes=np.array([1, 1, 1, 1]), n_wheels=8,
+             state_0=[0.0], state_1=[0.0], state_2=[0.0], state_3=[0.0], fingerprint=np.array('{"layout": []}'))
     other.mbs.Assemble()
     with pytest.raises(InputError, match="different model"):
         load_state(other, other_builder_state)
+    # the fingerprint: another model or other parameters with the same coordinate layout are refused
+    save_state(first, 0.02, tmp_path / "stamped.npz", {"vehicle_model": "c20", "vehicle_parameters": "abc"})
+    assert load_state(fresh(), tmp_path / "stamped.npz", {"vehicle_model": "c20", "vehicle_parameters": "abc"}) \
+        == pytest.approx(0.02)
+    with pytest.raises(InputError, match="another vehicle model"):
+        load_state(fresh(), tmp_path / "stamped.npz", {"vehicle_model": "stiff", "vehicle_parameters": "abc"})
+    with pytest.raises(InputError, match="another vehicle parameters"):
+        load_state(fresh(), tmp_path / "stamped.npz", {"vehicle_model": "c20", "vehicle_parameters": "xyz"})
+    # damaged files: truncated, not a zip, an object array
+    data = (tmp_path / "stamped.npz").read_bytes()
+    for k, content in enumerate((data[: len(data) // 2], b"not a zip")):
+        (tmp_path / f"bad{k}.npz").write_bytes(content)
+        with pytest.raises(InputError, match="cannot read state file"):
+            load_state(fresh(), tmp_path / f"bad{k}.npz")
+    np.savez(tmp_path / "obj.npz", version=2, time=np.array([object()], dtype=object))
+    with pytest.raises(InputError, match="cannot read state file"):
+        load_state(fresh(), tmp_path / "obj.npz")

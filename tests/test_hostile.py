@@ -1,0 +1,192 @@
+"""Hostile and damaged input: one ``error:`` line and exit code 2, never a traceback; nothing computed is lost; a
+run directory has one owner; pool workers end with their parent; data never runs code."""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+PROFILES = ROOT.parent / "shared" / "reference" / "profiles"
+
+
+def _fails_cleanly(args, message, cwd=None):
+    """The command exits 2 with exactly one line, starting with 'error:' and holding ``message``."""
+    res = CliRunner().invoke(main, args)
+    lines = [line for line in res.output.splitlines() if line.strip()]
+    assert res.exit_code == 2, res.output
+    assert len(lines) == 1 and lines[0].startswith("error: "), res.output
+    assert message in lines[0], lines[0]
+    assert "Traceback" not in res.output
+    return lines[0]
+
+
+def test_negative_seed_and_unwritable_out_for_roughness(tmp_path):
+    _fails_cleanly(["roughness", "generate", "--iso3095", "--seed", "-1", "--out", str(tmp_path / "r.csv")],
+                   "--seed must be a non-negative integer")
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    _fails_cleanly(["roughness", "generate", "--iso3095", "--out", str(blocker / "r.csv")], "cannot write")
+    _fails_cleanly(["roughness", "generate", "--iso3095", "--out", "/proc/r.csv"], "cannot write")
+
+
+def test_a_contact_case_with_an_absurd_modulus_is_refused_not_written_as_infinity(tmp_path):
+    case = (ROOT / "examples" / "contact_case.toml").read_text().replace("shear_modulus = 8.2e10",
+                                                                          "shear_modulus = 1e-300")
+    (tmp_path / "c.toml").write_text(case)
+    _fails_cleanly(["contact", "solve", str(tmp_path / "c.toml"), "--json"], "non-finite result")
+
+
+@pytest.mark.skipif(not PROFILES.is_dir(), reason="reference profiles not present")
+def test_damaged_profile_files(tmp_path):
+    prr = (PROFILES / "MBench_UIC60_v3.prr").read_text()
+    (tmp_path / "rot.prr").write_text(prr.replace("rotate         = +0.000000000000000e+00", "rotate = 1e400"))
+    _fails_cleanly(["contact", "geometry", "--rail", str(tmp_path / "rot.prr")], "not a finite number")
+    cut = prr[: prr.index("point.end")].rsplit("\n", 5)[0]
+    (tmp_path / "cut.prr").write_text(cut)
+    _fails_cleanly(["contact", "geometry", "--rail", str(tmp_path / "cut.prr")], "no point.end")
+    ban = (PROFILES / "MBench_UIC60_v3.ban").read_text().splitlines()
+    rows = [k for k, line in enumerate(ban) if "=" not in line and line.strip()]
+    nan = list(ban)
+    nan[rows[10]] = "nan,nan"
+    (tmp_path / "nan.ban").write_text("\n".join(nan))
+    _fails_cleanly(["contact", "geometry", "--rail", str(tmp_path / "nan.ban")], "is not an X,Y point")
+    short = [line for k, line in enumerate(ban) if k != rows[10]]
+    (tmp_path / "short.ban").write_text("\n".join(short))
+    _fails_cleanly(["contact", "geometry", "--rail", str(tmp_path / "short.ban")], "declares 495 points")
+
+
+def test_sweep_duplicates_and_a_dead_scheduler(tmp_path):
+    _fails_cleanly(["sweep", "--friction", "0.3,0.30", "--out", str(tmp_path / "s")], "lists 0.3 twice")
+    t0 = time.perf_counter()
+    _fails_cleanly(["sweep", "--friction", "0.3", "--scheduler", "tcp://127.0.0.1:9", "--out", str(tmp_path / "s")],
+                   "cannot connect to the Dask scheduler")
+    assert time.perf_counter() - t0 < 40
+
+
+def test_a_distance_beyond_the_layout_is_refused_at_once(tmp_path):
+    t0 = time.perf_counter()
+    _fails_cleanly(["simulate", "--rigid", "--from", "180", "--to", "1e12", "--out", str(tmp_path / "far")],
+                   "beyond the track layout")
+    assert time.perf_counter() - t0 < 20 and not (tmp_path / "far").exists()
+
+
+def _prepared_run(tmp_path, config_text=""):
+    """An initialised run directory of the default study (no dynamics): config, manifest, run-in marker and
+    the initial rail."""
+    from corrsim.config import load_config
+    from corrsim.iterate import initial_rail, run_positions
+    from corrsim.rundir import RunDirectory
+    from corrsim.study import build_study
+
+    study = build_study(load_config(None, {"study": {"flexible": False}, "contact": {"workers": 1}}))
+    out = tmp_path / "run"
+    run = RunDirectory(out)
+    run.prepare(study, "test", run_positions(study))
+    (out / "run_in").mkdir()
+    (out / "run_in" / "summary.json").write_text("{}")
+    run.iteration(0).mkdir(parents=True)
+    initial_rail(study).save(run.iteration(0) / "rail.npz")
+    return out, ["iterate", "--rigid", "--out", str(out)]
+
+
+def test_damaged_run_directories_on_resume(tmp_path):
+    out, args = _prepared_run(tmp_path)
+    manifest = (out / "manifest.json").read_text()
+    # an edited manifest: another end position would silently change the result
+    edited = json.loads(manifest)
+    edited["end"] += 1.0
+    (out / "manifest.json").write_text(json.dumps(edited))
+    _fails_cleanly(args, "manifest.json's end")
+    (out / "manifest.json").write_text(manifest[: len(manifest) // 2])
+    _fails_cleanly(args, "cannot read manifest.json")
+    (out / "manifest.json").unlink()
+    _fails_cleanly(args, "cannot read manifest.json")
+    (out / "manifest.json").write_text(manifest)
+    # a truncated rail state, and an object array in it
+    rail = out / "iterations" / "0000" / "rail.npz"
+    data = rail.read_bytes()
+    rail.write_bytes(data[: len(data) // 3])
+    _fails_cleanly(args, "cannot read rail state")
+    np.savez(rail, meta=np.array([object()], dtype=object))
+    _fails_cleanly(args, "cannot read rail state")
+
+
+def test_damaged_files_of_a_finished_run(tmp_path):
+    """A finished run's iteration summary and wear file truncated: resume and report give an error line."""
+    out, args = _prepared_run(tmp_path)
+    it = out / "iterations" / "0001"
+    it.mkdir()
+    (it / "summary.json").write_text('{"iteration": 1, "pas')
+    _fails_cleanly(args, "cannot read iterations/0001/summary.json")
+    _fails_cleanly(["report", str(out)], "cannot read iterations/0001/summary.json")
+
+
+def test_a_second_run_on_one_directory_is_refused_and_a_dead_holder_does_not_block(tmp_path):
+    out, args = _prepared_run(tmp_path)
+    code = ("import sys, time\nsys.path.insert(0, %r)\nfrom corrsim.rundir import RunDirectory\n"
+            "with RunDirectory(%r).locked():\n    print('held', flush=True)\n    time.sleep(120)\n") % (str(ROOT), str(out))
+    holder = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        line = _fails_cleanly(args, "is in use by")
+        assert f"process {holder.pid}" in line
+    finally:
+        holder.kill()
+        holder.wait()
+    from corrsim.rundir import RunDirectory
+
+    with RunDirectory(out).locked():          # the killed holder's lock is gone with it
+        pass
+
+
+def test_pool_workers_end_with_their_parent(tmp_path):
+    code = ("import sys, time, os\nsys.path.insert(0, %r)\nfrom corrsim.pool import process_pool\n"
+            "pool = process_pool(2)\n"
+            "futures = [pool.submit(time.sleep, 0.5) for _ in range(4)]\n"
+            "[f.result() for f in futures]\n"
+            "print(' '.join(str(p) for p in pool._processes), flush=True)\n"
+            "pool.submit(time.sleep, 300); pool.submit(time.sleep, 300)\n"
+            "time.sleep(300)\n") % str(ROOT)
+    parent = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    workers = [int(p) for p in parent.stdout.readline().split()]
+    assert len(workers) == 2
+    os.kill(parent.pid, signal.SIGKILL)
+    parent.wait()
+    deadline = time.time() + 5.0
+    alive = workers
+    while alive and time.time() < deadline:
+        time.sleep(0.1)
+        alive = [p for p in workers if _alive(p)]
+    assert alive == []
+
+
+def _alive(pid: int) -> bool:
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False
+    return "State:\tZ" not in status
+
+
+def test_a_state_of_another_model_is_refused(tmp_path):
+    """A state saved by the stiff-bogie example has the c20 model's coordinate layout, but not its identity."""
+    pytest.importorskip("exudyn")
+    stiff = ROOT / "examples" / "vehicle_stiff_bogie.py"
+    first = tmp_path / "stiff"
+    res = CliRunner().invoke(main, ["simulate", "--rigid", "--model", str(stiff), "--from", "180", "--to", "180.02",
+                                    "--restart-at", "180.01", "--out", str(first)])
+    assert res.exit_code == 0, res.output
+    _fails_cleanly(["simulate", "--rigid", "--from", "180", "--to", "180.04", "--from-state", str(first),
+                    "--out", str(tmp_path / "c20")], "another vehicle model")
+    _fails_cleanly(["modes", "coupled", "--rigid", "--from-state", str(first)], "simulated with another study")
