@@ -283,14 +283,18 @@ def roughness_spectrum(path, shortest, longest, window, as_json):
 @click.option("--rigid", is_flag=True, default=None, help="All wheelsets rigid.")
 @click.option("--out", default="corrsim-run", show_default=True, type=click.Path(file_okay=False),
               help="Run directory (re-running the same command resumes it).")
-def iterate_cmd(passes, passes_per_iteration, friction, speed, model, config_file, seed, rigid, out):
+@click.option("--dry-run", is_flag=True, help="Check the study and print its plan; run and write nothing.")
+def iterate_cmd(passes, passes_per_iteration, friction, speed, model, config_file, seed, rigid, out, dry_run):
     """Predict roughness growth: run-in, then dynamics -> contact re-evaluation -> wear -> rail update."""
-    from corrsim.iterate import run_iterate
+    from corrsim.iterate import plan_iterate, run_iterate
     from corrsim.study import study_from
 
     values = {"passes": passes, "passes_per_iteration": passes_per_iteration, "friction": friction, "speed": speed,
               "model": model, "seed": seed, "flexible": False if rigid else None}
     study = study_from(config_file, {"study": values})
+    if dry_run:
+        _json(plan_iterate(study))
+        return
     _json(run_iterate(study, out, " ".join(["corrsim"] + sys.argv[1:])))
 
 

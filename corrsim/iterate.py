@@ -113,6 +113,18 @@ class IterationResult:
             raise ConfigError(f"an iteration summary is incomplete ({exc})") from None
 
 
+def plan_iterate(study: Study) -> dict:
+    """What ``corrsim iterate`` would do with ``study``, every input checked (the initial rail built), nothing
+    run or written: iterations, passages, run positions, the rail mesh's size, what the study resolved."""
+    config = study.config
+    positions = run_positions(study)
+    rail = initial_rail(study)
+    return {"iterations": config.iterations, "passes": config.study.passes,
+            "passes_per_iteration": config.study.passes_per_iteration, "run_in_start": config.section.run_in_start,
+            **positions, "rail_mesh": {"nx": int(rail.x.size), "nu": int(rail.u.size)}, "study": study.describe(),
+            "inputs": study.input_hashes()}
+
+
 def _progress(total: int, initial: int):
     if sys.stderr.isatty():
         try:

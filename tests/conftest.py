@@ -1,9 +1,13 @@
 """Shared test fixtures: the reference data of ../shared/reference (present in CI and developer checkouts)."""
 
 import os
+import tempfile
 from pathlib import Path
 
 import pytest
+
+# hypothesis keeps a cache folder (.hypothesis) in the working directory unless told otherwise
+os.environ.setdefault("HYPOTHESIS_STORAGE_DIRECTORY", os.path.join(tempfile.gettempdir(), "corrsim-hypothesis"))
 
 REFERENCE = Path(__file__).resolve().parents[1].parent / "shared" / "reference"
 
