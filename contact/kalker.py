@@ -715,6 +715,10 @@ class KalkerSolver:
         if approach is not None and not math.isfinite(approach):
             raise InputError(f"approach must be finite, got {approach}")
         g = self.grid
+        estimate = self.estimated_contact_elements(h, normal_force, approach)
+        if estimate > 2 * MAX_CONTACT_ELEMENTS:
+            raise InputError(f"the contact would cover about {estimate:.0f} elements, more than twice the dense "
+                             f"tangential solver's limit of {MAX_CONTACT_ELEMENTS}; use larger elements")
         p = np.zeros(g.nx * g.ny) if warm is None else np.array(warm, dtype=float).ravel()
         if p.size != g.nx * g.ny:
             p = np.zeros(g.nx * g.ny)
@@ -736,6 +740,28 @@ class KalkerSolver:
             raise InputError(f"the contact covers {n_contact} elements, more than the dense tangential solver's "
                              f"limit of {MAX_CONTACT_ELEMENTS}; use larger elements")
         return p, float(delta), int(its)
+
+    def estimated_contact_elements(self, h, normal_force=None, approach=None) -> float:
+        """A rough count of the contact elements before the solve, so that an oversized problem is refused
+        at once: with a prescribed approach, half the elements the rigid surfaces interpenetrate (exact for
+        Hertz: the contact area is half the interpenetration area); with a prescribed force, the Hertz ellipse
+        of the curvatures of h at its minimum (second differences), in elements. 0 where h has no convex
+        minimum inside the grid (no estimate)."""
+        g = self.grid
+        if approach is not None:
+            return 0.5 * float(np.count_nonzero(h - h.min() < approach))
+        i, j = np.unravel_index(int(np.argmin(h)), h.shape)
+        if not (0 < i < g.nx - 1 and 0 < j < g.ny - 1):
+            return 0.0
+        curv_a = (h[i + 1, j] + h[i - 1, j] - 2 * h[i, j]) / (2 * g.dx ** 2)
+        curv_b = (h[i, j + 1] + h[i, j - 1] - 2 * h[i, j]) / (2 * g.dy ** 2)
+        if not (curv_a > 0 and curv_b > 0):
+            return 0.0
+        from .hertz import hertz_from_curvatures
+
+        hz = hertz_from_curvatures(curv_a, curv_b, normal_force, self.influence.shear_modulus,
+                                   self.influence.poisson_ratio)
+        return math.pi * hz.a * hz.b / g.area
 
     def _check_covered(self, p):
         if p[0].max() > 0 or p[-1].max() > 0 or p[:, 0].max() > 0 or p[:, -1].max() > 0:

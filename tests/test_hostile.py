@@ -132,6 +132,30 @@ def test_damaged_files_of_a_finished_run(tmp_path):
     _fails_cleanly(["report", str(out)], "cannot read iterations/0001/summary.json")
 
 
+def test_a_damaged_wear_file_under_report(tmp_path):
+    """A complete-looking iteration whose wear.npz is truncated: corrsim report gives an error line."""
+    from corrsim.config import load_config
+    from corrsim.iterate import IterationResult
+    from corrsim.rail_state import RailState
+    from corrsim.spectra import spectra
+    from corrsim.store import atomic_write_json
+
+    out, _ = _prepared_run(tmp_path)
+    config = load_config(out / "config.toml")
+    rail = RailState.load(out / "iterations" / "0000" / "rail.npz")
+    it = out / "iterations" / "0001"
+    it.mkdir()
+    rail.save(it / "rail.npz")
+    atomic_write_json(it / "spectra.json", spectra(rail, 0, 0.0, config.roughness.shortest, config.roughness.longest))
+    result = IterationResult(1, 2000, "left", {"1": 1e-10}, 1e-10, 1e-6, 0.0, 10, 0, 0, 0, 1e9,
+                             {"dynamics_s": 1.0, "reevaluation_s": 1.0})
+    atomic_write_json(it / "summary.json", result.to_dict())
+    np.savez(it / "wear.npz", wheelset1=np.zeros((rail.x.size, rail.u.size)), u=rail.u, x=rail.x)
+    data = (it / "wear.npz").read_bytes()
+    (it / "wear.npz").write_bytes(data[: len(data) // 2])
+    _fails_cleanly(["report", str(out)], "cannot read wear file")
+
+
 def test_a_second_run_on_one_directory_is_refused_and_a_dead_holder_does_not_block(tmp_path):
     out, args = _prepared_run(tmp_path)
     code = ("import sys, time\nsys.path.insert(0, %r)\nfrom corrsim.rundir import RunDirectory\n"
@@ -190,3 +214,25 @@ def test_a_state_of_another_model_is_refused(tmp_path):
     _fails_cleanly(["simulate", "--rigid", "--from", "180", "--to", "180.04", "--from-state", str(first),
                     "--out", str(tmp_path / "c20")], "another vehicle model")
     _fails_cleanly(["modes", "coupled", "--rigid", "--from-state", str(first)], "simulated with another study")
+
+
+def test_an_oversized_kalker_contact_is_refused_before_the_solve():
+    """8 x 4 mm Hertz patch on 0.1 mm elements: about 10,000 contact elements, beyond twice the dense solver's
+    3000; refused by the estimate within a second instead of after the normal solve. On 1 mm elements the
+    estimate is within 15 % of the solved contact set."""
+    from contact import hertz_from_semi_axes
+    from contact.kalker import Grid, KalkerSolver, hertz_undeformed_distance
+    from contact.errors import InputError
+
+    h = hertz_from_semi_axes(0.008, 0.004, 82e3, 8.2e10, 0.28)
+    grid = Grid.covering(-0.010, 0.010, -0.005, 0.005, 1e-4)
+    solver = KalkerSolver(grid, 8.2e10, 0.28, 0.3)
+    t0 = time.perf_counter()
+    with pytest.raises(InputError, match="would cover about"):
+        solver.normal(hertz_undeformed_distance(grid, *h.curvatures), 82e3)
+    assert time.perf_counter() - t0 < 1.0
+    coarse = Grid.covering(-0.010, 0.010, -0.005, 0.005, 1e-3)
+    solver = KalkerSolver(coarse, 8.2e10, 0.28, 0.3)
+    hh = hertz_undeformed_distance(coarse, *h.curvatures)
+    p, _, _ = solver.normal(hh, 82e3)
+    assert solver.estimated_contact_elements(hh, 82e3) == pytest.approx(np.count_nonzero(p > 0), rel=0.15)
