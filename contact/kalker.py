@@ -746,7 +746,8 @@ class KalkerSolver:
         at once: with a prescribed approach, half the elements the rigid surfaces interpenetrate (exact for
         Hertz: the contact area is half the interpenetration area); with a prescribed force, the Hertz ellipse
         of the curvatures of h at its minimum (second differences), in elements. 0 where h has no convex
-        minimum inside the grid (no estimate)."""
+        minimum inside the grid (no estimate); never more than the grid's elements (a larger patch meets the grid's
+        edge, which the solve reports as such)."""
         g = self.grid
         if approach is not None:
             return 0.5 * float(np.count_nonzero(h - h.min() < approach))
@@ -761,7 +762,7 @@ class KalkerSolver:
 
         hz = hertz_from_curvatures(curv_a, curv_b, normal_force, self.influence.shear_modulus,
                                    self.influence.poisson_ratio)
-        return math.pi * hz.a * hz.b / g.area
+        return min(math.pi * hz.a * hz.b / g.area, float(g.nx * g.ny))    # a patch beyond the grid: its edge
 
     def _check_covered(self, p):
         if p[0].max() > 0 or p[-1].max() > 0 or p[:, 0].max() > 0 or p[:, -1].max() > 0:
