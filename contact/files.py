@@ -67,12 +67,12 @@ def _json_default(value):
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
-def read_npz(path, what: str = "file") -> dict:
+def read_npz(path, what: str = "file", error=InputError) -> dict:
     """All arrays of an ``.npz`` file, read eagerly without pickle; a missing, truncated or damaged file (or
-    one with object arrays) raises :class:`InputError` naming ``what`` and the path."""
+    one with object arrays) raises ``error`` (an :class:`InputError` kind) naming ``what`` and the path."""
     try:
         with np.load(path, allow_pickle=False) as z:
             return {k: np.asarray(z[k]) for k in z.files}
     except Exception as exc:          # OSError, BadZipFile, EOFError, ValueError, KeyError, zlib.error, ...
         reason = (str(exc).splitlines() or [""])[0] or type(exc).__name__
-        raise InputError(f"cannot read {what} {path}: {reason}") from None
+        raise error(f"cannot read {what} {path}: {reason}") from None

@@ -251,7 +251,7 @@ def _load_undeformed_distance(path: str):
 
     if not str(path).endswith(".npz"):
         raise ConfigError(f"{Path(path).name}: not an .npz archive with arrays x, y, h")
-    z = read_npz(path, "undeformed distance")
+    z = read_npz(path, "undeformed distance", ConfigError)
     missing = [k for k in ("x", "y", "h") if k not in z]
     if missing:
         raise ConfigError(f"{Path(path).name}: missing array(s) {', '.join(missing)} (need x, y, h)")

@@ -139,7 +139,7 @@ class RailState:
     def load(cls, path) -> "RailState":
         from contact.files import read_npz
 
-        z = read_npz(path, "rail state")
+        z = read_npz(path, "rail state", ConfigError)
         try:
             m = z["meta"]
             state = cls(float(m[0]), float(m[1]), float(m[2]), float(m[3]), float(m[4]), int(m[5]), float(m[6]),

@@ -32,7 +32,7 @@ def _wear_file(path) -> dict:
     """The arrays of an iteration's wear.npz (u, x, wheelset<k>), checked: a damaged file is an error line."""
     from contact.files import read_npz
 
-    arrays = read_npz(path, "wear file")
+    arrays = read_npz(path, "wear file", ConfigError)
     if "u" not in arrays or not any(k.startswith("wheelset") for k in arrays):
         raise ConfigError(f"{path}: not a wear file (needs u and wheelset<k> arrays); the run directory is damaged")
     return arrays

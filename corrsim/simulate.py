@@ -55,7 +55,7 @@ def read_rail_surface(path):
     profile coordinate y0 + j dy)."""
     from contact.files import read_npz
 
-    z = read_npz(path, "rail surface")
+    z = read_npz(path, "rail surface", ConfigError)
     try:
         values = tuple(float(z[k]) for k in ("x0", "dx", "y0", "dy")) + (np.array(z["dz"], dtype=float),)
     except (KeyError, ValueError, TypeError) as exc:
