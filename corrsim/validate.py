@@ -722,7 +722,7 @@ def run_validation(out, quick: bool = False, workers: int = 2, reference_run=Non
     if failed:
         raise ConfigError(f"{len(failed)} validation run(s) failed, first {failed[0]['key']}: {failed[0]['error']} "
                           f"(finished runs are kept in {out / 'runs'}; run again to resume)")
-    run_seconds = {r["key"]: r["seconds"] for r in results}
+    call_seconds = {r["key"]: r["seconds"] for r in results}
     speed = base.study.speed / 3.6
 
     # transfer functions and their modes
@@ -798,7 +798,9 @@ def run_validation(out, quick: bool = False, workers: int = 2, reference_run=Non
                    "growth_per_iteration_db": long_term["summary"].get("growth_per_iteration_db"),
                    "leading_trailing_wear_ratio": long_term["summary"].get("leading_trailing_wear_ratio"),
                    "shift_per_iteration": long_term["shifts"]},
-               "figures": figs, "run_seconds": run_seconds,
+               "figures": figs, "call_seconds": call_seconds,
+               "run_seconds": {k: sum(json.loads((out / "runs" / k / "summary.json").read_text())
+                                      .get("timings", {}).values()) for k in [c.key for c in CASES]},
                "wall_time_s": time.perf_counter() - started}
     atomic_write_json(out / "summary.json", summary)
     atomic_write_text(out / "report.md", report_markdown(summary))
