@@ -236,3 +236,60 @@ def test_an_oversized_kalker_contact_is_refused_before_the_solve():
     hh = hertz_undeformed_distance(coarse, *h.curvatures)
     p, _, _ = solver.normal(hh, 82e3)
     assert solver.estimated_contact_elements(hh, 82e3) == pytest.approx(np.count_nonzero(p > 0), rel=0.15)
+
+
+@pytest.mark.parametrize("config, message", [
+    ('[contact]\nwheelsets = ["a"]\n', "contact.wheelsets[0]: expected int"),
+    ('[roughness]\nkind = "harmonic"\nwavelengths = ["a"]\namplitudes = [1e-6]\n', "roughness.wavelengths[0]"),
+    ("study = [1, 2]\n", "[study] must be a table"),
+    ("[study]\nseed = -1\n", "study.seed must be a non-negative integer"),
+    ("[mesh]\nnu = 1000000000\n", "more than 5e7"),
+    ("[section]\nlength = 1e5\n", "more than 5e7"),
+])
+def test_bad_study_configs_fail_before_any_work(config, message, tmp_path):
+    path = tmp_path / "study.toml"
+    path.write_text(config)
+    _fails_cleanly(["iterate", "--config", str(path), "--out", str(tmp_path / "run")], message)
+    assert not (tmp_path / "run").exists()
+
+
+def test_bad_options_and_outputs_of_the_run_commands(tmp_path):
+    _fails_cleanly(["iterate", "--seed", "-1", "--out", str(tmp_path / "a")], "study.seed must be a non-negative")
+    assert not (tmp_path / "a").exists()
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    _fails_cleanly(["iterate", "--rigid", "--out", str(blocker / "run")], "cannot create the run directory")
+    _fails_cleanly(["simulate", "--rigid", "--from", "180", "--to", "180.01", "--out", str(blocker / "run")],
+                   "cannot create the run directory")
+
+
+@pytest.mark.parametrize("source, message", [
+    ("PARAMETERS = {}\ndef build(b, p):\n    raise RuntimeError('boom')\n", "build() failed: boom"),
+    ("PARAMETERS = [1]\ndef build(b, p):\n    pass\n", "a PARAMETERS dict"),
+    ("import sys\nPARAMETERS = {}\ndef build(b, p):\n    sys.exit(0)\n", "build() failed"),
+    ("import sys\nsys.exit(0)\n", "failed to load"),
+])
+def test_broken_vehicle_models(source, message, tmp_path):
+    model = tmp_path / "model.py"
+    model.write_text(source)
+    _fails_cleanly(["simulate", "--model", str(model), "--from", "180", "--to", "180.01", "--out",
+                    str(tmp_path / "run")], message)
+    assert not (tmp_path / "run").exists()
+
+
+def test_a_crafted_run_directory_never_chooses_code(tmp_path):
+    """modes coupled --from-state with a run.json naming a model file: the file is never run (the model is the
+    study's), the state refused."""
+    marker = tmp_path / "ran"
+    evil = tmp_path / "evil.py"
+    evil.write_text(f"open({str(marker)!r}, 'w').close()\nPARAMETERS = {{}}\ndef build(b, p):\n    pass\n")
+    state = tmp_path / "state"
+    state.mkdir()
+    from corrsim.config import load_config
+
+    config = json.loads(json.dumps(load_config(None, {}).to_dict()))
+    config["study"]["model"] = str(evil)
+    (state / "run.json").write_text(json.dumps({"start": 180.0, "config": config}))
+    np.savez(state / "state.npz", version=2)
+    _fails_cleanly(["modes", "coupled", "--rigid", "--from-state", str(state)], "simulated with another study")
+    assert not marker.exists()
