@@ -717,8 +717,8 @@ class KalkerSolver:
         g = self.grid
         estimate = self.estimated_contact_elements(h, normal_force, approach)
         if estimate > 2 * MAX_CONTACT_ELEMENTS:
-            raise InputError(f"the contact would cover about {estimate:.0f} elements, more than twice the dense "
-                             f"tangential solver's limit of {MAX_CONTACT_ELEMENTS}; use larger elements")
+            raise ContactGridError(f"the contact would cover about {estimate:.0f} elements, more than twice the "
+                                   f"dense tangential solver's limit of {MAX_CONTACT_ELEMENTS}; use larger elements")
         p = np.zeros(g.nx * g.ny) if warm is None else np.array(warm, dtype=float).ravel()
         if p.size != g.nx * g.ny:
             p = np.zeros(g.nx * g.ny)
@@ -750,7 +750,7 @@ class KalkerSolver:
         edge, which the solve reports as such)."""
         g = self.grid
         if approach is not None:
-            return 0.5 * float(np.count_nonzero(h - h.min() < approach))
+            return 0.5 * float(np.count_nonzero(h < approach))    # the solver's interpenetration: h < approach
         i, j = np.unravel_index(int(np.argmin(h)), h.shape)
         if not (0 < i < g.nx - 1 and 0 < j < g.ny - 1):
             return 0.0
@@ -760,8 +760,11 @@ class KalkerSolver:
             return 0.0
         from .hertz import hertz_from_curvatures
 
-        hz = hertz_from_curvatures(curv_a, curv_b, normal_force, self.influence.shear_modulus,
-                                   self.influence.poisson_ratio)
+        try:
+            hz = hertz_from_curvatures(curv_a, curv_b, normal_force, self.influence.shear_modulus,
+                                       self.influence.poisson_ratio)
+        except InputError:                 # curvatures Hertz cannot take (extreme ratio): no estimate
+            return 0.0
         return min(math.pi * hz.a * hz.b / g.area, float(g.nx * g.ny))    # a patch beyond the grid: its edge
 
     def _check_covered(self, p):

@@ -249,7 +249,7 @@ def _load_undeformed_distance(path: str):
     """x (nx,), y (ny,), h (nx, ny) from an .npz file, checked: uniform spacing, matching shapes, finite."""
     from contact.files import read_npz
 
-    if not str(path).endswith(".npz"):
+    if not str(path).lower().endswith(".npz"):
         raise ConfigError(f"{Path(path).name}: not an .npz archive with arrays x, y, h")
     z = read_npz(path, "undeformed distance", ConfigError)
     missing = [k for k in ("x", "y", "h") if k not in z]

@@ -47,6 +47,9 @@ def run_positions(study: Study) -> dict:
     # the leading wheelset starts before the worn-profile transition (no step onto a partly worn rail)
     restart = sec.start - max(xs) - max(sec.margin, config.mesh.transition_length + 0.1)
     end = sec.start + sec.length - min(xs) + sec.margin
+    if end + max(offsets) > study.layout.end:
+        raise ConfigError(f"the section ends beyond the track layout ({study.layout.end:.1f} m: tangent, transition "
+                          "and one full circle)")
     if restart <= sec.run_in_start:
         raise ConfigError(f"the run-in start ({sec.run_in_start} m) must lie before the restart position "
                           f"({restart:.3f} m, vehicle centre)")

@@ -147,7 +147,8 @@ class RailState:
                         np.array(z["lateral"], dtype=float) if "lateral" in z else None)
         except (KeyError, ValueError, IndexError, TypeError) as exc:
             raise ConfigError(f"cannot read rail state {path}: {type(exc).__name__}: {exc}") from None
-        if not (np.all(np.isfinite(state.irregularity)) and np.all(np.isfinite(state.wear))):
+        if not (np.all(np.isfinite(state.irregularity)) and np.all(np.isfinite(state.wear))
+                and (state.lateral is None or np.all(np.isfinite(state.lateral)))):
             raise ConfigError(f"rail state {path} holds non-finite values")
         return state
 

@@ -33,8 +33,11 @@ def _wear_file(path) -> dict:
     from contact.files import read_npz
 
     arrays = read_npz(path, "wear file", ConfigError)
-    if "u" not in arrays or not any(k.startswith("wheelset") for k in arrays):
-        raise ConfigError(f"{path}: not a wear file (needs u and wheelset<k> arrays); the run directory is damaged")
+    depths = [v for k, v in arrays.items() if k.startswith("wheelset")]
+    if "u" not in arrays or not depths or any(d.ndim != 2 or d.shape[1] != arrays["u"].size
+                                             or not np.all(np.isfinite(d)) for d in depths):
+        raise ConfigError(f"{path}: not a wear file (needs u and finite wheelset<k> arrays of shape (nx, nu)); "
+                          "the run directory is damaged")
     return arrays
 
 

@@ -79,6 +79,8 @@ def _same(a, b) -> bool:
         return math.isclose(a, b, rel_tol=1e-12, abs_tol=1e-12)
     if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
         return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
     return a == b
 
 
@@ -132,21 +134,34 @@ class RunDirectory:
         ends, so a killed run never blocks the next; taking it writes nothing into a directory."""
         import fcntl
 
+        import os
+
         created = not self.path.exists()
         lock = self.path / LOCK_FILE
-        try:
-            self.path.mkdir(parents=True, exist_ok=True)
-            fh = open(lock, "a")
-        except OSError as exc:
-            raise ConfigError(f"cannot create the run directory {self.path}: {exc.strerror or exc}") from None
         mine = False
-        try:
+        for _ in range(10):
+            try:
+                self.path.mkdir(parents=True, exist_ok=True)
+                fh = open(lock, "a")
+            except OSError as exc:
+                raise ConfigError(f"cannot create the run directory {self.path}: {exc.strerror or exc}") from None
             try:
                 fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError:
+                fh.close()
                 raise ConfigError(f"{self.path} is in use by {_lock_holder(lock)} (another corrsim run); wait for "
                                   "it to finish or use another --out") from None
-            mine = True
+            try:      # the file may have been unlinked by a holder that just left: lock the one at the path
+                same = os.fstat(fh.fileno()).st_ino == os.stat(lock).st_ino
+            except OSError:
+                same = False
+            if same:
+                mine = True
+                break
+            fh.close()
+        if not mine:
+            raise ConfigError(f"cannot lock {lock}: it keeps being replaced")
+        try:
             yield self
         finally:
             if mine and not self.config_file.exists():     # nothing was made here: leave no trace

@@ -110,10 +110,11 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
     friction, speed_kmh = config.study.friction, config.study.speed
     if not (to > start >= 0):
         raise ConfigError(f"--to ({to} m) must lie beyond the start ({start} m)")
-    layout_end = study.layout.curve_start + 2 * math.pi * study.layout.radius
+    layout_end = study.layout.end - max(study.wheelset_offsets, default=0.0)   # the leading wheelset's end
     if to > layout_end:
-        raise ConfigError(f"--to ({to:g} m) lies beyond the track layout, which ends at {layout_end:.1f} m "
-                          "(tangent, transition and one full circle)")
+        raise ConfigError(f"--to ({to:g} m) lies beyond the track layout: it ends at {study.layout.end:.1f} m "
+                          f"(tangent, transition and one full circle), so the vehicle centre can reach "
+                          f"{layout_end:.1f} m")
     if not (1e-5 <= step <= 1e-3):
         raise ConfigError(f"time step must lie between 1e-5 and 1e-3 s, got {step}")
     out = Path(out)

@@ -49,6 +49,11 @@ class TrackLayout:
         """s (m) where the circular curve begins."""
         return self.tangent_length + self.transition_length
 
+    @property
+    def end(self) -> float:
+        """s (m) where the layout ends: after one full circle (beyond it the track would run over itself)."""
+        return self.curve_start + 2 * math.pi * self.radius
+
     def _fraction(self, s):
         """0 on the tangent, rising linearly to 1 over the transition, 1 in the circle."""
         return np.clip((np.asarray(s, dtype=float) - self.tangent_length) / self.transition_length, 0.0, 1.0)

@@ -515,9 +515,9 @@ def mode_statements(rigid: list, flexible: list) -> list:
                      "about 50 Hz", desc(p2, "track1 vertical", "wheelset1 z"),
                      p2 is not None and 45.0 <= p2["frequency"] <= 55.0))
     lat = _find_mode(rigid, 40.0, 150.0, lambda m: min(_energy(m, "wheelset1 y"), _energy(m, "track1 lateral")))
-    rows.append(_row("4.6a", "rigid: a mode of lateral wheelset and sleeper vibration in opposite directions",
+    rows.append(_row("4.6a", "rigid: a mode of lateral wheelset and track vibration (their phase is not checked)",
                      "below the 185 Hz modes (frequency not given)", desc(lat, "wheelset1 y", "track1 lateral"),
-                     None if lat is None else min(_energy(lat, "wheelset1 y"), _energy(lat, "track1 lateral")) > 0.1))
+                     lat is not None and min(_energy(lat, "wheelset1 y"), _energy(lat, "track1 lateral")) > 0.1))
     pad = _find_mode(rigid, 160.0, 220.0, lambda m: _energy(m, "track1 lateral") * m["contact_share"])
     rows.append(_row("4.6b-d", "rigid: modes with rail-pad deformation and lateral, vertical and rotational "
                      "sleeper vibration near 185 Hz", "near 185 Hz", desc(pad, "track1 lateral", "track1 vertical"),
@@ -590,7 +590,7 @@ def tf_statements(tfs: dict, ratios: dict, growth: dict, speed: float) -> list:
     rows.append(_row("4.12", "wheelset flexibility changes the TF magnitudes significantly and gives more "
                      "distinct peaks (3-20 cm, leading wheelset)", "significant, more distinct",
                      f"largest |H| flexible/rigid {ratio:.2f}; distinct peaks {nf} flexible, {nr} rigid",
-                     abs(math.log(ratio)) > math.log(1.3) and nf >= nr))
+                     abs(math.log(ratio)) > math.log(1.3) and nf > nr))
     hits, texts = {}, []
     for f in (70.0, 185.0):
         cand = [p for p in rig["peaks"] if abs(p["frequency"] / f - 1) <= 0.10]
@@ -625,7 +625,8 @@ def tf_statements(tfs: dict, ratios: dict, growth: dict, speed: float) -> list:
                      g6 is not None and g6 > 0
                      and all(growth.get(f"flexible_mu{mu:g}", 0) <= 0.5 * g6 for mu in (0.2, 0.3))))
     worst = max(top(tfs[f"flexible_mu{mu:g}"][2]) / top(tfs[f"flexible_mu{mu:g}"][1]) for mu in FRICTIONS)
-    rows.append(_row("4.15", "the trailing wheelset's TF stays below the leading's at every friction",
+    rows.append(_row("4.15", "the trailing wheelset's largest TF (3-20 cm) stays below the leading's at every "
+                     "friction",
                      "leading dominates", f"largest |H| trailing/leading at most {worst:.2f}", worst < 1.0))
     return rows
 

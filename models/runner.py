@@ -207,13 +207,16 @@ def load_state(system: SimulationSystem, path, fingerprint: dict | None = None) 
             state = [np.asarray(z[f"state_{k}"], dtype=float) for k in range(sizes.size)]
             time, arc, n_wheels = float(z["time"]), np.asarray(z["arc"], dtype=float), int(z["n_wheels"])
             stamp = json.loads(str(z["fingerprint"]))
+        if not (isinstance(stamp, dict) and sizes.ndim == 1
+                and all(v.shape == (int(n),) for v, n in zip(state, sizes))):
+            raise ValueError("inconsistent arrays")
     except InputError:
         raise
     except Exception as exc:         # truncated zip, missing or object arrays, bad JSON: all the same to the user
         raise InputError(f"cannot read state file {path}: {type(exc).__name__}: {exc}") from None
     current = system.mbs.systemData.GetSystemState()
     if [len(v) for v in current] != list(sizes) or n_wheels != len(system.element.markers) \
-            or stamp.get("layout") != coordinate_layout(system):
+            or arc.shape != np.shape(system.element.arc) or stamp.get("layout") != coordinate_layout(system):
         raise InputError(f"{path}: the state belongs to a different model (its coordinate layout differs)")
     for key in sorted(fingerprint or {}):
         if stamp.get(key) != fingerprint[key]:

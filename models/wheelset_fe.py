@@ -248,7 +248,13 @@ def free_modes(mesh, materials: dict, n_modes: int) -> WheelsetModes:
     fem.ImportMeshFromNGsolve(mesh, materials=materials, meshOrder=2)
     mass, inertia = rigid_body_properties(fem)
     fem.ComputeEigenmodes(n_modes, excludeRigidBodyModes=6, useSparseSolver=True)
-    freqs = np.asarray(fem.GetEigenFrequenciesHz())
+    # the sparse solver shifts to sigma = 0, where K is singular (the rigid-body modes), and starts from a random
+    # vector: its eigenvalues scatter by about 1e-6 from build to build. The Rayleigh quotient of each computed
+    # mode, omega^2 = phi K phi / phi M phi, has an error quadratic in the mode's, so the frequencies repeat
+    phi = np.asarray(fem.modeBasis["matrix"])
+    stiffness, mass_matrix = fem.GetStiffnessMatrix(), fem.GetMassMatrix()
+    omega2 = np.einsum("ij,ij->j", phi, stiffness @ phi) / np.einsum("ij,ij->j", phi, mass_matrix @ phi)
+    freqs = np.sqrt(np.abs(omega2)) / (2 * np.pi)
     if freqs.size == 0 or freqs[0] < 1.0:
         raise InputError("the wheelset mesh has loose parts (a flexible mode below 1 Hz): check the dimensions")
     pos = fem.GetNodePositionsAsArray()

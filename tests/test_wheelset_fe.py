@@ -66,10 +66,8 @@ def test_wheelset_matches_thesis_table_3_1(wheelset):
 
 def test_mode_basis_is_reproducible_and_cached(tmp_path, monkeypatch):
     """Two builds give the same mode shapes (signs and degenerate pairs fixed), so a restart state's modal
-    coordinates mean the same deformation in a new process; the cached model is that model, and a damaged
-    cache file is rebuilt."""
-    import time
-
+    coordinates mean the same deformation in a new process; the cached model is that model (no build), and a
+    damaged cache file is rebuilt."""
     from models.wheelset import flexible_wheelset_model
 
     monkeypatch.setenv("CORRSIM_CACHE", str(tmp_path))
@@ -79,9 +77,15 @@ def test_mode_basis_is_reproducible_and_cached(tmp_path, monkeypatch):
     fresh, _ = flexible_wheelset_model(7, 0.08, cache=False)
     a, b = np.asarray(first.fem.modeBasis["matrix"]), np.asarray(fresh.fem.modeBasis["matrix"])
     np.testing.assert_allclose(b, a, atol=1e-6 * np.abs(a).max())
-    t0 = time.perf_counter()
+    import models.wheelset as wheelset_module
+
+    def no_build(*args, **kwargs):
+        raise AssertionError("the cached model was built again")
+
+    monkeypatch.setattr(wheelset_module, "wheelset_modes", no_build)
     cached, _ = flexible_wheelset_model(7, 0.08)
-    assert time.perf_counter() - t0 < 3.0
+    monkeypatch.undo()
+    monkeypatch.setenv("CORRSIM_CACHE", str(tmp_path))
     np.testing.assert_array_equal(np.asarray(cached.fem.modeBasis["matrix"]), a)
     np.testing.assert_array_equal(cached.frequencies, first.frequencies)
     files[0].write_bytes(b"damaged")
