@@ -293,3 +293,10 @@ def test_a_crafted_run_directory_never_chooses_code(tmp_path):
     np.savez(state / "state.npz", version=2)
     _fails_cleanly(["modes", "coupled", "--rigid", "--from-state", str(state)], "simulated with another study")
     assert not marker.exists()
+
+
+def test_integers_beyond_float_range(tmp_path):
+    huge = "1" + "0" * 400
+    _fails_cleanly(["iterate", "--passes", huge, "--out", str(tmp_path / "a")], "too large")
+    _fails_cleanly(["sweep", "--friction", "0.3", "--passes", huge, "--out", str(tmp_path / "b")], "too large")
+    assert not (tmp_path / "a").exists()
