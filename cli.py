@@ -333,6 +333,25 @@ def report_cmd(run_dir):
     _json(make_report(run_dir))
 
 
+@main.command("plan")
+@click.argument("run_dir", type=click.Path(exists=True, file_okay=False))
+@click.option("--limit", required=True,
+              help="Grinding criterion: iso3095+DB (1/3-octave level DB above the ISO 3095 limit), level:DB "
+                   "(dB re 1 um) or depth:METRES (peak to peak in --bands).")
+@click.option("--bands", default="0.02:0.64", show_default=True, help="Wavelengths SHORTEST:LONGEST (m) considered.")
+@click.option("--fit-last", type=int, default=5, show_default=True, help="Iterations fitted for extrapolation.")
+@click.option("--passages-per-day", type=float, help="Vehicle passages per day, for the days to the limit.")
+def plan_cmd(run_dir, limit, bands, fit_last, passages_per_day):
+    """Passages (and days) until a grinding criterion is met, from a run's (or each sweep run's) growth."""
+    from corrsim.plan import Criterion, plan
+
+    try:
+        lo, hi = (float(v) for v in bands.split(":"))
+    except ValueError:
+        raise click.UsageError(f"--bands must be SHORTEST:LONGEST in m, got {bands!r}") from None
+    _json(plan(run_dir, Criterion.parse(limit, (lo, hi)), fit_last, passages_per_day))
+
+
 @main.command("validate")
 @click.option("--out", required=True, type=click.Path(file_okay=False),
               help="Validation directory: report.md, figures, summary.json, runs/ (resumable).")
