@@ -684,6 +684,9 @@ class KalkerSolver:
         self.max_iterations = max_iterations
         self._block_cache = None
         self._mesh = grid.mesh()
+        # steady solves that fell back from the active-set solver to marching transient steps (issue 12: the
+        # fallback is the whole speed gap to CONTACT's steady solver; reported, not hidden)
+        self.fallbacks = 0
 
     def clear_cache(self) -> None:
         """Forget the cached coupling of the last contact set (e.g. to time a solve from scratch)."""
@@ -805,9 +808,10 @@ class KalkerSolver:
                 qv, sv, slip, its = _active_set_solve(self._blocks(idx, True), r0, bound, q0, max_outer=12)
             except ConvergenceError:
                 # the active-set strategy can cycle at the slip boundary of the non-symmetric steady operator;
-                # the steady state is then found as the limit of transient steps
+                # the steady state is then found as the limit of transient steps (counted: never silent)
                 if not allow_marching:
                     raise
+                self.fallbacks += 1
                 return self._steady_by_marching(p, w, q)
         else:
             K = self._blocks(idx, False)
@@ -867,7 +871,7 @@ class KalkerSolver:
                             res.shift_y, res.state, res.approach, self.friction, res.creepages, (0.0, 0.0),
                             self.grid.dx, speed, {"normal": res.iterations.get("normal", 0),
                                                   "tangential": res.iterations.get("tangential", 0),
-                                                  "steps": step})
+                                                  "steps": step, "fallback": 1})
 
     def _rigid_shift_field(self, creepages, step):
         xi, eta, phi = creepages
@@ -966,9 +970,12 @@ class KalkerSolver:
         state_q = [zero.copy()]
 
         def run(w, label_creep, label_shift):
+            before = self.fallbacks
             qx, qy, sx, sy, state, sweeps = self._tangential(p, w, zero, steady, state_q[0])
             state_q[0] = np.stack([qx, qy])
             iterations["tangential"] = iterations.get("tangential", 0) + sweeps
+            if steady:
+                iterations["fallback"] = iterations.get("fallback", 0) + self.fallbacks - before
             return KalkerResult(g, mode, p, qx, qy, sx, sy, state, delta, self.friction, label_creep,
                                 label_shift, step, speed, iterations)
 
@@ -992,6 +999,7 @@ class KalkerSolver:
                 return res
             except ConvergenceError:
                 # partial slip: march transient steps, each matching the force, to the steady creepages
+                self.fallbacks += 1
                 return self._steady_force_marching(h, normal_force, approach, creep, target, speed)
         # shift problem
         def solve_shift(x):

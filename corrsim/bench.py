@@ -92,6 +92,7 @@ def bench_kalker(element: float, steps: int) -> dict:
     wall = time.perf_counter() - t0
     t0 = time.perf_counter()
     n_steady = 3
+    solver.fallbacks = 0
     for _ in range(n_steady):
         solver.clear_cache()
         solver.solve(h, m["normal_force"], "steady", m["creepages"])
@@ -100,6 +101,7 @@ def bench_kalker(element: float, steps: int) -> dict:
             "ms_per_step": wall / steps * 1e3, "normal_ms_per_step": run.timings["normal"] / steps * 1e3,
             "tangential_ms_per_step": run.timings["tangential"] / steps * 1e3,
             "influence_setup_ms": t_influence * 1e3, "steady_ms_per_case": steady * 1e3,
+            "steady_fallbacks": f"{solver.fallbacks} of {n_steady}",
             "influence_bytes": solver.influence.nbytes}
 
 
@@ -166,7 +168,8 @@ def format_benchmarks(res: dict) -> str:
     ]
     lines += [f"  {k['element_size'] * 1e3:5.2f} mm {k['grid'][0]:3d}x{k['grid'][1]:<3d}        "
               f"{k['ms_per_step']:8.3f} ms/step (normal {k['normal_ms_per_step']:.3f}, tangential "
-              f"{k['tangential_ms_per_step']:.3f}), steady {k['steady_ms_per_case']:.2f} ms/case"
+              f"{k['tangential_ms_per_step']:.3f}), steady {k['steady_ms_per_case']:.2f} ms/case "
+              f"({k['steady_fallbacks']} by transient marching)"
               for k in res["kalker_scaling"]]
     if "dynamics" in res:
         runs = res["dynamics"]

@@ -307,6 +307,9 @@ def _solve_kalker(case: ContactCase, out: dict, hertz) -> dict:
                n_slip=res.n_slip if case.mode != "normal" else None, mode=case.mode,
                element_size=[dx, dy], grid=[grid.nx, grid.ny], creepages=summary["creepages"],
                frictional_power=summary["frictional_power"], iterations=summary["iterations"])
+    if case.mode == "steady":
+        # steady solves that had to march transient steps (the active-set solver did not converge)
+        out["fallback"] = int(summary["iterations"].get("fallback", 0))
     if case.mode == "normal":
         out.update(fx=None, fy=None, mz=None)
     if case.mode == "shift":

@@ -247,3 +247,30 @@ def test_too_small_grids_refused():
     solver = KalkerSolver(grid, G, NU, 0.3)
     with pytest.raises(InputError, match="smaller elements|does not cover"):
         solver.solve(hertz_undeformed_distance(grid, *hz.curvatures), 5e4, "normal")
+
+
+def test_steady_fallback_to_marching_is_counted(monkeypatch):
+    """A steady solve that falls back from the active-set solver to transient marching says so (issue 12: the
+    fallback is never silent): counted in the result's iterations and on the solver. Transient steps never
+    count one."""
+    import contact.kalker as kalker
+    from contact.errors import ConvergenceError
+
+    grid = Grid.covering(-0.009, 0.009, -0.008, 0.008, 1e-3)
+    h = hertz_undeformed_distance(grid, 1.5496431198, 2.1660669487)
+    solver = KalkerSolver(grid, 8.2e10, 0.28, 0.6)
+    run = solver.transient()
+    for _ in range(3):
+        run.step(h, 50e3, (-0.002, 0.005, 0.5))
+    assert solver.fallbacks == 0
+    first = solver.solve(h, 50e3, "steady", (-0.002, 0.005, 0.5))
+    assert first.iterations["fallback"] == solver.fallbacks      # whatever today's solver does, it is told
+
+    def cycling(*args, **kwargs):
+        raise ConvergenceError("cycles")
+
+    monkeypatch.setattr(kalker, "_active_set_solve", cycling)
+    before = solver.fallbacks
+    marched = solver.solve(h, 50e3, "steady", (-0.002, 0.005, 0.5))
+    assert marched.iterations["fallback"] == 1 and solver.fallbacks == before + 1
+    assert marched.fx == pytest.approx(first.fx, rel=1e-4)        # the same steady state either way
