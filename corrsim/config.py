@@ -170,6 +170,28 @@ class MeshConfig:
 
 
 @dataclass(frozen=True)
+class TrafficClass:
+    """One class of the traffic mix (a ``[[traffic]]`` table): its ``share`` of the passages and what differs
+    from the study (None: the study's): vehicle ``model``, ``[traffic.vehicle]`` overrides, ``speed`` (km/h),
+    ``friction`` and ``wheel`` profile."""
+
+    name: str
+    share: float
+    model: str | None = None
+    speed: float | None = None
+    friction: float | None = None
+    wheel: str | None = None
+    vehicle: tuple = ()              # ((key, value), ...) overrides of the model's PARAMETERS
+
+    def to_dict(self) -> dict:
+        out = {"name": self.name, "share": self.share}
+        out.update({k: getattr(self, k) for k in ("model", "speed", "friction", "wheel") if getattr(self, k) is not None})
+        if self.vehicle:
+            out["vehicle"] = dict(self.vehicle)
+        return out
+
+
+@dataclass(frozen=True)
 class Config:
     study: StudyConfig = field(default_factory=StudyConfig)
     section: SectionConfig = field(default_factory=SectionConfig)
@@ -182,6 +204,7 @@ class Config:
     contact: ContactConfig = field(default_factory=ContactConfig)
     wear: WearConfig = field(default_factory=WearConfig)
     mesh: MeshConfig = field(default_factory=MeshConfig)
+    traffic: tuple = ()              # TrafficClass, ...: a traffic mix; empty: the study's vehicle alone
 
     @property
     def iterations(self) -> int:
@@ -195,15 +218,28 @@ class Config:
         out_vehicle.update(self.vehicle.overrides)
         result = {}
         for f in fields(self):
+            if f.name == "traffic":
+                if self.traffic:
+                    result["traffic"] = [c.to_dict() for c in self.traffic]
+                continue
             result[f.name] = out_vehicle if f.name == "vehicle" else out[f.name]
         return result
 
     def to_toml(self) -> str:
         lines = []
         for section, values in self.to_dict().items():
+            if section == "traffic":
+                continue
             lines.append(f"[{section}]")
             for key, value in values.items():
                 lines.append(f"{_toml_key(key)} = {_toml_value(value)}")
+            lines.append("")
+        for cls in self.to_dict().get("traffic", []):
+            lines.append("[[traffic]]")
+            lines += [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in cls.items() if k != "vehicle"]
+            if cls.get("vehicle"):
+                lines.append("[traffic.vehicle]")
+                lines += [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in cls["vehicle"].items()]
             lines.append("")
         return "\n".join(lines)
 
@@ -229,7 +265,45 @@ def _toml_value(value) -> str:
 
 
 _SECTIONS = {f.name: f.type for f in fields(Config)}
-_SECTION_CLASSES = {f.name: type(getattr(Config(), f.name)) for f in fields(Config)}
+_SECTION_CLASSES = {f.name: type(getattr(Config(), f.name)) for f in fields(Config) if f.name != "traffic"}
+_TRAFFIC_KEYS = ("name", "share", "model", "speed", "friction", "wheel", "vehicle")
+
+
+def _traffic(values) -> tuple:
+    """The ``[[traffic]]`` tables as :class:`TrafficClass` es, checked: known keys, shares positive and summing to
+    1, names unique (default class1, class2, ...)."""
+    if not isinstance(values, list) or not values or not all(isinstance(v, dict) for v in values):
+        raise ConfigError("traffic must be one or more [[traffic]] tables")
+    classes = []
+    for k, table in enumerate(values, start=1):
+        where = f"traffic[{k}]"
+        unknown = [key for key in table if key not in _TRAFFIC_KEYS]
+        if unknown:
+            raise ConfigError(f"unknown key {where}.{unknown[0]} (known: {', '.join(_TRAFFIC_KEYS)})")
+        if "share" not in table:
+            raise ConfigError(f"{where} needs a share (of the passages)")
+        share = _scalar(float, table["share"], f"{where}.share")
+        if not share > 0:
+            raise ConfigError(f"{where}.share must be positive, got {share}")
+        name = _scalar(str, table.get("name", f"class{k}"), f"{where}.name")
+        if not name or not name.replace("_", "").replace("-", "").isalnum():
+            raise ConfigError(f"{where}.name must be letters, digits, - or _, got {name!r}")
+        values_k = {}
+        for key, kind in (("model", str), ("speed", float), ("friction", float), ("wheel", str)):
+            if key in table:
+                values_k[key] = _scalar(kind, table[key], f"{where}.{key}")
+        vehicle = table.get("vehicle", {})
+        if not isinstance(vehicle, dict):
+            raise ConfigError(f"{where}.vehicle must be a table of the model's parameters")
+        overrides = _vehicle({k: v for k, v in vehicle.items() if k != "flexible_wheelsets"}).parameters
+        classes.append(TrafficClass(name, share, vehicle=overrides, **values_k))
+    total = sum(c.share for c in classes)
+    if abs(total - 1.0) > 1e-9:
+        raise ConfigError(f"the traffic shares sum to {total:g}, not 1")
+    names = [c.name for c in classes]
+    if len(set(names)) < len(names):
+        raise ConfigError(f"traffic class names must differ, got {names}")
+    return tuple(classes)
 
 # built-in profiles (names are case-insensitive); anything else in [profiles] is a file
 BUILTIN_RAILS = ("50E3", "60E1")
@@ -346,6 +420,14 @@ def _resolve_paths(data: dict, base: Path) -> None:
         values = data.get(section)
         if isinstance(values, dict) and isinstance(values.get("file"), str):
             values["file"] = absolute(values["file"])
+    for cls in data.get("traffic", []) if isinstance(data.get("traffic"), list) else []:
+        if not isinstance(cls, dict):
+            continue
+        if isinstance(cls.get("wheel"), str) and not is_builtin_profile(cls["wheel"]):
+            cls["wheel"] = absolute(cls["wheel"])
+        model = cls.get("model")
+        if isinstance(model, str) and (model.endswith(".py") or "/" in model or "\\" in model):
+            cls["model"] = absolute(model)
 
 
 def read_track_model_file(path) -> dict:
@@ -368,6 +450,22 @@ def track_model_toml(parameters: dict, comment: str = "") -> str:
     lines = [f"# {line}" for line in comment.splitlines()] + ["[track_model]"]
     lines += [f"{k} = {_toml_value(float(v))}" for k, v in parameters.items()]
     return "\n".join(lines) + "\n"
+
+
+def class_config(config: Config, cls: TrafficClass) -> Config:
+    """The study of one traffic class: ``config`` with the class's model, speed, friction, wheel and vehicle
+    overrides, and no traffic mix of its own."""
+    study = replace(config.study, **{k: getattr(cls, k) for k in ("model", "speed", "friction")
+                                     if getattr(cls, k) is not None})
+    profiles = config.profiles if cls.wheel is None else replace(config.profiles, wheel=cls.wheel, wheels=())
+    vehicle = config.vehicle
+    if cls.vehicle:
+        merged = dict(vehicle.parameters)
+        merged.update(dict(cls.vehicle))
+        vehicle = replace(vehicle, parameters=tuple(sorted(merged.items())))
+    variant = replace(config, study=study, profiles=profiles, vehicle=vehicle, traffic=())
+    validate(variant)
+    return variant
 
 
 def load_config(path=None, overrides: dict | None = None) -> Config:
@@ -395,6 +493,9 @@ def load_config(path=None, overrides: dict | None = None) -> Config:
         data["track_model"] = {**read_track_model_file(tm["file"]), **tm}
     parts = {}
     for section, values in data.items():
+        if section == "traffic":
+            parts["traffic"] = _traffic(values)
+            continue
         if section not in _SECTIONS:
             raise ConfigError(f"unknown config section [{section}] (known: {', '.join(_SECTIONS)})")
         if not isinstance(values, dict):

@@ -100,6 +100,7 @@ class IterationResult:
     skipped_convergence: int
     max_pressure: float
     timings: dict = field(default_factory=dict)
+    classes: dict = field(default_factory=dict)    # traffic mix: per class its share and wear per passage
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -146,6 +147,8 @@ def run_iterate(study: Study, out, command: str = "corrsim iterate") -> dict:
     config = study.config
     run = RunDirectory(out)
     positions = run_positions(study)
+    if study.traffic:
+        positions = dict(positions, traffic={cls.name: run_positions(s) for cls, s in study.traffic})
     rail0 = run.iteration(0) / "rail.npz"
     # the initial rail reads the roughness file: before anything is written, so bad input leaves nothing behind
     initial = None if rail0.exists() else initial_rail(study)
@@ -156,12 +159,15 @@ def run_iterate(study: Study, out, command: str = "corrsim iterate") -> dict:
         done = run.completed_iterations()
         started = time.perf_counter()
         run_in_s = 0.0
-        if not (run.run_in / "summary.json").exists():
-            _log(f"run-in {config.section.run_in_start:g} -> {manifest['restart']:.3f} m")
+        for name, _, leg, run_in, _ in traffic_legs(study, run, manifest):
+            if (run_in / "summary.json").exists():
+                continue
+            restart = manifest["restart"] if name is None else manifest["traffic"][name]["restart"]
+            _log(f"run-in {config.section.run_in_start:g} -> {restart:.3f} m" + ("" if name is None else f" ({name})"))
             t0 = time.perf_counter()
-            simulate(study, run.run_in, config.section.run_in_start, manifest["restart"], restart_at=manifest["restart"],
+            simulate(leg, run_in, config.section.run_in_start, restart, restart_at=restart,
                      record_from=config.section.run_in_start, record_distance=RUN_IN_RECORD_DISTANCE)
-            run_in_s = time.perf_counter() - t0
+            run_in_s += time.perf_counter() - t0
         if not rail0.exists():
             rail0.parent.mkdir(parents=True, exist_ok=True)
             (initial or initial_rail(study)).save(rail0)
@@ -195,8 +201,19 @@ def run_iterate(study: Study, out, command: str = "corrsim iterate") -> dict:
         return final
 
 
+def traffic_legs(study: Study, run: RunDirectory, manifest: dict) -> list:
+    """The passages of one iteration as (class name or None, share, study, run-in directory, end position (m)):
+    the study alone, or each class of its traffic mix with its own run-in (``traffic/<name>/run_in``)."""
+    if not study.traffic:
+        return [(None, 1.0, study, run.run_in, manifest["end"])]
+    return [(cls.name, cls.share, s, run.path / "traffic" / cls.name / "run_in", manifest["traffic"][cls.name]["end"])
+            for cls, s in study.traffic]
+
+
 def run_iteration(study: Study, run: RunDirectory, manifest: dict, k: int, side: int, pool, simulate) -> IterationResult:
-    """One iteration, assembled in a hidden directory and renamed into place when complete."""
+    """One iteration, assembled in a hidden directory and renamed into place when complete. With a traffic
+    mix, every class runs its continuation and re-evaluation on the same rail, and the rail update is the
+    share-weighted sum of their wear times the passages per iteration (a single class: exactly the study)."""
     import pandas as pd
 
     from .reevaluation import reevaluate
@@ -211,30 +228,44 @@ def run_iteration(study: Study, run: RunDirectory, manifest: dict, k: int, side:
     work.mkdir(parents=True)
     rail = RailState.load(run.iteration(k - 1) / "rail.npz")
     rail.save_surface_grid(work / "surface.npz", study.rail_profile_slopes)
-    t0 = time.perf_counter()
-    simulate(study, work / "dynamics", config.section.run_in_start, manifest["end"], from_state=run.run_in,
-             restart_at=manifest["end"], rail_surface=work / "surface.npz",
-             sample_distance=config.contact.element_size)        # one sample per element of travel
-    t_dyn = time.perf_counter() - t0
-    contacts = pd.read_parquet(work / "dynamics" / "contacts.parquet")
-    t0 = time.perf_counter()
-    jobs = reevaluate(study, contacts, rail, side, pool)
-    t_re = time.perf_counter() - t0
-    if not jobs:
-        raise ConfigError(f"iteration {k}: no {config.contact.rail}-rail contacts of wheelsets "
-                          f"{list(config.contact.wheelsets)} in the section")
-    per_wheelset = {}
-    for r in jobs:
-        per_wheelset.setdefault(r.wheelset, np.zeros_like(rail.wear[side]))
-        per_wheelset[r.wheelset] += r.depth
-    passes = config.study.passes_per_iteration
+    per_wheelset, per_class, all_jobs = {}, {}, []
+    t_dyn = t_re = 0.0
+    band = None
     sec = config.section
-    band = band_u(contacts, SIDES[side], min(config.contact.wheelsets), sec.start, sec.start + sec.length)
+    for name, share, leg, run_in, end in traffic_legs(study, run, manifest):
+        out = work / ("dynamics" if name is None else f"dynamics_{name}")
+        t0 = time.perf_counter()
+        simulate(leg, out, leg.config.section.run_in_start, end, from_state=run_in, restart_at=end,
+                 rail_surface=work / "surface.npz", sample_distance=config.contact.element_size)   # one per element
+        t_dyn += time.perf_counter() - t0
+        contacts = pd.read_parquet(out / "contacts.parquet")
+        t0 = time.perf_counter()
+        jobs = reevaluate(leg, contacts, rail, side, pool)
+        t_re += time.perf_counter() - t0
+        if not jobs:
+            raise ConfigError(f"iteration {k}: no {config.contact.rail}-rail contacts of wheelsets "
+                              f"{list(config.contact.wheelsets)} in the section"
+                              + ("" if name is None else f" (traffic class {name!r})"))
+        if band is None:                 # the running band of the (first class's) leading wheelset
+            band = band_u(contacts, SIDES[side], min(config.contact.wheelsets), sec.start, sec.start + sec.length)
+        mine = {}
+        for r in jobs:
+            mine.setdefault(r.wheelset, np.zeros_like(rail.wear[side]))
+            mine[r.wheelset] += r.depth
+        for w, d in mine.items():
+            per_wheelset.setdefault(w, np.zeros_like(rail.wear[side]))
+            per_wheelset[w] += d if share == 1.0 else share * d
+        if name is not None:
+            per_class[name] = (share, mine)
+        all_jobs += [(share, r) for r in jobs]
+    passes = config.study.passes_per_iteration
     previous_line = rail_line(rail, side, band)
     new = rail.copy()
     for depth in per_wheelset.values():
         new.wear[side] += passes * depth
     wear_lines = {w: band_mean(rail, d, band) for w, d in per_wheelset.items()}
+    for name, (_, mine) in per_class.items():
+        wear_lines.update({f"{name}:{w}": band_mean(rail, d, band) for w, d in mine.items()})
     spec = spectra(new, side, band, config.roughness.shortest, config.roughness.longest, previous_line, wear_lines)
     cell = rail.dx * rail.du
     result = IterationResult(
@@ -242,15 +273,21 @@ def run_iteration(study: Study, run: RunDirectory, manifest: dict, k: int, side:
         wear_volume_per_passage={str(w): float(d.sum() * cell) for w, d in per_wheelset.items()},
         wear_volume_per_passage_total=float(sum(d.sum() for d in per_wheelset.values()) * cell),
         max_wear_depth=float(new.wear[side].max()),
-        lost_volume_per_passage=float(sum(r.lost_volume for r in jobs)),
-        reevaluated_steps=int(sum(r.steps for r in jobs)), skipped_steps=int(sum(r.skipped for r in jobs)),
-        skipped_grid=int(sum(r.skipped_grid for r in jobs)),
-        skipped_convergence=int(sum(r.skipped_convergence for r in jobs)),
-        max_pressure=float(max(r.max_pressure for r in jobs)),
+        lost_volume_per_passage=float(sum(share * r.lost_volume for share, r in all_jobs)),
+        reevaluated_steps=int(sum(r.steps for _, r in all_jobs)),
+        skipped_steps=int(sum(r.skipped for _, r in all_jobs)),
+        skipped_grid=int(sum(r.skipped_grid for _, r in all_jobs)),
+        skipped_convergence=int(sum(r.skipped_convergence for _, r in all_jobs)),
+        max_pressure=float(max(r.max_pressure for _, r in all_jobs)),
         timings={"dynamics_s": t_dyn, "reevaluation_s": t_re,
-                 "reevaluation_cpu_s": float(sum(r.seconds for r in jobs))})
-    atomic_write_npz(work / "wear.npz", compressed=True, **{f"wheelset{w}": d for w, d in per_wheelset.items()},
-                     u=rail.u, x=rail.x)
+                 "reevaluation_cpu_s": float(sum(r.seconds for _, r in all_jobs))},
+        classes={name: {"share": share, "wear_volume_per_passage": {str(w): float(d.sum() * cell)
+                                                                    for w, d in mine.items()}}
+                 for name, (share, mine) in per_class.items()})
+    arrays = {f"wheelset{w}": d for w, d in per_wheelset.items()}
+    for name, (_, mine) in per_class.items():
+        arrays.update({f"class_{name}_wheelset{w}": d for w, d in mine.items()})
+    atomic_write_npz(work / "wear.npz", compressed=True, **arrays, u=rail.u, x=rail.x)
     new.save(work / "rail.npz")
     atomic_write_json(work / "spectra.json", spec)
     atomic_write_json(work / "summary.json", result.to_dict())
@@ -279,6 +316,15 @@ def final_summary(study: Study, run: RunDirectory, results: list) -> dict:
         for w, v in r.wear_volume_per_passage.items():
             per_ws[w] = per_ws.get(w, 0.0) + v * config.study.passes_per_iteration
     summary["wear_volume"] = per_ws
+    if any(r.classes for r in results):          # a traffic mix: each class's worn volume (weighted by its share)
+        classes = {}
+        for r in results:
+            for name, c in r.classes.items():
+                entry = classes.setdefault(name, {"share": c["share"], "wear_volume": {}})
+                for w, v in c["wear_volume_per_passage"].items():
+                    entry["wear_volume"][w] = entry["wear_volume"].get(w, 0.0) + \
+                        c["share"] * v * config.study.passes_per_iteration
+        summary["classes"] = classes
     ws = sorted(per_ws, key=int)
     if len(ws) >= 2 and per_ws[ws[1]] > 0:
         summary["leading_trailing_wear_ratio"] = per_ws[ws[0]] / per_ws[ws[1]]

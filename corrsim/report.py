@@ -41,7 +41,7 @@ def _wear_file(path) -> dict:
     return arrays
 
 
-def transfer_functions(config, run: Path, side: int, iteration: int = 1) -> dict:
+def transfer_functions(config, run: Path, side: int, iteration: int = 1, prefix: str = "wheelset") -> dict:
     """Per wheelset: its running band u (m, where its passage wear is largest across the head), the
     1/12-octave band centres (m) and H = dZ / R per passage between the rail roughness before the iteration and
     that wheelset's wear depth, both along its own running band (thesis eq. 4.1, fig. 4.11)."""
@@ -51,7 +51,7 @@ def transfer_functions(config, run: Path, side: int, iteration: int = 1) -> dict
     wear = _wear_file(run / "iterations" / f"{iteration:04d}" / "wear.npz")
     keep = kept(rail)
     out = {}
-    for key in sorted(k for k in wear if k.startswith("wheelset")):
+    for key in sorted(k for k in wear if k.startswith(prefix)):
         depth = wear[key]
         profile = depth.mean(axis=0)
         if not np.any(profile > 0):
@@ -61,7 +61,7 @@ def transfer_functions(config, run: Path, side: int, iteration: int = 1) -> dict
         dz = band_mean(rail, depth, band)
         wl, h = transfer_function(r_line[keep], dz[keep], rail.dx, config.roughness.shortest,
                                   config.roughness.longest, 12)
-        out[key.replace("wheelset", "")] = (band, wl, h)
+        out[key[len(prefix):]] = (band, wl, h)
     return out
 
 
@@ -164,6 +164,30 @@ def make_report(run_dir, study=None) -> dict:
     _save(fig, out / "transfer_function.png")
     plt.close(fig)
 
+    classes = sorted({k[len("class_"):].rsplit("_wheelset", 1)[0]
+                      for k in _wear_file(run / "iterations" / "0001" / "wear.npz") if k.startswith("class_")})
+    if classes:                  # a traffic mix: each class's own TF (its wear per passage, not weighted)
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        summary["transfer_function_peaks_by_class"] = {}
+        for k, name in enumerate(classes):
+            for w, (band, wl, h) in transfer_functions(config, run, side, prefix=f"class_{name}_wheelset").items():
+                mag = np.abs(h)
+                ok = np.isfinite(mag) & (mag > 0)
+                if ok.any():
+                    ax.loglog(wl[ok] * 100, mag[ok], color=f"C{k}", ls="-" if w == "1" else "--",
+                              label=f"{name}, wheelset {w}")
+                    summary["transfer_function_peaks_by_class"][f"{name}:{w}"] = {
+                        "wavelength": float(wl[ok][np.argmax(mag[ok])]), "magnitude_per_passage": float(mag[ok].max())}
+        _wavelength_axis(ax)
+        ax.set_xlabel("wavelength (cm)")
+        ax.set_ylabel("|H| per passage of the class (-)")
+        ax.set_title("transfer function per traffic class (iteration 1)", fontsize=9)
+        ax.legend(fontsize=7)
+        ax.grid(True, which="both", lw=0.3)
+        fig.tight_layout()
+        _save(fig, out / "transfer_function_classes.png")
+        plt.close(fig)
+
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
     volumes = summary.get("wear_volume", {})
     a1.bar([f"wheelset {w}" for w in volumes], [v * 1e9 for v in volumes.values()])
@@ -179,6 +203,7 @@ def make_report(run_dir, study=None) -> dict:
     plt.close(fig)
 
     summary["figures"] = [str(out / f) for f in ("rail_surface.png", "spectra.png", "transfer_function.png",
-                                                 "wear.png")]
+                                                 "wear.png")] + ([str(out / "transfer_function_classes.png")]
+                                                                 if classes else [])
     atomic_write_json(out / "summary.json", summary)
     return summary

@@ -195,9 +195,13 @@ class RunDirectory:
             previous = self.load_config()
             mine, theirs = _results_relevant(config), _results_relevant(previous)
             if mine != theirs:
-                diff = [f"{s}.{k}" for s, vals in mine.items() for k, v in vals.items()
-                        if theirs.get(s, {}).get(k) != v]
-                diff += [f"{s}.{k}" for s, vals in theirs.items() for k in vals if k not in mine.get(s, {})]
+                diff = [s for s in set(mine) | set(theirs) if not isinstance(mine.get(s, {}), dict)
+                        or not isinstance(theirs.get(s, {}), dict)]          # the traffic mix: a list
+                diff = [s for s in diff if mine.get(s) != theirs.get(s)]
+                diff += [f"{s}.{k}" for s, vals in mine.items() if isinstance(vals, dict) for k, v in vals.items()
+                         if theirs.get(s, {}).get(k) != v]
+                diff += [f"{s}.{k}" for s, vals in theirs.items() if isinstance(vals, dict) for k in vals
+                         if k not in mine.get(s, {})]
                 raise ConfigError(f"{self.path} was made with a different config ({', '.join(diff)} differ); use "
                                   "another --out or the same options")
             manifest = self.read_json("manifest.json")

@@ -187,6 +187,11 @@ class Study:
     wheelset_offsets: tuple          # m, from the vehicle centre, + forward
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
+    @property
+    def traffic(self) -> tuple:
+        """The traffic mix: ((TrafficClass, its Study), ...); empty for a study of one vehicle."""
+        return self._cache.get("traffic", ())
+
     # ------------------------------------------------------------------ sides
     @property
     def low_side(self) -> int:
@@ -432,6 +437,15 @@ def build_study(config: Config) -> Study:
             raise ConfigError(f"{where}: no flange contact within a lateral shift of +/- {edge * 1e3:.0f} mm: the "
                               "gauge does not fit the wheels (too wide: the wheelset is too loose; or so tight that "
                               "the wheel rides on its flange)")
+    classes = []
+    for cls in config.traffic:        # each class is a study of its own, checked now, before any work
+        from .config import class_config
+
+        try:
+            classes.append((cls, build_study(class_config(config, cls))))
+        except ConfigError as exc:
+            raise ConfigError(f"traffic class {cls.name!r}: {exc}") from None
+    study._cache["traffic"] = tuple(classes)
     return study
 
 

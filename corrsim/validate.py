@@ -123,8 +123,10 @@ def check_reference_run(path, base: Config) -> Path:
     except ConfigError as exc:
         raise ConfigError(f"--reference-run {path}: {exc}") from None
     mine, theirs = _results_relevant(base), _results_relevant(config)
-    differ = sorted(f"{s}.{k}" for s in mine for k in set(mine[s]) | set(theirs.get(s, {}))
-                    if mine[s].get(k) != theirs.get(s, {}).get(k))
+    differ = sorted(f"{s}.{k}" for s in mine if isinstance(mine[s], dict)
+                    for k in set(mine[s]) | set(theirs.get(s, {})) if mine[s].get(k) != theirs.get(s, {}).get(k))
+    if "traffic" in theirs:
+        differ.append("traffic")
     if differ:
         raise ConfigError(f"--reference-run {path} is not the reference study ({', '.join(differ[:5])} differ)")
     if run.completed_iterations() < config.iterations:

@@ -1,0 +1,105 @@
+"""Mixed traffic: [[traffic]] classes, each with its own run-in, continuation and re-evaluation on the same rail;
+the rail update is the share-weighted sum of their wear."""
+
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+pytest.importorskip("exudyn")
+
+from cli import main  # noqa: E402
+from corrsim.rail_state import LEFT, RailState  # noqa: E402
+from corrsim.roughness import third_octave_levels  # noqa: E402
+from corrsim.spectra import kept, rail_line  # noqa: E402
+
+SMALL = """
+[study]
+flexible = false
+[section]
+start = 190.0
+length = 0.3
+run_in_start = 182.0
+margin = 0.2
+[mesh]
+ramp_length = 0.05
+transition_length = 0.5
+[contact]
+workers = 1
+"""
+TWO = '\n[[traffic]]\nname = "{a}"\nshare = 0.5\nspeed = {sa}\n[[traffic]]\nname = "{b}"\nshare = 0.5\nspeed = {sb}\n'
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    root = tmp_path_factory.mktemp("traffic")
+    configs = {"v30": SMALL, "v20": SMALL.replace("flexible = false", "flexible = false\nspeed = 20.0"),
+               "same": SMALL + TWO.format(a="x", sa=30.0, b="y", sb=30.0),
+               "mix": SMALL + TWO.format(a="fast", sa=30.0, b="slow", sb=20.0)}
+    out = {}
+    for name, text in configs.items():
+        (root / f"{name}.toml").write_text(text)
+        res = CliRunner().invoke(main, ["iterate", "--config", str(root / f"{name}.toml"), "--passes", "2000",
+                                        "--out", str(root / name)])
+        assert res.exit_code == 0, res.output
+        out[name] = root / name
+    return out
+
+
+def _rail(run, k=1):
+    return RailState.load(run / "iterations" / f"{k:04d}" / "rail.npz")
+
+
+def test_two_identical_classes_give_the_rail_of_one(runs):
+    one, two = _rail(runs["v30"]), _rail(runs["same"])
+    assert np.max(np.abs(one.wear)) > 0
+    np.testing.assert_allclose(two.wear, one.wear, rtol=0, atol=1e-12 * np.max(np.abs(one.wear)))
+    summary = json.loads((runs["same"] / "summary.json").read_text())
+    assert set(summary["classes"]) == {"x", "y"}
+    assert (runs["same"] / "traffic" / "x" / "run_in" / "state.npz").is_file()
+
+
+def test_two_speeds_give_a_rail_between_the_single_speed_runs(runs):
+    """Per 1/3-octave band, the growth of the roughness level over one iteration lies between the two
+    single-speed runs' (all three along the same running band). The mix's wear is the mean of theirs."""
+    before = _rail(runs["v30"], 0)
+    band = json.loads((runs["v30"] / "iterations" / "0001" / "spectra.json").read_text())["band_u"]
+
+    def levels(rail):
+        return third_octave_levels(rail_line(rail, LEFT, band)[kept(rail)], rail.dx, 0.02, 0.64)[1]
+
+    start = levels(before)
+    grow = {k: levels(_rail(runs[k])) - start for k in ("v30", "v20", "mix")}
+    ok = np.isfinite(start)
+    low = np.minimum(grow["v30"], grow["v20"])[ok]
+    high = np.maximum(grow["v30"], grow["v20"])[ok]
+    assert np.all(grow["mix"][ok] >= low - 1e-3) and np.all(grow["mix"][ok] <= high + 1e-3)
+    fast, slow, mix = (_rail(runs[k]).wear[LEFT] for k in ("v30", "v20", "mix"))
+    np.testing.assert_allclose(mix, 0.5 * (fast + slow), rtol=0, atol=1e-12 * np.abs(fast).max())
+
+
+@pytest.mark.parametrize("traffic, message", [
+    ('[[traffic]]\nshare = 0.6\n[[traffic]]\nshare = 0.6\n', "shares sum to 1.2"),
+    ('[[traffic]]\nshare = -0.5\n[[traffic]]\nshare = 1.5\n', "share must be positive"),
+    ('[[traffic]]\nshare = 1.0\nmodel = "no_such_model"\n', "traffic class 'class1'"),
+    ('[[traffic]]\nshare = 1.0\nwheel = "missing.csv"\n', "traffic class 'class1'"),
+    ('[[traffic]]\nshare = 1.0\nsped = 20.0\n', "unknown key traffic[1].sped"),
+    ('[[traffic]]\nname = "a"\nshare = 0.5\n[[traffic]]\nname = "a"\nshare = 0.5\n', "names must differ"),
+    ('traffic = 3\n', "traffic must be one or more"),
+])
+def test_bad_traffic(traffic, message, tmp_path):
+    path = tmp_path / "mix.toml"
+    path.write_text(traffic + SMALL)
+    res = CliRunner().invoke(main, ["iterate", "--dry-run", "--config", str(path)])
+    assert res.exit_code == 2 and res.output.startswith("error: ") and message in res.output, res.output
+    assert len(res.output.strip().splitlines()) == 1
+
+
+def test_report_of_a_traffic_mix_shows_each_class(runs):
+    res = CliRunner().invoke(main, ["report", str(runs["mix"])])
+    assert res.exit_code == 0, res.output
+    summary = json.loads((runs["mix"] / "report" / "summary.json").read_text())
+    assert {"fast:1", "slow:1"} <= set(summary["transfer_function_peaks_by_class"])
+    assert set(summary["classes"]) == {"fast", "slow"}
+    assert (runs["mix"] / "report" / "transfer_function_classes.png").stat().st_size > 10_000
