@@ -16,20 +16,7 @@ pytest.importorskip("exudyn")
 
 from cli import main  # noqa: E402
 
-SMALL = """
-[study]
-flexible = false
-[section]
-start = 190.0
-length = 0.3
-run_in_start = 182.0
-margin = 0.2
-[mesh]
-ramp_length = 0.05
-transition_length = 0.5
-[contact]
-workers = 1
-"""
+from studies import SMALL  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -14,20 +14,7 @@ from corrsim.rail_state import LEFT, RailState  # noqa: E402
 from corrsim.roughness import third_octave_levels  # noqa: E402
 from corrsim.spectra import kept, rail_line  # noqa: E402
 
-SMALL = """
-[study]
-flexible = false
-[section]
-start = 190.0
-length = 0.3
-run_in_start = 182.0
-margin = 0.2
-[mesh]
-ramp_length = 0.05
-transition_length = 0.5
-[contact]
-workers = 1
-"""
+from studies import SMALL  # noqa: E402
 TWO = '\n[[traffic]]\nname = "{a}"\nshare = 0.5\nspeed = {sa}\n[[traffic]]\nname = "{b}"\nshare = 0.5\nspeed = {sb}\n'
 
 
