@@ -210,10 +210,33 @@ def traffic_legs(study: Study, run: RunDirectory, manifest: dict) -> list:
             for cls, s in study.traffic]
 
 
+def _class_leg(job: dict):
+    """Worker: one traffic class's passage of an iteration, its continuation and re-evaluation (plain data in
+    and out: the config as a dict, paths; the re-evaluation's results)."""
+    import pandas as pd
+
+    from .config import load_config
+    from .reevaluation import reevaluate
+    from .simulate import simulate
+    from .study import build_study
+
+    leg = build_study(load_config(None, job["config"]))
+    rail = RailState.load(job["rail"])
+    t0 = time.perf_counter()
+    simulate(leg, job["out"], leg.config.section.run_in_start, job["end"], from_state=job["run_in"],
+             restart_at=job["end"], rail_surface=job["surface"], sample_distance=leg.config.contact.element_size)
+    t_dyn = time.perf_counter() - t0
+    contacts = pd.read_parquet(Path(job["out"]) / "contacts.parquet")
+    t0 = time.perf_counter()
+    jobs = reevaluate(leg, contacts, rail, job["side"], None)
+    return jobs, (t_dyn, time.perf_counter() - t0)
+
+
 def run_iteration(study: Study, run: RunDirectory, manifest: dict, k: int, side: int, pool, simulate) -> IterationResult:
     """One iteration, assembled in a hidden directory and renamed into place when complete. With a traffic
     mix, every class runs its continuation and re-evaluation on the same rail, and the rail update is the
-    share-weighted sum of their wear times the passages per iteration (a single class: exactly the study)."""
+    share-weighted sum of their wear times the passages per iteration (a single class: exactly the study). With
+    a process pool the classes run in parallel, one per worker."""
     import pandas as pd
 
     from .reevaluation import reevaluate
@@ -232,16 +255,31 @@ def run_iteration(study: Study, run: RunDirectory, manifest: dict, k: int, side:
     t_dyn = t_re = 0.0
     band = None
     sec = config.section
-    for name, share, leg, run_in, end in traffic_legs(study, run, manifest):
+    legs = traffic_legs(study, run, manifest)
+    done = {}
+    if len(legs) > 1 and pool is not None:
+        # the classes of a traffic mix in parallel, each in one worker (its dynamics, then its re-evaluation)
+        futures = {name: pool.submit(_class_leg, {"config": leg.config.to_dict(), "out": str(work / f"dynamics_{name}"),
+                                                  "run_in": str(run_in), "end": end, "rail": str(run.iteration(k - 1)
+                                                                                             / "rail.npz"),
+                                                  "surface": str(work / "surface.npz"), "side": side})
+                   for name, _, leg, run_in, end in legs}
+        done = {name: f.result() for name, f in futures.items()}
+    for name, share, leg, run_in, end in legs:
         out = work / ("dynamics" if name is None else f"dynamics_{name}")
-        t0 = time.perf_counter()
-        simulate(leg, out, leg.config.section.run_in_start, end, from_state=run_in, restart_at=end,
-                 rail_surface=work / "surface.npz", sample_distance=config.contact.element_size)   # one per element
-        t_dyn += time.perf_counter() - t0
-        contacts = pd.read_parquet(out / "contacts.parquet")
-        t0 = time.perf_counter()
-        jobs = reevaluate(leg, contacts, rail, side, pool)
-        t_re += time.perf_counter() - t0
+        if name in done:
+            jobs, seconds = done[name]
+            t_dyn, t_re = t_dyn + seconds[0], t_re + seconds[1]
+            contacts = pd.read_parquet(out / "contacts.parquet")
+        else:
+            t0 = time.perf_counter()
+            simulate(leg, out, leg.config.section.run_in_start, end, from_state=run_in, restart_at=end,
+                     rail_surface=work / "surface.npz", sample_distance=config.contact.element_size)  # one per element
+            t_dyn += time.perf_counter() - t0
+            contacts = pd.read_parquet(out / "contacts.parquet")
+            t0 = time.perf_counter()
+            jobs = reevaluate(leg, contacts, rail, side, pool)
+            t_re += time.perf_counter() - t0
         if not jobs:
             raise ConfigError(f"iteration {k}: no {config.contact.rail}-rail contacts of wheelsets "
                               f"{list(config.contact.wheelsets)} in the section"

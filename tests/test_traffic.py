@@ -23,7 +23,9 @@ def runs(tmp_path_factory):
     root = tmp_path_factory.mktemp("traffic")
     configs = {"v30": SMALL, "v20": SMALL.replace("flexible = false", "flexible = false\nspeed = 20.0"),
                "same": SMALL + TWO.format(a="x", sa=30.0, b="y", sb=30.0),
-               "mix": SMALL + TWO.format(a="fast", sa=30.0, b="slow", sb=20.0)}
+               "mix": SMALL + TWO.format(a="fast", sa=30.0, b="slow", sb=20.0),
+               # the same two classes in parallel, one per worker of the process pool
+               "pool": SMALL.replace("workers = 1", "workers = 2") + TWO.format(a="x", sa=30.0, b="y", sb=30.0)}
     out = {}
     for name, text in configs.items():
         (root / f"{name}.toml").write_text(text)
@@ -39,9 +41,10 @@ def _rail(run, k=1):
 
 
 def test_two_identical_classes_give_the_rail_of_one(runs):
-    one, two = _rail(runs["v30"]), _rail(runs["same"])
+    one, two, pooled = _rail(runs["v30"]), _rail(runs["same"]), _rail(runs["pool"])
     assert np.max(np.abs(one.wear)) > 0
     np.testing.assert_allclose(two.wear, one.wear, rtol=0, atol=1e-12 * np.max(np.abs(one.wear)))
+    np.testing.assert_array_equal(pooled.wear, two.wear)         # the classes in parallel: the same rail
     summary = json.loads((runs["same"] / "summary.json").read_text())
     assert set(summary["classes"]) == {"x", "y"}
     assert (runs["same"] / "traffic" / "x" / "run_in" / "state.npz").is_file()
