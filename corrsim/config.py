@@ -266,37 +266,131 @@ def _toml_value(value) -> str:
 
 _SECTIONS = {f.name: f.type for f in fields(Config)}
 _SECTION_CLASSES = {f.name: type(getattr(Config(), f.name)) for f in fields(Config) if f.name != "traffic"}
-_TRAFFIC_KEYS = ("name", "share", "model", "speed", "friction", "wheel", "vehicle")
+_TRAFFIC_KEYS = ("name", "share", "model", "speed", "friction", "wheel", "vehicle", "distribution")
+_DISTRIBUTION_KEYS = ("parameter", "kind", "mean", "std", "low", "high", "values", "weights", "method", "points",
+                      "seed")
+
+
+def distribution_points(table: dict, where: str) -> list:
+    """(value, weight) pairs of a ``[traffic.distribution]`` table, weights summing to 1.
+
+    ``kind`` "normal" (``mean``, ``std``), "uniform" (``low``, ``high``) or "table" (``values`` with optional
+    ``weights``); ``method`` "quadrature" (Gauss-Hermite for normal, Gauss-Legendre for uniform, with ``points``
+    nodes: exact for polynomials of degree 2 points - 1 in the parameter) or "sampling" (``points`` seeded
+    random draws of equal weight, ``seed``). A table is used as it is."""
+    import numpy as np
+
+    unknown = [k for k in table if k not in _DISTRIBUTION_KEYS]
+    if unknown:
+        raise ConfigError(f"unknown key {where}.{unknown[0]} (known: {', '.join(_DISTRIBUTION_KEYS)})")
+    kind = _scalar(str, table.get("kind", "normal"), f"{where}.kind")
+    method = _scalar(str, table.get("method", "quadrature"), f"{where}.method")
+    points = _scalar(int, table.get("points", 3), f"{where}.points")
+    if not 1 <= points <= 20:
+        raise ConfigError(f"{where}.points must lie between 1 and 20, got {points}")
+    if method not in ("quadrature", "sampling"):
+        raise ConfigError(f"{where}.method must be quadrature or sampling, got {method!r}")
+    seed = _scalar(int, table.get("seed", 0), f"{where}.seed")
+    if seed < 0:
+        raise ConfigError(f"{where}.seed must be a non-negative integer, got {seed}")
+    if kind == "normal":
+        mean = _scalar(float, table.get("mean"), f"{where}.mean")
+        std = _scalar(float, table.get("std"), f"{where}.std")
+        if not std > 0:
+            raise ConfigError(f"{where}.std must be positive (a spread), got {std}")
+        if method == "quadrature":
+            x, w = np.polynomial.hermite_e.hermegauss(points)          # weight exp(-x^2 / 2)
+            return [(mean + std * float(a), float(b / w.sum())) for a, b in zip(x, w)]
+        return [(float(v), 1.0 / points) for v in np.random.default_rng(seed).normal(mean, std, points)]
+    if kind == "uniform":
+        low = _scalar(float, table.get("low"), f"{where}.low")
+        high = _scalar(float, table.get("high"), f"{where}.high")
+        if not high > low:
+            raise ConfigError(f"{where}: high must exceed low (a positive spread), got {low}, {high}")
+        if method == "quadrature":
+            x, w = np.polynomial.legendre.leggauss(points)
+            return [(0.5 * (low + high) + 0.5 * (high - low) * float(a), float(b / 2.0)) for a, b in zip(x, w)]
+        return [(float(v), 1.0 / points) for v in np.random.default_rng(seed).uniform(low, high, points)]
+    if kind == "table":
+        values = table.get("values")
+        if not isinstance(values, list) or not values:
+            raise ConfigError(f"{where}.values must be a list of numbers")
+        values = [_scalar(float, v, f"{where}.values[{k}]") for k, v in enumerate(values)]
+        weights = table.get("weights", [1.0] * len(values))
+        if not isinstance(weights, list) or len(weights) != len(values):
+            raise ConfigError(f"{where}.weights must list one weight per value")
+        weights = [_scalar(float, v, f"{where}.weights[{k}]") for k, v in enumerate(weights)]
+        if any(w < 0 for w in weights) or not sum(weights) > 0:
+            raise ConfigError(f"{where}.weights must be non-negative with a positive sum")
+        total = sum(weights)
+        return [(v, w / total) for v, w in zip(values, weights) if w > 0]
+    raise ConfigError(f"{where}.kind must be normal, uniform or table, got {kind!r}")
+
+
+def _distributed(table: dict, k: int) -> list:
+    """A class with a ``[traffic.distribution]``: one class per point of the distribution, named
+    ``<name>-<i>``, with the share times the point's weight and the parameter (``speed``, ``friction`` or
+    ``vehicle.<key>``, e.g. an axle load through the car mass) at the point's value."""
+    where = f"traffic[{k}].distribution"
+    dist = table["distribution"]
+    parameter = _scalar(str, dist.get("parameter", ""), f"{where}.parameter")
+    if parameter not in ("speed", "friction") and not parameter.startswith("vehicle."):
+        raise ConfigError(f"{where}.parameter must be speed, friction or vehicle.<key>, got {parameter!r}")
+    points = distribution_points(dist, where)
+    base = {key: v for key, v in table.items() if key != "distribution"}
+    name = base.get("name", f"class{k}")
+    share = _scalar(float, base["share"], f"traffic[{k}].share") if "share" in base else None
+    out = []
+    for i, (value, weight) in enumerate(points, start=1):
+        variant = dict(base, name=f"{name}-{i}")
+        if share is not None:
+            variant["share"] = share * weight
+        if parameter.startswith("vehicle."):
+            variant["vehicle"] = dict(base.get("vehicle", {}), **{parameter[len("vehicle."):]: value})
+        else:
+            variant[parameter] = value
+        out.append(_one_class(variant, k))
+    return out
+
+
+def _one_class(table: dict, k: int) -> TrafficClass:
+    where = f"traffic[{k}]"
+    unknown = [key for key in table if key not in _TRAFFIC_KEYS]
+    if unknown:
+        raise ConfigError(f"unknown key {where}.{unknown[0]} (known: {', '.join(_TRAFFIC_KEYS)})")
+    if "share" not in table:
+        raise ConfigError(f"{where} needs a share (of the passages)")
+    share = _scalar(float, table["share"], f"{where}.share")
+    if not share > 0:
+        raise ConfigError(f"{where}.share must be positive, got {share}")
+    name = _scalar(str, table.get("name", f"class{k}"), f"{where}.name")
+    if not name or not name.replace("_", "").replace("-", "").isalnum():
+        raise ConfigError(f"{where}.name must be letters, digits, - or _, got {name!r}")
+    values = {}
+    for key, kind in (("model", str), ("speed", float), ("friction", float), ("wheel", str)):
+        if key in table:
+            values[key] = _scalar(kind, table[key], f"{where}.{key}")
+    vehicle = table.get("vehicle", {})
+    if not isinstance(vehicle, dict):
+        raise ConfigError(f"{where}.vehicle must be a table of the model's parameters")
+    overrides = _vehicle({key: v for key, v in vehicle.items() if key != "flexible_wheelsets"}).parameters
+    return TrafficClass(name, share, vehicle=overrides, **values)
 
 
 def _traffic(values) -> tuple:
     """The ``[[traffic]]`` tables as :class:`TrafficClass` es, checked: known keys, shares positive and summing to
-    1, names unique (default class1, class2, ...)."""
+    1, names unique (default class1, class2, ...); a class with a ``[traffic.distribution]`` becomes one class
+    per point of its distribution."""
     if not isinstance(values, list) or not values or not all(isinstance(v, dict) for v in values):
         raise ConfigError("traffic must be one or more [[traffic]] tables")
     classes = []
     for k, table in enumerate(values, start=1):
-        where = f"traffic[{k}]"
-        unknown = [key for key in table if key not in _TRAFFIC_KEYS]
-        if unknown:
-            raise ConfigError(f"unknown key {where}.{unknown[0]} (known: {', '.join(_TRAFFIC_KEYS)})")
-        if "share" not in table:
-            raise ConfigError(f"{where} needs a share (of the passages)")
-        share = _scalar(float, table["share"], f"{where}.share")
-        if not share > 0:
-            raise ConfigError(f"{where}.share must be positive, got {share}")
-        name = _scalar(str, table.get("name", f"class{k}"), f"{where}.name")
-        if not name or not name.replace("_", "").replace("-", "").isalnum():
-            raise ConfigError(f"{where}.name must be letters, digits, - or _, got {name!r}")
-        values_k = {}
-        for key, kind in (("model", str), ("speed", float), ("friction", float), ("wheel", str)):
-            if key in table:
-                values_k[key] = _scalar(kind, table[key], f"{where}.{key}")
-        vehicle = table.get("vehicle", {})
-        if not isinstance(vehicle, dict):
-            raise ConfigError(f"{where}.vehicle must be a table of the model's parameters")
-        overrides = _vehicle({k: v for k, v in vehicle.items() if k != "flexible_wheelsets"}).parameters
-        classes.append(TrafficClass(name, share, vehicle=overrides, **values_k))
+        if "distribution" in table:
+            if not isinstance(table["distribution"], dict):
+                raise ConfigError(f"traffic[{k}].distribution must be a table")
+            classes += _distributed(table, k)
+        else:
+            classes.append(_one_class(table, k))
     total = sum(c.share for c in classes)
     if abs(total - 1.0) > 1e-9:
         raise ConfigError(f"the traffic shares sum to {total:g}, not 1")
@@ -304,6 +398,7 @@ def _traffic(values) -> tuple:
     if len(set(names)) < len(names):
         raise ConfigError(f"traffic class names must differ, got {names}")
     return tuple(classes)
+
 
 # built-in profiles (names are case-insensitive); anything else in [profiles] is a file
 BUILTIN_RAILS = ("50E3", "60E1")
@@ -478,6 +573,11 @@ def load_config(path=None, overrides: dict | None = None) -> Config:
         _resolve_paths(data, path.resolve().parent)
     given = {}
     for section, values in (overrides or {}).items():
+        if isinstance(values, list):            # the traffic mix (a config's dict, e.g. for a worker)
+            data[section] = values
+            continue
+        if not isinstance(values, dict):
+            raise ConfigError(f"config [{section}] must be a table")
         given[section] = {k: v for k, v in values.items() if v is not None}
     _resolve_paths(given, Path.cwd())
     for section, values in given.items():

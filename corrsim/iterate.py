@@ -363,6 +363,12 @@ def final_summary(study: Study, run: RunDirectory, results: list) -> dict:
                     entry["wear_volume"][w] = entry["wear_volume"].get(w, 0.0) + \
                         c["share"] * v * config.study.passes_per_iteration
         summary["classes"] = classes
+        # the spread the mix implies: each class's worn volume per passage of its own (not share-weighted)
+        own = {name: sum(c["wear_volume"].values()) / (c["share"] * summary["passes"]) for name, c in classes.items()}
+        shares = {name: c["share"] for name, c in classes.items()}
+        summary["class_spread"] = {"wear_volume_per_passage_min": min(own.values()),
+                                   "wear_volume_per_passage_max": max(own.values()),
+                                   "wear_volume_per_passage_mean": sum(shares[n] * v for n, v in own.items())}
     ws = sorted(per_ws, key=int)
     if len(ws) >= 2 and per_ws[ws[1]] > 0:
         summary["leading_trailing_wear_ratio"] = per_ws[ws[0]] / per_ws[ws[1]]

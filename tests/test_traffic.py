@@ -92,4 +92,50 @@ def test_report_of_a_traffic_mix_shows_each_class(runs):
     summary = json.loads((runs["mix"] / "report" / "summary.json").read_text())
     assert {"fast:1", "slow:1"} <= set(summary["transfer_function_peaks_by_class"])
     assert set(summary["classes"]) == {"fast", "slow"}
+    spread = summary["class_spread"]
+    assert 0 < spread["wear_volume_per_passage_min"] <= spread["wear_volume_per_passage_mean"] \
+        <= spread["wear_volume_per_passage_max"]
     assert (runs["mix"] / "report" / "transfer_function_classes.png").stat().st_size > 10_000
+
+
+def test_distributions_become_weighted_classes(tmp_path):
+    """Gauss-Hermite with 3 points: mean -/+ sqrt(3) std with weights 1/6, 2/3, 1/6; Gauss-Legendre with 2
+    points: the midpoint -/+ half the range / sqrt(3), weights 1/2; a table as given; seeded sampling repeats."""
+    from corrsim.config import load_config
+
+    path = tmp_path / "dist.toml"
+    path.write_text(SMALL + '[[traffic]]\nname = "v"\nshare = 0.6\n[traffic.distribution]\nparameter = "speed"\n'
+                    'mean = 30.0\nstd = 2.0\npoints = 3\n[[traffic]]\nname = "m"\nshare = 0.4\n'
+                    '[traffic.distribution]\nparameter = "vehicle.car_mass"\nkind = "uniform"\nlow = 20000.0\n'
+                    'high = 30000.0\npoints = 2\n')
+    c = load_config(path)
+    speeds = [(t.name, t.share, t.speed) for t in c.traffic[:3]]
+    assert [s[0] for s in speeds] == ["v-1", "v-2", "v-3"]
+    assert [s[1] for s in speeds] == pytest.approx([0.1, 0.4, 0.1])
+    assert [s[2] for s in speeds] == pytest.approx([30 - 2 * 3 ** 0.5, 30.0, 30 + 2 * 3 ** 0.5])
+    masses = [dict(t.vehicle)["car_mass"] for t in c.traffic[3:]]
+    assert masses == pytest.approx([25000 - 5000 / 3 ** 0.5, 25000 + 5000 / 3 ** 0.5])
+    assert [t.share for t in c.traffic[3:]] == pytest.approx([0.2, 0.2])
+    assert load_config(None, c.to_dict()).traffic == c.traffic            # the saved config holds the classes
+    res = CliRunner().invoke(main, ["iterate", "--dry-run", "--config", str(path)])
+    assert res.exit_code == 0, res.output
+    sampled = SMALL + ('[[traffic]]\nshare = 1.0\n[traffic.distribution]\nparameter = "friction"\nmethod = "sampling"\n'
+                       'mean = 0.4\nstd = 0.05\npoints = 4\nseed = 7\n')
+    path.write_text(sampled)
+    first = [t.friction for t in load_config(path).traffic]
+    assert first == [t.friction for t in load_config(path).traffic] and len(set(first)) == 4
+
+
+@pytest.mark.parametrize("distribution, message", [
+    ('parameter = "speed"\nmean = 30.0\nstd = 0.0\n', "std must be positive"),
+    ('parameter = "speed"\nkind = "uniform"\nlow = 30.0\nhigh = 20.0\n', "high must exceed low"),
+    ('parameter = "wheel"\nmean = 1.0\nstd = 1.0\n', "parameter must be speed, friction or vehicle"),
+    ('parameter = "speed"\nkind = "table"\nvalues = [20.0, 30.0]\nweights = [1.0]\n', "one weight per value"),
+    ('parameter = "speed"\nkind = "lognormal"\n', "kind must be normal, uniform or table"),
+    ('parameter = "speed"\nmean = 30.0\nstd = 2.0\npoints = 50\n', "points must lie between 1 and 20"),
+])
+def test_bad_distributions(distribution, message, tmp_path):
+    path = tmp_path / "dist.toml"
+    path.write_text(SMALL + "[[traffic]]\nshare = 1.0\n[traffic.distribution]\n" + distribution)
+    res = CliRunner().invoke(main, ["iterate", "--dry-run", "--config", str(path)])
+    assert res.exit_code == 2 and res.output.startswith("error: ") and message in res.output, res.output
