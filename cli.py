@@ -352,6 +352,26 @@ def plan_cmd(run_dir, limit, bands, fit_last, passages_per_day):
     _json(plan(run_dir, Criterion.parse(limit, (lo, hi)), fit_last, passages_per_day))
 
 
+@main.command("optimise")
+@click.option("--config", "config_file", type=click.Path(dir_okay=False), help="Study configuration (TOML).")
+@click.option("--vary", multiple=True, required=True, help="SECTION.KEY=LOW:HIGH, e.g. study.speed=20:40 (repeat).")
+@click.option("--objective", default="growth", show_default=True, help="growth or passages-to-limit.")
+@click.option("--limit", help="For passages-to-limit: a corrsim plan criterion (iso3095+DB, level:DB, depth:M).")
+@click.option("--budget", type=int, default=20, show_default=True, help="Evaluations (runs) in total.")
+@click.option("--workers", type=int, default=2, show_default=True, help="Evaluations in parallel (design phase).")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the Latin-hypercube design.")
+@click.option("--out", required=True, type=click.Path(file_okay=False), help="Optimisation directory (resumable).")
+def optimise_cmd(config_file, vary, objective, limit, budget, workers, seed, out):
+    """Config values that minimise growth (or maximise passages to a limit), over short runs."""
+    from corrsim.config import load_config
+    from corrsim.optimise import optimise, parse_vary
+
+    base = load_config(config_file)
+    if not 0 <= seed < 2 ** 63:
+        raise click.UsageError(f"--seed must be a non-negative integer, got {seed}")
+    _json(optimise(base, parse_vary(vary, base), objective, budget, out, limit, workers, seed))
+
+
 @main.command("validate")
 @click.option("--out", required=True, type=click.Path(file_okay=False),
               help="Validation directory: report.md, figures, summary.json, runs/ (resumable).")
