@@ -360,8 +360,9 @@ def plan_cmd(run_dir, limit, bands, fit_last, passages_per_day):
 @click.option("--budget", type=int, default=20, show_default=True, help="Evaluations (runs) in total.")
 @click.option("--workers", type=int, default=2, show_default=True, help="Evaluations in parallel (design phase).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the Latin-hypercube design.")
+@click.option("--scheduler", help="Dask scheduler address, or 'local' for a local Dask cluster.")
 @click.option("--out", required=True, type=click.Path(file_okay=False), help="Optimisation directory (resumable).")
-def optimise_cmd(config_file, vary, objective, limit, budget, workers, seed, out):
+def optimise_cmd(config_file, vary, objective, limit, budget, workers, seed, scheduler, out):
     """Config values that minimise growth (or maximise passages to a limit), over short runs."""
     from corrsim.config import load_config
     from corrsim.optimise import optimise, parse_vary
@@ -369,7 +370,7 @@ def optimise_cmd(config_file, vary, objective, limit, budget, workers, seed, out
     base = load_config(config_file)
     if not 0 <= seed < 2 ** 63:
         raise click.UsageError(f"--seed must be a non-negative integer, got {seed}")
-    _json(optimise(base, parse_vary(vary, base), objective, budget, out, limit, workers, seed))
+    _json(optimise(base, parse_vary(vary, base), objective, budget, out, limit, workers, seed, scheduler))
 
 
 @main.command("validate")

@@ -105,8 +105,9 @@ def objective_of(run: Path, summary: dict, objective: str, limit: str | None = N
 
 
 def optimise(base: Config, vary: list, objective: str, budget: int, out, limit: str | None = None,
-             workers: int = 2, seed: int = 0) -> dict:
-    """Run (or resume) the optimisation; returns and writes ``OUT/optimise.json``."""
+             workers: int = 2, seed: int = 0, scheduler: str | None = None) -> dict:
+    """Run (or resume) the optimisation; returns and writes ``OUT/optimise.json``. The evaluations of one
+    batch (the design) run on a process pool of ``workers`` or on a Dask cluster (``scheduler``)."""
     from scipy.optimize import minimize
     from scipy.stats import qmc
 
@@ -154,13 +155,9 @@ def optimise(base: Config, vary: list, objective: str, budget: int, out, limit: 
         todo = [j for j in jobs if j["key"] not in done]
         unique = list({j["key"]: j for j in todo}.values())
         if unique:
-            if workers > 1 and len(unique) > 1:
-                from .pool import process_pool
+            from .pool import map_jobs
 
-                with process_pool(min(workers, len(unique))) as pool:
-                    results = list(pool.map(_evaluate, unique))
-            else:
-                results = [_evaluate(j) for j in unique]
+            results = map_jobs(_evaluate, unique, workers, scheduler)
             for r in results:
                 done[r["key"]] = r
             _save()

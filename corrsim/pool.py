@@ -43,3 +43,37 @@ def process_pool(workers: int):
 
     return ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=_die_with_parent,
                                initargs=(os.getpid(),))
+
+
+SCHEDULER_TIMEOUT = 10.0     # s to reach a Dask scheduler before giving up
+
+
+def map_jobs(function, jobs: list, workers: int = 1, scheduler: str | None = None) -> list:
+    """``[function(job) for job in jobs]``, on a Dask cluster (``scheduler``: an address, or "local" for a
+    ``LocalCluster`` of ``workers`` processes on this machine), on a process pool of ``workers``, or here. Only
+    plain data crosses process boundaries: jobs and results must pickle."""
+    if scheduler:
+        from dask.distributed import Client, LocalCluster
+
+        from .errors import ConfigError
+
+        if scheduler == "local":
+            cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
+            client = Client(cluster)
+        else:
+            try:
+                cluster, client = None, Client(scheduler, timeout=SCHEDULER_TIMEOUT)
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise ConfigError(f"cannot connect to the Dask scheduler at {scheduler} "
+                                  f"({(str(exc).splitlines() or [type(exc).__name__])[0]})") from None
+        try:
+            return client.gather(client.map(function, jobs, pure=False))
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    if workers > 1 and len(jobs) > 1:
+        with process_pool(min(workers, len(jobs))) as pool:
+            return list(pool.map(function, jobs))
+    return [function(job) for job in jobs]

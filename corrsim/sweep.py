@@ -21,7 +21,6 @@ from .store import atomic_write_json
 from .study import build_study
 
 SWEEPABLE = ("friction", "speed", "passes", "passes_per_iteration", "seed")
-SCHEDULER_TIMEOUT = 10.0     # s to reach a Dask scheduler before giving up
 
 
 def _run_one(job: dict) -> dict:
@@ -69,33 +68,9 @@ def run_sweep(base, values: dict, out, workers: int = 2, scheduler: str | None =
     out = Path(out)
     jobs = plan(base, values, out)
     out.mkdir(parents=True, exist_ok=True)
-    if scheduler:
-        from dask.distributed import Client, LocalCluster
+    from .pool import map_jobs
 
-        if scheduler == "local":
-            cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
-                                   dashboard_address=None)
-            client = Client(cluster)
-        else:
-            try:
-                cluster, client = None, Client(scheduler, timeout=SCHEDULER_TIMEOUT)
-            except (OSError, TimeoutError, ValueError) as exc:
-                raise ConfigError(f"cannot connect to the Dask scheduler at {scheduler} "
-                                  f"({(str(exc).splitlines() or [type(exc).__name__])[0]})") from None
-        try:
-            futures = client.map(_run_one, jobs, pure=False)
-            results = client.gather(futures)
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
-    elif workers > 1 and len(jobs) > 1:
-        from .pool import process_pool
-
-        with process_pool(min(workers, len(jobs))) as pool:
-            results = list(pool.map(_run_one, jobs))
-    else:
-        results = [_run_one(j) for j in jobs]
+    results = map_jobs(_run_one, jobs, workers, scheduler)
     table = []
     for r in results:
         row = {"out": r["out"], **r["values"], "ok": r["ok"]}

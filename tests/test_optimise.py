@@ -89,3 +89,15 @@ def test_the_search_spends_its_budget_and_finds_a_minimum(tmp_path, monkeypatch)
     best = result["best"]["values"]
     assert best["study.speed"] == pytest.approx(31.0, abs=0.5)
     assert best["study.friction"] == pytest.approx(0.42, abs=0.02)
+
+
+def test_optimise_on_a_local_dask_cluster(tmp_path):
+    pytest.importorskip("dask.distributed")
+    config = tmp_path / "small.toml"
+    config.write_text(SMALL.replace("flexible = false", "flexible = false\npasses = 2000"))
+    res = CliRunner().invoke(main, ["optimise", "--config", str(config), "--vary", "study.speed=25:35", "--budget", "1",
+                                    "--workers", "1", "--scheduler", "local", "--out", str(tmp_path / "opt")])
+    assert res.exit_code == 0, res.output
+    result = json.loads(res.stdout)
+    assert len(result["evaluations"]) == 1 and result["best"]["ok"]
+    assert (Path(result["best"]["out"]) / "summary.json").is_file()
