@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ConfigError
-from .rail_state import LEFT, RIGHT, RailState
+from .rail_state import RailState
 from .rundir import RunDirectory
 from .spectra import band_mean, band_u, kept, levels_of, rail_line, spectra
 from .store import atomic_write_json, atomic_write_npz
