@@ -247,12 +247,21 @@ def free_modes(mesh, materials: dict, n_modes: int) -> WheelsetModes:
     fem = FEMinterface()
     fem.ImportMeshFromNGsolve(mesh, materials=materials, meshOrder=2)
     mass, inertia = rigid_body_properties(fem)
-    fem.ComputeEigenmodes(n_modes, excludeRigidBodyModes=6, useSparseSolver=True)
-    # the sparse solver shifts to sigma = 0, where K is singular (the rigid-body modes), and starts from a random
-    # vector: its eigenvalues scatter by about 1e-6 from build to build. The Rayleigh quotient of each computed
-    # mode, omega^2 = phi K phi / phi M phi, has an error quadratic in the mode's, so the frequencies repeat
+    # the free-free modes by shift-invert Lanczos (scipy's ARPACK). Exudyn's ComputeEigenmodes shifts to
+    # sigma = 0, where K is singular (the six rigid-body modes), and starts from ARPACK's own random vector: its
+    # modes scattered by 1e-6 of their size from build to build. Here the shift lies just below every eigenvalue
+    # (K - sigma M is positive definite) and the start vector is seeded, so a build repeats
+    from scipy.sparse.linalg import eigsh
+
+    stiffness, mass_matrix = fem.GetStiffnessMatrix(sparse=True), fem.GetMassMatrix(sparse=True)
+    start = np.random.default_rng(0).standard_normal(stiffness.shape[0])
+    values, vectors = eigsh(stiffness, k=n_modes + 6, M=mass_matrix, sigma=-(2 * np.pi) ** 2, which="LM",
+                            v0=start, mode="normal")
+    order = np.argsort(values)
+    fem.modeBasis = {"matrix": vectors[:, order[6:]], "type": "NormalModes"}
+    fem.eigenValues = np.abs(values[order[6:]])
+    # the Rayleigh quotient of each mode, omega^2 = phi K phi / phi M phi (an error quadratic in the mode's)
     phi = np.asarray(fem.modeBasis["matrix"])
-    stiffness, mass_matrix = fem.GetStiffnessMatrix(), fem.GetMassMatrix()
     omega2 = np.einsum("ij,ij->j", phi, stiffness @ phi) / np.einsum("ij,ij->j", phi, mass_matrix @ phi)
     freqs = np.sqrt(np.abs(omega2)) / (2 * np.pi)
     if freqs.size == 0 or freqs[0] < 1.0:
