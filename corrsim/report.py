@@ -76,6 +76,21 @@ def _wavelength_axis(ax) -> None:
     ax.invert_xaxis()
 
 
+def _save_tf(fig, ax, path: Path, ylabel: str, title: str, legend_size: int) -> None:
+    """Finish and write a transfer-function figure (log wavelength axis, long waves on the left)."""
+    import matplotlib.pyplot as plt
+
+    _wavelength_axis(ax)
+    ax.set_xlabel("wavelength (cm)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=legend_size)
+    ax.grid(True, which="both", lw=0.3)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+
+
 def make_report(run_dir, study=None) -> dict:
     """Figures (PNG) and ``summary.json`` of a run directory in ``RUN_DIR/report``; ``study`` defaults to the
     one its ``config.toml`` describes."""
@@ -154,15 +169,8 @@ def make_report(run_dir, study=None) -> dict:
         summary["transfer_function_peaks"][w] = {"running_band_u": band,
                                                  "wavelength": float(wl[ok][np.argmax(mag[ok])]),
                                                  "magnitude_per_passage": float(mag[ok].max())}
-    _wavelength_axis(ax)
-    ax.set_xlabel("wavelength (cm)")
-    ax.set_ylabel("|H| = |dZ / R| per passage (-)")
-    ax.set_title("rail roughness -> wear depth per passage, 1/12-octave bands (iteration 1)", fontsize=9)
-    ax.legend(fontsize=8)
-    ax.grid(True, which="both", lw=0.3)
-    fig.tight_layout()
-    _save(fig, out / "transfer_function.png")
-    plt.close(fig)
+    _save_tf(fig, ax, out / "transfer_function.png", "|H| = |dZ / R| per passage (-)",
+             "rail roughness -> wear depth per passage, 1/12-octave bands (iteration 1)", 8)
 
     classes = sorted({k[len("class_"):].rsplit("_wheelset", 1)[0]
                       for k in _wear_file(run / "iterations" / "0001" / "wear.npz") if k.startswith("class_")})
@@ -178,15 +186,8 @@ def make_report(run_dir, study=None) -> dict:
                               label=f"{name}, wheelset {w}")
                     summary["transfer_function_peaks_by_class"][f"{name}:{w}"] = {
                         "wavelength": float(wl[ok][np.argmax(mag[ok])]), "magnitude_per_passage": float(mag[ok].max())}
-        _wavelength_axis(ax)
-        ax.set_xlabel("wavelength (cm)")
-        ax.set_ylabel("|H| per passage of the class (-)")
-        ax.set_title("transfer function per traffic class (iteration 1)", fontsize=9)
-        ax.legend(fontsize=7)
-        ax.grid(True, which="both", lw=0.3)
-        fig.tight_layout()
-        _save(fig, out / "transfer_function_classes.png")
-        plt.close(fig)
+        _save_tf(fig, ax, out / "transfer_function_classes.png", "|H| per passage of the class (-)",
+                 "transfer function per traffic class (iteration 1)", 7)
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
     volumes = summary.get("wear_volume", {})

@@ -252,10 +252,9 @@ def curving_history(run: Path):
 
     run_in = pd.read_parquet(run / "run_in" / "contacts.parquet")
     cont = pd.read_parquet(run / "iterations" / "0001" / "dynamics" / "contacts.parquet")
-    start = run_in.t.max() if len(run_in) else -np.inf
     a = per_wheel(run_in)
     b = per_wheel(cont, every=max(1, round(RUN_IN_RECORD_DISTANCE / 1e-3)))
-    return pd.concat([a, b[b.s > a.s.max()] if len(a) else b], ignore_index=True), start
+    return pd.concat([a, b[b.s > a.s.max()] if len(a) else b], ignore_index=True)
 
 
 def steady_values(history, study, body_yaws: dict | None = None, span=STEADY_RANGE) -> dict:
@@ -755,7 +754,7 @@ def run_validation(out, quick: bool = False, workers: int = 2, reference_run=Non
         key = Case(True, mu).key
         run = out / "runs" / key
         study = studies.setdefault(key, build_study(load_config(None, case_config(base, Case(True, mu)).to_dict())))
-        history, _ = curving_history(run)
+        history = curving_history(run)
         histories[mu] = history
         bodies = json.loads((run / "run_in" / "summary.json").read_text()).get("bodies", {})
         steady[mu] = steady_values(history, study, bodies)

@@ -31,6 +31,14 @@ def _sides(study):
     return {"low": low, "high": high}
 
 
+def _low_rail(histories: dict, low: str):
+    """(mu, colour, "leading" or "trailing", rows sorted by position) of the first two wheelsets' low-rail
+    wheel, per friction."""
+    for mu, h in histories.items():
+        for w, colour in ((1, "C0"), (2, "C2")):
+            yield mu, colour, "leading" if w == 1 else "trailing", h[(h.wheelset == w) & (h.side == low)].sort_values("s")
+
+
 def curving_figures(out: Path, histories: dict, study, steady: dict | None = None) -> dict:
     """Figs. 4.2-4.5: forces, creepages, contact positions on the low rail and yaw along the track, mu 0.2 and
     0.6, leading and trailing wheelset of the leading bogie."""
@@ -61,12 +69,9 @@ def curving_figures(out: Path, histories: dict, study, steady: dict | None = Non
     plt.close(fig)
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-    for mu, h in histories.items():
-        for w, colour in ((1, "C0"), (2, "C2")):
-            r = h[(h.wheelset == w) & (h.side == sides["low"])].sort_values("s")
-            label = f"mu {mu} {'leading' if w == 1 else 'trailing'}"
-            axes[0].plot(r.s, r.xi, _STYLE[mu], color=colour, lw=0.8, label=label)
-            axes[1].plot(r.s, r.eta, _STYLE[mu], color=colour, lw=0.8, label=label)
+    for mu, colour, word, r in _low_rail(histories, sides["low"]):
+        axes[0].plot(r.s, r.xi, _STYLE[mu], color=colour, lw=0.8, label=f"mu {mu} {word}")
+        axes[1].plot(r.s, r.eta, _STYLE[mu], color=colour, lw=0.8, label=f"mu {mu} {word}")
     axes[0].set_ylabel("longitudinal creepage (-, + travelling direction)")
     axes[1].set_ylabel("lateral creepage (-, + field side)")
     for ax in axes:
@@ -80,11 +85,8 @@ def curving_figures(out: Path, histories: dict, study, steady: dict | None = Non
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(7, 4))
-    for mu, h in histories.items():
-        for w, colour in ((1, "C0"), (2, "C2")):
-            r = h[(h.wheelset == w) & (h.side == sides["low"])].sort_values("s")
-            ax.plot(r.s, r.u * 1e3, _STYLE[mu], color=colour, lw=0.8,
-                    label=f"mu {mu} {'leading' if w == 1 else 'trailing'}")
+    for mu, colour, word, r in _low_rail(histories, sides["low"]):
+        ax.plot(r.s, r.u * 1e3, _STYLE[mu], color=colour, lw=0.8, label=f"mu {mu} {word}")
     ax.set_xlabel("track position (m)")
     ax.set_ylabel("contact position on the low rail u (mm, + field side)")
     ax.grid(True, lw=0.3)
@@ -96,11 +98,9 @@ def curving_figures(out: Path, histories: dict, study, steady: dict | None = Non
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(7, 4))
-    for mu, h in histories.items():
-        for w, colour in ((1, "C0"), (2, "C2")):
-            r = h[(h.wheelset == w) & (h.side == sides["low"])].sort_values("s")
-            ax.plot(r.s, -turn * r.yaw * 1e3, _STYLE[mu], color=colour, lw=0.8,
-                    label=f"mu {mu} wheelset {'leading' if w == 1 else 'trailing'}")
+    for mu, colour, word, r in _low_rail(histories, sides["low"]):
+        ax.plot(r.s, -turn * r.yaw * 1e3, _STYLE[mu], color=colour, lw=0.8, label=f"mu {mu} wheelset {word}")
+    for mu in histories:
         if steady and mu in steady and "bogie1_under_steering_yaw" in steady[mu]:
             ax.plot([186.0], [steady[mu]["bogie1_under_steering_yaw"] * 1e3], "k^" if mu == 0.2 else "kv",
                     label=f"mu {mu} bogie frame (end of run-in)")

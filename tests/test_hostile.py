@@ -3,7 +3,6 @@ run directory has one owner; pool workers end with their parent; data never runs
 
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -20,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PROFILES = ROOT.parent / "shared" / "reference" / "profiles"
 
 
-def _fails_cleanly(args, message, cwd=None):
+def _fails_cleanly(args, message):
     """The command exits 2 with exactly one line, starting with 'error:' and holding ``message``."""
     res = CliRunner().invoke(main, args)
     lines = [line for line in res.output.splitlines() if line.strip()]
