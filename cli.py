@@ -284,7 +284,11 @@ def roughness_spectrum(path, shortest, longest, window, as_json):
 @click.option("--out", default="corrsim-run", show_default=True, type=click.Path(file_okay=False),
               help="Run directory (re-running the same command resumes it).")
 @click.option("--dry-run", is_flag=True, help="Check the study and print its plan; run and write nothing.")
-def iterate_cmd(passes, passes_per_iteration, friction, speed, model, config_file, seed, rigid, out, dry_run):
+@click.option("--scheduler", help="Dask scheduler address (tcp://host:8786), or 'local': the traffic classes (or "
+              "the re-evaluation's jobs) of each iteration on that cluster; workers elsewhere need the run "
+              "directory on a shared file system.")
+def iterate_cmd(passes, passes_per_iteration, friction, speed, model, config_file, seed, rigid, out, dry_run,
+                scheduler):
     """Predict roughness growth: run-in, then dynamics -> contact re-evaluation -> wear -> rail update."""
     from corrsim.iterate import plan_iterate, run_iterate
     from corrsim.study import study_from
@@ -295,7 +299,7 @@ def iterate_cmd(passes, passes_per_iteration, friction, speed, model, config_fil
     if dry_run:
         _json(plan_iterate(study))
         return
-    _json(run_iterate(study, out, " ".join(["corrsim"] + sys.argv[1:])))
+    _json(run_iterate(study, out, " ".join(["corrsim"] + sys.argv[1:]), scheduler=scheduler))
 
 
 @main.command("sweep")

@@ -140,8 +140,10 @@ def _progress(total: int, initial: int):
     return None
 
 
-def run_iterate(study: Study, out, command: str = "corrsim iterate") -> dict:
-    """Run (or resume) a study in ``out``; returns the final summary."""
+def run_iterate(study: Study, out, command: str = "corrsim iterate", scheduler: str | None = None) -> dict:
+    """Run (or resume) a study in ``out``; returns the final summary. The parallel work of an iteration (the
+    traffic classes, else the re-evaluation's jobs) goes to a process pool of ``contact.workers`` or, given a
+    Dask ``scheduler`` (an address, or "local"), to that cluster; the results do not depend on where it ran."""
     from .simulate import simulate
 
     config = study.config
@@ -174,10 +176,10 @@ def run_iterate(study: Study, out, command: str = "corrsim iterate") -> dict:
         results = [IterationResult.from_dict(run.read_json(f"iterations/{k:04d}/summary.json"))
                    for k in range(1, done + 1)]
         pool = None
-        if config.contact.workers > 1 and done < n_iter:
-            from .pool import process_pool
+        if done < n_iter:
+            from .pool import executor
 
-            pool = process_pool(config.contact.workers)
+            pool = executor(config.contact.workers, scheduler)
         bar = _progress(n_iter, done)
         try:
             for k in range(done + 1, n_iter + 1):
@@ -305,6 +307,8 @@ def run_iteration(study: Study, run: RunDirectory, manifest: dict, k: int, side:
     for name, (_, mine) in per_class.items():
         wear_lines.update({f"{name}:{w}": band_mean(rail, d, band) for w, d in mine.items()})
     spec = spectra(new, side, band, config.roughness.shortest, config.roughness.longest, previous_line, wear_lines)
+    if per_class:
+        spec["class_growth_db"] = class_growth(rail, side, band, passes, per_class, config.roughness)
     cell = rail.dx * rail.du
     result = IterationResult(
         iteration=k, passes=k * passes, side=SIDES[side],
@@ -331,6 +335,54 @@ def run_iteration(study: Study, run: RunDirectory, manifest: dict, k: int, side:
     atomic_write_json(work / "summary.json", result.to_dict())
     os.replace(work, it_dir)             # the whole iteration appears at once
     return result
+
+
+def class_growth(rail: RailState, side: int, band: float, passes: int, per_class: dict, roughness) -> dict:
+    """Per traffic class, the growth (dB) of each 1/3-octave level over one iteration had all its ``passes``
+    been of that class: levels of the rail plus the class's own wear per passage (all wheelsets, not weighted by
+    its share) times ``passes``, less the levels before. The spread over the classes is the spread of growth a
+    traffic mix or an input distribution implies (None where a band has no content)."""
+    from .roughness import third_octave_levels
+
+    keep = kept(rail)
+    _, before = third_octave_levels(rail_line(rail, side, band)[keep], rail.dx, roughness.shortest, roughness.longest)
+    out = {}
+    for name, (_, mine) in per_class.items():
+        alone = rail.copy()
+        alone.wear[side] = alone.wear[side] + passes * sum(mine.values())
+        _, after = third_octave_levels(rail_line(alone, side, band)[keep], rail.dx, roughness.shortest,
+                                       roughness.longest)
+        out[name] = [float(g) if np.isfinite(g) else None for g in after - before]
+    return out
+
+
+def growth_spread(specs: list, shares: dict, initial: np.ndarray, wavelengths: np.ndarray) -> dict:
+    """The spread of roughness growth over a traffic mix's classes: per class and band the mean growth per
+    iteration (dB) of the class alone (:func:`class_growth`, from each iteration's rail), beside the mix's;
+    at the mix's dominant band (largest growth) the classes' minimum, maximum, share-weighted mean and standard
+    deviation."""
+    import warnings
+
+    names = list(shares)
+    with warnings.catch_warnings():          # a band without content in every iteration stays NaN
+        warnings.simplefilter("ignore", RuntimeWarning)
+        per_class = {n: np.nanmean([[np.nan if g is None else g for g in s["class_growth_db"][n]] for s in specs],
+                                   axis=0) for n in names}
+    mix = (levels_of(specs[-1]) - initial) / len(specs)
+    out = {"wavelength": [float(w) for w in wavelengths],
+           "mix_db_per_iteration": [float(g) if np.isfinite(g) else None for g in mix],
+           "classes_db_per_iteration": {n: [float(g) if np.isfinite(g) else None for g in v]
+                                        for n, v in per_class.items()}}
+    if np.any(np.isfinite(mix)):
+        j = int(np.nanargmax(mix))
+        at = np.array([per_class[n][j] for n in names])
+        w = np.array([shares[n] for n in names])
+        mean = float(np.sum(w * at) / np.sum(w))
+        out["dominant_band"] = {"wavelength": float(wavelengths[j]), "mix_db_per_iteration": float(mix[j]),
+                                "min_db_per_iteration": float(np.min(at)), "max_db_per_iteration": float(np.max(at)),
+                                "mean_db_per_iteration": mean,
+                                "std_db_per_iteration": float(np.sqrt(np.sum(w * (at - mean) ** 2) / np.sum(w)))}
+    return out
 
 
 def final_summary(study: Study, run: RunDirectory, results: list) -> dict:
@@ -381,6 +433,9 @@ def final_summary(study: Study, run: RunDirectory, results: list) -> dict:
                                      config.roughness.shortest, config.roughness.longest)
     final = levels_of(specs[-1])
     growth = final - initial
+    if "classes" in summary and all("class_growth_db" in s for s in specs):
+        summary["class_spread"]["growth"] = growth_spread(
+            specs, {n: c["share"] for n, c in summary["classes"].items()}, initial, c)
     summary["band_levels"] = [{"wavelength": float(w), "initial_db": float(a), "final_db": float(b)}
                               for w, a, b in zip(c, initial, final) if np.isfinite(a) and np.isfinite(b)]
     if np.any(np.isfinite(growth)):

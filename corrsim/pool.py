@@ -48,32 +48,60 @@ def process_pool(workers: int):
 SCHEDULER_TIMEOUT = 10.0     # s to reach a Dask scheduler before giving up
 
 
-def map_jobs(function, jobs: list, workers: int = 1, scheduler: str | None = None) -> list:
-    """``[function(job) for job in jobs]``, on a Dask cluster (``scheduler``: an address, or "local" for a
-    ``LocalCluster`` of ``workers`` processes on this machine), on a process pool of ``workers``, or here. Only
-    plain data crosses process boundaries: jobs and results must pickle."""
-    if scheduler:
+class DaskExecutor:
+    """The part of ``concurrent.futures.Executor`` that corrsim uses (``submit``, ``map``, ``shutdown``) on a
+    Dask cluster: ``scheduler`` is an address (tcp://host:8786) or "local" for a ``LocalCluster`` of
+    ``workers`` processes on this machine. Workers elsewhere must see the run directory's paths (a shared file
+    system), as the jobs pass paths, not files."""
+
+    def __init__(self, scheduler: str, workers: int = 1):
         from dask.distributed import Client, LocalCluster
 
         from .errors import ConfigError
 
+        self.cluster = None
         if scheduler == "local":
-            cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
-                                   dashboard_address=None)
-            client = Client(cluster)
+            self.cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
+                                        dashboard_address=None)
+            self.client = Client(self.cluster)
         else:
             try:
-                cluster, client = None, Client(scheduler, timeout=SCHEDULER_TIMEOUT)
+                self.client = Client(scheduler, timeout=SCHEDULER_TIMEOUT)
             except (OSError, TimeoutError, ValueError) as exc:
                 raise ConfigError(f"cannot connect to the Dask scheduler at {scheduler} "
                                   f"({(str(exc).splitlines() or [type(exc).__name__])[0]})") from None
-        try:
-            return client.gather(client.map(function, jobs, pure=False))
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
-    if workers > 1 and len(jobs) > 1:
-        with process_pool(min(workers, len(jobs))) as pool:
-            return list(pool.map(function, jobs))
-    return [function(job) for job in jobs]
+
+    def submit(self, function, *args):
+        return self.client.submit(function, *args, pure=False)      # a future with .result()
+
+    def map(self, function, jobs):
+        return self.client.gather(self.client.map(function, list(jobs), pure=False))
+
+    def shutdown(self) -> None:
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.shutdown()
+
+
+def executor(workers: int = 1, scheduler: str | None = None):
+    """Where parallel work goes: a :class:`DaskExecutor` given a ``scheduler``, a :func:`process_pool` of
+    ``workers`` if more than one, else None (here, in this process)."""
+    if scheduler:
+        return DaskExecutor(scheduler, workers)
+    return process_pool(workers) if workers > 1 else None
+
+
+def map_jobs(function, jobs: list, workers: int = 1, scheduler: str | None = None) -> list:
+    """``[function(job) for job in jobs]``, on a Dask cluster (``scheduler``: an address, or "local" for a
+    ``LocalCluster`` of ``workers`` processes on this machine), on a process pool of ``workers``, or here. Only
+    plain data crosses process boundaries: jobs and results must pickle."""
+    if not scheduler and (workers <= 1 or len(jobs) <= 1):
+        return [function(job) for job in jobs]
+    with executor(workers if scheduler else min(workers, len(jobs)), scheduler) as pool:
+        return list(pool.map(function, jobs))

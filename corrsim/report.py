@@ -91,6 +91,39 @@ def _save_tf(fig, ax, path: Path, ylabel: str, title: str, legend_size: int) -> 
     plt.close(fig)
 
 
+def _class_growth_figure(growth: dict, path: Path) -> None:
+    """Growth per iteration of every 1/3-octave level, per traffic class alone and for the mix, with the
+    classes' range shaded: the spread of growth that a traffic mix or an input distribution implies."""
+    import matplotlib.pyplot as plt
+
+    wl = np.array(growth["wavelength"]) * 100
+
+    def arr(values):
+        return np.array([np.nan if v is None else v for v in values])
+
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    rows = np.array([arr(v) for v in growth["classes_db_per_iteration"].values()])
+    ax.fill_between(wl, np.nanmin(rows, axis=0), np.nanmax(rows, axis=0), color="0.85", label="range of the classes")
+    for k, (name, values) in enumerate(growth["classes_db_per_iteration"].items()):
+        ax.semilogx(wl, arr(values), color=f"C{k}", lw=0.9, label=name)
+    ax.semilogx(wl, arr(growth["mix_db_per_iteration"]), color="k", lw=2, label="the mix")
+    dom = growth.get("dominant_band")
+    title = "roughness growth per iteration, each class alone and the mix"
+    if dom:
+        title += (f"\nat {dom['wavelength'] * 100:.1f} cm: classes {dom['min_db_per_iteration']:.2f} to "
+                  f"{dom['max_db_per_iteration']:.2f} dB, mean {dom['mean_db_per_iteration']:.2f} +- "
+                  f"{dom['std_db_per_iteration']:.2f} dB")
+    _wavelength_axis(ax)
+    ax.set_xlabel("wavelength (cm)")
+    ax.set_ylabel("level growth per iteration (dB)")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(True, which="both", lw=0.3)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+
+
 def make_report(run_dir, study=None) -> dict:
     """Figures (PNG) and ``summary.json`` of a run directory in ``RUN_DIR/report``; ``study`` defaults to the
     one its ``config.toml`` describes."""
@@ -188,6 +221,9 @@ def make_report(run_dir, study=None) -> dict:
                         "wavelength": float(wl[ok][np.argmax(mag[ok])]), "magnitude_per_passage": float(mag[ok].max())}
         _save_tf(fig, ax, out / "transfer_function_classes.png", "|H| per passage of the class (-)",
                  "transfer function per traffic class (iteration 1)", 7)
+        growth = summary.get("class_spread", {}).get("growth")
+        if growth:
+            _class_growth_figure(growth, out / "growth_classes.png")
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
     volumes = summary.get("wear_volume", {})
@@ -204,7 +240,7 @@ def make_report(run_dir, study=None) -> dict:
     plt.close(fig)
 
     summary["figures"] = [str(out / f) for f in ("rail_surface.png", "spectra.png", "transfer_function.png",
-                                                 "wear.png")] + ([str(out / "transfer_function_classes.png")]
-                                                                 if classes else [])
+                                                 "wear.png", "transfer_function_classes.png", "growth_classes.png")
+                          if (out / f).is_file() and (classes or "classes" not in f)]
     atomic_write_json(out / "summary.json", summary)
     return summary

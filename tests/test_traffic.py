@@ -26,11 +26,13 @@ def runs(tmp_path_factory):
                "mix": SMALL + TWO.format(a="fast", sa=30.0, b="slow", sb=20.0),
                # the same two classes in parallel, one per worker of the process pool
                "pool": SMALL.replace("workers = 1", "workers = 2") + TWO.format(a="x", sa=30.0, b="y", sb=30.0)}
+    configs["dask"] = configs["pool"]         # the same on a local Dask cluster of two worker processes
     out = {}
     for name, text in configs.items():
         (root / f"{name}.toml").write_text(text)
         res = CliRunner().invoke(main, ["iterate", "--config", str(root / f"{name}.toml"), "--passes", "2000",
-                                        "--out", str(root / name)])
+                                        "--out", str(root / name)] + (["--scheduler", "local"] if name == "dask"
+                                                                      else []))
         assert res.exit_code == 0, res.output
         out[name] = root / name
     return out
@@ -45,6 +47,7 @@ def test_two_identical_classes_give_the_rail_of_one(runs):
     assert np.max(np.abs(one.wear)) > 0
     np.testing.assert_allclose(two.wear, one.wear, rtol=0, atol=1e-12 * np.max(np.abs(one.wear)))
     np.testing.assert_array_equal(pooled.wear, two.wear)         # the classes in parallel: the same rail
+    np.testing.assert_array_equal(_rail(runs["dask"]).wear, two.wear)   # and on Dask
     summary = json.loads((runs["same"] / "summary.json").read_text())
     assert set(summary["classes"]) == {"x", "y"}
     assert (runs["same"] / "traffic" / "x" / "run_in" / "state.npz").is_file()
@@ -96,6 +99,22 @@ def test_report_of_a_traffic_mix_shows_each_class(runs):
     assert 0 < spread["wear_volume_per_passage_min"] <= spread["wear_volume_per_passage_mean"] \
         <= spread["wear_volume_per_passage_max"]
     assert (runs["mix"] / "report" / "transfer_function_classes.png").stat().st_size > 10_000
+    # the growth spread: the mix's growth at its dominant band lies within the classes' range
+    dom = spread["growth"]["dominant_band"]
+    assert dom["min_db_per_iteration"] - 1e-3 <= dom["mix_db_per_iteration"] <= dom["max_db_per_iteration"] + 1e-3
+    assert dom["min_db_per_iteration"] <= dom["mean_db_per_iteration"] <= dom["max_db_per_iteration"]
+    assert dom["max_db_per_iteration"] > dom["min_db_per_iteration"]          # the two speeds differ
+    assert (runs["mix"] / "report" / "growth_classes.png").stat().st_size > 10_000
+
+
+def test_identical_classes_each_grow_as_the_mix(runs):
+    """Two identical classes: each alone grows every band exactly as the mix does, and the spread is nil."""
+    summary = json.loads((runs["same"] / "summary.json").read_text())
+    growth = summary["class_spread"]["growth"]
+    mix = np.array([np.nan if g is None else g for g in growth["mix_db_per_iteration"]])
+    for values in growth["classes_db_per_iteration"].values():
+        np.testing.assert_allclose([np.nan if g is None else g for g in values], mix, rtol=0, atol=1e-9)
+    assert growth["dominant_band"]["std_db_per_iteration"] < 1e-9
 
 
 def test_distributions_become_weighted_classes(tmp_path):
