@@ -23,8 +23,10 @@ Model (Kalker 1990, *Three-dimensional elastic bodies in rolling contact*, ch. 2
   traction field seen from x + dq (Kalker 1990, ch. 5). Coulomb friction: |q| <= mu p; where |q| < mu p the
   element adheres (S = 0), where S != 0 the traction lies on the bound and opposes S. Steady rolling is the
   limit of equal steps (u' from the current traction); a shift problem (Cattaneo) has u' = 0 and no rolling;
-* tangential solver: block Gauss-Seidel over the elements in contact, marching from the leading edge, with the
-  exact local 2 x 2 Coulomb problem per element (the scheme of Kalker's TANG / CONTACT's ConvexGS family).
+* tangential solvers: for shift and transient problems block Gauss-Seidel over the elements in contact, marching
+  from the leading edge, with the exact local 2 x 2 Coulomb problem per element (the scheme of Kalker's TANG /
+  CONTACT's ConvexGS family); for steady rolling, whose operator A - A(x + dx) is not symmetric and defeats
+  Gauss-Seidel, a semismooth Newton method on the projection form of Coulomb's law (:func:`_steady_newton`).
 
 Sign conventions follow Kalker: the linear theory limit is Fx = -G a b C11 xi. All quantities are SI.
 """
@@ -45,6 +47,7 @@ EXTERIOR, ADHESION, SLIP = 0, 1, 2
 # the tangential solvers hold the coupling of the contact set as a dense (2m, 2m) matrix: 3000 elements
 # take 288 MB
 MAX_CONTACT_ELEMENTS = 3000
+STEADY_NEWTON_ITERATIONS = 60       # semismooth Newton iterations of a steady solve (7-10 on the metro case)
 
 
 # ------------------------------------------------------------------------------------------------ grid
@@ -495,67 +498,183 @@ def _check_coulomb(q, S, slip, g, tol=1e-6):
         raise ConvergenceError("tangential solution breaks Coulomb's law in the slip area")
 
 
-def _active_set_solve(K, w, g, q0=None, max_outer=200, tol=1e-10):
-    """Tangential problem S = w + K q with Coulomb friction by Kalker's active-set strategy.
+@njit(cache=True, fastmath=True)
+def _coulomb_residual(K, w, g, rho, q, S, z, F):
+    """S = w + K q; z = q - rho S; F = q - P(z) with P the projection onto the discs |q_a| <= g_a.
+    Returns max |F| (Pa)."""
+    m = g.size
+    n2 = 2 * m
+    for a_ in range(n2):
+        acc = w[a_]
+        row = K[a_]
+        for b_ in range(n2):
+            acc += row[b_] * q[b_]
+        S[a_] = acc
+    worst = 0.0
+    for a_ in range(m):
+        zx = q[a_] - rho[a_] * S[a_]
+        zy = q[m + a_] - rho[a_] * S[m + a_]
+        z[a_], z[m + a_] = zx, zy
+        mag = math.sqrt(zx * zx + zy * zy)
+        if mag > g[a_]:
+            sc = g[a_] / mag
+            zx *= sc
+            zy *= sc
+        fx, fy = q[a_] - zx, q[m + a_] - zy
+        F[a_], F[m + a_] = fx, fy
+        worst = max(worst, abs(fx), abs(fy))
+    return worst
 
-    K (2m, 2m), w (2m,) stacked [x..., y...], bound g (m,). Adhesion elements: S = 0 (linear solve); slip
-    elements: q = -g S/|S| with the slip direction iterated to a fixed point; elements move between the sets
-    until nothing changes. For the non-symmetric steady-rolling operator this converges for full adhesion and
-    near-full sliding but usually cycles with partial slip; a result that breaks Coulomb's law anywhere is
-    refused (InputError), and the caller then marches transient steps instead. Returns (q, S, slip mask,
-    outer iterations).
+
+@njit(cache=True, fastmath=True)
+def _newton_step(K, g, rho, z, F, col, tx, ty, alpha):
+    """The Newton step dq of :func:`_steady_newton`: J dq = -F with J = I - D (I - rho K), solved in reduced
+    form. At a slip element (|z| > g; n = z/|z|, t its normal, f = g/|z|) D kills n, so J's n-row reads
+    n . dq = -n . F (known), and its t-row (1 - f) t . dq + f rho t . (K dq) = -t . F; at an adhesion element
+    D = I and J's rows are rho (K dq) = -F. Unknowns: dq at adhesion elements (2 each) and t . dq at slip
+    elements (1 each): a dense system of 2 n_adhesion + n_slip instead of 2 m equations."""
+    m = g.size
+    n2 = 2 * m
+    nr = 0
+    for a_ in range(m):
+        zx, zy = z[a_], z[m + a_]
+        mag = math.sqrt(zx * zx + zy * zy)
+        if mag > g[a_]:
+            col[a_] = -1 - nr                     # slip: one unknown (t . dq)
+            tx[a_], ty[a_] = -zy / mag, zx / mag
+            fn = -(F[a_] * zx + F[m + a_] * zy) / mag
+            alpha[a_], alpha[m + a_] = fn * zx / mag, fn * zy / mag      # the known part (n . dq) n
+            nr += 1
+        else:
+            col[a_] = nr                          # adhesion: two unknowns (dq_x, dq_y)
+            alpha[a_], alpha[m + a_] = 0.0, 0.0
+            nr += 2
+    R = np.zeros((nr, nr))
+    rhs = np.empty(nr)
+    Ka = np.empty(n2)                             # K alpha: the known part's shift
+    for i_ in range(n2):
+        acc = 0.0
+        row = K[i_]
+        for b_ in range(n2):
+            acc += row[b_] * alpha[b_]
+        Ka[i_] = acc
+    for a_ in range(m):
+        rowx = K[a_]
+        rowy = K[m + a_]
+        c = col[a_]
+        if c >= 0:                                # adhesion rows: (K dq)_a = -F_a / rho_a
+            r = c
+            rhs[r] = -F[a_] / rho[a_] - Ka[a_]
+            rhs[r + 1] = -F[m + a_] / rho[a_] - Ka[m + a_]
+            for b_ in range(m):
+                cb = col[b_]
+                if cb >= 0:
+                    R[r, cb] = rowx[b_]
+                    R[r, cb + 1] = rowx[m + b_]
+                    R[r + 1, cb] = rowy[b_]
+                    R[r + 1, cb + 1] = rowy[m + b_]
+                else:
+                    k = -1 - cb
+                    R[r, k] = rowx[b_] * tx[b_] + rowx[m + b_] * ty[b_]
+                    R[r + 1, k] = rowy[b_] * tx[b_] + rowy[m + b_] * ty[b_]
+        else:                                     # slip row: (1 - f) t.dq + f rho t.(K dq) = -t.F
+            r = -1 - c
+            zx, zy = z[a_], z[m + a_]
+            f = g[a_] / math.sqrt(zx * zx + zy * zy)
+            ta, tb = tx[a_], ty[a_]
+            fr = f * rho[a_]
+            rhs[r] = -(F[a_] * ta + F[m + a_] * tb) - fr * (ta * Ka[a_] + tb * Ka[m + a_])
+            for b_ in range(m):
+                cb = col[b_]
+                kx_x = ta * rowx[b_] + tb * rowy[b_]           # t . K[:, b_x]
+                kx_y = ta * rowx[m + b_] + tb * rowy[m + b_]   # t . K[:, b_y]
+                if cb >= 0:
+                    R[r, cb] = fr * kx_x
+                    R[r, cb + 1] = fr * kx_y
+                else:
+                    k = -1 - cb
+                    R[r, k] = fr * (kx_x * tx[b_] + kx_y * ty[b_])
+            R[r, r] += 1.0 - f
+    sol = np.linalg.solve(R, rhs)
+    step = np.empty(n2)
+    for a_ in range(m):
+        c = col[a_]
+        if c >= 0:
+            step[a_], step[m + a_] = sol[c], sol[c + 1]
+        else:
+            beta = sol[-1 - c]
+            step[a_] = alpha[a_] + beta * tx[a_]
+            step[m + a_] = alpha[m + a_] + beta * ty[a_]
+    return step
+
+
+@njit(cache=True, fastmath=True)
+def _steady_newton(K, w, g, q, tol, maxit):
+    """Steady rolling's tangential problem S = w + K q with Coulomb friction by a semismooth Newton method.
+
+    K (2m, 2m) is the non-symmetric steady coupling A - A(x + dx) of the contact set, w (2m,) the rigid shift,
+    g (m,) the traction bound mu p, q (2m,) the traction (start on entry, solution on exit). Coulomb's law
+    (|q| <= g; S = 0 where |q| < g; q = -g S/|S| where S != 0) is the fixed point q = P(q - rho S) of the
+    projection P onto the discs, for any positive scalar rho per element (one rho for both directions: with
+    different rho in x and y the fixed point no longer has q opposite to S); here rho_a = 1/C_aa with C_aa the
+    element's own steady compliance. Newton's method on F(q) = q - P(q - rho S(q)) with the generalised
+    Jacobian J = I - D (I - rho K), D = dP/dz (identity inside the disc, g/|z| (I - n n^T) outside), and a
+    backtracking line search on max |F| (Alart & Curnier 1991, Comput. Methods Appl. Mech. Engrg 92, for the
+    formulation; Vollebregt 2014, JOTA 162, on why a Gauss-Seidel sweep fails for the steady operator: its
+    strong upwind coupling equals the diagonal). Returns (S, slip mask, iterations, converged).
     """
     m = g.size
-    q = np.zeros(2 * m) if q0 is None else q0.copy()
-    mag = np.hypot(q[:m], q[m:])
-    slip = (mag >= g * (1 - 1e-12)) | (g <= 0)  # no friction: slip with zero traction
-    e = np.zeros((2, m))
-    e[:, slip] = -np.stack([q[:m][slip], q[m:][slip]]) / np.maximum(mag[slip], 1e-300)
-    returns = np.zeros(m, dtype=np.int64)
-    for outer in range(1, max_outer + 1):
-        adh = ~slip & (g > 0)
-        q_slip = np.zeros(2 * m)
-        q_slip[:m][slip] = -g[slip] * e[0, slip]
-        q_slip[m:][slip] = -g[slip] * e[1, slip]
-        rows = np.concatenate([np.flatnonzero(adh), m + np.flatnonzero(adh)])
-        q = q_slip.copy()
-        if rows.size:
-            rhs = -(w[rows] + K[rows] @ q_slip)
-            q[rows] = np.linalg.solve(K[np.ix_(rows, rows)], rhs)
-        S = w + K @ q
-        S[rows] = 0.0
-        sx, sy = S[:m], S[m:]
-        mag = np.hypot(q[:m], q[m:])
-        smag = np.hypot(sx, sy)
-        changed = False
-        # adhesion elements over the traction bound start to slip (in the direction opposite to q)
-        over = adh & (mag > g * (1 + 1e-9))
-        if np.any(over):
-            e[0, over] = -q[:m][over] / mag[over]
-            e[1, over] = -q[m:][over] / mag[over]
-            slip |= over
-            changed = True
-        # slip elements whose shift turned against the assumed slip direction stick again (a small
-        # tolerance keeps round-off at the slip boundary from flipping elements back and forth)
-        back = slip & ((sx * e[0] + sy * e[1]) < -1e-9 * max(smag.max(initial=0.0), 1e-300))
-        # an element that went back to adhesion twice already stays in slip: at the slip boundary of
-        # short strips the discrete problem can otherwise cycle between two neighbouring states
-        back &= returns < 2
-        if np.any(back):
-            slip &= ~back
-            returns[back] += 1
-            changed = True
-        # new slip directions
-        # slip directions follow the shift where it is clearly non-zero; at the slip boundary the direction
-        # of a vanishing shift is undetermined and iterating it does not converge
-        moving = slip & ~back & (smag > 1e-3 * smag.max(initial=0.0)) & ((sx * e[0] + sy * e[1]) > 0)
-        ex, ey = sx[moving] / smag[moving], sy[moving] / smag[moving]
-        turn = np.max(np.hypot(ex - e[0, moving], ey - e[1, moving]), initial=0.0)
-        e[0, moving], e[1, moving] = ex, ey
-        if not changed and turn <= tol:
-            _check_coulomb(q, S, slip, g)
-            return q, S, slip, outer
-    raise ConvergenceError(f"steady tangential problem did not converge in {max_outer} active-set iterations")
+    n2 = 2 * m
+    rho = np.empty(m)
+    gmax = 0.0
+    for a_ in range(m):
+        rho[a_] = 2.0 / (K[a_, a_] + K[m + a_, m + a_])
+        gmax = max(gmax, g[a_])
+    limit = tol * max(gmax, 1e-300)
+    S = np.empty(n2)
+    z = np.empty(n2)
+    F = np.empty(n2)
+    St = np.empty(n2)
+    zt = np.empty(n2)
+    Ft = np.empty(n2)
+    qt = np.empty(n2)
+    col = np.empty(m, dtype=np.int64)
+    tx = np.empty(m)
+    ty = np.empty(m)
+    alpha = np.empty(2 * m)
+    worst = _coulomb_residual(K, w, g, rho, q, S, z, F)
+    converged = False
+    it = 0
+    for it in range(1, maxit + 1):
+        if worst <= limit:
+            converged = True
+            break
+        step = _newton_step(K, g, rho, z, F, col, tx, ty, alpha)
+        lam = 1.0
+        while True:
+            for b_ in range(n2):
+                qt[b_] = q[b_] + lam * step[b_]
+            trial = _coulomb_residual(K, w, g, rho, qt, St, zt, Ft)
+            if trial < (1.0 - 1e-4 * lam) * worst or lam < 1e-3:
+                break
+            lam *= 0.5
+        for b_ in range(n2):
+            q[b_], S[b_], z[b_], F[b_] = qt[b_], St[b_], zt[b_], Ft[b_]
+        worst = trial
+    # the final state: the traction projected onto the discs (|q| <= g exactly; it moves by F, within the
+    # tolerance), slip where it is on the bound, adhesion elements' shift exactly zero
+    for b_ in range(n2):
+        q[b_] -= F[b_]
+    _coulomb_residual(K, w, g, rho, q, S, z, F)
+    slip = np.zeros(m, dtype=np.bool_)
+    for a_ in range(m):
+        zx, zy = z[a_], z[m + a_]
+        if zx * zx + zy * zy > g[a_] * g[a_] or g[a_] <= 0.0:
+            slip[a_] = True
+        else:
+            S[a_] = 0.0
+            S[m + a_] = 0.0
+    return S, slip, it, converged
 
 
 # ---------------------------------------------------------------------------------------- results
@@ -804,13 +923,18 @@ class KalkerSolver:
         idx = _contact_list(pf, g.nx, g.ny)
         r0, q0, bound = _gather(idx, w, uprev, q, pf, self.friction)
         if steady:
-            try:
-                qv, sv, slip, its = _active_set_solve(self._blocks(idx, True), r0, bound, q0, max_outer=12)
-            except ConvergenceError:
-                # the active-set strategy can cycle at the slip boundary of the non-symmetric steady operator;
-                # the steady state is then found as the limit of transient steps (counted: never silent)
+            qv = q0.copy()
+            sv, slip, its, ok = _steady_newton(self._blocks(idx, True), r0, bound, qv, self.tol, STEADY_NEWTON_ITERATIONS)
+            if ok:
+                try:
+                    _check_coulomb(qv, sv, slip, bound)
+                except ConvergenceError:
+                    ok = False
+            if not ok:
+                # not seen on any case so far; the steady state is then found as the limit of transient steps
+                # (counted: never silent)
                 if not allow_marching:
-                    raise
+                    raise ConvergenceError(f"steady tangential problem did not converge in {its} Newton iterations")
                 self.fallbacks += 1
                 return self._steady_by_marching(p, w, q)
         else:

@@ -250,11 +250,10 @@ def test_too_small_grids_refused():
 
 
 def test_steady_fallback_to_marching_is_counted(monkeypatch):
-    """A steady solve that falls back from the active-set solver to transient marching says so (issue 12: the
-    fallback is never silent): counted in the result's iterations and on the solver. Transient steps never
-    count one."""
+    """The steady solver converges directly on the metro case (no fallback); a steady solve that had to fall
+    back to transient marching would say so (issue 12: never silent): counted in the result's iterations and on
+    the solver. Transient steps never count one."""
     import contact.kalker as kalker
-    from contact.errors import ConvergenceError
 
     grid = Grid.covering(-0.009, 0.009, -0.008, 0.008, 1e-3)
     h = hertz_undeformed_distance(grid, 1.5496431198, 2.1660669487)
@@ -264,12 +263,16 @@ def test_steady_fallback_to_marching_is_counted(monkeypatch):
         run.step(h, 50e3, (-0.002, 0.005, 0.5))
     assert solver.fallbacks == 0
     first = solver.solve(h, 50e3, "steady", (-0.002, 0.005, 0.5))
-    assert first.iterations["fallback"] == solver.fallbacks      # whatever today's solver does, it is told
+    assert first.iterations["fallback"] == solver.fallbacks == 0
+    assert first.iterations["tangential"] <= 15                   # Newton iterations
 
-    def cycling(*args, **kwargs):
-        raise ConvergenceError("cycles")
+    newton = kalker._steady_newton
 
-    monkeypatch.setattr(kalker, "_active_set_solve", cycling)
+    def stalling(K, w, g, q, tol, maxit):
+        S, slip, its, ok = newton(K, w, g, q, tol, 1)
+        return S, slip, its, False
+
+    monkeypatch.setattr(kalker, "_steady_newton", stalling)
     before = solver.fallbacks
     marched = solver.solve(h, 50e3, "steady", (-0.002, 0.005, 0.5))
     assert marched.iterations["fallback"] == 1 and solver.fallbacks == before + 1
