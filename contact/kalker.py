@@ -40,14 +40,27 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
+from .convolution import GridConvolution, normal_solve_fft
+from .tangential_krylov import coulomb_newton_krylov
 from .errors import ContactGridError, ConvergenceError, InputError
 from .hertz import check_material
 
 EXTERIOR, ADHESION, SLIP = 0, 1, 2
-# the tangential solvers hold the coupling of the contact set as a dense (2m, 2m) matrix: 3000 elements
-# take 288 MB
-MAX_CONTACT_ELEMENTS = 3000
-STEADY_NEWTON_ITERATIONS = 60       # semismooth Newton iterations of a steady solve (7-10 on the metro case)
+# the largest contact solved (elements in contact): large contacts take their products by FFT, with memory
+# O(grid), about 3 kB per grid element (MEMORY_PER_GRID_ELEMENT, measured) against the limit MEMORY_LIMIT
+MAX_CONTACT_ELEMENTS = 100_000
+MEMORY_LIMIT = 2 * 1024**3          # bytes
+# the spin term's lateral offset as a fraction of the rolling step (CONTACT's FACPHI; see docs/kalker.md for the
+# grid convergence of both choices that fixes this default)
+SPIN_OFFSET = 0.0
+STEADY_NEWTON_ITERATIONS = 60
+# grids of at least this many elements take their influence products by FFT (contact.convolution); below it the
+# dense products over the loaded elements are faster (measured crossover, docs/kalker.md)
+FFT_GRID_ELEMENTS = 1000
+# contacts of more elements solve their tangential problem matrix-free (contact.tangential_krylov) instead of
+# with the dense coupling (32 (2m)^2 bytes); measured crossovers on the metro case (docs/kalker.md)
+DENSE_STEADY_ELEMENTS = 400
+DENSE_TRANSIENT_ELEMENTS = 700       # semismooth Newton iterations of a steady solve (7-10 on the metro case)
 
 
 # ------------------------------------------------------------------------------------------------ grid
@@ -793,9 +806,16 @@ class KalkerSolver:
     """
 
     def __init__(self, grid: Grid, shear_modulus: float, poisson_ratio: float, friction: float,
-                 tol: float = 1e-8, max_iterations: int = 5000):
+                 tol: float = 1e-8, max_iterations: int = 5000, spin_offset: float = SPIN_OFFSET,
+                 max_contact_elements: int = MAX_CONTACT_ELEMENTS, memory_limit: int = MEMORY_LIMIT):
         if not (math.isfinite(friction) and friction >= 0):
             raise InputError(f"friction coefficient must be >= 0, got {friction}")
+        if not (math.isfinite(spin_offset) and -1.0 <= spin_offset <= 1.0):
+            raise InputError(f"spin_offset must lie between -1 and 1 (a fraction of the element), got {spin_offset}")
+        self.spin_offset = float(spin_offset)
+        # the dense tangential solvers need 32 (2m)^2 bytes for m contact elements: a study may lift the cap
+        self.max_contact_elements = int(max_contact_elements)
+        self.memory_limit = int(memory_limit)
         self.grid = grid
         self.influence = Influence(grid, shear_modulus, poisson_ratio)
         self.friction = float(friction)
@@ -806,6 +826,25 @@ class KalkerSolver:
         # steady solves that fell back from the active-set solver to marching transient steps (issue 12: the
         # fallback is the whole speed gap to CONTACT's steady solver; reported, not hidden)
         self.fallbacks = 0
+
+    def tangential_memory(self, n_contact: int) -> int:
+        """Bytes a tangential solve of ``n_contact`` elements needs beyond the grid's own tables: the dense
+        couplings (up to three (2m)^2 matrices cached, and the Newton matrix) for small contacts, else the FFT
+        spectra and work arrays of the grid and the GMRES basis (61 vectors of 2m)."""
+        m = int(n_contact)
+        if m <= max(DENSE_STEADY_ELEMENTS, DENSE_TRANSIENT_ELEMENTS):
+            return 4 * 8 * (2 * m) ** 2
+        n = self.grid.nx * self.grid.ny
+        return 9 * n * (4 * 16 // 2 + 3 * 8) + 70 * 2 * m * 8
+
+    def _convolution(self, shift: int = 0):
+        """The FFT convolutions of this grid's influence tables (built on first use)."""
+        key = f"_conv{shift}"
+        if getattr(self, key, None) is None:
+            inf = self.influence
+            setattr(self, key, GridConvolution({"normal": inf.normal, "xx": inf.xx, "xy": inf.xy, "yy": inf.yy},
+                                               self.grid.nx, self.grid.ny, shift))
+        return getattr(self, key)
 
     def clear_cache(self) -> None:
         """Forget the cached coupling of the last contact set (e.g. to time a solve from scratch)."""
@@ -838,17 +877,23 @@ class KalkerSolver:
             raise InputError(f"approach must be finite, got {approach}")
         g = self.grid
         estimate = self.estimated_contact_elements(h, normal_force, approach)
-        if estimate > 2 * MAX_CONTACT_ELEMENTS:
+        if estimate > 2 * self.max_contact_elements:
             raise ContactGridError(f"the contact would cover about {estimate:.0f} elements, more than twice the "
-                                   f"dense tangential solver's limit of {MAX_CONTACT_ELEMENTS}; use larger elements")
+                                   f"solver's limit of {self.max_contact_elements}; use larger elements")
         p = np.zeros(g.nx * g.ny) if warm is None else np.array(warm, dtype=float).ravel()
         if p.size != g.nx * g.ny:
             p = np.zeros(g.nx * g.ny)
         force_control = normal_force is not None
-        p, delta, its, ok = _normal_solve(h.ravel(), self.influence.normal, g.nx, g.ny, g.area,
-                                          normal_force if force_control else 0.0,
-                                          0.0 if force_control else approach, force_control, p,
-                                          self.tol, self.max_iterations)
+        if g.nx * g.ny >= FFT_GRID_ELEMENTS:
+            p, delta, its, ok = normal_solve_fft(h, self._convolution(), self.influence.normal[g.nx, g.ny - 1],
+                                                 g.area, normal_force if force_control else 0.0,
+                                                 0.0 if force_control else approach, force_control,
+                                                 p.reshape(g.nx, g.ny), self.tol, self.max_iterations)
+        else:
+            p, delta, its, ok = _normal_solve(h.ravel(), self.influence.normal, g.nx, g.ny, g.area,
+                                              normal_force if force_control else 0.0,
+                                              0.0 if force_control else approach, force_control, p,
+                                              self.tol, self.max_iterations)
         if not ok:
             raise ConvergenceError(f"normal problem did not converge in {its} iterations")
         p = p.reshape(g.nx, g.ny)
@@ -858,9 +903,14 @@ class KalkerSolver:
         n_contact = int(np.count_nonzero(p > 0))
         if n_contact < 3:
             raise ContactGridError(f"the contact covers only {n_contact} element(s); use smaller elements")
-        if n_contact > MAX_CONTACT_ELEMENTS:
-            raise InputError(f"the contact covers {n_contact} elements, more than the dense tangential solver's "
-                             f"limit of {MAX_CONTACT_ELEMENTS}; use larger elements")
+        if n_contact > self.max_contact_elements:
+            raise InputError(f"the contact covers {n_contact} elements, more than the solver's limit of "
+                             f"{self.max_contact_elements}; use larger elements")
+        need = self.tangential_memory(n_contact)
+        if need > self.memory_limit:
+            raise InputError(f"the tangential problem of {n_contact} contact elements on a {g.nx} x {g.ny} grid "
+                             f"would need about {need / 1e9:.2f} GB, more than the limit of "
+                             f"{self.memory_limit / 1e9:.2f} GB; use larger elements or a smaller potential area")
         return p, float(delta), int(its)
 
     def estimated_contact_elements(self, h, normal_force=None, approach=None) -> float:
@@ -922,6 +972,14 @@ class KalkerSolver:
         pf = p.ravel()
         idx = _contact_list(pf, g.nx, g.ny)
         r0, q0, bound = _gather(idx, w, uprev, q, pf, self.friction)
+        if idx.size > (DENSE_STEADY_ELEMENTS if steady else DENSE_TRANSIENT_ELEMENTS):
+            # a large contact: matrix-free semismooth Newton with FFT products (memory as the grid)
+            apply_k, own = self._fft_coupling(idx, steady)
+            qv, sv, slip, its, inner, ok = coulomb_newton_krylov(apply_k, own, r0, bound, q0, self.tol)
+            if not ok:
+                raise ConvergenceError(f"tangential problem did not converge in {its} Newton iterations")
+            qx, qy, sx, sy, state = _scatter(idx, qv, sv, slip, g.nx, g.ny)
+            return qx, qy, sx, sy, state, int(its)
         if steady:
             qv = q0.copy()
             sv, slip, its, ok = _steady_newton(self._blocks(idx, True), r0, bound, qv, self.tol, STEADY_NEWTON_ITERATIONS)
@@ -945,6 +1003,33 @@ class KalkerSolver:
                 raise ConvergenceError(f"tangential problem did not converge in {its} sweeps")
         qx, qy, sx, sy, state = _scatter(idx, qv, sv, slip, g.nx, g.ny)
         return qx, qy, sx, sy, state, int(its)
+
+    def _fft_coupling(self, idx, steady):
+        """K v on the contact set ``idx`` by FFT (transient and shift: A; steady: A - A(x + dx)) and K's
+        diagonal."""
+        g = self.grid
+        conv = self._convolution(0)
+        n = g.nx * g.ny
+        m = idx.size
+
+        def apply_k(v):
+            fx = np.zeros(n)
+            fy = np.zeros(n)
+            fx[idx], fy[idx] = v[:m], v[m:]
+            sx, sy = conv.spectrum(fx.reshape(g.nx, g.ny)), conv.spectrum(fy.reshape(g.nx, g.ny))
+            full_x = conv.full([("xx", sx), ("xy", sy)])
+            full_y = conv.full([("xy", sx), ("yy", sy)])
+            ux, uy = conv.window(full_x, 0), conv.window(full_y, 0)
+            if steady:
+                ux = ux - conv.window(full_x, 1)
+                uy = uy - conv.window(full_y, 1)
+            return np.concatenate([ux.ravel()[idx], uy.ravel()[idx]])
+
+        inf = self.influence
+        cxx, cyy = inf.xx[g.nx, g.ny - 1], inf.yy[g.nx, g.ny - 1]
+        if steady:
+            cxx, cyy = cxx - inf.xx[g.nx + 1, g.ny - 1], cyy - inf.yy[g.nx + 1, g.ny - 1]
+        return apply_k, np.concatenate([np.full(m, cxx), np.full(m, cyy)])
 
     def _steady_by_marching(self, p, w, q, max_patch_lengths: int = 100, force_tol: float = 1e-5):
         """Steady rolling as the limit of transient steps of one element with constant inputs.
@@ -998,13 +1083,17 @@ class KalkerSolver:
                                                   "steps": step, "fallback": 1})
 
     def _rigid_shift_field(self, creepages, step):
+        """The rigid shift W (m) of every element over a rolling step of ``step`` metres:
+        W_x = step (xi - phi y), W_y = step (eta + phi (x + spin_offset step)). The spin's lateral term is taken
+        at the element centre (``spin_offset`` 0) or a fraction of the step further on, as CONTACT's FACPHI
+        (1/6 there by default; Vollebregt, CONTACT user guide, the CHI, DQ, VELOC, FACPHI input)."""
         xi, eta, phi = creepages
         X, Y = self._mesh
         out = np.empty((2,) + X.shape)
         np.multiply(Y, -phi * step, out=out[0])
         out[0] += step * xi
         np.multiply(X, phi * step, out=out[1])
-        out[1] += step * eta
+        out[1] += step * (eta + phi * self.spin_offset * step)
         return out
 
     def _shifted_displacement(self, q_prev, p, p_prev=None):
@@ -1012,6 +1101,13 @@ class KalkerSolver:
         g = self.grid
         inf = self.influence
         targets = _contact_list(p.ravel(), g.nx, g.ny)
+        if g.nx * g.ny >= FFT_GRID_ELEMENTS:          # a large grid: both products at once by FFT
+            conv = self._convolution(0)
+            sx, sy = conv.spectrum(q_prev[0]), conv.spectrum(q_prev[1])
+            out = np.zeros((2, g.nx * g.ny))
+            for k, terms in enumerate(([("xx", sx), ("xy", sy)], [("xy", sx), ("yy", sy)])):
+                out[k, targets] = conv.window(conv.full(terms), 1).ravel()[targets]
+            return out.reshape(2, g.nx, g.ny)
         if p_prev is not None and np.array_equal(p_prev > 0, p > 0):
             # same contact set as the previous step: one dense product with the cached shifted coupling
             m = targets.size

@@ -63,6 +63,7 @@ class ReevaluationSettings:
     nominal_radius: float               # m, wheel radius at the taping line
     inclination: float                  # slope of the rail's inclination (0 for a canted profile)
     tolerance: float                    # relative, of the Kalker solver
+    spin_offset: float                  # the spin term's lateral offset in the rolling step (-, CONTACT's FACPHI)
 
     def __post_init__(self):
         for name in ("element_size", "half_length", "half_width", "shear_modulus", "nominal_radius", "tolerance"):
@@ -104,7 +105,8 @@ def reevaluate_sequence(samples: dict, rail: RailSurface, wheel: Profile, settin
         raise InputError("contact sample arrays differ in length")
     s = settings
     grid = Grid.covering(-s.half_length, s.half_length, -s.half_width, s.half_width, s.element_size)
-    solver = KalkerSolver(grid, s.shear_modulus, s.poisson_ratio, s.friction, tol=s.tolerance)
+    solver = KalkerSolver(grid, s.shear_modulus, s.poisson_ratio, s.friction, tol=s.tolerance,
+                          spin_offset=s.spin_offset)
     run = solver.transient()
     beta = math.atan(s.inclination)
     sign = -1.0 if mirror else 1.0

@@ -10,7 +10,8 @@ Figures (JSON keys):
 * ``kalker_transient_steps_per_s``: Kalker transient rolling of the metro case on 1 mm elements, potential
   area [-7.5, 7.5] x [-6.5, 6.5] mm, normal problem (force control) included, 200 steps from rest;
   ``kalker_scaling`` gives ms per step and the split between normal and tangential solves at 1, 0.5 and
-  0.25 mm elements, and ms per steady-rolling case;
+  0.25 mm elements, ms per normal and per steady-rolling case (from scratch), the steady solver's Newton
+  iterations and ``fallback_count`` (steady solves that fell back to transient marching: 0 expected);
 * ``continuation_190_205_wall_s``: ``corrsim simulate`` continuation run 190 -> 205 m at 30 km/h, mu = 0.6,
   default car (leading bogie flexible, moving track), from the restart state of a run-in (``dynamics`` gives
   steps, us per step and the time spent in the wheel-rail element; the rest is Exudyn's own work);
@@ -75,33 +76,44 @@ def bench_geometry_table(repeats: int = 2) -> float:
 
 
 def bench_kalker(element: float, steps: int) -> dict:
-    """Transient and steady Kalker solves of the metro case on square elements of ``element`` metres."""
+    """Transient, normal and steady Kalker solves of the metro case on square elements of ``element`` metres,
+    on the potential area that ``corrsim contact solve`` gives by default (1.25 x the semi-axes: 13 x 10
+    elements at 1 mm, as in CONTACT's inputs in ``tools/contact-reference``). Medians over repeats."""
     m = _METRO
     hz = hertz_from_semi_axes(m["a"], m["b"], m["normal_force"], _G, _NU)
-    grid = Grid.covering(-7.5e-3, 7.5e-3, -6.5e-3, 6.5e-3, element)
+    grid = Grid.covering(-1.25 * m["a"], 1.25 * m["a"], -1.25 * m["b"], 1.25 * m["b"], element)
     t0 = time.perf_counter()
     solver = KalkerSolver(grid, _G, _NU, m["friction"])  # default tolerance, as the CLI
     t_influence = time.perf_counter() - t0
     h = hertz_undeformed_distance(grid, *hz.curvatures)
     warm = solver.transient()
     warm.step(h, m["normal_force"], m["creepages"])  # compile / load the numba cache
+    solver.solve(h, m["normal_force"], "steady", m["creepages"])
     run = solver.transient()
     t0 = time.perf_counter()
     for _ in range(steps):
         run.step(h, m["normal_force"], m["creepages"])
     wall = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    n_steady = 3
+    n_repeat = 5
+    normal = []
+    for _ in range(n_repeat):
+        t0 = time.perf_counter()
+        solver.normal(h, m["normal_force"])
+        normal.append(time.perf_counter() - t0)
     solver.fallbacks = 0
-    for _ in range(n_steady):
+    steady = []
+    for _ in range(n_repeat):
         solver.clear_cache()
-        solver.solve(h, m["normal_force"], "steady", m["creepages"])
-    steady = (time.perf_counter() - t0) / n_steady
+        t0 = time.perf_counter()
+        res = solver.solve(h, m["normal_force"], "steady", m["creepages"])
+        steady.append(time.perf_counter() - t0)
     return {"element_size": element, "grid": [grid.nx, grid.ny], "steps": steps, "tolerance": solver.tol,
             "ms_per_step": wall / steps * 1e3, "normal_ms_per_step": run.timings["normal"] / steps * 1e3,
             "tangential_ms_per_step": run.timings["tangential"] / steps * 1e3,
-            "influence_setup_ms": t_influence * 1e3, "steady_ms_per_case": steady * 1e3,
-            "steady_fallbacks": f"{solver.fallbacks} of {n_steady}",
+            "normal_ms_per_case": float(np.median(normal)) * 1e3,
+            "influence_setup_ms": t_influence * 1e3, "steady_ms_per_case": float(np.median(steady)) * 1e3,
+            "steady_newton_iterations": int(res.iterations["tangential"]),
+            "steady_forces": [res.fx, res.fy, res.mz], "fallback_count": int(solver.fallbacks),
             "influence_bytes": solver.influence.nbytes}
 
 
@@ -168,8 +180,9 @@ def format_benchmarks(res: dict) -> str:
     ]
     lines += [f"  {k['element_size'] * 1e3:5.2f} mm {k['grid'][0]:3d}x{k['grid'][1]:<3d}        "
               f"{k['ms_per_step']:8.3f} ms/step (normal {k['normal_ms_per_step']:.3f}, tangential "
-              f"{k['tangential_ms_per_step']:.3f}), steady {k['steady_ms_per_case']:.2f} ms/case "
-              f"({k['steady_fallbacks']} by transient marching)"
+              f"{k['tangential_ms_per_step']:.3f}), normal {k['normal_ms_per_case']:.3f} ms/case, steady "
+              f"{k['steady_ms_per_case']:.2f} ms/case ({k['steady_newton_iterations']} Newton iterations, "
+              f"{k['fallback_count']} fallbacks)"
               for k in res["kalker_scaling"]]
     if "dynamics" in res:
         runs = res["dynamics"]

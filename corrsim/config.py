@@ -18,8 +18,9 @@ configuration is saved with every run (``config.toml``): that file alone describ
                   any other key: an override of the vehicle model's PARAMETERS
     [roughness]   kind = "iso3095" | "harmonic" | "file" | "none", wavelengths, amplitudes (m), file, shortest,
                   longest, lateral_amplitude (m), both_rails
-    [contact]     element_size, half_length, half_width (m), tolerance, wheelsets (list), rail ("low" | "high"),
-                  workers
+    [contact]     element_size, half_length, half_width (m), tolerance, spin_offset (-, the spin term's lateral
+                  offset as a fraction of the rolling step: CONTACT's FACPHI), wheelsets (list),
+                  rail ("low" | "high"), workers
     [wear]        coefficient (-), hardness (Pa)
     [mesh]        dx, du (m), u_min (m), nu, ramp_length, transition_length (m)
 
@@ -36,6 +37,7 @@ from pathlib import Path
 
 from contact.geometry import TrackSetup
 from contact.hertz import STEEL_POISSON_RATIO, STEEL_SHEAR_MODULUS
+from contact.kalker import SPIN_OFFSET
 from models.track_model import TrackParameters
 
 from .errors import ConfigError
@@ -148,6 +150,7 @@ class ContactConfig:
     half_length: float = 12e-3
     half_width: float = 18e-3
     tolerance: float = 1e-6
+    spin_offset: float = SPIN_OFFSET        # the spin term's lateral offset in the rolling step (CONTACT's FACPHI)
     wheelsets: tuple = field(default=(1, 2), metadata={"item": int})
     rail: str = "low"
     workers: int = 2
@@ -686,6 +689,9 @@ def validate(c: Config) -> None:
         raise ConfigError(f"contact.tolerance must lie in (0, 1), got {k.tolerance}")
     if not (1 <= k.workers <= 64):
         raise ConfigError("contact.workers must lie between 1 and 64")
+    if not (-1 <= k.spin_offset <= 1):
+        raise ConfigError(f"contact.spin_offset must lie between -1 and 1 (a fraction of the element), got "
+                          f"{k.spin_offset}")
     if not (c.wear.coefficient >= 0 and c.wear.hardness > 0):
         raise ConfigError("wear needs coefficient >= 0 and hardness > 0")
     m = c.mesh

@@ -13,7 +13,8 @@ Kalker's variational method (``method = "kalker"``):
 
     [solver]     mode = "normal" | "shift" | "steady" | "transient", element_size = [dx, dy] (m),
                  potential_area = [x_min, x_max, y_min, y_max] (m, default 1.25 x the Hertz semi-axes),
-                 tolerance (relative, default 1e-8)
+                 tolerance (relative, default 1e-8), spin_offset (the spin term's lateral offset as a
+                 fraction of the rolling step, CONTACT's FACPHI; default in docs/kalker.md)
     [geometry]   undeformed_distance = "file.npz" (arrays x (nx,), y (ny,) uniformly spaced, h (nx, ny), m)
                  instead of semi_axes / curvatures, for non-Hertzian cases
     [load]       tangential_force = [fx, fy] (N) instead of creepages (shift: the rigid shift is found)
@@ -35,7 +36,7 @@ import numpy as np
 
 from contact import fastsim, hertz_from_curvatures, hertz_from_semi_axes, linear_creep_forces
 from contact.errors import InputError
-from contact.kalker import Grid, KalkerSolver, hertz_undeformed_distance
+from contact.kalker import SPIN_OFFSET, Grid, KalkerSolver, hertz_undeformed_distance
 
 from .errors import ConfigError
 from .config import finite_number
@@ -50,7 +51,8 @@ _SCHEMA = {
     "geometry": {"semi_axes", "curvatures", "undeformed_distance"},
     "load": {"normal_force", "tangential_force"},
     "kinematics": {"creepages", "speed", "steps"},
-    "solver": {"method", "grid", "traction_bound", "mode", "element_size", "potential_area", "tolerance"},
+    "solver": {"method", "grid", "traction_bound", "mode", "element_size", "potential_area", "tolerance",
+               "spin_offset"},
 }
 _REQUIRED = ("material", "geometry", "load", "solver")
 
@@ -77,6 +79,7 @@ class ContactCase:
     tangential_force: tuple | None = None
     speed: float | None = None
     steps: int | None = None
+    spin_offset: float = SPIN_OFFSET
 
 
 def _number(value, where: str) -> float:
@@ -158,7 +161,7 @@ def parse_case(data: dict, source: str = "case") -> ContactCase:
     if method == "kalker" and mode not in KALKER_MODES:
         raise ConfigError(f"{source}: solver.mode must be one of {', '.join(KALKER_MODES)}, got {mode!r}")
     if method != "kalker":
-        for key in ("mode", "element_size", "potential_area", "tolerance"):
+        for key in ("mode", "element_size", "potential_area", "tolerance", "spin_offset"):
             if key in solver:
                 raise ConfigError(f"{source}: solver.{key} applies to method 'kalker' only")
     else:
@@ -203,6 +206,7 @@ def parse_case(data: dict, source: str = "case") -> ContactCase:
             raise ConfigError(f"{source}: friction.coefficient must be >= 0, got {mu}")
     element = area = None
     tol = 1e-8
+    spin_offset = SPIN_OFFSET
     if method == "kalker":
         if "element_size" not in solver:
             raise ConfigError(f"{source}: method 'kalker' needs solver.element_size = [dx, dy] (m)")
@@ -218,8 +222,13 @@ def parse_case(data: dict, source: str = "case") -> ContactCase:
             tol = _number(solver["tolerance"], "solver.tolerance")
             if not 1e-14 <= tol <= 1e-2:
                 raise ConfigError(f"{source}: solver.tolerance must lie between 1e-14 and 1e-2, got {tol}")
+        if "spin_offset" in solver:
+            spin_offset = _number(solver["spin_offset"], "solver.spin_offset")
+            if not -1 <= spin_offset <= 1:
+                raise ConfigError(f"{source}: solver.spin_offset must lie between -1 and 1 (a fraction of the "
+                                  f"rolling step), got {spin_offset}")
     return ContactCase(g, nu, n, method, semi, curv, mu, creep, grid, bound, mode, element, area, tol, hfile,
-                       tforce, speed, steps)
+                       tforce, speed, steps, spin_offset)
 
 
 def load_case(path) -> ContactCase:
@@ -285,7 +294,8 @@ def _solve_kalker(case: ContactCase, out: dict, hertz) -> dict:
         area = case.potential_area or (-1.25 * a, 1.25 * a, -1.25 * b, 1.25 * b)
         grid = Grid.covering(*area, dx, dy)
         h = hertz_undeformed_distance(grid, *hertz.curvatures)
-    solver = KalkerSolver(grid, case.shear_modulus, case.poisson_ratio, case.friction or 0.0, tol=case.tolerance)
+    solver = KalkerSolver(grid, case.shear_modulus, case.poisson_ratio, case.friction or 0.0, tol=case.tolerance,
+                          spin_offset=case.spin_offset)
     creep = case.creepages or (0.0, 0.0, 0.0)
     history = None
     if case.mode == "transient":

@@ -284,7 +284,8 @@ class Study:
                                     half_width=k.half_width, shear_modulus=self.material[0],
                                     poisson_ratio=self.material[1], friction=self.config.study.friction,
                                     nominal_radius=self.config.profiles.nominal_radius,
-                                    inclination=self.inclinations[side], tolerance=k.tolerance)
+                                    inclination=self.inclinations[side], tolerance=k.tolerance,
+                                    spin_offset=k.spin_offset)
 
     # ------------------------------------------------------------------ provenance
     def state_fingerprint(self) -> dict:

@@ -209,9 +209,9 @@ def test_bench_quick_json():
                "geometry_table_build_s", "kalker_transient_steps_per_s")
     assert all(math.isfinite(out[k]) and out[k] > 0 for k in timings)
     assert "continuation_190_205_wall_s" not in out and "full_run_0_205_wall_s" not in out   # --skip-dynamics
-    # the Kalker scaling cases: the metro case's grids at 1 and 0.5 mm, their memory and the time split
+    # the Kalker scaling cases: the metro case's grids at 1 and 0.5 mm (CONTACT's), their memory and the time split
     one, half = out["kalker_scaling"]
-    assert (one["element_size"], one["grid"], half["element_size"], half["grid"]) == (0.001, [15, 13], 0.0005, [30, 26])
+    assert (one["element_size"], one["grid"], half["element_size"], half["grid"]) == (0.001, [13, 10], 0.0005, [25, 20])
     # the influence coefficients of a regular grid are stored per element offset: memory grows as the number
     # of elements (4 times for half the element size), not as its square
     assert 3.5 < half["influence_bytes"] / one["influence_bytes"] < 4.5
@@ -219,6 +219,9 @@ def test_bench_quick_json():
         assert case["normal_ms_per_step"] + case["tangential_ms_per_step"] <= case["ms_per_step"] * 1.0001
         assert case["normal_ms_per_step"] + case["tangential_ms_per_step"] >= 0.5 * case["ms_per_step"]
         assert case["tolerance"] == 1e-8 and case["steady_ms_per_case"] > 0
+        assert case["fallback_count"] == 0                  # the steady solver converges directly
+    # CONTACT's steady forces of the metro case on the same grid (spin offset 0): 9271, -25755 N at 1 mm
+    assert one["steady_forces"][:2] == pytest.approx([9271, -25755], rel=2e-4)
 
 
 def test_console_script_installed():

@@ -277,3 +277,81 @@ def test_steady_fallback_to_marching_is_counted(monkeypatch):
     marched = solver.solve(h, 50e3, "steady", (-0.002, 0.005, 0.5))
     assert marched.iterations["fallback"] == 1 and solver.fallbacks == before + 1
     assert marched.fx == pytest.approx(first.fx, rel=1e-4)        # the same steady state either way
+
+
+def test_fft_products_equal_the_dense_ones():
+    """The FFT convolutions (contact.convolution) give the dense influence products to round-off: normal, and
+    tangential seen one element further on (the transient's u')."""
+    from contact.convolution import GridConvolution
+    from contact.kalker import Influence, _normal_apply, _shifted_displacement
+
+    rng = np.random.default_rng(3)
+    grid = Grid.covering(-0.02, 0.02, -0.015, 0.015, 1e-3)
+    inf = Influence(grid, G, NU)
+    p = rng.random((grid.nx, grid.ny))
+    p[p < 0.4] = 0.0
+    src = np.flatnonzero(p.ravel() > 0).astype(np.int64)
+    dense = np.empty(grid.nx * grid.ny)
+    _normal_apply(inf.normal, grid.nx, grid.ny, src, p.ravel(), src.size, dense)
+    conv = GridConvolution({"normal": inf.normal, "xx": inf.xx, "xy": inf.xy, "yy": inf.yy}, grid.nx, grid.ny)
+    np.testing.assert_allclose(conv.apply("normal", conv.spectrum(p)).ravel(), dense, rtol=0,
+                               atol=1e-12 * np.abs(dense).max())
+    qx, qy = rng.standard_normal((2, grid.nx, grid.ny))
+    targets = np.arange(grid.nx * grid.ny, dtype=np.int64)
+    ux, uy = np.zeros(targets.size), np.zeros(targets.size)
+    _shifted_displacement(qx.ravel().copy(), qy.ravel().copy(), inf.xx, inf.xy, inf.yy, grid.nx, grid.ny, 1,
+                          targets, ux, uy)
+    sx, sy = conv.spectrum(qx), conv.spectrum(qy)
+    fx = conv.window(conv.full([("xx", sx), ("xy", sy)]), 1).ravel()
+    fy = conv.window(conv.full([("xy", sx), ("yy", sy)]), 1).ravel()
+    scale = max(np.abs(ux).max(), np.abs(uy).max())
+    np.testing.assert_allclose(fx, ux, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(fy, uy, rtol=0, atol=1e-12 * scale)
+
+
+def test_matrix_free_solvers_equal_the_dense_ones(monkeypatch):
+    """Metro case at 0.5 mm (CONTACT's grid, 256 contact elements): the FFT normal solve, the matrix-free Newton
+    steady solve and 20 matrix-free transient steps give the dense solvers' forces to 1e-8, and their spin moments
+    to 1e-8 of |F| times the semi-axis (Mz is a small difference of large moments)."""
+    import contact.kalker as kalker
+
+    grid = Grid.covering(-6.25e-3, 6.25e-3, -5e-3, 5e-3, 0.5e-3)
+    h = hertz_undeformed_distance(grid, 1.5496431198, 2.1660669487)
+    out = []
+    for small in (10**9, 10):
+        monkeypatch.setattr(kalker, "FFT_GRID_ELEMENTS", small)
+        monkeypatch.setattr(kalker, "DENSE_STEADY_ELEMENTS", small)
+        monkeypatch.setattr(kalker, "DENSE_TRANSIENT_ELEMENTS", small)
+        solver = KalkerSolver(grid, 8.2e10, 0.28, 0.6)
+        steady = solver.solve(h, 5e4, "steady", (-0.002, 0.005, 0.5))
+        run = solver.transient()
+        steps = [run.step(h, 5e4, (-0.002, 0.005, 0.5)) for _ in range(20)]
+        out.append([steady.fx, steady.fy, steady.mz, steps[-1].fx, steps[-1].fy, steps[-1].mz, steady.approach])
+    dense, free = np.array(out[0]), np.array(out[1])
+    forces = [0, 1, 3, 4, 6]
+    np.testing.assert_allclose(free[forces], dense[forces], rtol=1e-8)
+    np.testing.assert_allclose(free[[2, 5]], dense[[2, 5]], rtol=0, atol=1e-8 * 26e3 * 5e-3)
+    # CONTACT on the same grid (spin offset 0): 9159, -25811 N, -0.897 N m
+    assert out[0][:3] == [pytest.approx(9159, rel=2e-4), pytest.approx(-25811, rel=2e-4), pytest.approx(-0.897, abs=2e-3)]
+
+
+def test_fine_grid_beyond_the_dense_limit_matches_contact():
+    """Metro case at 0.125 mm, 4040 contact elements (beyond the old dense cap of 3000): steady rolling by
+    FFT products and matrix-free Newton equals CONTACT on the same 97 x 80 grid (Fx 9080, Fy -25730 N,
+    Mz -0.1430 N m for spin offset 0; 9072, -25760, -0.1574 for 1/6), with no fallback."""
+    grid = Grid.covering(-6.0625e-3, 6.0625e-3, -5e-3, 5e-3, 0.125e-3)
+    h = hertz_undeformed_distance(grid, 1.5496431198, 2.1660669487)
+    for offset, (fx, fy, mz) in ((0.0, (9080, -25730, -0.1430)), (1 / 6, (9072, -25760, -0.1574))):
+        res = KalkerSolver(grid, 8.2e10, 0.28, 0.6, spin_offset=offset).solve(h, 5e4, "steady", (-0.002, 0.005, 0.5))
+        assert res.n_contact == 4040 and res.iterations["fallback"] == 0
+        assert (res.fx, res.fy) == (pytest.approx(fx, rel=2e-4), pytest.approx(fy, rel=2e-4))
+        assert res.mz == pytest.approx(mz, abs=5e-4)
+
+
+def test_a_contact_beyond_the_memory_limit_is_refused_with_its_size():
+    grid = Grid.covering(-6.0625e-3, 6.0625e-3, -5e-3, 5e-3, 0.125e-3)
+    h = hertz_undeformed_distance(grid, 1.5496431198, 2.1660669487)
+    solver = KalkerSolver(grid, 8.2e10, 0.28, 0.6, memory_limit=10**6)
+    with pytest.raises(InputError, match=r"4040 contact elements on a 97 x 80 grid would need about .* GB, more "
+                                         r"than the limit of 0.00 GB"):
+        solver.solve(h, 5e4, "steady", (-0.002, 0.005, 0.5))

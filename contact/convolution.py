@@ -1,0 +1,119 @@
+"""Influence products on a regular grid as FFT convolutions (memory O(n), time O(n log n)).
+
+The displacement of element I due to piecewise-constant loads q_J on a regular grid depends on the element
+offset only, u_I = sum_J a(I - J) q_J: a discrete linear convolution of the load field with the table of
+influence numbers over offsets. Zero-padding both to a common size that holds the full linear convolution and
+multiplying their real FFTs gives every u_I at once, exactly (to round-off), with no wrap-around (the standard
+method; e.g. Liu, Wang & Liu, Wear 243 (2000) 101, "A versatile method of discrete convolution and FFT (DC-FFT)
+for contact analyses"). Dense products cost O(n^2) and their matrices O(m^2) memory; here the kernel's spectrum
+takes O(n).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import fft
+
+
+class GridConvolution:
+    """u = a * q on an (nx, ny) grid for one or more influence tables over element offsets.
+
+    ``tables``: arrays (2 nx + 1, 2 ny - 1), entry [di + nx, dj + ny - 1] the influence at offset (di, dj) (the
+    layout of :func:`contact.kalker._influence_tables`, whose extra offsets +-nx allow products seen one element
+    further on). ``shift`` (elements in x, 0 or 1): the field seen from x + shift dx.
+    """
+
+    def __init__(self, tables: dict, nx: int, ny: int, shift: int = 0):
+        self.nx, self.ny, self.shift = int(nx), int(ny), int(shift)
+        mi, mj = 2 * nx + 1, 2 * ny - 1
+        self.shape = (fft.next_fast_len(nx + mi - 1, real=True), fft.next_fast_len(ny + mj - 1, real=True))
+        self.spectra = {}
+        for name, table in tables.items():
+            if table.shape != (mi, mj):
+                raise ValueError(f"influence table {name} has shape {table.shape}, expected {(mi, mj)}")
+            self.spectra[name] = fft.rfft2(table, self.shape)
+        # full linear convolution index of output element (i, j): (i + nx + shift, j + ny - 1)
+        self._rows = slice(nx + shift, 2 * nx + shift)
+        self._cols = slice(ny - 1, 2 * ny - 1)
+
+    @property
+    def nbytes(self) -> int:
+        return sum(s.nbytes for s in self.spectra.values())
+
+    def spectrum(self, field: np.ndarray) -> np.ndarray:
+        """The real FFT of a load field (nx, ny) at the padded size (reusable over several tables)."""
+        return fft.rfft2(field, self.shape)
+
+    def apply(self, name: str, field_spectrum: np.ndarray) -> np.ndarray:
+        """Displacement (nx, ny) from the table ``name`` and a load's :meth:`spectrum`."""
+        full = fft.irfft2(self.spectra[name] * field_spectrum, self.shape)
+        return full[self._rows, self._cols]
+
+    def apply_sum(self, terms) -> np.ndarray:
+        """sum over (table name, load spectrum) pairs, with one inverse FFT."""
+        return self.window(self.full(terms), self.shift)
+
+    def full(self, terms) -> np.ndarray:
+        """The full linear convolution of sum over (table name, load spectrum) pairs (one inverse FFT), from
+        which :meth:`window` cuts the displacement seen from x + shift dx for any shift."""
+        acc = None
+        for name, spec in terms:
+            prod = self.spectra[name] * spec
+            acc = prod if acc is None else acc + prod
+        return fft.irfft2(acc, self.shape)
+
+    def window(self, full: np.ndarray, shift: int) -> np.ndarray:
+        """The (nx, ny) displacement seen from x + shift dx (shift in [-nx, nx - ...]) out of :meth:`full`."""
+        return full[self.nx + shift:2 * self.nx + shift, self._cols]
+
+
+def normal_solve_fft(h: np.ndarray, conv: GridConvolution, self_compliance: float, area: float, force: float,
+                     approach: float, force_control: bool, p: np.ndarray, tol: float, maxit: int):
+    """Polonsky-Keer conjugate gradients for the normal problem (the algorithm of
+    :func:`contact.kalker._normal_solve`, there with dense products) with the products by FFT: for large grids.
+
+    h (nx, ny) undeformed distance (m); the table "normal" of ``conv`` and its centre entry ``self_compliance``
+    (m/Pa); ``force`` (N) prescribed if
+    ``force_control``, else ``approach`` (m); p (nx, ny) starting pressure (Pa), a copy is returned.
+    Returns (p, approach, iterations, converged)."""
+    hh = np.asarray(h, dtype=float) - (0.0 if force_control else approach)
+    p = np.array(p, dtype=float)
+    if p.sum() <= 0.0:
+        hmin = hh.min()
+        span = max(hh.max() - hmin, 1e-30)
+        low = hh <= hmin + 0.2 * span
+        p = np.where(low, force / (area * np.count_nonzero(low)) if force_control else 1e6, 0.0)
+    t = np.zeros_like(p)
+    g_old, delta_flag, converged, gbar, it = 1.0, False, False, 0.0, 0
+    for it in range(1, maxit + 1):
+        contact = p > 0.0
+        u = conv.apply("normal", conv.spectrum(p))
+        gbar = float(np.mean((u + hh)[contact])) if contact.any() else 0.0
+        g = u + hh - (gbar if force_control else 0.0)
+        G = float(np.sum(g[contact] ** 2))
+        ratio = G / g_old if (delta_flag and g_old > 0.0) else 0.0
+        t = np.where(contact, g + ratio * t, 0.0)
+        g_old = G
+        r = conv.apply("normal", conv.spectrum(t))
+        rbar = float(np.mean(r[contact])) if (force_control and contact.any()) else 0.0
+        den = float(np.sum(((r - rbar) * t)[contact]))
+        tau = float(np.sum((g * t)[contact])) / den if den != 0.0 else 0.0
+        tau_new = tau if tau > 0.0 else 1.0 / self_compliance
+        new = np.where(contact, np.maximum(p - tau * t, 0.0), 0.0)
+        opening = ~contact & (g < 0.0)
+        delta_flag = not opening.any()
+        new[opening] = -tau_new * g[opening]
+        p = new
+        if force_control:
+            total = p.sum()
+            if total <= 0.0:
+                break
+            p *= force / (area * total)
+        if contact.any():
+            res = float(np.max(np.abs(g[contact])))
+            scale = float(np.max(np.abs(u[contact])))
+            if it > 1 and delta_flag and res <= tol * max(scale, 1e-30):
+                converged = True
+                break
+    return p, (gbar if force_control else approach), it, converged
+

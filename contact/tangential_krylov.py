@@ -1,0 +1,103 @@
+"""The tangential problem with Coulomb friction for large contacts: semismooth Newton with GMRES, matrix-free.
+
+Same formulation as :func:`contact.kalker._steady_newton` (Coulomb's law as the fixed point q = P(q - rho S) of
+the projection P onto the discs |q_a| <= g_a, one rho per element; Alart & Curnier 1991), for the shift S =
+w + K q of any linear operator K: the transient coupling A (symmetric) or the steady one A - A(x + dx). K is
+only applied, by FFT convolution on the grid (:mod:`contact.convolution`), so memory grows as the grid, not
+as the square of the contact set. Each Newton step J dq = -F, J = I - D (I - rho K), is solved inexactly by
+GMRES (forcing term 1e-2 ... 1e-1 of the residual), preconditioned by the inverse of J's 2 x 2 diagonal blocks
+(I - D_a + rho_a D_a C_aa with C_aa the element's own compliance).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse.linalg import LinearOperator, gmres
+
+
+def _project(z, g):
+    m = g.size
+    mag = np.hypot(z[:m], z[m:])
+    scale = np.where(mag > g, g / np.maximum(mag, 1e-300), 1.0)
+    return np.concatenate([z[:m] * scale, z[m:] * scale]), mag
+
+
+def coulomb_newton_krylov(apply_k, own_compliance, w, g, q, tol: float, maxit: int = 60):
+    """Solve S = w + K q with Coulomb friction for q (2m,), stacked [x..., y...].
+
+    ``apply_k(v)``: K v for v (2m,); ``own_compliance`` (2m,): K's diagonal (m/Pa); ``w`` (2m,) the shift
+    without the traction (m); ``g`` (m,) the traction bound (Pa); ``q`` (2m,) the start. ``tol``: max |F| below
+    tol * max g. Returns (q, S, slip mask, Newton iterations, GMRES iterations, converged)."""
+    m = g.size
+    n2 = 2 * m
+    cxx, cyy = own_compliance[:m], own_compliance[m:]
+    rho = 2.0 / (cxx + cyy)             # 1/2 and 2 times this took more iterations (docs/kalker.md)
+    rho2 = np.concatenate([rho, rho])
+    limit = tol * max(float(g.max(initial=0.0)), 1e-300)
+    q = np.array(q, dtype=float)
+
+    def residual(qv):
+        S = w + apply_k(qv)
+        z = qv - rho2 * S
+        P, mag = _project(z, g)
+        return qv - P, S, z, mag
+
+    F, S, z, mag = residual(q)
+    worst = float(np.max(np.abs(F), initial=0.0))
+    inner = 0
+    converged = False
+    it = 0
+    for it in range(1, maxit + 1):
+        if worst <= limit:
+            converged = True
+            break
+        out = mag > g
+        f = np.where(out, g / np.maximum(mag, 1e-300), 1.0)
+        nx_ = np.where(out, z[:m] / np.maximum(mag, 1e-300), 0.0)
+        ny_ = np.where(out, z[m:] / np.maximum(mag, 1e-300), 0.0)
+        dxx = np.where(out, f * (1 - nx_ * nx_), 1.0)
+        dxy = np.where(out, -f * nx_ * ny_, 0.0)
+        dyy = np.where(out, f * (1 - ny_ * ny_), 1.0)
+
+        def jac(v, dxx=dxx, dxy=dxy, dyy=dyy):
+            b = v - rho2 * apply_k(v)                   # (I - rho K) v
+            return v - np.concatenate([dxx * b[:m] + dxy * b[m:], dxy * b[:m] + dyy * b[m:]])
+
+        # 2 x 2 diagonal blocks of J: I - D + rho D C (C = diag(cxx, cyy)), inverted per element
+        j11 = 1 - dxx + rho * dxx * cxx
+        j12 = -dxy + rho * dxy * cyy
+        j21 = -dxy + rho * dxy * cxx
+        j22 = 1 - dyy + rho * dyy * cyy
+        det = j11 * j22 - j12 * j21
+
+        def precondition(v, j11=j11, j12=j12, j21=j21, j22=j22, det=det):
+            a, b = v[:m], v[m:]
+            return np.concatenate([(j22 * a - j12 * b) / det, (-j21 * a + j11 * b) / det])
+
+        counter = [0]
+
+        def count(_):
+            counter[0] += 1
+
+        forcing = min(0.1, max(1e-2, np.sqrt(worst / max(float(g.max()), 1e-300))))
+        step, _ = gmres(LinearOperator((n2, n2), matvec=jac, dtype=float), -F,
+                        M=LinearOperator((n2, n2), matvec=precondition, dtype=float), rtol=forcing,
+                        atol=0.0, restart=60, maxiter=20, callback=count, callback_type="pr_norm")
+        inner += counter[0]
+        lam = 1.0
+        while True:
+            trial = q + lam * step
+            Ft, St, zt, magt = residual(trial)
+            wt = float(np.max(np.abs(Ft), initial=0.0))
+            if wt < (1 - 1e-4 * lam) * worst or lam < 1e-3:
+                break
+            lam *= 0.5
+        q, F, S, z, mag, worst = trial, Ft, St, zt, magt, wt
+    # the traction projected onto the discs (it moves by F, within the tolerance); adhesion shift zero
+    q = q - F
+    S = w + apply_k(q)
+    z = q - rho2 * S
+    slip = (np.hypot(z[:m], z[m:]) > g) | (g <= 0)
+    S[:m][~slip] = 0.0
+    S[m:][~slip] = 0.0
+    return q, S, slip, it, inner, converged
