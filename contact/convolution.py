@@ -2,10 +2,10 @@
 
 The displacement of element I due to piecewise-constant loads q_J on a regular grid depends on the element
 offset only, u_I = sum_J a(I - J) q_J: a discrete linear convolution of the load field with the table of
-influence numbers over offsets. Zero-padding both to a common size that holds the full linear convolution and
-multiplying their real FFTs gives every u_I at once, exactly (to round-off), with no wrap-around (the standard
-method; e.g. Liu, Wang & Liu, Wear 243 (2000) 101, "A versatile method of discrete convolution and FFT (DC-FFT)
-for contact analyses"). Dense products cost O(n^2) and their matrices O(m^2) memory; here the kernel's spectrum
+influence numbers over offsets. Placing the table circularly in a period that holds each of its offsets once
+(2 nx + 1 by 2 ny - 1), zero-padding the load to the same size and multiplying their real FFTs gives every u_I at once, exactly (to round-off), with no wrap-around reaching the
+outputs (the standard method; e.g. Liu, Wang & Liu, Wear 243 (2000) 101, "A versatile method of discrete
+convolution and FFT (DC-FFT) for contact analyses"). Dense products cost O(n^2) and their matrices O(m^2) memory; here the kernel's spectrum
 takes O(n).
 """
 
@@ -26,15 +26,18 @@ class GridConvolution:
     def __init__(self, tables: dict, nx: int, ny: int, shift: int = 0):
         self.nx, self.ny, self.shift = int(nx), int(ny), int(shift)
         mi, mj = 2 * nx + 1, 2 * ny - 1
-        self.shape = (fft.next_fast_len(nx + mi - 1, real=True), fft.next_fast_len(ny + mj - 1, real=True))
+        # a circular convolution of period N >= 2 nx + 1 (x) and 2 ny - 1 (y) holds every offset of the table
+        # once, so no wrap-around reaches the outputs (offsets -nx ... nx cover the windows shift 0 and 1)
+        self.shape = (fft.next_fast_len(mi, real=True), fft.next_fast_len(mj, real=True))
         self.spectra = {}
         for name, table in tables.items():
             if table.shape != (mi, mj):
                 raise ValueError(f"influence table {name} has shape {table.shape}, expected {(mi, mj)}")
-            self.spectra[name] = fft.rfft2(table, self.shape)
-        # full linear convolution index of output element (i, j): (i + nx + shift, j + ny - 1)
-        self._rows = slice(nx + shift, 2 * nx + shift)
-        self._cols = slice(ny - 1, 2 * ny - 1)
+            kernel = np.zeros(self.shape)
+            kernel[:mi, :mj] = table
+            # entry [di + nx, dj + ny - 1] to position (di mod N1, dj mod N2)
+            kernel = np.roll(kernel, (-nx, -(ny - 1)), axis=(0, 1))
+            self.spectra[name] = fft.rfft2(kernel)
 
     @property
     def nbytes(self) -> int:
@@ -46,16 +49,15 @@ class GridConvolution:
 
     def apply(self, name: str, field_spectrum: np.ndarray) -> np.ndarray:
         """Displacement (nx, ny) from the table ``name`` and a load's :meth:`spectrum`."""
-        full = fft.irfft2(self.spectra[name] * field_spectrum, self.shape)
-        return full[self._rows, self._cols]
+        return self.window(fft.irfft2(self.spectra[name] * field_spectrum, self.shape), self.shift)
 
     def apply_sum(self, terms) -> np.ndarray:
         """sum over (table name, load spectrum) pairs, with one inverse FFT."""
         return self.window(self.full(terms), self.shift)
 
     def full(self, terms) -> np.ndarray:
-        """The full linear convolution of sum over (table name, load spectrum) pairs (one inverse FFT), from
-        which :meth:`window` cuts the displacement seen from x + shift dx for any shift."""
+        """The circular convolution of sum over (table name, load spectrum) pairs (one inverse FFT), from
+        which :meth:`window` cuts the displacement seen from x + shift dx."""
         acc = None
         for name, spec in terms:
             prod = self.spectra[name] * spec
@@ -63,8 +65,8 @@ class GridConvolution:
         return fft.irfft2(acc, self.shape)
 
     def window(self, full: np.ndarray, shift: int) -> np.ndarray:
-        """The (nx, ny) displacement seen from x + shift dx (shift in [-nx, nx - ...]) out of :meth:`full`."""
-        return full[self.nx + shift:2 * self.nx + shift, self._cols]
+        """The (nx, ny) displacement seen from x + shift dx (shift 0 or 1) out of :meth:`full`."""
+        return full[shift:self.nx + shift, :self.ny]
 
 
 def normal_solve_fft(h: np.ndarray, conv: GridConvolution, self_compliance: float, area: float, force: float,

@@ -204,8 +204,11 @@ def _normal_apply(an, nx, ny, src, val, nsrc, out):
 
 
 @njit(cache=True)
-def _normal_solve(h, an, nx, ny, area, force, approach, force_control, p, tol, maxit):
+def _normal_solve(h, an, nx, ny, area, force, approach, force_control, p, tol, maxit, dense):
     """Polonsky-Keer conjugate gradients. Returns (p, approach, iterations, converged).
+
+    The products u = A p use the dense (n, n) influence matrix ``dense`` (one BLAS matrix-vector product) when
+    it is given (shape (n, n)), else the Toeplitz table ``an`` over the loaded elements.
 
     force_control: total force prescribed (approach is an output); otherwise the approach is prescribed and
     h - approach is the gap to close.
@@ -247,7 +250,10 @@ def _normal_solve(h, an, nx, ny, area, force, approach, force_control, p, tol, m
             if p[k] > 0.0:
                 src[nsrc] = k
                 nsrc += 1
-        _normal_apply(an, nx, ny, src, p, nsrc, u)
+        if dense.shape[0] == n:
+            u[:] = np.dot(dense, p)
+        else:
+            _normal_apply(an, nx, ny, src, p, nsrc, u)
         gbar = 0.0
         for s in range(nsrc):
             k = src[s]
@@ -266,7 +272,10 @@ def _normal_solve(h, an, nx, ny, area, force, approach, force_control, p, tol, m
             else:
                 t[k] = 0.0
         g_old = G
-        _normal_apply(an, nx, ny, src, t, nsrc, r)
+        if dense.shape[0] == n:
+            r[:] = np.dot(dense, t)
+        else:
+            _normal_apply(an, nx, ny, src, t, nsrc, r)
         rbar = 0.0
         if force_control:
             for s in range(nsrc):
@@ -827,6 +836,16 @@ class KalkerSolver:
         # fallback is the whole speed gap to CONTACT's steady solver; reported, not hidden)
         self.fallbacks = 0
 
+    def _normal_matrix(self):
+        """The dense normal influence matrix (n, n) of a grid below FFT_GRID_ELEMENTS (at most 8 MB): its
+        product is one BLAS call, several times faster than the loop over the Toeplitz table."""
+        if getattr(self, "_dense_normal", None) is None:
+            g = self.grid
+            i, j = np.divmod(np.arange(g.nx * g.ny), g.ny)
+            self._dense_normal = np.ascontiguousarray(
+                self.influence.normal[i[:, None] - i[None, :] + g.nx, j[:, None] - j[None, :] + g.ny - 1])
+        return self._dense_normal
+
     def tangential_memory(self, n_contact: int) -> int:
         """Bytes a tangential solve of ``n_contact`` elements needs beyond the grid's own tables: the dense
         couplings (up to three (2m)^2 matrices cached, and the Newton matrix) for small contacts, else the FFT
@@ -893,7 +912,7 @@ class KalkerSolver:
             p, delta, its, ok = _normal_solve(h.ravel(), self.influence.normal, g.nx, g.ny, g.area,
                                               normal_force if force_control else 0.0,
                                               0.0 if force_control else approach, force_control, p,
-                                              self.tol, self.max_iterations)
+                                              self.tol, self.max_iterations, self._normal_matrix())
         if not ok:
             raise ConvergenceError(f"normal problem did not converge in {its} iterations")
         p = p.reshape(g.nx, g.ny)

@@ -22,8 +22,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 from contact import hertz_from_semi_axes
 from contact.kalker import Grid, KalkerSolver, hertz_undeformed_distance
 

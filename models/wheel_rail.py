@@ -43,7 +43,7 @@ from contact.errors import InputError
 from contact.fastsim import fastsim_kernel
 from contact.geometry import ContactGeometry, TrackSetup
 from contact.hertz import STEEL_POISSON_RATIO, STEEL_SHEAR_MODULUS
-from contact.search import (HERTZ_TABLE, MAX_PATCHES, P_A, P_ANGLE, P_B, P_GAP, P_RADIUS, P_S, P_U, P_X,
+from contact.search import (HERTZ_TABLE, MAX_PATCHES, P_A, P_ANGLE, P_B, P_RADIUS, P_S, P_U, P_X,
                             P_PEN, P_Y, P_Z, PATCH_FIELDS, SearchTables, hertz_unit, wheel_patches)
 
 def _drop_stale_kernel_cache() -> None:

@@ -7,7 +7,6 @@ empty strings and lists, nested tables. The example counts are bounded (about a 
 
 import math
 
-import pytest
 from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings, strategies as st
 

@@ -9,7 +9,7 @@ from click.testing import CliRunner
 
 from cli import main
 from corrsim.config import load_config
-from corrsim.plan import Criterion, band_peak_to_peak, plan, plan_run
+from corrsim.plan import Criterion, band_peak_to_peak, plan_run
 from corrsim.rail_state import LEFT, RailState
 from corrsim.roughness import third_octave_levels
 from corrsim.spectra import kept, rail_line, spectra
