@@ -5,8 +5,9 @@ Each evaluation is a normal ``corrsim iterate`` run directory ``OUT/evaluations/
 varied values set (a few iterations: a cheap objective), so it can be opened with ``corrsim report`` and a
 killed optimisation resumes: an evaluation whose run is complete is read back, not run again. The search is
 deterministic: a Latin-hypercube design (``scipy.stats.qmc``, seeded) of up to 2 d + 1 points, evaluated in
-parallel on the process pool, then Nelder-Mead (``scipy.optimize.minimize``, bounded) from the best of them for
-the rest of the budget. Objectives (smaller is better):
+parallel on the process pool, then Nelder-Mead (``scipy.optimize.minimize``, bounded) for the rest of the
+budget, from the best design point or, with several workers, one search chain per worker from the best few,
+the chains in parallel (the budget split between them in advance). Objectives (smaller is better):
 
 * ``growth``: the largest growth of a 1/3-octave roughness level over the run (dB), per 1000 passages;
 * ``passages-to-limit``: minus the passages until ``limit`` (``corrsim plan``'s criterion) is met, extrapolated
@@ -18,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import threading
 import time
 from dataclasses import fields, replace
 from pathlib import Path
@@ -151,22 +153,31 @@ def optimise(base: Config, vary: list, objective: str, budget: int, out, limit: 
                 "objective": objective, "limit": limit})
         return jobs
 
+    lock = threading.Lock()
+    pool = [None]
+
     def run(jobs):
-        todo = [j for j in jobs if j["key"] not in done]
+        with lock:
+            todo = [j for j in jobs if j["key"] not in done]
         unique = list({j["key"]: j for j in todo}.values())
         if unique:
-            from .pool import map_jobs
+            if pool[0] is not None:          # a search chain's single point, on the shared pool
+                results = [pool[0].submit(_evaluate, j).result() for j in unique]
+            else:
+                from .pool import map_jobs
 
-            results = map_jobs(_evaluate, unique, workers, scheduler)
-            for r in results:
-                done[r["key"]] = r
-            _save()
+                results = map_jobs(_evaluate, unique, workers, scheduler)
+            with lock:
+                for r in results:
+                    done[r["key"]] = r
+                _save()
         values = []
-        for j in jobs:
-            r = done[j["key"]]
-            if j["key"] not in order:
-                order.append(j["key"])
-            values.append(r["objective_value"] if r.get("ok") else math.inf)
+        with lock:
+            for j in jobs:
+                r = done[j["key"]]
+                if j["key"] not in order:
+                    order.append(j["key"])
+                values.append(r["objective_value"] if r.get("ok") else math.inf)
         return values
 
     def _save():
@@ -183,17 +194,45 @@ def optimise(base: Config, vary: list, objective: str, budget: int, out, limit: 
     first = run(jobs_for(points))
     remaining = budget - n0
     if remaining > 0:
-        start = points[int(np.argmin(first))]
-        counter = {"n": 0}
+        # Nelder-Mead from the best design points, one search chain per worker, the chains in parallel (each
+        # is sequential); the budget is split between them in advance, so every chain repeats exactly
+        chains = max(1, min(workers, remaining, n0))
+        starts = [points[i] for i in np.argsort(first, kind="stable")[:chains]]
+        shares = [remaining // chains + (1 if c < remaining % chains else 0) for c in range(chains)]
 
-        def f(x):
-            if counter["n"] >= remaining:
-                return math.inf          # the budget is spent: Nelder-Mead stops on maxfev
-            counter["n"] += 1
-            return run(jobs_for([x]))[0]
+        def search(start, share):
+            counter = {"n": 0}
 
-        minimize(f, start, method="Nelder-Mead", bounds=list(zip(lows, highs)),
-                 options={"maxfev": remaining, "xatol": 1e-3 * float(np.max(highs - lows)), "fatol": 1e-9})
+            def f(x):
+                job = jobs_for([x])
+                with lock:
+                    known = job[0]["key"] in done
+                if not known:                # a point already evaluated (the start) costs no budget
+                    if counter["n"] >= share:
+                        return math.inf      # the chain's budget is spent
+                    counter["n"] += 1
+                return run(job)[0]
+
+            # Nelder-Mead's own count includes points already known; the budget is kept by the counter above
+            minimize(f, start, method="Nelder-Mead", bounds=list(zip(lows, highs)),
+                     options={"maxfev": share + 2 * (d + 1), "xatol": 1e-3 * float(np.max(highs - lows)),
+                              "fatol": 1e-9})
+
+        if chains == 1:
+            search(starts[0], shares[0])
+        else:
+            from concurrent.futures import ThreadPoolExecutor
+
+            from .pool import executor
+
+            pool[0] = executor(chains, scheduler)
+            try:
+                with ThreadPoolExecutor(chains) as threads:
+                    for future in [threads.submit(search, x, n) for x, n in zip(starts, shares)]:
+                        future.result()
+            finally:
+                pool[0].shutdown()
+                pool[0] = None
     _save()
     result = json.loads(cache_file.read_text())
     if result["best"] is None:

@@ -100,3 +100,39 @@ def test_optimise_on_a_local_dask_cluster(tmp_path):
     result = json.loads(res.stdout)
     assert len(result["evaluations"]) == 1 and result["best"]["ok"]
     assert (Path(result["best"]["out"]) / "summary.json").is_file()
+
+
+def test_parallel_search_chains_repeat_and_share_the_budget(tmp_path, monkeypatch):
+    """With two workers the rest of the budget after the design goes to two Nelder-Mead chains in parallel
+    (from the two best design points, half the budget each): the budget holds, the minimum is found, and a
+    second run gives the same evaluations."""
+    import corrsim.optimise as opt
+    from corrsim.config import load_config
+
+    class Here:                      # the shared pool, in this process: the fake objective needs no workers
+        def submit(self, fn, job):
+            from concurrent.futures import Future
+
+            f = Future()
+            f.set_result(fn(job))
+            return f
+
+        def shutdown(self):
+            pass
+
+    def fake(job):
+        v = job["values"]
+        value = ((v["study.speed"] - 31.0) / 10) ** 2 + ((v["study.friction"] - 0.42) / 0.4) ** 2
+        return {**job, "ok": True, "objective_value": value, "seconds": 0.0}
+
+    monkeypatch.setattr(opt, "_evaluate", fake)
+    monkeypatch.setattr("corrsim.pool.executor", lambda workers, scheduler=None: Here())
+    monkeypatch.setattr("corrsim.pool.map_jobs", lambda fn, jobs, workers=1, scheduler=None: [fn(j) for j in jobs])
+    base = load_config(None, {})
+    vary = opt.parse_vary(["study.speed=20:40", "study.friction=0.2:0.6"], base)
+    runs = [opt.optimise(base, vary, "growth", 40, tmp_path / f"o{k}", workers=2) for k in range(2)]
+    assert len(runs[0]["evaluations"]) <= 40
+    assert sorted(e["key"] for e in runs[0]["evaluations"]) == sorted(e["key"] for e in runs[1]["evaluations"])
+    best = runs[0]["best"]["values"]
+    assert best["study.speed"] == pytest.approx(31.0, abs=0.5)
+    assert best["study.friction"] == pytest.approx(0.42, abs=0.02)
