@@ -66,6 +66,18 @@ def contact_solve(case, as_json, fields):
     if as_json:
         _json(res)
         return
+    if res.get("wheel_rail"):
+        t = res["total_forces"]
+        click.echo(f"wheel-rail    left wheel, lateral shift {res['lateral_shift'] * 1e3:g} mm, yaw {res['yaw'] * 1e3:g} "
+                   f"mrad, wheelset roll {res['wheelset_roll'] * 1e3:.4f} mrad, {len(res['patches'])} patch(es)")
+        click.echo(f"on the rail   vertical {t['vertical']:.6g} N, lateral {t['lateral']:.6g} N, longitudinal "
+                   f"{t['longitudinal']:.6g} N")
+        for k, q in enumerate(res["patches"], 1):
+            click.echo(f"patch {k}       rail u {q['rail_u'] * 1e3:.3f} mm, wheel s {q['wheel_s'] * 1e3:.3f} mm, contact "
+                       f"angle {q['contact_angle']:.4f} rad, N {q['normal_force']:.6g} N, Fx {q['fx']:.6g} N, "
+                       f"Fs {q['fs']:.6g} N, Mz {q['mz']:.4g} N m, p max {q['max_pressure'] / 1e6:.1f} MPa, "
+                       f"area {q['area'] * 1e6:.2f} mm2, {q['n_adhesion']} adhesion / {q['n_slip']} slip elements")
+        return
     click.echo(f"method        {res['method']}" + (f" ({res['mode']})" if "mode" in res else ""))
     click.echo(f"normal force  {res['normal_force']:.6g} N")
     if res["semi_axes"] is not None:

@@ -50,6 +50,7 @@ EXTERIOR, ADHESION, SLIP = 0, 1, 2
 # O(grid), about 3 kB per grid element (MEMORY_PER_GRID_ELEMENT, measured) against the limit MEMORY_LIMIT
 MAX_CONTACT_ELEMENTS = 100_000
 MEMORY_LIMIT = 2 * 1024**3          # bytes
+MAX_GRID_ELEMENTS = 200_000
 # the spin term's lateral offset as a fraction of the rolling step (CONTACT's FACPHI; see docs/kalker.md for the
 # grid convergence of both choices that fixes this default)
 SPIN_OFFSET = 0.0
@@ -85,8 +86,9 @@ class Grid:
         if self.nx < 3 or self.ny < 3:
             raise InputError(f"grid needs at least 3 x 3 elements to hold a contact inside its edges, "
                              f"got {self.nx} x {self.ny}")
-        if self.nx * self.ny > 200_000:
-            raise InputError(f"grid of {self.nx} x {self.ny} elements is too large")
+        if self.nx * self.ny > MAX_GRID_ELEMENTS:
+            raise InputError(f"a grid of {self.nx} x {self.ny} = {self.nx * self.ny} elements is more than the limit "
+                             f"of {MAX_GRID_ELEMENTS}; use larger elements or a smaller potential area")
 
     @classmethod
     def covering(cls, x_min, x_max, y_min, y_max, dx, dy=None) -> "Grid":

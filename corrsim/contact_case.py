@@ -80,6 +80,7 @@ class ContactCase:
     speed: float | None = None
     steps: int | None = None
     spin_offset: float = SPIN_OFFSET
+    wheel_rail: dict | None = None          # a wheel-rail case from profiles (corrsim.wheel_rail_case)
 
 
 def _number(value, where: str) -> float:
@@ -93,6 +94,50 @@ def _vector(value, n: int, where: str) -> tuple:
 
 
 def parse_case(data: dict, source: str = "case") -> ContactCase:
+    """Validate a case's tables (see the module docstring); a ``[geometry]`` with ``wheel`` and ``rail`` is a
+    wheel-rail case (:mod:`corrsim.wheel_rail_case`)."""
+    geometry = data.get("geometry") if isinstance(data, dict) else None
+    if isinstance(geometry, dict) and ("wheel" in geometry or "rail" in geometry):
+        return _parse_wheel_rail_case(data, source)
+    return _parse_case(data, source)
+
+
+WHEEL_RAIL_SCHEMA = {"material": {"shear_modulus", "poisson_ratio"}, "friction": {"coefficient"},
+                     "geometry": None, "load": {"vertical_force", "normal_force"},
+                     "kinematics": {"creepages", "speed", "angular_velocity", "lateral_velocity"},
+                     "solver": {"method", "mode", "element_size", "tolerance", "spin_offset", "half_length",
+                                "half_width"}}
+
+
+def _parse_wheel_rail_case(data: dict, source: str) -> ContactCase:
+    from .wheel_rail_case import parse_wheel_rail
+
+    for section, body in data.items():
+        if section not in WHEEL_RAIL_SCHEMA or not isinstance(body, dict):
+            raise ConfigError(f"{source}: unknown section [{section}] of a wheel-rail case (known: "
+                              f"{', '.join(WHEEL_RAIL_SCHEMA)})")
+        known = WHEEL_RAIL_SCHEMA[section]
+        if known is not None and set(body) - known:
+            raise ConfigError(f"{source}: unknown key(s) {section}.{', '.join(sorted(set(body) - known))} of a "
+                              f"wheel-rail case (known: {', '.join(sorted(known))})")
+
+    solver = data.get("solver", {})
+    if not isinstance(solver, dict) or solver.get("method") != "kalker" or solver.get("mode", "steady") != "steady":
+        raise ConfigError(f"{source}: a wheel-rail case solves steady rolling: solver.method = \"kalker\", "
+                          "mode = \"steady\"")
+    # material, friction and the solver's grid settings checked as for any Kalker case, on a stand-in geometry
+    kinematics = {k: v for k, v in data.get("kinematics", {}).items() if k == "creepages"}
+    stand_in = {**{k: v for k, v in data.items() if k in ("material", "friction")},
+                "geometry": {"semi_axes": [0.005, 0.005]}, "load": {"normal_force": 1.0},
+                "kinematics": kinematics or {"creepages": [0.0, 0.0, 0.0]},
+                "solver": {k: v for k, v in solver.items() if k not in ("half_length", "half_width")}}
+    base = _parse_case(stand_in, source)
+    wr = parse_wheel_rail(data, source, base)
+    return replace(base, semi_axes=None, creepages=tuple(kinematics["creepages"]) if kinematics else None,
+                   normal_force=wr["force"], wheel_rail=wr)
+
+
+def _parse_case(data: dict, source: str = "case") -> ContactCase:
     """Validate a parsed TOML mapping into a :class:`ContactCase`."""
     for section, body in data.items():
         if section not in _SCHEMA:
@@ -244,6 +289,14 @@ def load_case(path) -> ContactCase:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path.name}: malformed TOML: {exc}") from None
+    geometry = data.get("geometry")
+    if isinstance(geometry, dict):
+        from .config import is_builtin_profile
+
+        for key in ("wheel", "rail"):          # profile files are taken from the case file's folder
+            value = geometry.get(key)
+            if isinstance(value, str) and not is_builtin_profile(value) and not Path(value).is_absolute():
+                geometry[key] = str(path.parent / value)
     case = parse_case(data, path.name)
     if case.undeformed_distance is not None:
         # relative file names are taken from the case file's folder
@@ -342,6 +395,13 @@ def solve_case(case: ContactCase, keep_result: bool = False) -> dict:
            "semi_axes": None, "curvatures": None, "max_pressure": None, "approach": None,
            "n_contact": None, "n_adhesion": None, "n_slip": None}
     hz = None
+    if case.wheel_rail is not None:
+        from .wheel_rail_case import solve_wheel_rail
+
+        try:
+            return _finish(solve_wheel_rail(case, case.wheel_rail), keep_result)
+        except InputError as exc:
+            raise ConfigError(str(exc)) from None
     try:
         if case.curvatures is not None:
             hz = hertz_from_curvatures(*case.curvatures, case.normal_force, case.shear_modulus, case.poisson_ratio)
