@@ -12,6 +12,8 @@ Figures (JSON keys):
   ``kalker_scaling`` gives ms per step and the split between normal and tangential solves at 1, 0.5 and
   0.25 mm elements, ms per normal and per steady-rolling case (from scratch), the steady solver's Newton
   iterations and ``fallback_count`` (steady solves that fell back to transient marching: 0 expected);
+* ``wheel_rail_case_s``: a wheel-rail case from profiles at 0.2 mm elements (:func:`bench_wheel_rail`);
+  ``fallback_count``: steady solves of all the Kalker benchmarks that fell back to transient marching;
 * ``continuation_190_205_wall_s``: ``corrsim simulate`` continuation run 190 -> 205 m at 30 km/h, mu = 0.6,
   default car (leading bogie flexible, moving track), from the restart state of a run-in (``dynamics`` gives
   steps, us per step and the time spent in the wheel-rail element; the rest is Exudyn's own work);
@@ -117,6 +119,26 @@ def bench_kalker(element: float, steps: int) -> dict:
             "influence_bytes": solver.influence.nbytes}
 
 
+def bench_wheel_rail() -> dict:
+    """A wheel-rail case from profiles (``corrsim contact solve``): S1002 on 50E3 at 1:40, the left wheel of a
+    wheelset 2 mm to the right, 50 kN, steady rolling at 30 km/h on 0.2 mm elements; the whole case (geometry,
+    vertical approach, re-centred patch, steady solve) in seconds, and its contact elements."""
+    from .contact_case import parse_case, solve_case
+
+    case = parse_case({"material": {"shear_modulus": _G, "poisson_ratio": _NU}, "friction": {"coefficient": 0.6},
+                       "geometry": {"wheel": "S1002", "rail": "50E3", "inclination": 0.025, "nominal_radius": 0.4125,
+                                    "lateral_shift": 0.002, "yaw": -0.001},
+                       "load": {"vertical_force": 5.0e4},
+                       "kinematics": {"speed": 8.333, "angular_velocity": 20.2012},
+                       "solver": {"method": "kalker", "mode": "steady", "element_size": [2e-4, 2e-4]}}, "bench")
+    solve_case(case)                                   # compile / load the numba cache
+    t0 = time.perf_counter()
+    res = solve_case(case)
+    wall = time.perf_counter() - t0
+    return {"wheel_rail_case_s": wall, "contact_elements": sum(p["n_contact"] for p in res["patches"]),
+            "patches": len(res["patches"]), "fallback_count": res["fallback"]}
+
+
 def bench_dynamics(quick: bool = False) -> dict:
     """Wall times of the full run and the continuation run of the default car on the reference curve."""
     import tempfile
@@ -160,6 +182,9 @@ def run_benchmarks(quick: bool = False, dynamics: bool = True) -> dict:
         scaling.append(bench_kalker(0.25e-3, 20))
     out["kalker_transient_steps_per_s"] = 1e3 / scaling[0]["ms_per_step"]
     out["kalker_scaling"] = scaling
+    out["wheel_rail"] = bench_wheel_rail()
+    out["wheel_rail_case_s"] = out["wheel_rail"]["wheel_rail_case_s"]
+    out["fallback_count"] = sum(k["fallback_count"] for k in scaling) + out["wheel_rail"]["fallback_count"]
     if dynamics:
         runs = bench_dynamics(quick)
         out["continuation_190_205_wall_s"] = runs["continuation"]["wall_s"]
@@ -184,6 +209,9 @@ def format_benchmarks(res: dict) -> str:
               f"{k['steady_ms_per_case']:.2f} ms/case ({k['steady_newton_iterations']} Newton iterations, "
               f"{k['fallback_count']} fallbacks)"
               for k in res["kalker_scaling"]]
+    w = res["wheel_rail"]
+    lines.append(f"wheel-rail case, 0.2 mm        {w['wheel_rail_case_s']:12.2f} s ({w['contact_elements']} contact "
+                 f"elements, {w['patches']} patch(es)); steady fallbacks in all {res['fallback_count']}")
     if "dynamics" in res:
         runs = res["dynamics"]
         for name, d in ((f"run-in {runs['run_in']['start']:g}-205 m", runs["run_in"]),

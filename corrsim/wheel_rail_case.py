@@ -223,6 +223,13 @@ def solve_wheel_rail(case, wr: dict) -> dict:
         ref.rolling_radius = setup.nominal_radius + float(setup.wheel.height_slope(np.array([ref.wheel_lateral]))[0][0])
         ref.longitudinal += xc
         patch["centre"] = (patch["centre"][0] + xc, y_new)
+        if not any(wr["half"]):
+            # the potential area fitted to the contact: its extent about the new centre, 30 % and 3 elements more
+            inside = pressure > 0
+            ext_x = float(np.max(np.abs(X[inside] - xc))) + 0.5 * dx
+            ext_y = float(np.max(np.abs(Y[inside] - yc))) + 0.5 * dy
+            patch["half"] = [min(1.3 * ext_x + 3 * dx, patch["half"][0]), min(1.3 * ext_y + 3 * dy, patch["half"][1])]
+        patch.pop("warm", None)
     approach = place()
     def tangential(approach):
         out_patches, total = [], np.zeros(3)
@@ -313,7 +320,7 @@ def _normal_force(patch, approach: float) -> float:
     if not np.any(patch["h"] < delta):
         return 0.0
     try:
-        p, _, _ = patch["solver"].normal(patch["h"], approach=delta)
+        p, _, _ = patch["solver"].normal(patch["h"], approach=delta, warm=patch.get("warm"))
     except InputError as exc:
         if "no contact" in str(exc):
             return 0.0
@@ -322,6 +329,7 @@ def _normal_force(patch, approach: float) -> float:
         if "does not cover" in str(exc):
             raise
         return 0.0                                # a touch of a few elements: negligible here
+    patch["warm"] = p                             # the next approach starts from this pressure
     return float(p.sum() * patch["grid"].area)
 
 
@@ -340,19 +348,35 @@ def _normal_pressure(patch, approach, wr):
 
 
 def _vertical_approach(patches, wr, target: float) -> float:
-    """The wheel's vertical approach (m) whose patches' normal forces carry the vertical force."""
-    from scipy.optimize import brentq
-
+    """The wheel's vertical approach (m) whose patches' normal forces carry the vertical force ``target`` (N)."""
     def vertical(approach):
         return sum(_normal_force(pt, approach) * math.cos(pt["point"].contact_angle) for pt in patches) - target
 
-    high = 2e-5
-    while vertical(high) < 0:
-        high *= 2.0
-        if high > 5e-3:
-            raise ConfigError(f"a vertical force of {target:g} N cannot be carried: the wheel would sink more than "
-                              "5 mm into the rail")
-    return brentq(vertical, 0.0, high, xtol=1e-12, rtol=1e-9)
+    # Hertz-like growth N ~ approach^(3/2) gives the next approach from the last (a Newton step on N^(2/3)),
+    # kept inside the bracket [low, high] and falling back to bisection; about 4 normal solves
+    low, high = 0.0, None
+    approach = 2e-5
+    for _ in range(60):
+        err = vertical(approach)
+        if abs(err) <= 1e-6 * target:
+            return approach
+        if err < 0:
+            low = approach
+        else:
+            high = approach
+        if high is None:
+            carried = err + target
+            approach = approach * 2.0 if carried <= 0 else approach * min((target / carried) ** (2.0 / 3.0), 4.0)
+            if approach > 5e-3:
+                raise ConfigError(f"a vertical force of {target:g} N cannot be carried: the wheel would sink more "
+                                  "than 5 mm into the rail")
+            continue
+        carried = err + target
+        guess = approach * (target / carried) ** (2.0 / 3.0) if carried > 0 else 0.5 * (low + high)
+        approach = guess if low < guess < high else 0.5 * (low + high)
+        if high - low <= 1e-12:
+            return approach
+    raise ConfigError("the vertical force could not be matched (the approach iteration did not converge)")
 
 
 def _patch_summary(res, patch, inclined, setup, creep) -> dict:

@@ -220,6 +220,7 @@ def test_bench_quick_json():
         assert case["normal_ms_per_step"] + case["tangential_ms_per_step"] >= 0.5 * case["ms_per_step"]
         assert case["tolerance"] == 1e-8 and case["steady_ms_per_case"] > 0
         assert case["fallback_count"] == 0                  # the steady solver converges directly
+    assert out["fallback_count"] == 0 and out["wheel_rail_case_s"] > 0 and out["wheel_rail"]["contact_elements"] > 1000
     # CONTACT's steady forces of the metro case on the same grid (spin offset 0): 9271, -25755 N at 1 mm
     assert one["steady_forces"][:2] == pytest.approx([9271, -25755], rel=2e-4)
 
