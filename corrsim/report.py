@@ -10,6 +10,7 @@ rail head) and ``summary.json`` (dominant wavelength, band levels, wear per whee
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -103,7 +104,10 @@ def _class_growth_figure(growth: dict, path: Path) -> None:
 
     fig, ax = plt.subplots(figsize=(7, 4.5))
     rows = np.array([arr(v) for v in growth["classes_db_per_iteration"].values()])
-    ax.fill_between(wl, np.nanmin(rows, axis=0), np.nanmax(rows, axis=0), color="0.85", label="range of the classes")
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():     # a band without content stays blank
+        warnings.simplefilter("ignore", RuntimeWarning)
+        low, high = np.nanmin(rows, axis=0), np.nanmax(rows, axis=0)
+    ax.fill_between(wl, low, high, color="0.85", label="range of the classes")
     for k, (name, values) in enumerate(growth["classes_db_per_iteration"].items()):
         ax.semilogx(wl, arr(values), color=f"C{k}", lw=0.9, label=name)
     ax.semilogx(wl, arr(growth["mix_db_per_iteration"]), color="k", lw=2, label="the mix")

@@ -2,6 +2,7 @@
 run directory has one owner; pool workers end with their parent; data never runs code."""
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -216,20 +217,22 @@ def test_a_state_of_another_model_is_refused(tmp_path):
 
 
 def test_an_oversized_kalker_contact_is_refused_before_the_solve():
-    """8 x 4 mm Hertz patch on 0.1 mm elements: about 10,000 contact elements, beyond twice the dense solver's
-    3000; refused by the estimate within a second instead of after the normal solve. On 1 mm elements the
-    estimate is within 15 % of the solved contact set."""
+    """8 x 4 mm Hertz patch on 0.1 mm elements: about 10,000 contact elements. A solver capped at 3000 refuses it
+    by the estimate within a second instead of after the normal solve; the default solver (FFT products, cap
+    100,000) solves it. On 1 mm elements the estimate is within 15 % of the solved contact set."""
     from contact import hertz_from_semi_axes
     from contact.kalker import Grid, KalkerSolver, hertz_undeformed_distance
     from contact.errors import InputError
 
     h = hertz_from_semi_axes(0.008, 0.004, 82e3, 8.2e10, 0.28)
     grid = Grid.covering(-0.010, 0.010, -0.005, 0.005, 1e-4)
-    solver = KalkerSolver(grid, 8.2e10, 0.28, 0.3)
+    solver = KalkerSolver(grid, 8.2e10, 0.28, 0.3, max_contact_elements=3000)
     t0 = time.perf_counter()
     with pytest.raises(InputError, match="would cover about"):
         solver.normal(hertz_undeformed_distance(grid, *h.curvatures), 82e3)
     assert time.perf_counter() - t0 < 1.0
+    p, _, _ = KalkerSolver(grid, 8.2e10, 0.28, 0.3).normal(hertz_undeformed_distance(grid, *h.curvatures), 82e3)
+    assert np.count_nonzero(p > 0) == pytest.approx(math.pi * 8 * 4 / 0.01, rel=0.02)
     coarse = Grid.covering(-0.010, 0.010, -0.005, 0.005, 1e-3)
     solver = KalkerSolver(coarse, 8.2e10, 0.28, 0.3)
     hh = hertz_undeformed_distance(coarse, *h.curvatures)
