@@ -14,6 +14,8 @@ Figures (JSON keys):
   iterations and ``fallback_count`` (steady solves that fell back to transient marching: 0 expected);
 * ``wheel_rail_case_s``: a wheel-rail case from profiles at 0.2 mm elements (:func:`bench_wheel_rail`);
   ``fallback_count``: steady solves of all the Kalker benchmarks that fell back to transient marching;
+* ``large_patch``: a conformal patch of about 24,000 contact elements on 0.1 mm elements in steady rolling
+  (seconds, peak resident memory of the process); not with ``--quick``;
 * ``continuation_190_205_wall_s``: ``corrsim simulate`` continuation run 190 -> 205 m at 30 km/h, mu = 0.6,
   default car (leading bogie flexible, moving track), from the restart state of a run-in (``dynamics`` gives
   steps, us per step and the time spent in the wheel-rail element; the rest is Exudyn's own work);
@@ -119,6 +121,22 @@ def bench_kalker(element: float, steps: int) -> dict:
             "influence_bytes": solver.influence.nbytes}
 
 
+def bench_large_patch() -> dict:
+    """A conformal patch on 0.1 mm elements (h = x^2 + 1200 y^4 m, 110 kN, mu 0.4, creepages (-0.001, 0.001,
+    0.3 1/m): about 24,000 contact elements on a 160 x 280 grid) in steady rolling: seconds, contact elements,
+    and the process's peak resident memory after it (``ru_maxrss``, which includes Python and the libraries)."""
+    import resource
+
+    grid = Grid.covering(-8e-3, 8e-3, -14e-3, 14e-3, 1e-4)
+    X, Y = grid.mesh()
+    solver = KalkerSolver(grid, _G, _NU, 0.4)
+    t0 = time.perf_counter()
+    res = solver.solve(1.0 * X ** 2 + 1.2e3 * Y ** 4, 1.1e5, "steady", (-0.001, 0.001, 0.3))
+    return {"large_patch_s": time.perf_counter() - t0, "contact_elements": res.n_contact,
+            "grid": [grid.nx, grid.ny], "fallback_count": int(res.iterations.get("fallback", 0)),
+            "peak_rss_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024}
+
+
 def bench_wheel_rail() -> dict:
     """A wheel-rail case from profiles (``corrsim contact solve``): S1002 on 50E3 at 1:40, the left wheel of a
     wheelset 2 mm to the right, 50 kN, steady rolling at 30 km/h on 0.2 mm elements; the whole case (geometry,
@@ -185,6 +203,9 @@ def run_benchmarks(quick: bool = False, dynamics: bool = True) -> dict:
     out["wheel_rail"] = bench_wheel_rail()
     out["wheel_rail_case_s"] = out["wheel_rail"]["wheel_rail_case_s"]
     out["fallback_count"] = sum(k["fallback_count"] for k in scaling) + out["wheel_rail"]["fallback_count"]
+    if not quick:
+        out["large_patch"] = bench_large_patch()
+        out["fallback_count"] += out["large_patch"]["fallback_count"]
     if dynamics:
         runs = bench_dynamics(quick)
         out["continuation_190_205_wall_s"] = runs["continuation"]["wall_s"]
@@ -212,6 +233,10 @@ def format_benchmarks(res: dict) -> str:
     w = res["wheel_rail"]
     lines.append(f"wheel-rail case, 0.2 mm        {w['wheel_rail_case_s']:12.2f} s ({w['contact_elements']} contact "
                  f"elements, {w['patches']} patch(es)); steady fallbacks in all {res['fallback_count']}")
+    if "large_patch" in res:
+        g = res["large_patch"]
+        lines.append(f"conformal patch, 0.1 mm        {g['large_patch_s']:12.1f} s ({g['contact_elements']} contact "
+                     f"elements), peak memory {g['peak_rss_bytes'] / 1e9:.2f} GB")
     if "dynamics" in res:
         runs = res["dynamics"]
         for name, d in ((f"run-in {runs['run_in']['start']:g}-205 m", runs["run_in"]),
