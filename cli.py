@@ -408,11 +408,13 @@ def validate(out, quick, reference_run, workers):
 @click.option("--json", "as_json", is_flag=True, help="Print machine-readable figures.")
 @click.option("--quick", is_flag=True, help="Fewer repeats; the dynamics run in from 185 m, no full run.")
 @click.option("--skip-dynamics", is_flag=True, help="Only the contact kernels (no vehicle runs).")
-def bench(as_json, quick, skip_dynamics):
+@click.option("--reference-study", is_flag=True,
+              help="Also time the whole reference study (corrsim iterate --passes 40000, about half an hour).")
+def bench(as_json, quick, skip_dynamics, reference_study):
     """Benchmarks of the kernels and of the vehicle-track runs on this machine."""
     from corrsim.bench import format_benchmarks, run_benchmarks
 
-    res = run_benchmarks(quick, dynamics=not skip_dynamics)
+    res = run_benchmarks(quick, dynamics=not skip_dynamics, reference_study=reference_study)
     click.echo(json.dumps(res, indent=2) if as_json else format_benchmarks(res))
 
 

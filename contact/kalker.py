@@ -47,21 +47,23 @@ from .hertz import check_material
 
 EXTERIOR, ADHESION, SLIP = 0, 1, 2
 # the largest contact solved (elements in contact): large contacts take their products by FFT, with memory
-# O(grid), about 3 kB per grid element (MEMORY_PER_GRID_ELEMENT, measured) against the limit MEMORY_LIMIT
+# O(grid) (KalkerSolver.tangential_memory: about 0.5 kB per grid element and 1 kB per contact element, within
+# 10 % of a measured peak), checked against the limit MEMORY_LIMIT; with the grid cap below, the default limit
+# binds only where a caller lowers it
 MAX_CONTACT_ELEMENTS = 100_000
 MEMORY_LIMIT = 2 * 1024**3          # bytes
 MAX_GRID_ELEMENTS = 200_000
 # the spin term's lateral offset as a fraction of the rolling step (CONTACT's FACPHI; see docs/kalker.md for the
 # grid convergence of both choices that fixes this default)
 SPIN_OFFSET = 0.0
-STEADY_NEWTON_ITERATIONS = 60
+STEADY_NEWTON_ITERATIONS = 60       # semismooth Newton iterations of a steady solve (8-12 on the metro case)
 # grids of at least this many elements take their influence products by FFT (contact.convolution); below it the
 # dense products over the loaded elements are faster (measured crossover, docs/kalker.md)
 FFT_GRID_ELEMENTS = 1000
 # contacts of more elements solve their tangential problem matrix-free (contact.tangential_krylov) instead of
 # with the dense coupling (32 (2m)^2 bytes); measured crossovers on the metro case (docs/kalker.md)
 DENSE_STEADY_ELEMENTS = 400
-DENSE_TRANSIENT_ELEMENTS = 700       # semismooth Newton iterations of a steady solve (7-10 on the metro case)
+DENSE_TRANSIENT_ELEMENTS = 700
 
 
 # ------------------------------------------------------------------------------------------------ grid
@@ -507,7 +509,7 @@ def _coupling_blocks(idx, axx, axy, ayy, nx, ny, steady):
 
 
 def _check_coulomb(q, S, slip, g, tol=1e-6):
-    """Raise InputError unless (q, S) obeys Coulomb's law: |q| <= g everywhere and, in slip, |q| = g with q
+    """Raise ConvergenceError unless (q, S) obeys Coulomb's law: |q| <= g everywhere and, in slip, |q| = g with q
     opposite to S (adhesion elements have S = 0 by construction)."""
     m = g.size
     qx, qy, sx, sy = q[:m], q[m:], S[:m], S[m:]
@@ -641,7 +643,7 @@ def _steady_newton(K, w, g, q, tol, maxit):
     (|q| <= g; S = 0 where |q| < g; q = -g S/|S| where S != 0) is the fixed point q = P(q - rho S) of the
     projection P onto the discs, for any positive scalar rho per element (one rho for both directions: with
     different rho in x and y the fixed point no longer has q opposite to S); here rho_a = 1/C_aa with C_aa the
-    element's own steady compliance. Newton's method on F(q) = q - P(q - rho S(q)) with the generalised
+    element's own steady compliance (2 / (C_xx + C_yy) of its diagonal block). Newton's method on F(q) = q - P(q - rho S(q)) with the generalised
     Jacobian J = I - D (I - rho K), D = dP/dz (identity inside the disc, g/|z| (I - n n^T) outside), and a
     backtracking line search on max |F| (Alart & Curnier 1991, Comput. Methods Appl. Mech. Engrg 92, for the
     formulation; Vollebregt 2014, JOTA 162, on why a Gauss-Seidel sweep fails for the steady operator: its
@@ -685,6 +687,8 @@ def _steady_newton(K, w, g, q, tol, maxit):
         for b_ in range(n2):
             q[b_], S[b_], z[b_], F[b_] = qt[b_], St[b_], zt[b_], Ft[b_]
         worst = trial
+    if not converged and worst <= limit:      # the last step reached the tolerance
+        converged = True
     # the final state: the traction projected onto the discs (|q| <= g exactly; it moves by F, within the
     # tolerance), slip where it is on the bound, adhesion elements' shift exactly zero
     for b_ in range(n2):
@@ -834,8 +838,8 @@ class KalkerSolver:
         self.max_iterations = max_iterations
         self._block_cache = None
         self._mesh = grid.mesh()
-        # steady solves that fell back from the active-set solver to marching transient steps (issue 12: the
-        # fallback is the whole speed gap to CONTACT's steady solver; reported, not hidden)
+        # steady solves whose Newton method did not converge and fell back to marching transient steps
+        # (counted and reported, never hidden; none on any case so far)
         self.fallbacks = 0
 
     def _normal_matrix(self):
@@ -997,7 +1001,15 @@ class KalkerSolver:
             # a large contact: matrix-free semismooth Newton with FFT products (memory as the grid)
             apply_k, own = self._fft_coupling(idx, steady)
             qv, sv, slip, its, inner, ok = coulomb_newton_krylov(apply_k, own, r0, bound, q0, self.tol)
+            if ok:
+                try:
+                    _check_coulomb(qv, sv, slip, bound)
+                except ConvergenceError:
+                    ok = False
             if not ok:
+                if steady and allow_marching:       # as the dense steady solver: counted, never silent
+                    self.fallbacks += 1
+                    return self._steady_by_marching(p, w, q)
                 raise ConvergenceError(f"tangential problem did not converge in {its} Newton iterations")
             qx, qy, sx, sy, state = _scatter(idx, qv, sv, slip, g.nx, g.ny)
             return qx, qy, sx, sy, state, int(its)

@@ -93,6 +93,8 @@ def coulomb_newton_krylov(apply_k, own_compliance, w, g, q, tol: float, maxit: i
                 break
             lam *= 0.5
         q, F, S, z, mag, worst = trial, Ft, St, zt, magt, wt
+    if not converged and worst <= limit:      # the last step reached the tolerance
+        converged = True
     # the traction projected onto the discs (it moves by F, within the tolerance); adhesion shift zero
     q = q - F
     S = w + apply_k(q)

@@ -16,6 +16,8 @@ Figures (JSON keys):
   ``fallback_count``: steady solves of all the Kalker benchmarks that fell back to transient marching;
 * ``large_patch``: a conformal patch of about 24,000 contact elements on 0.1 mm elements in steady rolling
   (seconds, peak resident memory of the process); not with ``--quick``;
+* ``reference_study_wall_s`` (with ``--reference-study``): the whole reference study, ``corrsim iterate
+  --passes 40000`` on 2 workers, with its results for comparing faster variants;
 * ``continuation_190_205_wall_s``: ``corrsim simulate`` continuation run 190 -> 205 m at 30 km/h, mu = 0.6,
   default car (leading bogie flexible, moving track), from the restart state of a run-in (``dynamics`` gives
   steps, us per step and the time spent in the wheel-rail element; the rest is Exudyn's own work);
@@ -184,7 +186,26 @@ def bench_dynamics(quick: bool = False) -> dict:
     return out
 
 
-def run_benchmarks(quick: bool = False, dynamics: bool = True) -> dict:
+def bench_reference_study() -> dict:
+    """The reference study as ``corrsim iterate --passes 40000`` runs it (2 workers), in a temporary run
+    directory: wall time in all, the run-in, dynamics and re-evaluation times, the dominant wavelength and its
+    growth, and the worn volume per wheelset (to compare the results of faster variants)."""
+    import tempfile
+
+    from .iterate import run_iterate
+    from .study import study_from
+
+    with tempfile.TemporaryDirectory(prefix="corrsim-bench-") as tmp:
+        t0 = time.perf_counter()
+        summary = run_iterate(study_from(None, {"study": {"passes": 40000}}), tmp, "corrsim bench --reference-study")
+        wall = time.perf_counter() - t0
+    return {"reference_study_wall_s": wall, "timings": summary.get("timings"),
+            "dominant_wavelength": summary.get("dominant_wavelength"),
+            "growth_db": (summary.get("growth_per_iteration_db") or [None])[-1],
+            "wear_volume": summary.get("wear_volume")}
+
+
+def run_benchmarks(quick: bool = False, dynamics: bool = True, reference_study: bool = False) -> dict:
     """Run all benchmarks; ``quick`` uses fewer contacts and repeats and no full vehicle run."""
     n = 20000 if quick else 200000
     out = {
@@ -212,6 +233,9 @@ def run_benchmarks(quick: bool = False, dynamics: bool = True) -> dict:
         if not quick:
             out["full_run_0_205_wall_s"] = runs["run_in"]["wall_s"]
         out["dynamics"] = runs
+    if reference_study:
+        out["reference_study"] = bench_reference_study()
+        out["reference_study_wall_s"] = out["reference_study"]["reference_study_wall_s"]
     return out
 
 
@@ -237,6 +261,10 @@ def format_benchmarks(res: dict) -> str:
         g = res["large_patch"]
         lines.append(f"conformal patch, 0.1 mm        {g['large_patch_s']:12.1f} s ({g['contact_elements']} contact "
                      f"elements), peak memory {g['peak_rss_bytes'] / 1e9:.2f} GB")
+    if "reference_study" in res:
+        r = res["reference_study"]
+        lines.append(f"reference study (40,000 passes)  {r['reference_study_wall_s'] / 60:10.1f} min wall on 2 workers "
+                     f"(dominant {r['dominant_wavelength'] * 100:.1f} cm, growth {r['growth_db']:.2f} dB)")
     if "dynamics" in res:
         runs = res["dynamics"]
         for name, d in ((f"run-in {runs['run_in']['start']:g}-205 m", runs["run_in"]),

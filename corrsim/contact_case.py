@@ -445,6 +445,9 @@ def solve_case_file(path, fields=None) -> dict:
     if fields is not None:
         if case.method != "kalker":
             raise ConfigError("--fields needs method 'kalker'")
+        if case.wheel_rail is not None:
+            raise ConfigError("--fields applies to a single Kalker problem, not to a wheel-rail case (its patches "
+                              "are in the JSON output)")
         _check_writable(fields)
     out = solve_case(case, keep_result=fields is not None)
     bad = _non_finite(out)

@@ -155,14 +155,21 @@ def optimise(base: Config, vary: list, objective: str, budget: int, out, limit: 
 
     lock = threading.Lock()
     pool = [None]
+    running = {}                              # key -> Future of an evaluation under way (search chains)
 
     def run(jobs):
         with lock:
             todo = [j for j in jobs if j["key"] not in done]
         unique = list({j["key"]: j for j in todo}.values())
         if unique:
-            if pool[0] is not None:          # a search chain's single point, on the shared pool
-                results = [pool[0].submit(_evaluate, j).result() for j in unique]
+            if pool[0] is not None:          # a search chain's point, on the shared pool
+                futures = []
+                with lock:                   # a point another chain is evaluating is waited for, not run twice
+                    for j in unique:
+                        if j["key"] not in done and j["key"] not in running:
+                            running[j["key"]] = pool[0].submit(_evaluate, j)
+                        futures.append(running.get(j["key"]))
+                results = [f.result() for f in futures if f is not None]
             else:
                 from .pool import map_jobs
 
@@ -170,6 +177,7 @@ def optimise(base: Config, vary: list, objective: str, budget: int, out, limit: 
             with lock:
                 for r in results:
                     done[r["key"]] = r
+                    running.pop(r["key"], None)
                 _save()
         values = []
         with lock:
@@ -200,14 +208,17 @@ def optimise(base: Config, vary: list, objective: str, budget: int, out, limit: 
         starts = [points[i] for i in np.argsort(first, kind="stable")[:chains]]
         shares = [remaining // chains + (1 if c < remaining % chains else 0) for c in range(chains)]
 
+        design_keys = {j["key"] for j in jobs_for(points)}
+
         def search(start, share):
             counter = {"n": 0}
+            seen = set(design_keys)          # the chain's own record: its budget does not depend on the others
 
             def f(x):
                 job = jobs_for([x])
-                with lock:
-                    known = job[0]["key"] in done
-                if not known:                # a point already evaluated (the start) costs no budget
+                known = job[0]["key"] in seen
+                seen.add(job[0]["key"])
+                if not known:                # a design point (the start) or one seen before costs no budget
                     if counter["n"] >= share:
                         return math.inf      # the chain's budget is spent
                     counter["n"] += 1

@@ -100,8 +100,9 @@ def parse_wheel_rail(data: dict, source: str, base) -> dict:
         raise ConfigError(f"{source}: load.{force_key} must be positive, got {force}")
     kin = data.get("kinematics", {})
     motion = None
-    if "creepages" in kin and ("speed" in kin or "angular_velocity" in kin):
-        raise ConfigError(f"{source}: give kinematics.creepages or the motion (speed, angular_velocity), not both")
+    if "creepages" in kin and ("speed" in kin or "angular_velocity" in kin or "lateral_velocity" in kin):
+        raise ConfigError(f"{source}: give kinematics.creepages or the motion (speed, angular_velocity, "
+                          "lateral_velocity), not both")
     if "creepages" not in kin:
         speed = _float(kin, "speed", source + ": kinematics")
         omega = _float(kin, "angular_velocity", source + ": kinematics")
@@ -130,8 +131,12 @@ def _creepages(motion, creep, point, yaw: float, roll: float) -> tuple:
         return tuple(creep)
     speed, omega, lateral = motion
     delta, rolling = point.contact_angle, omega * point.rolling_radius
-    return ((speed - rolling * math.cos(yaw)) / speed, (lateral - rolling * math.sin(yaw)) / speed * math.cos(delta),
-            -omega * math.sin(delta + roll) / speed)
+    xi = (speed - rolling * math.cos(yaw)) / speed
+    eta = (lateral - rolling * math.sin(yaw)) / speed * math.cos(delta)
+    if max(abs(xi), abs(eta)) > 1.0:
+        raise ConfigError(f"the motion gives creepages xi = {xi:.3g}, eta = {eta:.3g} (beyond +-1): check "
+                          "kinematics.speed, angular_velocity and lateral_velocity")
+    return xi, eta, -omega * math.sin(delta + roll) / speed
 
 
 def solve_wheel_rail(case, wr: dict) -> dict:
@@ -164,7 +169,7 @@ def solve_wheel_rail(case, wr: dict) -> dict:
         ref = _Reference(group)
         y_c = float(inclined_lateral(inclined, np.array([ref.rail_lateral]), beta)[0])
         try:
-            hz = hertz_from_curvatures(*group[0].curvatures, wr["force"], case.shear_modulus, case.poisson_ratio)
+            hz = hertz_from_curvatures(*ref.curvatures, wr["force"], case.shear_modulus, case.poisson_ratio)
             a, b = hz.semi_axes
         except InputError:                   # a conformal point: no Hertz estimate
             a, b = 6e-3, 10e-3
@@ -187,9 +192,11 @@ def solve_wheel_rail(case, wr: dict) -> dict:
                                                  fast=True)
                 patch["solver"] = KalkerSolver(grid, case.shear_modulus, case.poisson_ratio, case.friction or 0.0,
                                                tol=case.tolerance, spin_offset=case.spin_offset)
-            base = min(float(pt["h"].min()) for pt in patches)
+            # h is the vertical gap times cos(delta) of each patch's plane: the common offset (the wheel placed
+            # above the rail) comes off the vertical gap, then each patch's cosine applies again
+            base = min(float(pt["h"].min()) / math.cos(pt["point"].contact_angle) for pt in patches)
             for patch in patches:
-                patch["h"] = patch["h"] - base
+                patch["h"] = patch["h"] - base * math.cos(patch["point"].contact_angle)
             try:
                 return _vertical_approach(patches, wr, wr["force"]) if wr["force_key"] == "vertical_force" else None
             except ContactGridError as exc:       # a patch reached its grid's edge: a larger potential area
@@ -202,6 +209,9 @@ def solve_wheel_rail(case, wr: dict) -> dict:
                 for patch in patches:
                     patch["half"] = [1.5 * v for v in patch["half"]]
 
+    if wr["force_key"] == "normal_force" and len(patches) > 1:
+        raise ConfigError(f"the wheel touches the rail in {len(patches)} places: give load.vertical_force (a normal "
+                          "force belongs to one patch)")
     approach = place()
     # the reference point of each patch moved to its pressure centre (where CONTACT puts it too), its grid
     # re-centred and tilted by the contact angle there, so the creepages belong to the patch's centre
@@ -272,6 +282,9 @@ def solve_wheel_rail(case, wr: dict) -> dict:
             target -= error
             approach = _vertical_approach(patches, wr, target)
             out_patches, total = tangential(approach)
+        if out_patches and abs(total[1] - wr["force"]) > 1e-3 * wr["force"]:
+            raise ConfigError(f"the vertical force could not be matched: {total[1]:.6g} N carried against "
+                              f"{wr['force']:.6g} N")
     if not out_patches:
         raise ConfigError("no patch carries load: the vertical force cannot be carried by these profiles")
     return {"method": "kalker", "mode": "steady", "wheel_rail": True, "lateral_shift": wr["lateral_shift"],
@@ -286,8 +299,8 @@ MERGE_DISTANCE = 0.03      # m: ... and closer along the rail profile than this
 
 
 def _groups(points) -> list:
-    """Candidate points of one wheel grouped into patches: neighbours along the rail profile (sorted by u)
-    within MERGE_DISTANCE and MERGE_ANGLE of each other share one potential area (a tread and a gauge-corner
+    """Candidate points of one wheel grouped into patches: neighbours along the rail profile (sorted by u),
+    each within MERGE_DISTANCE and MERGE_ANGLE of the previous one (a chain), share one potential area (a tread and a gauge-corner
     point of a nearly conformal pair are one non-Hertzian patch); a flange point stays apart."""
     ordered = sorted(points, key=lambda p: p.rail_lateral)
     groups = [[ordered[0]]]

@@ -92,3 +92,19 @@ def test_bad_wheel_rail_cases(profiles_dir, tmp_path):
         assert res.exit_code == 2, (message, res.output)
         assert res.output.startswith("error: ") and message in res.output, res.output
         assert len(res.output.strip().splitlines()) == 1
+
+
+def test_candidates_on_separate_grids_share_consistent_gaps(profiles_dir, tmp_path, monkeypatch):
+    """Candidates kept apart (merging only within 0.1 rad) at a lateral shift of -4 mm: a tread point (0.11 rad)
+    and a gauge-corner point (0.26 rad, 0.11 mm above the rail in the rigid geometry) on grids of their own,
+    from one wheel pose. Each grid's gap is the pose's vertical gap times its own cosine, so the gauge corner stays
+    open and the tread carries the whole force (with one common offset the gauge corner started 1.3 mm inside the
+    rail and the case failed)."""
+    import corrsim.wheel_rail_case as wrc
+
+    monkeypatch.setattr(wrc, "MERGE_ANGLE", 0.1)
+    res = solve(tmp_path, case_text(profiles_dir, -4.0, 0.0, 4.3481181))
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.output)
+    assert out["total_forces"]["vertical"] == pytest.approx(10000.0, rel=1e-4)
+    assert len(out["patches"]) == 1 and out["patches"][0]["contact_angle"] == pytest.approx(0.108, abs=0.005)
