@@ -51,10 +51,6 @@ class GridConvolution:
         """Displacement (nx, ny) from the table ``name`` and a load's :meth:`spectrum`."""
         return self.window(fft.irfft2(self.spectra[name] * field_spectrum, self.shape), self.shift)
 
-    def apply_sum(self, terms) -> np.ndarray:
-        """sum over (table name, load spectrum) pairs, with one inverse FFT."""
-        return self.window(self.full(terms), self.shift)
-
     def full(self, terms) -> np.ndarray:
         """The circular convolution of sum over (table name, load spectrum) pairs (one inverse FFT), from
         which :meth:`window` cuts the displacement seen from x + shift dx."""

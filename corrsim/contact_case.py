@@ -132,7 +132,7 @@ def _parse_wheel_rail_case(data: dict, source: str) -> ContactCase:
                 "kinematics": kinematics or {"creepages": [0.0, 0.0, 0.0]},
                 "solver": {k: v for k, v in solver.items() if k not in ("half_length", "half_width")}}
     base = _parse_case(stand_in, source)
-    wr = parse_wheel_rail(data, source, base)
+    wr = parse_wheel_rail(data, source)
     return replace(base, semi_axes=None, creepages=tuple(kinematics["creepages"]) if kinematics else None,
                    normal_force=wr["force"], wheel_rail=wr)
 

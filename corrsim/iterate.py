@@ -377,11 +377,15 @@ def growth_spread(specs: list, shares: dict, initial: np.ndarray, wavelengths: n
         j = int(np.nanargmax(mix))
         at = np.array([per_class[n][j] for n in names])
         w = np.array([shares[n] for n in names])
-        mean = float(np.sum(w * at) / np.sum(w))
-        out["dominant_band"] = {"wavelength": float(wavelengths[j]), "mix_db_per_iteration": float(mix[j]),
-                                "min_db_per_iteration": float(np.min(at)), "max_db_per_iteration": float(np.max(at)),
-                                "mean_db_per_iteration": mean,
-                                "std_db_per_iteration": float(np.sqrt(np.sum(w * (at - mean) ** 2) / np.sum(w)))}
+        ok = np.isfinite(at)                 # a class without content in that band counts out
+        if ok.any():
+            at, w = at[ok], w[ok]
+            mean = float(np.sum(w * at) / np.sum(w))
+            out["dominant_band"] = {"wavelength": float(wavelengths[j]), "mix_db_per_iteration": float(mix[j]),
+                                    "min_db_per_iteration": float(np.min(at)),
+                                    "max_db_per_iteration": float(np.max(at)), "mean_db_per_iteration": mean,
+                                    "std_db_per_iteration": float(np.sqrt(np.sum(w * (at - mean) ** 2) / np.sum(w))),
+                                    "classes": int(ok.sum())}
     return out
 
 

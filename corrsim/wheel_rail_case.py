@@ -64,8 +64,8 @@ def _float(section: dict, key: str, where: str, default=None):
     return float(value)
 
 
-def parse_wheel_rail(data: dict, source: str, base) -> dict:
-    """The wheel-rail part of a case (``base``: the validated material, friction, solver settings)."""
+def parse_wheel_rail(data: dict, source: str) -> dict:
+    """The wheel-rail part of a case, checked (material, friction and solver settings are checked by the caller)."""
     from .study import load_profile
 
     geo = data["geometry"]
