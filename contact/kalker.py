@@ -211,8 +211,8 @@ def _normal_apply(an, nx, ny, src, val, nsrc, out):
 def _normal_solve(h, an, nx, ny, area, force, approach, force_control, p, tol, maxit, dense):
     """Polonsky-Keer conjugate gradients. Returns (p, approach, iterations, converged).
 
-    The products u = A p use the dense (n, n) influence matrix ``dense`` (one BLAS matrix-vector product) when
-    it is given (shape (n, n)), else the Toeplitz table ``an`` over the loaded elements.
+    The products u = A p use the dense (n, n) influence matrix ``dense`` (one BLAS matrix-vector product; grids
+    below FFT_GRID_ELEMENTS); ``an`` gives the element's own compliance.
 
     force_control: total force prescribed (approach is an output); otherwise the approach is prescribed and
     h - approach is the gap to close.
@@ -254,10 +254,7 @@ def _normal_solve(h, an, nx, ny, area, force, approach, force_control, p, tol, m
             if p[k] > 0.0:
                 src[nsrc] = k
                 nsrc += 1
-        if dense.shape[0] == n:
-            u[:] = np.dot(dense, p)
-        else:
-            _normal_apply(an, nx, ny, src, p, nsrc, u)
+        u[:] = np.dot(dense, p)
         gbar = 0.0
         for s in range(nsrc):
             k = src[s]
@@ -276,10 +273,7 @@ def _normal_solve(h, an, nx, ny, area, force, approach, force_control, p, tol, m
             else:
                 t[k] = 0.0
         g_old = G
-        if dense.shape[0] == n:
-            r[:] = np.dot(dense, t)
-        else:
-            _normal_apply(an, nx, ny, src, t, nsrc, r)
+        r[:] = np.dot(dense, t)
         rbar = 0.0
         if force_control:
             for s in range(nsrc):
@@ -997,43 +991,31 @@ class KalkerSolver:
         pf = p.ravel()
         idx = _contact_list(pf, g.nx, g.ny)
         r0, q0, bound = _gather(idx, w, uprev, q, pf, self.friction)
+        newton = True
         if idx.size > (DENSE_STEADY_ELEMENTS if steady else DENSE_TRANSIENT_ELEMENTS):
             # a large contact: matrix-free semismooth Newton with FFT products (memory as the grid)
             apply_k, own = self._fft_coupling(idx, steady)
-            qv, sv, slip, its, inner, ok = coulomb_newton_krylov(apply_k, own, r0, bound, q0, self.tol)
-            if ok:
-                try:
-                    _check_coulomb(qv, sv, slip, bound)
-                except ConvergenceError:
-                    ok = False
-            if not ok:
-                if steady and allow_marching:       # as the dense steady solver: counted, never silent
-                    self.fallbacks += 1
-                    return self._steady_by_marching(p, w, q)
-                raise ConvergenceError(f"tangential problem did not converge in {its} Newton iterations")
-            qx, qy, sx, sy, state = _scatter(idx, qv, sv, slip, g.nx, g.ny)
-            return qx, qy, sx, sy, state, int(its)
-        if steady:
+            qv, sv, slip, its, _, ok = coulomb_newton_krylov(apply_k, own, r0, bound, q0, self.tol)
+        elif steady:
             qv = q0.copy()
             sv, slip, its, ok = _steady_newton(self._blocks(idx, True), r0, bound, qv, self.tol, STEADY_NEWTON_ITERATIONS)
-            if ok:
-                try:
-                    _check_coulomb(qv, sv, slip, bound)
-                except ConvergenceError:
-                    ok = False
-            if not ok:
+        else:
+            newton = False
+            qv = q0.copy()
+            sv, slip, its, ok = _tangential_gs(self._blocks(idx, False), r0, bound, qv, self.tol, self.max_iterations)
+        if ok and newton:
+            try:
+                _check_coulomb(qv, sv, slip, bound)
+            except ConvergenceError:
+                ok = False
+        if not ok:
+            if steady and allow_marching:
                 # not seen on any case so far; the steady state is then found as the limit of transient steps
                 # (counted: never silent)
-                if not allow_marching:
-                    raise ConvergenceError(f"steady tangential problem did not converge in {its} Newton iterations")
                 self.fallbacks += 1
                 return self._steady_by_marching(p, w, q)
-        else:
-            K = self._blocks(idx, False)
-            qv = q0.copy()
-            sv, slip, its, ok = _tangential_gs(K, r0, bound, qv, self.tol, self.max_iterations)
-            if not ok:
-                raise ConvergenceError(f"tangential problem did not converge in {its} sweeps")
+            raise ConvergenceError(f"tangential problem did not converge in {its} "
+                                   f"{'Newton iterations' if newton else 'sweeps'}")
         qx, qy, sx, sy, state = _scatter(idx, qv, sv, slip, g.nx, g.ny)
         return qx, qy, sx, sy, state, int(its)
 
