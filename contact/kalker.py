@@ -62,6 +62,14 @@ STEADY_NEWTON_ITERATIONS = 60       # semismooth Newton iterations of a steady s
 FFT_GRID_ELEMENTS = 1000
 # contacts of more elements solve their tangential problem matrix-free (contact.tangential_krylov) instead of
 # with the dense coupling (32 (2m)^2 bytes); measured crossovers on the metro case (docs/kalker.md)
+# the normal problem on its candidate elements (KalkerSolver._normal_on_candidates): with a prescribed force, the
+# warm start's guess of the approach is raised by this fraction of its depth below the lowest h (a retry's by the
+# second); the candidates are used while they are at most this fraction of the grid and at most this many (their
+# dense matrix, 8 m^2 bytes)
+CANDIDATE_MARGIN = 1.25
+CANDIDATE_RETRY_MARGIN = 0.1
+CANDIDATE_FRACTION = 0.5
+CANDIDATE_DENSE_ELEMENTS = 2000
 DENSE_STEADY_ELEMENTS = 400
 DENSE_TRANSIENT_ELEMENTS = 700
 
@@ -208,6 +216,22 @@ def _normal_apply(an, nx, ny, src, val, nsrc, out):
 
 
 @njit(cache=True)
+def _normal_submatrix(idx, an, nx, ny):
+    """Normal influence matrix (m, m) between the grid elements ``idx`` (flat indices, row-major (nx, ny)) from
+    the Toeplitz table ``an``: A[k, l] = an[i_k - i_l + nx, j_k - j_l + ny - 1]."""
+    m = idx.size
+    ii = idx // ny
+    jj = idx % ny
+    out = np.empty((m, m))
+    for a in range(m):
+        di = ii[a] + nx
+        dj = jj[a] + ny - 1
+        for b in range(m):
+            out[a, b] = an[di - ii[b], dj - jj[b]]
+    return out
+
+
+@njit(cache=True)
 def _normal_solve(h, an, nx, ny, area, force, approach, force_control, p, tol, maxit, dense):
     """Polonsky-Keer conjugate gradients. Returns (p, approach, iterations, converged).
 
@@ -215,9 +239,10 @@ def _normal_solve(h, an, nx, ny, area, force, approach, force_control, p, tol, m
     below FFT_GRID_ELEMENTS); ``an`` gives the element's own compliance.
 
     force_control: total force prescribed (approach is an output); otherwise the approach is prescribed and
-    h - approach is the gap to close.
+    h - approach is the gap to close. ``h``, ``p`` and ``dense`` may be those of a subset of the grid's
+    elements (the candidates of :meth:`KalkerSolver.normal`); ``an``, nx and ny stay the whole grid's.
     """
-    n = nx * ny
+    n = h.size
     src = np.empty(n, dtype=np.int64)
     u = np.empty(n)
     r = np.empty(n)
@@ -895,15 +920,20 @@ class KalkerSolver:
         if approach is not None and not math.isfinite(approach):
             raise InputError(f"approach must be finite, got {approach}")
         g = self.grid
-        estimate = self.estimated_contact_elements(h, normal_force, approach)
-        if estimate > 2 * self.max_contact_elements:
-            raise ContactGridError(f"the contact would cover about {estimate:.0f} elements, more than twice the "
-                                   f"solver's limit of {self.max_contact_elements}; use larger elements")
         p = np.zeros(g.nx * g.ny) if warm is None else np.array(warm, dtype=float).ravel()
         if p.size != g.nx * g.ny:
             p = np.zeros(g.nx * g.ny)
         force_control = normal_force is not None
-        if g.nx * g.ny >= FFT_GRID_ELEMENTS:
+        solved = self._normal_on_candidates(h, normal_force, approach, p)
+        if solved is None:
+            # on the whole grid: refuse an oversized contact before the solve (the candidates are few by design)
+            estimate = self.estimated_contact_elements(h, normal_force, approach)
+            if estimate > 2 * self.max_contact_elements:
+                raise ContactGridError(f"the contact would cover about {estimate:.0f} elements, more than twice "
+                                       f"the solver's limit of {self.max_contact_elements}; use larger elements")
+        if solved is not None:
+            p, delta, its, ok = solved
+        elif g.nx * g.ny >= FFT_GRID_ELEMENTS:
             p, delta, its, ok = normal_solve_fft(h, self._convolution(), self.influence.normal[g.nx, g.ny - 1],
                                                  g.area, normal_force if force_control else 0.0,
                                                  0.0 if force_control else approach, force_control,
@@ -931,6 +961,51 @@ class KalkerSolver:
                              f"would need about {need / 1e9:.2f} GB, more than the limit of "
                              f"{self.memory_limit / 1e9:.2f} GB; use larger elements or a smaller potential area")
         return p, float(delta), int(its)
+
+    def _normal_on_candidates(self, h, normal_force, approach, p):
+        """The normal problem on the elements that can carry pressure, or None to solve on the whole grid.
+
+        An element with h >= approach cannot be in contact: its gap h + u - approach is never negative, as the
+        displacements u of compressive pressures are positive. So with a prescribed approach the candidates
+        {h < approach} give the whole grid's solution. With a prescribed force the approach is guessed from the
+        warm start (at least the largest h of its contact set, where h + u = approach) and the solve repeated
+        on more elements until no element outside reaches below the approach found: again the exact solution.
+        Worth it where the potential area is much larger than the contact (the re-evaluation's 24 x 36 mm
+        grid around a 60-element patch: 2.8 of 3 ms per step were dense products over all 864 elements)."""
+        g = self.grid
+        hf = h.ravel()
+        n = hf.size
+        force_control = normal_force is not None
+        if force_control:
+            loaded = p > 0
+            if not loaded.any():
+                return None
+            # h + u = approach on the contact set, and at its edge u is about half the approach (Hertz): the
+            # warm contact's highest h lies about halfway up, so the guess doubles its depth, and a bit more
+            guess = float(hf[loaded].max())
+            threshold = guess + CANDIDATE_MARGIN * (guess - float(hf.min()))
+        else:
+            threshold = float(approach)
+        for _ in range(4):
+            idx = np.flatnonzero(hf < threshold)
+            if idx.size == 0 and not force_control:
+                return np.zeros(n), float(approach), 0, True      # no element closes: the caller reports it
+            if (idx.size > CANDIDATE_FRACTION * n or idx.size > min(CANDIDATE_DENSE_ELEMENTS, self.max_contact_elements)
+                    or idx.size < 3):
+                return None
+            dense = _normal_submatrix(idx, self.influence.normal, g.nx, g.ny)
+            sub, delta, its, ok = _normal_solve(hf[idx].copy(), self.influence.normal, g.nx, g.ny, g.area,
+                                                normal_force if force_control else 0.0,
+                                                0.0 if force_control else approach, force_control, p[idx].copy(),
+                                                self.tol, self.max_iterations, dense)
+            if not force_control or not ok or delta < threshold:
+                full = np.zeros(n)
+                full[idx] = sub
+                return full, delta, its, ok
+            threshold = delta + CANDIDATE_RETRY_MARGIN * (delta - float(hf.min()))
+            p = np.zeros(n)
+            p[idx] = sub
+        return None
 
     def estimated_contact_elements(self, h, normal_force=None, approach=None) -> float:
         """A rough count of the contact elements before the solve, so that an oversized problem is refused
