@@ -40,6 +40,43 @@ def test_approach_control_matches_force_control():
     np.testing.assert_allclose(by_approach.pressure, by_force.pressure, rtol=1e-5, atol=1e-6 * hz.max_pressure)
 
 
+@pytest.mark.parametrize("shift, solves", [(0.0, 2), (2e-3, 1)])
+def test_candidate_elements_give_the_whole_grids_normal_solution(monkeypatch, shift, solves):
+    """A small Hertz patch (a = 5, b = 4 mm, 50 kN) on a large potential area (24 x 36 mm at 1 mm, as the
+    re-evaluation's), solved on its candidate elements, equals the solve on all 864 elements: with a prescribed
+    approach (h < approach) and with a prescribed force from a warm start at 40 kN, in place (its guess of the
+    approach falls short: one widened retry) or 2 mm away (one solve)."""
+    import contact.kalker as kalker
+
+    hz = hertz_from_semi_axes(0.005, 0.004, 5e4, G, NU)
+    grid = Grid.covering(-12e-3, 12e-3, -18e-3, 18e-3, 1e-3)
+    assert grid.nx * grid.ny == 864
+    solver = KalkerSolver(grid, G, NU, 0.3)
+    h = hertz_undeformed_distance(grid, *hz.curvatures)
+    X, Y = grid.mesh()
+    warm = solver.normal(hz.curvatures[0] * (X - shift) ** 2 + hz.curvatures[1] * Y ** 2, 4e4)[0]
+    sizes = []
+    original = kalker._normal_solve
+
+    def spy(h_solved, *args):
+        sizes.append(h_solved.size)
+        return original(h_solved, *args)
+
+    monkeypatch.setattr(kalker, "_normal_solve", spy)
+    p_force, delta, _ = solver.normal(h, 5e4, warm=warm)
+    p_approach, _, _ = solver.normal(h, approach=delta)
+    assert len(sizes) == solves + 1 and max(sizes) < 864 / 2
+    monkeypatch.setattr(kalker, "CANDIDATE_FRACTION", 0.0)        # the whole grid
+    full_force, full_delta, _ = solver.normal(h, 5e4, warm=warm)
+    full_approach, _, _ = solver.normal(h, approach=delta)
+    assert sizes[-2:] == [864, 864]
+    scale = full_force.max()
+    assert delta == pytest.approx(full_delta, rel=1e-6)
+    np.testing.assert_allclose(p_force, full_force, rtol=0, atol=1e-5 * scale)
+    np.testing.assert_allclose(p_approach, full_approach, rtol=0, atol=1e-5 * scale)
+    assert p_force.max() == pytest.approx(hz.max_pressure, rel=0.02)
+
+
 def test_cattaneo_mindlin_shift_and_adhesion_radius():
     # sphere R = 50 mm, G = 200 MPa, nu = 0.42, N = 9.1954 N (a = 1 mm), mu = 0.4, Q = 0.875 mu N:
     # c = a (1 - Q/(mu N))^(1/3) = 0.5 a, shift = 3 mu N (2 - nu) / (8 G a) [1 - (1 - Q/(mu N))^(2/3)]
