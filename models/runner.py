@@ -42,7 +42,8 @@ def track_frame(layout, s: float):
 
 def build_system(vehicle_module, layout, speed: float, s0: float, friction: float, parameters=None,
                  track_parameters=None, setup: TrackSetup | None = None, n_modes: int = 7, maxh: float = 0.05,
-                 flexible=None, setups=None, material=None, flexible_wheelsets=None) -> SimulationSystem:
+                 flexible=None, setups=None, material=None, flexible_wheelsets=None,
+                 modal_wheels: bool = True) -> SimulationSystem:
     """Vehicle of ``vehicle_module`` on ``layout`` at ``s0`` (m, vehicle centre) moving at ``speed`` (m/s).
 
     ``parameters``: the vehicle's parameters (default its PARAMETERS; a dict here replaces individual keys).
@@ -51,7 +52,8 @@ def build_system(vehicle_module, layout, speed: float, s0: float, friction: floa
     ratio) of the contact. ``flexible_wheelsets``: per wheelset True (FFRF body) / False (rigid), default the
     model's choice; ``flexible=False`` makes all rigid (``True``/None keep the model's choice). Rigid wheelsets
     take the mass and inertia of the FE wheelset (the same design), unless the parameters give
-    ``wheelset_mass`` (kg) and ``wheelset_inertia`` (Ixx, Iyy, Izz kg m^2)."""
+    ``wheelset_mass`` (kg) and ``wheelset_inertia`` (Ixx, Iyy, Izz kg m^2). ``modal_wheels``: see
+    :class:`models.wheel_rail.WheelRailElement`."""
     import exudyn as exu
 
     params = dict(vehicle_module.PARAMETERS, **(parameters or {}))
@@ -126,7 +128,7 @@ def build_system(vehicle_module, layout, speed: float, s0: float, friction: floa
     if material is not None:
         element_kwargs = {"shear_modulus": float(material[0]), "poisson_ratio": float(material[1])}
     element = WheelRailElement(mbs, vehicle.wheelsets, setups, speed, friction, track_parameters=track_parameters,
-                               layout=layout, **element_kwargs)
+                               layout=layout, modal_wheels=modal_wheels, **element_kwargs)
     element.start_on_track([s0 + w[1] for w in builder.wheelsets])
     return SimulationSystem(sc, mbs, vehicle, element, setups)
 

@@ -46,6 +46,8 @@ from contact.hertz import STEEL_POISSON_RATIO, STEEL_SHEAR_MODULUS
 from contact.search import (HERTZ_TABLE, MAX_PATCHES, P_A, P_ANGLE, P_B, P_RADIUS, P_S, P_U, P_X,
                             P_PEN, P_Y, P_Z, PATCH_FIELDS, SearchTables, hertz_unit, wheel_patches)
 
+from .modal_wheels import modal_wheel_forces, modal_wheel_states
+
 def _drop_stale_kernel_cache() -> None:
     """numba's on-disk cache of this module's kernels is keyed on this file alone, but the kernel compiles in
     the contact search, FASTSIM and the creep coefficients of :mod:`contact`: when one of those files changed
@@ -330,9 +332,13 @@ class WheelRailElement:
     def __init__(self, mbs, wheelsets, geometry, speed: float, friction: float,
                  shear_modulus: float = STEEL_SHEAR_MODULUS, poisson_ratio: float = STEEL_POISSON_RATIO,
                  normal_damping: float = 2e-4,
-                 grid: int = 10, track_parameters=None, layout=None, max_lift_time: float = 0.05):
+                 grid: int = 10, track_parameters=None, layout=None, max_lift_time: float = 0.05,
+                 modal_wheels: bool = True):
         """``geometry``: the wheel-rail geometry, a :class:`contact.geometry.TrackSetup` (or a
-        :class:`contact.geometry.ContactGeometry`) for all wheelsets, or a list of them, one per wheelset."""
+        :class:`contact.geometry.ContactGeometry`) for all wheelsets, or a list of them, one per wheelset.
+        ``modal_wheels``: flexible wheelsets' wheel states and loads from their coordinates in one compiled call
+        (:mod:`models.modal_wheels`, the body's force user function); False: through Exudyn's marker outputs and
+        force and torque loads on the wheel markers (the same mechanics, several times the cost)."""
         import exudyn as exu
         import exudyn.itemInterface as eii
 
@@ -383,11 +389,60 @@ class WheelRailElement:
             self._rail_dofs = RAIL_DOFS
             for w in range(len(wheelsets)):
                 self.tracks.append(add_moving_track(mbs, track_parameters, self._reaction(w)))
+        self._modal = self._modal_wheels(wheelsets) if modal_wheels else None
+        modal_rows = set() if self._modal is None else set(self._modal["rows"].tolist())
+        self._marker_rows = [k for k in range(len(self.markers)) if k not in modal_rows]
         for k, marker in enumerate(self.markers):
+            if k in modal_rows:
+                continue
             mbs.AddLoad(eii.LoadForceVector(markerNumber=marker, loadVector=[0.0, 0.0, 0.0],
                                             loadVectorUserFunction=self._force_uf(k)))
             mbs.AddLoad(eii.LoadTorqueVector(markerNumber=marker, loadVector=[0.0, 0.0, 0.0],
                                              loadVectorUserFunction=self._torque_uf(k)))
+
+    def _modal_wheels(self, wheelsets):
+        """The flexible wheelsets' wheel markers as :class:`models.modal_wheels.ModalWheel` matrices, and the
+        force user function of each such body (None without flexible wheelsets)."""
+        from .modal_wheels import ModalWheel
+
+        mbs = self.mbs
+        rows, bodies, nodes, wheels, reference, body_of = [], [], [], [], [], []
+        k = 0
+        for ws in wheelsets:
+            n = len(ws.wheel_markers)
+            if ws.kind == "flexible":
+                obj = mbs.GetObject(ws.body)
+                frame, modal = obj["nodeNumbers"]
+                basis, positions = np.asarray(obj["modeBasis"]), np.asarray(obj["referencePositions"])
+                b = len(bodies)
+                bodies.append(ws.body)
+                for j, marker in enumerate(ws.wheel_markers):
+                    m = mbs.GetMarker(marker)
+                    wheels.append(ModalWheel.of_marker(basis, positions, m["meshNodeNumbers"], m["weightingFactors"]))
+                    rows.append(k + j)
+                    nodes.append((frame, modal))
+                    reference.append(np.asarray(mbs.GetNode(frame)["referenceCoordinates"], dtype=float))
+                    body_of.append(b)
+            k += n
+        if not bodies:
+            return None
+        n_modes = wheels[0].phi.shape[1]
+        if any(w.phi.shape[1] != n_modes for w in wheels):
+            return None                  # wheelsets of different mode counts: through their markers
+        out = {"rows": np.array(rows, dtype=np.int64), "nodes": nodes, "n_modes": n_modes,
+               "centre": np.array([w.centre for w in wheels]), "phi": np.array([w.phi for w in wheels]),
+               "psi": np.array([w.psi for w in wheels]), "reference": np.array(reference),
+               "body_of": np.array(body_of, dtype=np.int64), "frame_index": None, "modal_index": None,
+               "generalized": np.zeros((len(bodies), 6 + n_modes))}
+        for b, body in enumerate(bodies):
+            mbs.SetObjectParameter(body, "forceUserFunction", self._modal_force_uf(b, out["generalized"]))
+        return out
+
+    def _modal_force_uf(self, b, generalized):
+        def uf(mbs, t, item, q, q_t):
+            self.evaluate(t)
+            return generalized[b]
+        return uf
 
     def set_rail_surface(self, x0: float, dx: float, y0: float, dy: float, dz) -> None:
         """Rail surface seen by the wheels: ``dz`` (2 sides [left, right], nx, ny) height above the design
@@ -448,7 +503,7 @@ class WheelRailElement:
             return out
         return reaction
 
-    def _states(self):
+    def _states(self, q, q_t):
         exu = self.exu
         ovt = exu.OutputVariableType
         n = len(self.markers)
@@ -456,7 +511,15 @@ class WheelRailElement:
         vel = np.empty((n, 3))
         om = np.empty((n, 3))
         axle = np.empty((n, 3))
-        for k, m in enumerate(self.markers):
+        md = self._modal
+        if md is not None:
+            if md["frame_index"] is None:
+                md["frame_index"] = np.array([self.mbs.GetNodeODE2Index(f) for f, _ in md["nodes"]], dtype=np.int64)
+                md["modal_index"] = np.array([self.mbs.GetNodeODE2Index(m) for _, m in md["nodes"]], dtype=np.int64)
+            modal_wheel_states(q, q_t, md["frame_index"], md["modal_index"], md["n_modes"], md["reference"],
+                               md["rows"], md["centre"], md["phi"], md["psi"], pos, vel, om, axle)
+        for k in self._marker_rows:
+            m = self.markers[k]
             pos[k] = self.mbs.GetMarkerOutput(m, ovt.Position)
             vel[k] = self.mbs.GetMarkerOutput(m, ovt.Velocity)
             om[k] = self.mbs.GetMarkerOutput(m, ovt.AngularVelocity)
@@ -479,15 +542,15 @@ class WheelRailElement:
         data = self.mbs.systemData
         # the forces depend on the state only (t enters the lift-off watch and messages), so the key is the state:
         # the recorder's evaluation of the accepted state before a step then serves that step's first stage
-        key = (np.asarray(data.GetODE2Coordinates()).tobytes(), np.asarray(data.GetODE2Coordinates_t()).tobytes())
+        q, q_t = np.asarray(data.GetODE2Coordinates()), np.asarray(data.GetODE2Coordinates_t())
+        key = (q.tobytes(), q_t.tobytes())
         if key == self._key:
             return
         started = _clock()
         self.evaluations += 1
         if self._track_index is None:
             self._track_index = [self.mbs.GetNodeODE2Index(track.node) for track in self.tracks]
-        pos, vel, om, axle = self._states()
-        q, q_t = np.frombuffer(key[0]), np.frombuffer(key[1])
+        pos, vel, om, axle = self._states(q, q_t)
         for w, first in enumerate(self._track_index):
             for side in range(2):
                 vert, lat = self._rail_dofs[side]
@@ -535,5 +598,10 @@ class WheelRailElement:
             _to_ground_axes(self.frames, self.force, self.torque, self.force_track)
         else:
             self.force_track[:] = self.force
+        md = self._modal
+        if md is not None:
+            modal_wheel_forces(q, md["frame_index"], md["modal_index"], md["n_modes"], md["reference"], md["rows"],
+                               md["centre"], md["phi"], md["psi"], self.force, self.torque, md["body_of"],
+                               md["generalized"])
         self._key = key
         self.evaluation_time += _clock() - started

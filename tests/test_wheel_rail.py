@@ -134,6 +134,57 @@ def test_flexible_wheelset_on_s1002_50e3_carries_its_load():
     np.testing.assert_allclose(normal, 50e3, rtol=0.05)
 
 
+def _flexible_wheelset_on_rails(modal_wheels):
+    from models.wheelset import add_flexible_wheelset, flexible_wheelset_model
+
+    geo = ContactGeometry(TrackSetup())
+    modes, geom = flexible_wheelset_model(n_modes=7, maxh=0.07)
+    speed = 30 / 3.6
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    ws = add_flexible_wheelset(mbs, modes, geom, [0.0, 0.0, geo.solve(0.0).vertical], velocity=(speed, 0, 0),
+                               angular_velocity=(0.0, speed / 0.4125, 0.0))
+    element = WheelRailElement(mbs, [ws], geo.setup, speed, 0.6, modal_wheels=modal_wheels)
+    for marker in ws.axlebox_markers:
+        mbs.AddLoad(eii.LoadForceVector(markerNumber=marker, loadVector=[1e3, 2e3, -50e3]))
+    mbs.Assemble()
+    return sc, mbs, ws, element
+
+
+def test_modal_wheels_equal_exudyns_wheel_markers_and_loads():
+    """The flexible wheels' states computed from the body's coordinates (models.modal_wheels) equal Exudyn's
+    marker outputs at a deformed, moving state, and a wheelset set down on the rails moves as with Exudyn's
+    marker loads (the same generalized forces)."""
+    pytest.importorskip("ngsolve")
+    ovt = exu.OutputVariableType
+    sc, mbs, ws, element = _flexible_wheelset_on_rails(True)
+    assert mbs.systemData.NumberOfLoads() == 2                  # the axle boxes' only: the wheels act via the body
+    data = mbs.systemData
+    rng = np.random.default_rng(1)
+    q = np.asarray(data.GetODE2Coordinates()) + rng.normal(0.0, 1e-5, data.GetODE2Coordinates().__len__())
+    q_t = np.asarray(data.GetODE2Coordinates_t()) + rng.normal(0.0, 1e-2, q.size)
+    data.SetODE2Coordinates(q)
+    data.SetODE2Coordinates_t(q_t)
+    pos, vel, om, axle = element._states(q, q_t)
+    spin = 30 / 3.6 / 0.4125                                    # rad/s, the wheels' rolling
+    for k, marker in enumerate(ws.wheel_markers):
+        np.testing.assert_allclose(pos[k], mbs.GetMarkerOutput(marker, ovt.Position), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(vel[k], mbs.GetMarkerOutput(marker, ovt.Velocity), rtol=0, atol=1e-12)
+        rot = np.asarray(mbs.GetMarkerOutput(marker, ovt.RotationMatrix)).reshape(3, 3)
+        np.testing.assert_allclose(axle[k], rot[:, 1], rtol=0, atol=1e-12)
+        # Exudyn turns the frame's angular velocity with the marker's own small rotation (~1e-5 rad here)
+        np.testing.assert_allclose(om[k], mbs.GetMarkerOutput(marker, ovt.AngularVelocity), rtol=0,
+                                   atol=1e-4 * spin)
+    histories = []
+    for modal in (True, False):
+        sc, mbs, ws, element = _flexible_wheelset_on_rails(modal)
+        history = []
+        mbs.SetPreStepUserFunction(lambda mbs, t: history.append(element.contact[:, :, 0].sum(axis=1).copy()) or True)
+        solve_explicit(mbs, 0.03, 1e-4)
+        histories.append(np.array(history[1:]))
+    np.testing.assert_allclose(histories[0], histories[1], rtol=0, atol=1e-4 * 50e3)
+
+
 def test_wheelset_on_the_moving_track_deflects_it_statically():
     from models.track_exudyn import track_matrices
     from models.track_model import TrackParameters

@@ -1,0 +1,115 @@
+"""Wheel markers of flexible (FFRF reduced-order) wheelsets, evaluated from the body's coordinates.
+
+A wheel marker of a flexible wheelset is Exudyn's ``MarkerSuperElementRigid`` on a ring of rim nodes (weights
+w_i, reference positions x_i, mode shapes Phi_i (3, m) of the body's m modes). Its kinematics are linear in the
+modal coordinates eta (Exudyn's documentation of MarkerSuperElementRigid, alternative approach):
+
+* local position          x_m = c + Phibar eta,   c = sum w_i x_i,   Phibar = sum w_i Phi_i
+* local rotation vector   theta_m = Psibar eta,   Psibar = W^-1 sum w_i skew(p_i) Phi_i,  p_i = x_i - c,
+                          W = -sum w_i skew(p_i)^2
+* global position         p + A x_m;  velocity  pdot + A (omega_r x x_m + Phibar etadot)
+* global angular velocity A (omega_r + Psibar etadot);  axle (marker y axis)  A exp(theta_m) e_y
+
+with p, A, omega_r the floating frame's position, rotation and local angular velocity. A rotation-vector Lie
+group node (``NodeRigidBodyRotVecLG``, the wheelsets' reference node) has omega_r itself as its velocity
+coordinates, so the generalized forces of a force F and a torque T (global) at the marker are the transposed
+jacobians: [F, x_m x (A^T F) + A^T T, Phibar^T A^T F + Psibar^T A^T T].
+
+Why: Exudyn applies a load on such a marker through its jacobian, rebuilt from every ring node and mode at every
+evaluation, twice per wheel (force and torque load) and per Runge-Kutta stage, plus a marker read per output.
+That was about half of a flexible car's step. Here the three small matrices are built once, and the wheel states
+and generalized forces of a wheelset are one compiled call each, handed to Exudyn in the body's own force
+user function. Exudyn's exponential-map refinements (the tangent map of theta_m, of the order of theta_m, about
+1e-5 rad here) are left out.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+
+def _skew(v):
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+@dataclass(frozen=True)
+class ModalWheel:
+    """One wheel marker of a flexible wheelset, as the matrices of its kinematics (see the module)."""
+
+    centre: np.ndarray      # (3,) c, m, body frame
+    phi: np.ndarray         # (3, m) Phibar, m per modal coordinate
+    psi: np.ndarray         # (3, m) Psibar, rad per modal coordinate
+
+    @classmethod
+    def of_marker(cls, mode_basis, reference_positions, nodes, weights) -> "ModalWheel":
+        """From the body's mode basis (3 n, m), its mesh nodes' reference positions (3 n,) (m) and the marker's
+        mesh nodes and weights (weights summing to 1)."""
+        nodes = np.asarray(nodes, dtype=np.int64)
+        w = np.asarray(weights, dtype=float)
+        ref = np.asarray(reference_positions, dtype=float).reshape(-1, 3)[nodes]
+        basis = np.asarray(mode_basis, dtype=float)
+        shapes = np.stack([basis[3 * k:3 * k + 3] for k in nodes])          # (r, 3, m)
+        centre = w @ ref
+        phi = np.einsum("i,ijk->jk", w, shapes)
+        W = np.zeros((3, 3))
+        moment = np.zeros_like(phi)
+        for wi, p, s in zip(w, ref - centre, shapes):
+            sk = _skew(p)
+            W -= wi * sk @ sk
+            moment += wi * sk @ s
+        return cls(centre, phi, np.linalg.solve(W, moment))
+
+
+@njit(cache=True)
+def _rotation(v):
+    """Rotation matrix of the rotation vector v (Rodrigues)."""
+    a = np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    out = np.eye(3)
+    if a < 1e-300:
+        return out
+    s, c1 = np.sin(a) / a, (1.0 - np.cos(a)) / (a * a)
+    k = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    return out + s * k + c1 * (k @ k)
+
+
+@njit(cache=True)
+def modal_wheel_states(q, q_t, frame_index, modal_index, n_modes, reference, rows, centre, phi, psi,
+                       pos, vel, om, axle):
+    """Global position, velocity, angular velocity and axle direction (rows ``rows`` of the (n_wheels, 3)
+    outputs) of the flexible wheels: wheel k belongs to the body whose floating frame's six coordinates start at
+    ``frame_index[k]`` of the system's ODE2 coordinates ``q`` (displacement and rotation vector relative to
+    ``reference[k]`` (6,)), and whose modal coordinates start at ``modal_index[k]``; ``centre`` (k, 3), ``phi``
+    and ``psi`` (k, 3, n_modes) its marker's matrices."""
+    for k in range(rows.size):
+        f, mi, r = frame_index[k], modal_index[k], rows[k]
+        A = _rotation(reference[k, 3:] + q[f + 3:f + 6])
+        wr = q_t[f + 3:f + 6]
+        eta = q[mi:mi + n_modes]
+        eta_t = q_t[mi:mi + n_modes]
+        xm = centre[k] + phi[k] @ eta
+        vloc = np.cross(wr, xm) + phi[k] @ eta_t
+        pos[r] = reference[k, :3] + q[f:f + 3] + A @ xm
+        vel[r] = q_t[f:f + 3] + A @ vloc
+        om[r] = A @ (wr + psi[k] @ eta_t)
+        axle[r] = A @ np.ascontiguousarray(_rotation(psi[k] @ eta)[:, 1])
+
+
+@njit(cache=True)
+def modal_wheel_forces(q, frame_index, modal_index, n_modes, reference, rows, centre, phi, psi, force, torque,
+                       body_of, out):
+    """Generalized forces (6 + n_modes per body, ``out`` (n_bodies, 6 + n_modes), overwritten) of the global
+    forces and torques ``force``, ``torque`` (n_wheels, 3; N, N m) at the flexible wheels' markers (see
+    :func:`modal_wheel_states`); ``body_of[k]`` the row of ``out`` of wheel k."""
+    out[:] = 0.0
+    for k in range(rows.size):
+        f, mi, r, b = frame_index[k], modal_index[k], rows[k], body_of[k]
+        A = _rotation(reference[k, 3:] + q[f + 3:f + 6])
+        xm = centre[k] + phi[k] @ q[mi:mi + n_modes]
+        fl = A.T @ force[r]
+        tl = A.T @ torque[r]
+        out[b, :3] += force[r]
+        out[b, 3:6] += np.cross(xm, fl) + tl
+        out[b, 6:] += phi[k].T @ fl + psi[k].T @ tl
