@@ -114,6 +114,10 @@ def reevaluate_sequence(samples: dict, rail: RailSurface, wheel: Profile, settin
     force_sum = elements_sum = 0.0
     base = rail.profile
     previous_x = arrays["contact_x"][0] if n else 0.0
+    # per-sample geometry in one vectorised call each: the contact and grid points in the inclined rail frame,
+    # the wheel's rolling radius at its contact point
+    lateral = inclined_lateral(base, np.concatenate([arrays["rail_u"], arrays["grid_u"]]), beta)
+    radii = s.nominal_radius + wheel.height_slope(arrays["wheel_s"])[0]
     for k in range(n):
         normal = arrays["normal_force"][k]
         if not (normal > 0 and math.isfinite(normal)):
@@ -121,13 +125,13 @@ def reevaluate_sequence(samples: dict, rail: RailSurface, wheel: Profile, settin
             summary.skipped_no_force += 1
             run = solver.transient()
             continue
-        u_c, s_c, x_c = arrays["rail_u"][k], arrays["wheel_s"][k], arrays["contact_x"][k]
+        s_c, x_c = arrays["wheel_s"][k], arrays["contact_x"][k]
         # the contact point in the inclined rail frame, and the wheel placed so its profile point S_c is above it
         g_u = arrays["grid_u"][k]
-        y_c, y_g = inclined_lateral(base, np.array([u_c, g_u]), beta)
+        y_c, y_g = lateral[k], lateral[n + k]
         # a rolled wheel's profile point S at the bottom sits at c_y + S cos(roll) + r(S) sin(roll)
         roll = sign * arrays["roll"][k]
-        radius = s.nominal_radius + float(wheel.height_slope(np.array([s_c]))[0][0])
+        radius = float(radii[k])
         pose = WheelPose((x_c, y_c - s_c * math.cos(roll) - radius * math.sin(roll), s.nominal_radius + 0.05),
                          sign * arrays["yaw"][k], roll)
         if k > 0 and abs(x_c - previous_x) > 1.5 * s.element_size:

@@ -86,6 +86,39 @@ class RailSurface:
         x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
         return self.profile.height_slope(y)[0] + self.vertical_irregularity(x) - self.wear_depth(x, y)
 
+    def height_on_grid(self, x, y):
+        """Surface height z (m, (len(x), len(y))) on the tensor grid of rail positions x (m) and lateral
+        coordinates y (m): :meth:`height` with each term evaluated once per row or column (the profile on y,
+        the irregularity on x, the wear's bilinear weights on each), for the re-evaluation's grids."""
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        z = self.profile.height_slope(y)[0][None, :] + self.vertical_irregularity(x)[:, None]
+        if self.wear is None:
+            return z + 0.0 * x[:, None]
+        return z - _bilinear_on_grid(self.x, self.wear_y, self.wear, x, y)
+
+
+@njit(cache=True)
+def _bilinear_on_grid(nodes_x, nodes_y, values, x, y):
+    """Bilinear interpolation of ``values`` (on nodes_x x nodes_y, increasing) at the tensor grid x x y, 0
+    outside the nodes' range (as scipy's RegularGridInterpolator with fill_value 0)."""
+    ix = np.searchsorted(nodes_x, x, side="right") - 1
+    iy = np.searchsorted(nodes_y, y, side="right") - 1
+    out = np.zeros((x.size, y.size))
+    for a in range(x.size):
+        if not (nodes_x[0] <= x[a] <= nodes_x[-1]):
+            continue
+        i = min(max(ix[a], 0), nodes_x.size - 2)
+        tx = (x[a] - nodes_x[i]) / (nodes_x[i + 1] - nodes_x[i])
+        for b in range(y.size):
+            if not (nodes_y[0] <= y[b] <= nodes_y[-1]):
+                continue
+            j = min(max(iy[b], 0), nodes_y.size - 2)
+            ty = (y[b] - nodes_y[j]) / (nodes_y[j + 1] - nodes_y[j])
+            out[a, b] = ((1 - tx) * ((1 - ty) * values[i, j] + ty * values[i, j + 1])
+                         + tx * ((1 - ty) * values[i + 1, j] + ty * values[i + 1, j + 1]))
+    return out
+
 
 @dataclass(frozen=True)
 class WheelPose:
@@ -172,7 +205,8 @@ def wheel_surface_height(wheel: Profile, nominal_radius: float, pose: WheelPose,
     if fast:
         # compiled, with the profile's dense table everywhere (also on the flange, where the table is within
         # 0.05 um of the spline): 50 times faster, for the re-evaluation's many steps
-        wheel.height_slope(np.zeros(1))                      # builds the table once
+        if getattr(wheel, "_dense", None) is None:
+            wheel.height_slope(np.zeros(1))                  # builds the table once
         y0, step, table_h, table_sl = wheel._dense
         out = np.empty(x.size)
         _wheel_height_kernel(np.ascontiguousarray(x, dtype=float).ravel(), np.ascontiguousarray(y, dtype=float).ravel(),
@@ -224,7 +258,7 @@ def undeformed_distance(rail: RailSurface, wheel: Profile, nominal_radius: float
     X, S = grid.mesh()
     xr = origin[0] + X
     yr = origin[1] + S * math.cos(contact_angle)
-    gap = wheel_surface_height(wheel, nominal_radius, pose, xr, yr, fast=fast) - rail.height(xr, yr)
+    gap = wheel_surface_height(wheel, nominal_radius, pose, xr, yr, fast=fast) - rail.height_on_grid(xr[:, 0], yr[0])
     if np.any(np.isnan(gap)):
         if outside is None:
             raise ContactGridError("contact grid reaches beyond the rail or wheel profile")

@@ -83,6 +83,22 @@ def test_corrugation_shifts_the_patch_towards_the_peaks():
     assert max(peaks) / min(peaks) > 1.3  # the pressure varies strongly along the corrugation
 
 
+def test_height_on_a_grid_equals_the_pointwise_height():
+    """The re-evaluation's tensor-grid evaluation (profile per column, irregularity per row, bilinear wear)
+    equals the pointwise one, inside the wear mesh, on its edges and beyond it (no wear there)."""
+    rng = np.random.default_rng(3)
+    x = np.linspace(0.0, 0.2, 201)
+    wear_y = np.linspace(-0.02, 0.02, 41)
+    rail = RailSurface(rail_50e3(), x, 1e-5 * rng.normal(size=x.size), 1e-5 * rng.random((x.size, wear_y.size)),
+                       wear_y)
+    xs = np.concatenate([[-0.01, 0.0, 0.2, 0.21], rng.uniform(0.0, 0.2, 20)])
+    ys = np.concatenate([[-0.03, -0.02, 0.02, 0.025], rng.uniform(-0.02, 0.02, 30)])
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    np.testing.assert_allclose(rail.height_on_grid(xs, ys), rail.height(X, Y), rtol=0, atol=1e-15)
+    plain = RailSurface(rail_50e3())
+    np.testing.assert_allclose(plain.height_on_grid(xs, ys), plain.height(X, Y), rtol=0, atol=1e-15)
+
+
 def test_bad_surfaces():
     with pytest.raises(InputError, match="rail profile"):
         RailSurface(wheel_s1002())
