@@ -35,11 +35,24 @@ def _die_with_parent(parent: int) -> None:
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
 
 
+# each worker is one core's worth of work: a BLAS library's own threads in every worker oversubscribe the cores,
+# and OpenBLAS threads spin while they wait (a re-evaluation under load took 7-13 times its CPU time so)
+_ONE_THREAD = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def single_threaded_workers() -> None:
+    """Make processes started from now on use one BLAS thread each, unless the user has set their own."""
+    for name in _ONE_THREAD:
+        os.environ.setdefault(name, "1")
+
+
 def process_pool(workers: int):
     """A ``ProcessPoolExecutor`` of ``workers`` spawned processes (fresh interpreters: no inherited Exudyn state)
-    that end when this process ends, however it ends."""
+    that end when this process ends, however it ends; one BLAS thread each."""
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
+
+    single_threaded_workers()
 
     return ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=_die_with_parent,
                                initargs=(os.getpid(),))
@@ -61,6 +74,7 @@ class DaskExecutor:
 
         self.cluster = None
         if scheduler == "local":
+            single_threaded_workers()
             self.cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
                                         dashboard_address=None)
             self.client = Client(self.cluster)

@@ -195,6 +195,23 @@ def test_pool_workers_end_with_their_parent(tmp_path):
     assert alive == []
 
 
+def test_pool_workers_use_one_blas_thread(monkeypatch):
+    """Each worker does one core's work: its BLAS (OpenBLAS reads the variable when numpy loads it) keeps to one
+    thread, as OpenBLAS threads spin while they wait and oversubscribe the cores; a user's own setting stays."""
+    from corrsim.pool import process_pool
+
+    for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setenv("MKL_NUM_THREADS", "3")
+    pool = process_pool(1)
+    try:
+        seen = [pool.submit(os.getenv, name).result()
+                for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")]
+    finally:
+        pool.shutdown()
+    assert seen == ["1", "1", "3"]
+
+
 def _alive(pid: int) -> bool:
     try:
         status = Path(f"/proc/{pid}/status").read_text()
