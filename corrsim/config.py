@@ -62,10 +62,33 @@ class StudyConfig:
 
 @dataclass(frozen=True)
 class SectionConfig:
+    """The studied section (``start``, ``length``, m of track) and the run-in: the vehicle centre starts at
+    ``run_in_start`` (m). Not given, it is :func:`default_run_in_start`: 10 m of straight track before the
+    curve's transition (90 m on the reference curve)."""
+
     start: float = 195.0
     length: float = 10.0
-    run_in_start: float = 0.0
+    run_in_start: float = math.nan          # not given: default_run_in_start (resolved by load_config)
     margin: float = 0.5
+
+
+# m of straight track the run-in starts before the transition curve, and the least distance (m) from its start to
+# the section's start that leaves room for the continuation's lead
+RUN_IN_TANGENT = 10.0
+RUN_IN_LEAD = 40.0
+
+
+def default_run_in_start(track: "TrackConfig", section: SectionConfig) -> float:
+    """Where the run-in starts unless the study says (m, vehicle centre): ``RUN_IN_TANGENT`` before the
+    transition, or 0 where the tangent is shorter or the section too near the start.
+
+    Why not at 0: the car's start transient has died out after a few metres. Measured on the reference car
+    (2026-12-17): started at 90 m, every wheelset's lateral position from 95 m to the restart position is that
+    of a run-in from 0 m to 0.005 mm and its yaw to 0.002 mrad; the first 90 m were half the run-in's time."""
+    start = track.tangent_length - RUN_IN_TANGENT
+    if start < 0.0 or start > section.start - RUN_IN_LEAD:
+        return 0.0
+    return start
 
 
 @dataclass(frozen=True)
@@ -608,6 +631,9 @@ def load_config(path=None, overrides: dict | None = None) -> Config:
         else:
             parts[section] = _coerce(_SECTION_CLASSES[section], section, values)
     config = Config(**parts)
+    if math.isnan(config.section.run_in_start) and "run_in_start" not in (data.get("section") or {}):
+        config = replace(config, section=replace(config.section,
+                                                 run_in_start=default_run_in_start(config.track, config.section)))
     validate(config)
     return config
 

@@ -29,7 +29,9 @@ from .study import SIDES, Study
 
 
 # m of travel between the run-in's recorded samples: its curving histories (entry, transition, curve; thesis figs
-# 4.2-4.5) at 20 samples per metre; the time step stays that of the 1 mm sampling, so the motion is unchanged
+# 4.2-4.5) at 20 samples per metre. The time step stays that of the 1 mm sampling (1.2e-4 s at 30 km/h): at 2e-4 s
+# the flexible leading bogie reached another curving state (trailing wheelset 0.8 mm further out, leading
+# wheelset's yaw 2 % larger; the rigid trailing bogie the same to 0.005 mm), and its wear 30 % more
 RUN_IN_RECORD_DISTANCE = 0.05
 
 

@@ -39,6 +39,7 @@ CURVING_FRICTIONS = (0.2, 0.6)          # thesis figs. 4.2-4.5
 # m: where the cases that are not needed for the curving figures start; 10 m before the transition curve (100 m),
 # so the car enters the curve from straight running as the full-length cases do
 SHORT_RUN_IN_START = 90.0
+CURVING_RUN_IN_START = 0.0                # m: the curving figures' cases run along the thesis' whole 0-205 m
 KALKER_POSITIONS = (80.0, 125.0, 180.0)  # m, thesis figs. 4.8-4.10 (tangent, transition, circular curve)
 KALKER_WHEELSET = 2                      # the leading bogie's trailing wheelset, low rail, mu 0.2 (thesis 4.2.3)
 STEADY_RANGE = (175.0, 186.0)            # m, wheelset position: steady curving on the smooth rail of the run-in
@@ -82,7 +83,7 @@ def reference_config() -> Config:
 def case_config(base: Config, case: Case) -> Config:
     """The config of one case: the reference with the case's wheelsets and friction, one iteration, one
     process (the cases themselves run in parallel)."""
-    run_in = base.section.run_in_start if case.full_length else max(base.section.run_in_start, SHORT_RUN_IN_START)
+    run_in = CURVING_RUN_IN_START if case.full_length else max(base.section.run_in_start, SHORT_RUN_IN_START)
     return replace(base, study=replace(base.study, friction=case.friction, flexible=case.flexible,
                                        passes=base.study.passes_per_iteration),
                    section=replace(base.section, run_in_start=run_in),

@@ -333,3 +333,15 @@ def test_simulate_and_modes_coupled_take_the_study_config(tmp_path):
     assert res.exit_code == 0, res.output
     modes = json.loads(res.output)
     assert modes["wheelsets"] == "rigid" and modes["position"] == pytest.approx(175.04, abs=0.01) and modes["modes"]
+
+
+def test_the_run_in_starts_before_the_transition_unless_told():
+    """Not given, the run-in starts 10 m before the transition curve (90 m on the reference curve), or at 0 where
+    the tangent is shorter or the section lies near the start; a given start (also 0) is kept."""
+    assert load_config(None, {}).section.run_in_start == 90.0
+    assert load_config(None, {"track": {"tangent_length": 40.0}}).section.run_in_start == 30.0
+    assert load_config(None, {"track": {"tangent_length": 5.0}}).section.run_in_start == 0.0
+    assert load_config(None, {"section": {"start": 110.0}}).section.run_in_start == 0.0
+    assert load_config(None, {"section": {"run_in_start": 0.0}}).section.run_in_start == 0.0
+    saved = load_config(None, {}).to_dict()
+    assert saved["section"]["run_in_start"] == 90.0          # the resolved value goes into a run's config
