@@ -998,7 +998,9 @@ class KalkerSolver:
                                                 normal_force if force_control else 0.0,
                                                 0.0 if force_control else approach, force_control, p[idx].copy(),
                                                 self.tol, self.max_iterations, dense)
-            if not force_control or not ok or delta < threshold:
+            if not ok:
+                return None                  # the whole grid's solve decides (and reports) convergence
+            if not force_control or delta < threshold:
                 full = np.zeros(n)
                 full[idx] = sub
                 return full, delta, its, ok

@@ -116,8 +116,9 @@ def reevaluate_sequence(samples: dict, rail: RailSurface, wheel: Profile, settin
     previous_x = arrays["contact_x"][0] if n else 0.0
     # per-sample geometry in one vectorised call each: the contact and grid points in the inclined rail frame,
     # the wheel's rolling radius at its contact point
-    lateral = inclined_lateral(base, np.concatenate([arrays["rail_u"], arrays["grid_u"]]), beta)
-    radii = s.nominal_radius + wheel.height_slope(arrays["wheel_s"])[0]
+    with np.errstate(invalid="ignore"):              # samples without contact may carry NaN positions
+        lateral = inclined_lateral(base, np.concatenate([arrays["rail_u"], arrays["grid_u"]]), beta)
+        radii = s.nominal_radius + wheel.height_slope(arrays["wheel_s"])[0]
     for k in range(n):
         normal = arrays["normal_force"][k]
         if not (normal > 0 and math.isfinite(normal)):

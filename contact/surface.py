@@ -59,6 +59,8 @@ class RailSurface:
                 raise InputError("wear must have shape (len(x), len(wear_y))")
             if not np.all(np.isfinite(wear)):
                 raise InputError("wear contains NaN or infinite values")
+            if self.x.size < 2 or wear_y.size < 2 or np.any(np.diff(wear_y) <= 0):
+                raise InputError("wear mesh needs at least two increasing lateral coordinates wear_y")
             self.wear, self.wear_y = wear, wear_y
 
     def vertical_irregularity(self, x):

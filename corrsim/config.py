@@ -64,7 +64,8 @@ class StudyConfig:
 class SectionConfig:
     """The studied section (``start``, ``length``, m of track) and the run-in: the vehicle centre starts at
     ``run_in_start`` (m). Not given, it is :func:`default_run_in_start`: 10 m of straight track before the
-    curve's transition (90 m on the reference curve)."""
+    curve's transition (90 m on the reference curve), or 0 where the tangent is shorter or the section lies near
+    the start."""
 
     start: float = 195.0
     length: float = 10.0

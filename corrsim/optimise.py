@@ -61,13 +61,18 @@ def parse_vary(texts, base: Config) -> list:
 
 def variant(base: Config, vary: list, x) -> Config:
     """The config with the varied values ``x`` (integers rounded for integer keys), validated."""
-    from .config import validate
+    from .config import default_run_in_start, validate
 
     sections = {}
     for (section, key, _, _), value in zip(vary, x):
         kind = type(getattr(getattr(base, section), key))
         sections.setdefault(section, {})[key] = int(round(value)) if kind is int else float(value)
     config = replace(base, **{s: replace(getattr(base, s), **v) for s, v in sections.items()})
+    if "run_in_start" not in sections.get("section", {}) \
+            and base.section.run_in_start == default_run_in_start(base.track, base.section):
+        # the base's run-in start is the default one: so is the variant's (a varied section or tangent moves it)
+        config = replace(config, section=replace(config.section,
+                                                 run_in_start=default_run_in_start(config.track, config.section)))
     validate(config)
     return config
 

@@ -41,9 +41,12 @@ _ONE_THREAD = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def single_threaded_workers() -> None:
-    """Make processes started from now on use one BLAS thread each, unless the user has set their own."""
+    """Make processes started from now on use one BLAS thread each, unless the user has set any of the thread
+    variables (then theirs apply as given)."""
+    if any(name in os.environ for name in _ONE_THREAD):
+        return
     for name in _ONE_THREAD:
-        os.environ.setdefault(name, "1")
+        os.environ[name] = "1"
 
 
 def process_pool(workers: int):

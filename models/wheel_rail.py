@@ -23,11 +23,12 @@ at zero force):
 Frames: the track frame of each wheelset (x forward along the track, y left, z up, origin on the centre line at
 top-of-rail height); the moving track model's rail displacements are subtracted from the wheel's pose, and the
 forces act on the wheel markers at the contact points (lever arms from the marker, including the lead).
-The loads are evaluated in Exudyn load user functions at every Runge-Kutta stage; integrate with an explicit
-method (RK44, about 2e-4 s steps). Verified against Klingel's kinematic oscillation of a free conical wheelset
-and against :class:`contact.geometry.ContactGeometry` at rigid-contact poses (tests/test_wheel_rail.py).
-Flexible wheelsets take their wheel state from the wheel markers, so the contact sees the wheel's own motion
-including the deformation modes.
+The loads are evaluated at every Runge-Kutta stage: on rigid wheelsets in Exudyn load user functions on the wheel
+markers, on flexible (FFRF) wheelsets as generalized forces in the body's force user function, with the wheel
+states computed from the body's coordinates (:mod:`models.modal_wheels`, the kinematics of Exudyn's ring markers),
+so the contact sees the wheel's own motion including the deformation modes. Integrate with an explicit method
+(RK44, about 2e-4 s steps). Verified against Klingel's kinematic oscillation of a free conical wheelset and
+against :class:`contact.geometry.ContactGeometry` at rigid-contact poses (tests/test_wheel_rail.py).
 """
 
 from __future__ import annotations
@@ -325,8 +326,9 @@ def _to_ground_axes(frames, force, torque, force_track):
 class WheelRailElement:
     """Applies wheel-rail contact forces to the wheel markers of Exudyn wheelsets (rigid or flexible).
 
-    One compiled call per evaluation computes all wheels; the results are cached per time and state, so the
-    force and torque load user functions of every wheel share it.
+    One compiled call per evaluation computes all wheels; the results are cached per state, so the load user
+    functions of the rigid wheels, the force user functions of the flexible wheelsets and those of the moving
+    tracks share it.
     """
 
     def __init__(self, mbs, wheelsets, geometry, speed: float, friction: float,
@@ -407,12 +409,15 @@ class WheelRailElement:
 
         mbs = self.mbs
         rows, bodies, nodes, wheels, reference, body_of = [], [], [], [], [], []
+        lie_group = "RigidBodyRotVecLG"       # velocity coordinates = local angular velocity (models.modal_wheels)
         k = 0
         for ws in wheelsets:
             n = len(ws.wheel_markers)
             if ws.kind == "flexible":
                 obj = mbs.GetObject(ws.body)
                 frame, modal = obj["nodeNumbers"]
+                if mbs.GetNode(frame)["nodeType"] != lie_group:
+                    return None              # another reference node: through the wheel markers
                 basis, positions = np.asarray(obj["modeBasis"]), np.asarray(obj["referencePositions"])
                 b = len(bodies)
                 bodies.append(ws.body)
@@ -450,6 +455,7 @@ class WheelRailElement:
         y0 + j dy (m); outside the grid the rail is the design profile. ``None`` for ``dz`` removes it."""
         if dz is None:
             self._surface = (np.zeros(2), np.ones(2), np.zeros((2, 0, 0)))
+            self._key = None
             return
         dz = np.ascontiguousarray(dz, dtype=float)
         if dz.ndim != 3 or dz.shape[0] != 2 or dz.shape[1] < 2 or dz.shape[2] < 2:

@@ -197,19 +197,26 @@ def test_pool_workers_end_with_their_parent(tmp_path):
 
 def test_pool_workers_use_one_blas_thread(monkeypatch):
     """Each worker does one core's work: its BLAS (OpenBLAS reads the variable when numpy loads it) keeps to one
-    thread, as OpenBLAS threads spin while they wait and oversubscribe the cores; a user's own setting stays."""
+    thread, as OpenBLAS threads spin while they wait and oversubscribe the cores; a user's own setting of any
+    of the thread variables is left as it is."""
     from corrsim.pool import process_pool
 
-    for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    names = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+    def seen_by_a_worker():
+        pool = process_pool(1)
+        try:
+            return [pool.submit(os.getenv, name).result() for name in names]
+        finally:
+            pool.shutdown()
+
+    for name in names:
         monkeypatch.delenv(name, raising=False)
-    monkeypatch.setenv("MKL_NUM_THREADS", "3")
-    pool = process_pool(1)
-    try:
-        seen = [pool.submit(os.getenv, name).result()
-                for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")]
-    finally:
-        pool.shutdown()
-    assert seen == ["1", "1", "3"]
+    assert seen_by_a_worker() == ["1", "1", "1"]
+    for name in names:
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")
+    assert seen_by_a_worker() == [None, "3", None]
 
 
 def _alive(pid: int) -> bool:

@@ -136,3 +136,16 @@ def test_parallel_search_chains_repeat_and_share_the_budget(tmp_path, monkeypatc
     best = runs[0]["best"]["values"]
     assert best["study.speed"] == pytest.approx(31.0, abs=0.5)
     assert best["study.friction"] == pytest.approx(0.42, abs=0.02)
+
+
+def test_a_variant_keeps_the_default_run_in_start_default():
+    """A varied section start or tangent moves a default run-in start with it (10 m before the transition, or 0);
+    a run-in start the study gives stays."""
+    from corrsim.config import load_config
+    from corrsim.optimise import variant
+
+    base = load_config(None, {})
+    assert variant(base, [("section", "start", 60.0, 120.0)], [80.0]).section.run_in_start == 0.0
+    assert variant(base, [("track", "tangent_length", 40.0, 120.0)], [50.0]).section.run_in_start == 40.0
+    given = load_config(None, {"section": {"run_in_start": 5.0}})
+    assert variant(given, [("track", "tangent_length", 40.0, 120.0)], [50.0]).section.run_in_start == 5.0

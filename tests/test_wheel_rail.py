@@ -134,7 +134,7 @@ def test_flexible_wheelset_on_s1002_50e3_carries_its_load():
     np.testing.assert_allclose(normal, 50e3, rtol=0.05)
 
 
-def _flexible_wheelset_on_rails(modal_wheels):
+def _flexible_wheelset_on_rails(modal_wheels, rotation=None):
     from models.wheelset import add_flexible_wheelset, flexible_wheelset_model
 
     geo = ContactGeometry(TrackSetup())
@@ -143,7 +143,7 @@ def _flexible_wheelset_on_rails(modal_wheels):
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
     ws = add_flexible_wheelset(mbs, modes, geom, [0.0, 0.0, geo.solve(0.0).vertical], velocity=(speed, 0, 0),
-                               angular_velocity=(0.0, speed / 0.4125, 0.0))
+                               angular_velocity=(0.0, speed / 0.4125, 0.0), rotation=rotation)
     element = WheelRailElement(mbs, [ws], geo.setup, speed, 0.6, modal_wheels=modal_wheels)
     for marker in ws.axlebox_markers:
         mbs.AddLoad(eii.LoadForceVector(markerNumber=marker, loadVector=[1e3, 2e3, -50e3]))
@@ -183,6 +183,38 @@ def test_modal_wheels_equal_exudyns_wheel_markers_and_loads():
         solve_explicit(mbs, 0.03, 1e-4)
         histories.append(np.array(history[1:]))
     np.testing.assert_allclose(histories[0], histories[1], rtol=0, atol=1e-4 * 50e3)
+
+
+def test_modal_wheels_apply_the_generalized_forces_of_exudyns_marker_loads():
+    """At a deformed, shifted, turned and creeping state of a wheelset with a turned reference frame, the system's
+    right-hand side (all generalized forces) with the contact loads applied through the body's force user function
+    equals the one with Exudyn's force and torque loads on the wheel markers."""
+    pytest.importorskip("ngsolve")
+    turn = 1.0                                                   # rad about the axle: the reference frame
+    rotation = np.array([[math.cos(turn), 0.0, math.sin(turn)], [0.0, 1.0, 0.0],
+                         [-math.sin(turn), 0.0, math.cos(turn)]])
+    rhs = {}
+    for modal in (True, False):
+        sc, mbs, ws, element = _flexible_wheelset_on_rails(modal, rotation)
+        data = mbs.systemData
+        q = np.asarray(data.GetODE2Coordinates())
+        q_t = np.asarray(data.GetODE2Coordinates_t())
+        rng = np.random.default_rng(5)
+        # 4 mm to the left, 2 mrad roll, 4 mrad yaw, deformed; moving sideways, spinning too fast (creep)
+        q = q + np.concatenate([[0.0, 0.004, -1e-4, 0.002, 0.3, 0.004], rng.normal(0.0, 3e-5, q.size - 6)])
+        q_t = q_t + np.concatenate([[0.1, 0.05, 0.0, 0.02, 0.2, 0.05], rng.normal(0.0, 1e-3, q.size - 6)])
+        sim = exu.SimulationSettings()
+        sim.timeIntegration.solverType = exu.DynamicSolverType.RK44
+        solver = exu.MainSolverExplicit()
+        solver.InitializeSolver(mbs, sim)
+        data.SetODE2Coordinates(q)
+        data.SetODE2Coordinates_t(q_t)
+        element.invalidate()
+        solver.ComputeODE2RHS(mbs)
+        rhs[modal] = np.asarray(solver.GetSystemResidual()).copy()
+        assert np.abs(element.force).max() > 1e4 and np.abs(element.torque).max() > 1e3
+    scale = np.abs(rhs[False]).max()
+    np.testing.assert_allclose(rhs[True], rhs[False], rtol=0, atol=1e-6 * scale)
 
 
 def test_wheelset_on_the_moving_track_deflects_it_statically():
