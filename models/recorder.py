@@ -23,6 +23,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 from contact.errors import InputError
 
@@ -36,6 +37,38 @@ _NORMAL_FORCE = COLUMNS.index("normal_force")
 
 
 _SIDES = ("left", "right")
+
+
+@njit(cache=True)
+def _append_rows(buffer, size, t, arc, pos, axle, rail, contact, normal_column):
+    """Write one row per wheel and contact slot that carries a normal force into ``buffer`` from row ``size``
+    (the columns of ``COLUMNS``); return the new size, or -1 (nothing written) if the buffer is too small."""
+    n, slots, fields = contact.shape
+    count = 0
+    for k in range(n):
+        for m in range(slots):
+            if contact[k, m, normal_column] > 0.0:
+                count += 1
+    if size + count > buffer.shape[0]:
+        return -1
+    r = size
+    for k in range(n):
+        w = k // 2
+        lateral = 0.5 * (pos[2 * w, 1] + pos[2 * w + 1, 1])
+        yaw = np.arctan2(-axle[k, 0], axle[k, 1])
+        roll = np.arcsin(min(max(axle[k, 2], -1.0), 1.0))
+        for m in range(slots):
+            if not contact[k, m, normal_column] > 0.0:
+                continue
+            row = buffer[r]
+            row[0], row[1], row[2], row[3], row[4], row[5] = t, arc[w], w + 1.0, k % 2, m, lateral
+            for f in range(fields):
+                row[6 + f] = contact[k, m, f]
+            c = 6 + fields
+            row[c], row[c + 1], row[c + 2], row[c + 3], row[c + 4], row[c + 5] = (
+                pos[k, 1], pos[k, 2], yaw, roll, rail[k, 0], rail[k, 1])
+            r += 1
+    return r
 
 
 class ContactRecorder:
@@ -55,11 +88,6 @@ class ContactRecorder:
         self.on_sample = None           # optional callable(t), e.g. a progress bar
         self._buffer = np.zeros((1024, len(COLUMNS)))
         self._size = 0
-        n, slots = element.contact.shape[:2]
-        self._slots = slots
-        self._wheelset = np.repeat(np.arange(n) // 2 + 1, slots).astype(float)
-        self._side = np.repeat(np.arange(n) % 2, slots).astype(float)
-        self._slot = np.tile(np.arange(slots, dtype=float), n)
         mbs.SetPreStepUserFunction(self._sample)
 
     def _sample(self, mbs, t_reached):
@@ -77,22 +105,14 @@ class ContactRecorder:
         # the sample would show the last stage of the previous step, y_n + h k3 instead of y_n)
         el.evaluate(t)
         pos, axle = el.wheel_position, el.wheel_axle            # track axes, from the last evaluation
-        centre = 0.5 * (pos[0::2] + pos[1::2])
-        arc = el.arc if el.layout is not None else centre[:, 0]
-        per_wheel = np.column_stack([pos[:, 1], pos[:, 2], np.arctan2(-axle[:, 0], axle[:, 1]),
-                                     np.arcsin(np.clip(axle[:, 2], -1.0, 1.0)), el.rail[:, 0], el.rail[:, 1]])
-        w = np.arange(pos.shape[0]) // 2
-        m = self._slots
-        rows = np.column_stack([np.full(self._slot.size, t), np.repeat(arc[w], m), self._wheelset, self._side,
-                                self._slot, np.repeat(centre[w, 1], m), el.contact.reshape(-1, el.contact.shape[2]),
-                                np.repeat(per_wheel, m, axis=0)])
-        rows = rows[rows[:, _NORMAL_FORCE] > 0.0]
-        if self._size + rows.shape[0] > self._buffer.shape[0]:
-            grown = np.zeros((2 * self._buffer.shape[0] + rows.shape[0], len(COLUMNS)))
+        arc = el.arc if el.layout is not None else 0.5 * (pos[0::2, 0] + pos[1::2, 0])
+        size = _append_rows(self._buffer, self._size, t, arc, pos, axle, el.rail, el.contact, _NORMAL_FORCE - 6)
+        if size < 0:
+            grown = np.zeros((2 * self._buffer.shape[0] + el.contact.shape[0] * el.contact.shape[1], len(COLUMNS)))
             grown[:self._size] = self._buffer[:self._size]
             self._buffer = grown
-        self._buffer[self._size:self._size + rows.shape[0]] = rows
-        self._size += rows.shape[0]
+            size = _append_rows(self._buffer, self._size, t, arc, pos, axle, el.rail, el.contact, _NORMAL_FORCE - 6)
+        self._size = size
         return True
 
     def to_pandas(self):
