@@ -205,6 +205,7 @@ def test_modal_wheels_apply_the_generalized_forces_of_exudyns_marker_loads():
         q_t = q_t + np.concatenate([[0.1, 0.05, 0.0, 0.02, 0.2, 0.05], rng.normal(0.0, 1e-3, q.size - 6)])
         sim = exu.SimulationSettings()
         sim.timeIntegration.solverType = exu.DynamicSolverType.RK44
+        sim.solution.file.write = False                          # no solution/ folder in the working directory
         solver = exu.MainSolverExplicit()
         solver.InitializeSolver(mbs, sim)
         data.SetODE2Coordinates(q)
