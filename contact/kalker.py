@@ -62,6 +62,8 @@ STEADY_NEWTON_ITERATIONS = 60       # semismooth Newton iterations of a steady s
 FFT_GRID_ELEMENTS = 1000
 # contacts of more elements solve their tangential problem matrix-free (contact.tangential_krylov) instead of
 # with the dense coupling (32 (2m)^2 bytes); measured crossovers on the metro case (docs/kalker.md)
+DENSE_STEADY_ELEMENTS = 400
+DENSE_TRANSIENT_ELEMENTS = 700
 # the normal problem on its candidate elements (KalkerSolver._normal_on_candidates): with a prescribed force, the
 # warm start's guess of the approach is raised by this fraction of its depth below the lowest h (a retry's by the
 # second); the candidates are used while they are at most this fraction of the grid and at most this many (their
@@ -70,8 +72,6 @@ CANDIDATE_MARGIN = 1.25
 CANDIDATE_RETRY_MARGIN = 0.1
 CANDIDATE_FRACTION = 0.5
 CANDIDATE_DENSE_ELEMENTS = 2000
-DENSE_STEADY_ELEMENTS = 400
-DENSE_TRANSIENT_ELEMENTS = 700
 
 
 # ------------------------------------------------------------------------------------------------ grid
@@ -662,7 +662,8 @@ def _steady_newton(K, w, g, q, tol, maxit):
     (|q| <= g; S = 0 where |q| < g; q = -g S/|S| where S != 0) is the fixed point q = P(q - rho S) of the
     projection P onto the discs, for any positive scalar rho per element (one rho for both directions: with
     different rho in x and y the fixed point no longer has q opposite to S); here rho_a = 1/C_aa with C_aa the
-    element's own steady compliance (2 / (C_xx + C_yy) of its diagonal block). Newton's method on F(q) = q - P(q - rho S(q)) with the generalised
+    element's own steady compliance (2 / (C_xx + C_yy) of its diagonal block). Newton's method on
+    F(q) = q - P(q - rho S(q)) with the generalised
     Jacobian J = I - D (I - rho K), D = dP/dz (identity inside the disc, g/|z| (I - n n^T) outside), and a
     backtracking line search on max |F| (Alart & Curnier 1991, Comput. Methods Appl. Mech. Engrg 92, for the
     formulation; Vollebregt 2014, JOTA 162, on why a Gauss-Seidel sweep fails for the steady operator: its
@@ -925,24 +926,23 @@ class KalkerSolver:
             p = np.zeros(g.nx * g.ny)
         force_control = normal_force is not None
         solved = self._normal_on_candidates(h, normal_force, approach, p)
-        if solved is None:
+        if solved is not None:
+            p, delta, its, ok = solved
+        else:
             # on the whole grid: refuse an oversized contact before the solve (the candidates are few by design)
             estimate = self.estimated_contact_elements(h, normal_force, approach)
             if estimate > 2 * self.max_contact_elements:
                 raise ContactGridError(f"the contact would cover about {estimate:.0f} elements, more than twice "
                                        f"the solver's limit of {self.max_contact_elements}; use larger elements")
-        if solved is not None:
-            p, delta, its, ok = solved
-        elif g.nx * g.ny >= FFT_GRID_ELEMENTS:
-            p, delta, its, ok = normal_solve_fft(h, self._convolution(), self.influence.normal[g.nx, g.ny - 1],
-                                                 g.area, normal_force if force_control else 0.0,
-                                                 0.0 if force_control else approach, force_control,
-                                                 p.reshape(g.nx, g.ny), self.tol, self.max_iterations)
-        else:
-            p, delta, its, ok = _normal_solve(h.ravel(), self.influence.normal, g.nx, g.ny, g.area,
-                                              normal_force if force_control else 0.0,
-                                              0.0 if force_control else approach, force_control, p,
-                                              self.tol, self.max_iterations, self._normal_matrix())
+            force, gap = (normal_force, 0.0) if force_control else (0.0, approach)
+            if g.nx * g.ny >= FFT_GRID_ELEMENTS:
+                p, delta, its, ok = normal_solve_fft(h, self._convolution(), self.influence.normal[g.nx, g.ny - 1],
+                                                     g.area, force, gap, force_control, p.reshape(g.nx, g.ny),
+                                                     self.tol, self.max_iterations)
+            else:
+                p, delta, its, ok = _normal_solve(h.ravel(), self.influence.normal, g.nx, g.ny, g.area, force, gap,
+                                                  force_control, p, self.tol, self.max_iterations,
+                                                  self._normal_matrix())
         if not ok:
             raise ConvergenceError(f"normal problem did not converge in {its} iterations")
         p = p.reshape(g.nx, g.ny)

@@ -96,7 +96,7 @@ class RailSurface:
         y = np.asarray(y, dtype=float)
         z = self.profile.height_slope(y)[0][None, :] + self.vertical_irregularity(x)[:, None]
         if self.wear is None:
-            return z + 0.0 * x[:, None]
+            return z
         return z - _bilinear_on_grid(self.x, self.wear_y, self.wear, x, y)
 
 

@@ -33,7 +33,8 @@ from .wheel_rail import CONTACT_FIELDS
 _LEADING = ("t", "s", "wheelset", "side", "slot", "lateral")
 _PER_WHEEL = ("wheel_y", "wheel_z", "yaw", "roll", "rail_y", "rail_z")
 COLUMNS = _LEADING + CONTACT_FIELDS + _PER_WHEEL
-_NORMAL_FORCE = COLUMNS.index("normal_force")
+_NORMAL_FORCE = CONTACT_FIELDS.index("normal_force")   # in the element's contact record
+assert len(_LEADING) == len(_PER_WHEEL) == 6              # the column layout _append_rows writes
 
 
 _SIDES = ("left", "right")
@@ -106,12 +107,12 @@ class ContactRecorder:
         el.evaluate(t)
         pos, axle = el.wheel_position, el.wheel_axle            # track axes, from the last evaluation
         arc = el.arc if el.layout is not None else 0.5 * (pos[0::2, 0] + pos[1::2, 0])
-        size = _append_rows(self._buffer, self._size, t, arc, pos, axle, el.rail, el.contact, _NORMAL_FORCE - 6)
+        size = _append_rows(self._buffer, self._size, t, arc, pos, axle, el.rail, el.contact, _NORMAL_FORCE)
         if size < 0:
             grown = np.zeros((2 * self._buffer.shape[0] + el.contact.shape[0] * el.contact.shape[1], len(COLUMNS)))
             grown[:self._size] = self._buffer[:self._size]
             self._buffer = grown
-            size = _append_rows(self._buffer, self._size, t, arc, pos, axle, el.rail, el.contact, _NORMAL_FORCE - 6)
+            size = _append_rows(self._buffer, self._size, t, arc, pos, axle, el.rail, el.contact, _NORMAL_FORCE)
         self._size = size
         return True
 

@@ -47,7 +47,7 @@ from contact.hertz import STEEL_POISSON_RATIO, STEEL_SHEAR_MODULUS
 from contact.search import (HERTZ_TABLE, MAX_PATCHES, P_A, P_ANGLE, P_B, P_RADIUS, P_S, P_U, P_X,
                             P_PEN, P_Y, P_Z, PATCH_FIELDS, SearchTables, hertz_unit, wheel_patches)
 
-from .modal_wheels import modal_wheel_forces, modal_wheel_states
+from .modal_wheels import ModalWheel, modal_wheel_forces, modal_wheel_states
 
 def _drop_stale_kernel_cache() -> None:
     """numba's on-disk cache of this module's kernels is keyed on this file alone, but the kernel compiles in
@@ -405,8 +405,6 @@ class WheelRailElement:
     def _modal_wheels(self, wheelsets):
         """The flexible wheelsets' wheel markers as :class:`models.modal_wheels.ModalWheel` matrices, and the
         force user function of each such body (None without flexible wheelsets)."""
-        from .modal_wheels import ModalWheel
-
         mbs = self.mbs
         rows, bodies, nodes, wheels, reference, body_of = [], [], [], [], [], []
         lie_group = "RigidBodyRotVecLG"       # velocity coordinates = local angular velocity (models.modal_wheels)
