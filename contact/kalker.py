@@ -72,6 +72,9 @@ CANDIDATE_MARGIN = 1.25
 CANDIDATE_RETRY_MARGIN = 0.1
 CANDIDATE_FRACTION = 0.5
 CANDIDATE_DENSE_ELEMENTS = 2000
+# sweeps combined by the transient Gauss-Seidel's Anderson mixing (_tangential_gs): 3 and 5 measured on the metro
+# case at 0.5 mm, 100 steps from rest: 2078 and 1869 sweeps against 3045 without (docs/kalker.md)
+GS_ANDERSON_MEMORY = 5
 
 
 # ------------------------------------------------------------------------------------------------ grid
@@ -268,6 +271,14 @@ def _normal_solve(h, an, nx, ny, area, force, approach, force_control, p, tol, m
         scale0 = (force / (area * cnt)) if force_control else 1e6
         for k in range(n):
             p[k] *= scale0
+    elif force_control:
+        # a warm start carries the previous step's force: scaled to this one before the first direction, as the
+        # later rescalings (exact while the directions sum to zero) would otherwise put an error outside the
+        # conjugate directions. Unscaled, a re-evaluation step whose warm start was 7e-5 off in force stalled at
+        # a gap error of 2e-5 of the deformation for 5000 iterations.
+        scale0 = force / (area * total)
+        for k in range(n):
+            p[k] *= scale0
     g_old = 1.0
     delta_flag = 0
     converged = False
@@ -445,55 +456,126 @@ def _local_slip_direction(rx, ry, g, cxx, cyy):
 
 
 @njit(cache=True, fastmath=True)
+def _gs_sweep(K, S, g, q, slip):
+    """One block Gauss-Seidel sweep over the m contact elements with the exact local Coulomb problem: q and
+    S = r0 + K q updated in place, slip mask set. Returns the largest traction change (Pa)."""
+    m = g.size
+    maxdq = 0.0
+    for a_ in range(m):
+        cxx, cyy = K[a_, a_], K[m + a_, m + a_]
+        ga = g[a_]
+        rx = S[a_] - cxx * q[a_]
+        ry = S[m + a_] - cyy * q[m + a_]
+        tx = -rx / cxx
+        ty = -ry / cyy
+        if tx * tx + ty * ty <= ga * ga:
+            nqx, nqy = tx, ty
+            slip[a_] = False
+        else:
+            th = _local_slip_direction(rx, ry, ga, cxx, cyy)
+            nqx, nqy = -ga * math.cos(th), -ga * math.sin(th)
+            slip[a_] = True
+        dqx, dqy = nqx - q[a_], nqy - q[m + a_]
+        if dqx != 0.0 or dqy != 0.0:
+            maxdq = max(maxdq, abs(dqx), abs(dqy))
+            rowx = K[a_]
+            rowy = K[m + a_]
+            for b_ in range(2 * m):
+                S[b_] += rowx[b_] * dqx + rowy[b_] * dqy
+            q[a_], q[m + a_] = nqx, nqy
+    return maxdq
+
+
+@njit(cache=True, fastmath=True)
 def _tangential_gs(K, r0, g, q, tol, maxit):
-    """Block Gauss-Seidel with the exact local Coulomb problem, on the m elements in contact.
+    """Block Gauss-Seidel with the exact local Coulomb problem, on the m elements in contact, accelerated by
+    Anderson mixing of the last sweeps.
 
     K (2m, 2m) symmetric coupling [[xx, xy], [yx, yy]] of the contact set (transient and shift problems),
     r0 (2m,) the shift without the unknown traction (w - u'), g (m,) the traction bound mu p, q (2m,) the
     traction, updated in place (warm start on entry). Shift S = r0 + K q. Returns (S, slip mask, sweeps,
     converged).
+
+    Converged when one plain sweep changes no traction by more than tol * max g: the fixed point of the sweep
+    is Coulomb's law. Between sweeps, the traction is replaced by the combination of the last
+    GS_ANDERSON_MEMORY + 1 sweep outputs whose sweep changes (residuals) combine to the least norm (Anderson
+    1965, J. ACM 12; as a quasi-Newton method: Walker & Ni 2011, SIAM J. Numer. Anal. 49). S is linear in q, so
+    the combined traction's shift is the same combination of the stored shifts (no product with K). On the
+    metro case at 0.5 mm this halves the sweeps (docs/kalker.md). A residual that grows over a sweep clears the
+    history (the contact state changed).
     """
     m = g.size
+    n2 = 2 * m
     S = r0.copy()
-    for b_ in range(2 * m):
+    for b_ in range(n2):
         v = q[b_]
         if v != 0.0:
             row = K[b_]
-            for a_ in range(2 * m):
+            for a_ in range(n2):
                 S[a_] += row[a_] * v
     gmax = 0.0
     for a_ in range(m):
         gmax = max(gmax, g[a_])
     slip = np.zeros(m, dtype=np.bool_)
+    depth = GS_ANDERSON_MEMORY
+    ring = depth + 1
+    q_hist = np.empty((ring, n2))
+    s_hist = np.empty((ring, n2))
+    f_hist = np.empty((ring, n2))
+    dF = np.empty((depth, n2))
+    gram = np.empty((depth, depth))
+    rhs = np.empty(depth)
+    q_in = np.empty(n2)
+    stored = 0
+    head = 0
+    previous = np.inf
     converged = False
     sweep = 0
     for sweep in range(1, maxit + 1):
-        maxdq = 0.0
-        for a_ in range(m):
-            cxx, cyy = K[a_, a_], K[m + a_, m + a_]
-            ga = g[a_]
-            rx = S[a_] - cxx * q[a_]
-            ry = S[m + a_] - cyy * q[m + a_]
-            tx = -rx / cxx
-            ty = -ry / cyy
-            if tx * tx + ty * ty <= ga * ga:
-                nqx, nqy = tx, ty
-                slip[a_] = False
-            else:
-                th = _local_slip_direction(rx, ry, ga, cxx, cyy)
-                nqx, nqy = -ga * math.cos(th), -ga * math.sin(th)
-                slip[a_] = True
-            dqx, dqy = nqx - q[a_], nqy - q[m + a_]
-            if dqx != 0.0 or dqy != 0.0:
-                maxdq = max(maxdq, abs(dqx), abs(dqy))
-                rowx = K[a_]
-                rowy = K[m + a_]
-                for b_ in range(2 * m):
-                    S[b_] += rowx[b_] * dqx + rowy[b_] * dqy
-                q[a_], q[m + a_] = nqx, nqy
+        q_in[:] = q
+        maxdq = _gs_sweep(K, S, g, q, slip)
         if maxdq <= tol * max(gmax, 1e-300):
             converged = True
             break
+        slot = head % ring
+        norm2 = 0.0
+        for e in range(n2):
+            f = q[e] - q_in[e]
+            f_hist[slot, e] = f
+            q_hist[slot, e] = q[e]
+            s_hist[slot, e] = S[e]
+            norm2 += f * f
+        if norm2 > 4.0 * previous:
+            stored = 0
+        previous = norm2
+        head += 1
+        stored = min(stored + 1, ring)
+        k = stored - 1
+        if k == 0:
+            continue
+        for c in range(k):
+            new, old = (head - 1 - c) % ring, (head - 2 - c) % ring
+            for e in range(n2):
+                dF[c, e] = f_hist[new, e] - f_hist[old, e]
+        for c in range(k):
+            acc = 0.0
+            for e in range(n2):
+                acc += dF[c, e] * f_hist[slot, e]
+            rhs[c] = acc
+            for d in range(c, k):
+                acc = 0.0
+                for e in range(n2):
+                    acc += dF[c, e] * dF[d, e]
+                gram[c, d] = acc
+                gram[d, c] = acc
+            gram[c, c] *= 1.0 + 1e-12          # keeps nearly dependent differences solvable
+        gamma = np.linalg.solve(gram[:k, :k], rhs[:k])
+        for c in range(k):
+            new, old = (head - 1 - c) % ring, (head - 2 - c) % ring
+            gc = gamma[c]
+            for e in range(n2):
+                q[e] -= gc * (q_hist[new, e] - q_hist[old, e])
+                S[e] -= gc * (s_hist[new, e] - s_hist[old, e])
     for a_ in range(m):
         if not slip[a_]:
             S[a_] = 0.0
@@ -1344,6 +1426,7 @@ class TransientRolling:
         self.solver = solver
         g = solver.grid
         self.q_prev = np.zeros((2, g.nx, g.ny))
+        self.q_before = None          # the traction of the step before the previous one (warm start's trend)
         self.p_prev = None
         self.n_steps = 0
         self.timings = {"normal": 0.0, "tangential": 0.0}  # seconds spent, for benchmarks
@@ -1361,8 +1444,10 @@ class TransientRolling:
         if len(creep) != 3 or not all(math.isfinite(c) for c in creep):
             raise InputError(f"creepages must be three finite numbers, got {creepages}")
         uprev = s._shifted_displacement(self.q_prev, p, self.p_prev)
-        # warm start: the previous traction field on the contact-fixed grid (exact in steady state)
-        warm = self.q_prev
+        # warm start: the previous traction field on the contact-fixed grid (exact in steady state), carried on
+        # by its change over the last step (the decaying transient; 3045 -> 2660 sweeps over the metro case's
+        # first 100 steps at 0.5 mm); any start gives the same solution
+        warm = self.q_prev if self.q_before is None else 2.0 * self.q_prev - self.q_before
         iterations = {"normal": its, "tangential": 0}
 
         def solve_for(x):
@@ -1380,6 +1465,7 @@ class TransientRolling:
             target = s._check_force(tangential_force, force_n)
             res, _ = s._match_force(solve_for, target, creep[:2], s._linear_stiffness(p),
                                     1e-9 * s.friction * force_n)
+        self.q_before = self.q_prev if self.n_steps > 0 else None
         self.q_prev = np.stack([res.traction_x, res.traction_y])
         self.p_prev = p
         self.n_steps += 1

@@ -77,6 +77,24 @@ def test_candidate_elements_give_the_whole_grids_normal_solution(monkeypatch, sh
     assert p_force.max() == pytest.approx(hz.max_pressure, rel=0.02)
 
 
+@pytest.mark.parametrize("element", [1e-3, 0.5e-3])
+@pytest.mark.parametrize("change", [1e-6, 7e-5, 1e-3])
+def test_warm_start_of_another_force_converges_to_the_cold_solution(element, change):
+    """The previous step's converged pressure as the start of a slightly different force (a re-evaluation
+    step's): the solve converges, in fewer iterations than from rest, to the cold solution. Before the warm
+    start was scaled to the new force, every one of these cases stalled for 5000 iterations (3 of 3000 samples
+    of a reference re-evaluation were skipped so)."""
+    grid, solver, h = metro_case(element)
+    warm, _, _ = solver.normal(h, 5e4)
+    force = 5e4 * (1 + change)
+    p_warm, delta_warm, its_warm = solver.normal(h, force, warm=warm)
+    p_cold, delta_cold, its_cold = solver.normal(h, force)
+    assert its_warm < its_cold
+    assert delta_warm == pytest.approx(delta_cold, rel=1e-7)
+    np.testing.assert_allclose(p_warm, p_cold, rtol=0, atol=1e-6 * p_cold.max())
+    assert p_warm.sum() * grid.area == pytest.approx(force, rel=1e-12)
+
+
 def test_cattaneo_mindlin_shift_and_adhesion_radius():
     # sphere R = 50 mm, G = 200 MPa, nu = 0.42, N = 9.1954 N (a = 1 mm), mu = 0.4, Q = 0.875 mu N:
     # c = a (1 - Q/(mu N))^(1/3) = 0.5 a, shift = 3 mu N (2 - nu) / (8 G a) [1 - (1 - Q/(mu N))^(2/3)]
