@@ -60,9 +60,27 @@ class GridConvolution:
             acc = prod if acc is None else acc + prod
         return fft.irfft2(acc, self.shape)
 
+    def tangential_full(self, load: np.ndarray) -> np.ndarray:
+        """Both circular convolutions (2, *shape) of a tangential load (2, nx, ny) with the coupling
+        [[xx, xy], [xy, yy]]: one forward and one inverse FFT of the stacked pair, from a zero-padded buffer kept
+        between calls (a call's fixed cost in scipy.fft is about that of a 100 x 80 transform: stacked and
+        pre-padded, the product takes 0.55 of the four separate transforms' time)."""
+        buf = getattr(self, "_pair_buffer", None)
+        if buf is None:
+            buf = self._pair_buffer = np.zeros((2,) + self.shape)
+        buf[:, :self.nx, :self.ny] = load
+        sx, sy = fft.rfft2(buf)
+        sp = self.spectra
+        out = np.empty((2,) + sx.shape, dtype=sx.dtype)
+        np.multiply(sp["xx"], sx, out=out[0])
+        out[0] += sp["xy"] * sy
+        np.multiply(sp["xy"], sx, out=out[1])
+        out[1] += sp["yy"] * sy
+        return fft.irfft2(out, self.shape)
+
     def window(self, full: np.ndarray, shift: int) -> np.ndarray:
         """The (nx, ny) displacement seen from x + shift dx (shift 0 or 1) out of :meth:`full`."""
-        return full[shift:self.nx + shift, :self.ny]
+        return full[..., shift:self.nx + shift, :self.ny]
 
 
 def normal_solve_fft(h: np.ndarray, conv: GridConvolution, self_compliance: float, area: float, force: float,
@@ -81,6 +99,8 @@ def normal_solve_fft(h: np.ndarray, conv: GridConvolution, self_compliance: floa
         span = max(hh.max() - hmin, 1e-30)
         low = hh <= hmin + 0.2 * span
         p = np.where(low, force / (area * np.count_nonzero(low)) if force_control else 1e6, 0.0)
+    elif force_control:
+        p *= force / (area * p.sum())     # a warm start of another force (see _normal_solve)
     t = np.zeros_like(p)
     g_old, delta_flag, converged, gbar, it = 1.0, False, False, 0.0, 0
     for it in range(1, maxit + 1):

@@ -41,7 +41,7 @@ import numpy as np
 from numba import njit
 
 from .convolution import GridConvolution, normal_solve_fft
-from .tangential_krylov import coulomb_newton_krylov
+from .tangential_krylov import coulomb_newton_cg, coulomb_newton_krylov
 from .errors import ContactGridError, ConvergenceError, InputError
 from .hertz import check_material
 
@@ -1154,7 +1154,8 @@ class KalkerSolver:
         if idx.size > (DENSE_STEADY_ELEMENTS if steady else DENSE_TRANSIENT_ELEMENTS):
             # a large contact: matrix-free semismooth Newton with FFT products (memory as the grid)
             apply_k, own = self._fft_coupling(idx, steady)
-            qv, sv, slip, its, _, ok = coulomb_newton_krylov(apply_k, own, r0, bound, q0, self.tol)
+            newton_method = coulomb_newton_krylov if steady else coulomb_newton_cg
+            qv, sv, slip, its, _, ok = newton_method(apply_k, own, r0, bound, q0, self.tol)
         elif steady:
             qv = q0.copy()
             sv, slip, its, ok = _steady_newton(self._blocks(idx, True), r0, bound, qv, self.tol, STEADY_NEWTON_ITERATIONS)
@@ -1186,18 +1187,16 @@ class KalkerSolver:
         n = g.nx * g.ny
         m = idx.size
 
+        load = np.zeros((2, n))
+
         def apply_k(v):
-            fx = np.zeros(n)
-            fy = np.zeros(n)
-            fx[idx], fy[idx] = v[:m], v[m:]
-            sx, sy = conv.spectrum(fx.reshape(g.nx, g.ny)), conv.spectrum(fy.reshape(g.nx, g.ny))
-            full_x = conv.full([("xx", sx), ("xy", sy)])
-            full_y = conv.full([("xy", sx), ("yy", sy)])
-            ux, uy = conv.window(full_x, 0), conv.window(full_y, 0)
+            load[0, idx], load[1, idx] = v[:m], v[m:]
+            full = conv.tangential_full(load.reshape(2, g.nx, g.ny))
+            u = conv.window(full, 0)
             if steady:
-                ux = ux - conv.window(full_x, 1)
-                uy = uy - conv.window(full_y, 1)
-            return np.concatenate([ux.ravel()[idx], uy.ravel()[idx]])
+                u = u - conv.window(full, 1)
+            u = u.reshape(2, n)
+            return np.concatenate([u[0, idx], u[1, idx]])
 
         inf = self.influence
         cxx, cyy = inf.xx[g.nx, g.ny - 1], inf.yy[g.nx, g.ny - 1]
@@ -1277,10 +1276,9 @@ class KalkerSolver:
         targets = _contact_list(p.ravel(), g.nx, g.ny)
         if g.nx * g.ny >= FFT_GRID_ELEMENTS:          # a large grid: both products at once by FFT
             conv = self._convolution(0)
-            sx, sy = conv.spectrum(q_prev[0]), conv.spectrum(q_prev[1])
+            shifted = conv.window(conv.tangential_full(q_prev), 1).reshape(2, -1)
             out = np.zeros((2, g.nx * g.ny))
-            for k, terms in enumerate(([("xx", sx), ("xy", sy)], [("xy", sx), ("yy", sy)])):
-                out[k, targets] = conv.window(conv.full(terms), 1).ravel()[targets]
+            out[:, targets] = shifted[:, targets]
             return out.reshape(2, g.nx, g.ny)
         if p_prev is not None and np.array_equal(p_prev > 0, p > 0):
             # same contact set as the previous step: one dense product with the cached shifted coupling

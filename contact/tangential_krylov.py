@@ -7,6 +7,9 @@ only applied, by FFT convolution on the grid (:mod:`contact.convolution`), so me
 as the square of the contact set. Each Newton step J dq = -F, J = I - D (I - rho K), is solved inexactly by
 GMRES (forcing term 1e-2 ... 1e-1 of the residual), preconditioned by the inverse of J's 2 x 2 diagonal blocks
 (I - D_a + rho_a D_a C_aa with C_aa the element's own compliance).
+
+For the transient and shift problems K is symmetric positive definite and the Newton step has an SPD reduced
+form (:func:`coulomb_newton_cg`), solved by conjugate gradients with less work per iteration than GMRES.
 """
 
 from __future__ import annotations
@@ -100,6 +103,119 @@ def coulomb_newton_krylov(apply_k, own_compliance, w, g, q, tol: float, maxit: i
     S = w + apply_k(q)
     z = q - rho2 * S
     slip = (np.hypot(z[:m], z[m:]) > g) | (g <= 0)
+    S[:m][~slip] = 0.0
+    S[m:][~slip] = 0.0
+    return q, S, slip, it, inner, converged
+
+
+def coulomb_newton_cg(apply_k, own_compliance, w, g, q, tol: float, maxit: int = 60, max_cg: int = 500):
+    """:func:`coulomb_newton_krylov` for a symmetric positive definite K (transient and shift problems), with
+    each Newton step solved by conjugate gradients in its reduced form.
+
+    The Newton step of F(q) = q - P(q - rho S) (the generalised Jacobian of :func:`contact.kalker._newton_step`):
+    at an adhesion element (|z| <= g) its rows read rho (K dq)_a = -F_a; at a slip element (n = z/|z|, t normal
+    to n, f = g/|z| < 1) its n-row fixes n . dq = -n . F, and its t-row, divided by f rho, reads
+    t . (K dq)_a + (1 - f)/(f rho) t . dq_a = -t . F_a / (f rho). With dq = P x + alpha (x: both components at
+    adhesion elements and the t-component at slip elements; alpha the known n-part), the system for x is
+    (P^T K P + D) x = b with D = diag((1 - f)/(f rho)) >= 0 on the slip rows: symmetric positive definite, so
+    conjugate gradients apply (Jacobi-preconditioned by its diagonal; tolerance: the larger of 0.3 tol max g /
+    max|F| and min(0.1, max|F| / max g), reaching the final tolerance in one step once the contact state has
+    settled). K P x accumulates with the iterations, so a line-search trial costs no product.
+
+    Same arguments and returns as :func:`coulomb_newton_krylov` (the GMRES count is the CG count here)."""
+    m = g.size
+    cxx, cyy = own_compliance[:m], own_compliance[m:]
+    rho = 2.0 / (cxx + cyy)
+    gmax = max(float(g.max(initial=0.0)), 1e-300)
+    limit = tol * gmax
+    q = np.array(q, dtype=float)
+
+    def state(qv, S):
+        zx, zy = qv[:m] - rho * S[:m], qv[m:] - rho * S[m:]
+        mag = np.hypot(zx, zy)
+        sc = np.where(mag > g, g / np.maximum(mag, 1e-300), 1.0)
+        F = np.concatenate([qv[:m] - zx * sc, qv[m:] - zy * sc])
+        return F, zx, zy, mag
+
+    S = w + apply_k(q)
+    F, zx, zy, mag = state(q, S)
+    worst = float(np.max(np.abs(F), initial=0.0))
+    inner = 0
+    converged = False
+    it = 0
+    for it in range(1, maxit + 1):
+        if worst <= limit:
+            converged = True
+            break
+        slip = mag > g
+        adh = ~slip
+        inv = 1.0 / np.maximum(mag, 1e-300)
+        nx_ = np.where(slip, zx * inv, 0.0)
+        ny_ = np.where(slip, zy * inv, 0.0)
+        tx, ty = -ny_, nx_
+        f = np.where(slip, g * inv, 1.0)
+        fn = -(F[:m] * nx_ + F[m:] * ny_)
+        alpha = np.concatenate([fn * nx_, fn * ny_])
+        k_alpha = apply_k(alpha) if np.any(alpha) else np.zeros(2 * m)
+        d_slip = np.where(slip, (1.0 - f) / (f * rho), 0.0)
+        # right-hand side and Jacobi diagonal of the reduced system, as (x, y, t) parts of m each
+        bx = np.where(adh, -F[:m] / rho - k_alpha[:m], 0.0)
+        by = np.where(adh, -F[m:] / rho - k_alpha[m:], 0.0)
+        bt = np.where(slip, -(F[:m] * tx + F[m:] * ty) / (f * rho) - (k_alpha[:m] * tx + k_alpha[m:] * ty), 0.0)
+        r = np.concatenate([bx, by, bt])
+        diag = np.concatenate([np.where(adh, cxx, 1.0), np.where(adh, cyy, 1.0),
+                               np.where(slip, cxx * tx * tx + cyy * ty * ty + d_slip, 1.0)])
+        mask = np.concatenate([adh, adh, slip])
+
+        def embed(v):
+            return np.concatenate([np.where(adh, v[:m], v[2 * m:] * tx), np.where(adh, v[m:2 * m], v[2 * m:] * ty)])
+
+        def reduce(kv, v):
+            return np.concatenate([np.where(adh, kv[:m], 0.0), np.where(adh, kv[m:], 0.0),
+                                   np.where(slip, kv[:m] * tx + kv[m:] * ty + d_slip * v[2 * m:], 0.0)])
+
+        eta = max(0.3 * limit / worst, min(0.1, worst / gmax))
+        target = eta * float(np.linalg.norm(r))
+        x = np.zeros(3 * m)
+        kpx = np.zeros(2 * m)                    # K P x
+        z = r / diag
+        d = z.copy()
+        rz = float(r @ z)
+        for _ in range(max_cg):
+            kd = apply_k(embed(d))
+            ad = reduce(kd, d)
+            inner += 1
+            dad = float(d @ ad)
+            if dad <= 0.0:
+                break
+            a = rz / dad
+            x += a * d
+            kpx += a * kd
+            r -= a * ad
+            if float(np.linalg.norm(r)) <= target:
+                break
+            z = r / diag
+            rz_new = float(r @ z)
+            d = z + (rz_new / rz) * d
+            rz = rz_new
+        step = embed(x) + alpha
+        k_step = kpx + k_alpha
+        lam = 1.0
+        while True:
+            trial = q + lam * step
+            S_trial = S + lam * k_step
+            Ft, zxt, zyt, magt = state(trial, S_trial)
+            wt = float(np.max(np.abs(Ft), initial=0.0))
+            if wt < (1 - 1e-4 * lam) * worst or lam < 1e-3:
+                break
+            lam *= 0.5
+        q, S, F, zx, zy, mag, worst = trial, S_trial, Ft, zxt, zyt, magt, wt
+    if not converged and worst <= limit:
+        converged = True
+    q = q - F
+    S = w + apply_k(q)
+    z2 = q - np.concatenate([rho, rho]) * S
+    slip = (np.hypot(z2[:m], z2[m:]) > g) | (g <= 0)
     S[:m][~slip] = 0.0
     S[m:][~slip] = 0.0
     return q, S, slip, it, inner, converged

@@ -79,11 +79,19 @@ def test_candidate_elements_give_the_whole_grids_normal_solution(monkeypatch, sh
 
 @pytest.mark.parametrize("element", [1e-3, 0.5e-3])
 @pytest.mark.parametrize("change", [1e-6, 7e-5, 1e-3])
-def test_warm_start_of_another_force_converges_to_the_cold_solution(element, change):
+@pytest.mark.parametrize("path", ["candidates", "dense", "fft"])
+def test_warm_start_of_another_force_converges_to_the_cold_solution(monkeypatch, element, change, path):
     """The previous step's converged pressure as the start of a slightly different force (a re-evaluation
-    step's): the solve converges, in fewer iterations than from rest, to the cold solution. Before the warm
-    start was scaled to the new force, every one of these cases stalled for 5000 iterations (3 of 3000 samples
-    of a reference re-evaluation were skipped so)."""
+    step's): the solve converges, in fewer iterations than from rest, to the cold solution, on the candidate
+    elements, on the whole grid with dense products and with FFT products. Before the warm start was scaled to
+    the new force, every dense case stalled for 5000 iterations (3 of 3000 samples of a reference
+    re-evaluation were skipped so)."""
+    import contact.kalker as kalker
+
+    if path != "candidates":
+        monkeypatch.setattr(kalker, "CANDIDATE_FRACTION", 0.0)
+    if path == "fft":
+        monkeypatch.setattr(kalker, "FFT_GRID_ELEMENTS", 1)
     grid, solver, h = metro_case(element)
     warm, _, _ = solver.normal(h, 5e4)
     force = 5e4 * (1 + change)
