@@ -235,11 +235,28 @@ def _normal_submatrix(idx, an, nx, ny):
 
 
 @njit(cache=True)
+def _symmetric_product(dense, v, src, nsrc, out):
+    """out = dense v for a symmetric matrix and a v that is zero outside the listed sources: the sum of the
+    sources' rows (contiguous), so a contact on half the grid reads half the matrix (a full matrix-vector
+    product reads all of it)."""
+    out[:] = 0.0
+    n = out.size
+    for s in range(nsrc):
+        k = src[s]
+        val = v[k]
+        if val != 0.0:
+            row = dense[k]
+            for e in range(n):
+                out[e] += row[e] * val
+
+
+@njit(cache=True)
 def _normal_solve(h, an, nx, ny, area, force, approach, force_control, p, tol, maxit, dense):
     """Polonsky-Keer conjugate gradients. Returns (p, approach, iterations, converged).
 
-    The products u = A p use the dense (n, n) influence matrix ``dense`` (one BLAS matrix-vector product; grids
-    below FFT_GRID_ELEMENTS); ``an`` gives the element's own compliance.
+    The products u = A p use the dense (n, n) influence matrix ``dense`` (symmetric; its rows of the loaded
+    elements, :func:`_symmetric_product`; grids below FFT_GRID_ELEMENTS); ``an`` gives the element's own
+    compliance.
 
     force_control: total force prescribed (approach is an output); otherwise the approach is prescribed and
     h - approach is the gap to close. ``h``, ``p`` and ``dense`` may be those of a subset of the grid's
@@ -290,7 +307,7 @@ def _normal_solve(h, an, nx, ny, area, force, approach, force_control, p, tol, m
             if p[k] > 0.0:
                 src[nsrc] = k
                 nsrc += 1
-        u[:] = np.dot(dense, p)
+        _symmetric_product(dense, p, src, nsrc, u)
         gbar = 0.0
         for s in range(nsrc):
             k = src[s]
@@ -309,7 +326,7 @@ def _normal_solve(h, an, nx, ny, area, force, approach, force_control, p, tol, m
             else:
                 t[k] = 0.0
         g_old = G
-        r[:] = np.dot(dense, t)
+        _symmetric_product(dense, t, src, nsrc, r)
         rbar = 0.0
         if force_control:
             for s in range(nsrc):
@@ -628,7 +645,7 @@ def _check_coulomb(q, S, slip, g, tol=1e-6):
 @njit(cache=True, fastmath=True)
 def _coulomb_residual(K, w, g, rho, q, S, z, F):
     """S = w + K q; z = q - rho S; F = q - P(z) with P the projection onto the discs |q_a| <= g_a.
-    Returns max |F| (Pa)."""
+    Returns (max |F|, |F|) (Pa)."""
     m = g.size
     n2 = 2 * m
     for a_ in range(n2):
@@ -638,6 +655,7 @@ def _coulomb_residual(K, w, g, rho, q, S, z, F):
             acc += row[b_] * q[b_]
         S[a_] = acc
     worst = 0.0
+    norm2 = 0.0
     for a_ in range(m):
         zx = q[a_] - rho[a_] * S[a_]
         zy = q[m + a_] - rho[a_] * S[m + a_]
@@ -650,7 +668,8 @@ def _coulomb_residual(K, w, g, rho, q, S, z, F):
         fx, fy = q[a_] - zx, q[m + a_] - zy
         F[a_], F[m + a_] = fx, fy
         worst = max(worst, abs(fx), abs(fy))
-    return worst
+        norm2 += fx * fx + fy * fy
+    return worst, math.sqrt(norm2)
 
 
 @njit(cache=True, fastmath=True)
@@ -747,7 +766,8 @@ def _steady_newton(K, w, g, q, tol, maxit):
     element's own steady compliance (2 / (C_xx + C_yy) of its diagonal block). Newton's method on
     F(q) = q - P(q - rho S(q)) with the generalised
     Jacobian J = I - D (I - rho K), D = dP/dz (identity inside the disc, g/|z| (I - n n^T) outside), and a
-    backtracking line search on max |F| (Alart & Curnier 1991, Comput. Methods Appl. Mech. Engrg 92, for the
+    backtracking line search on |F| (on max |F| the metro case took 11 iterations at 0.5 mm, on |F| 9; the
+    convergence test stays max |F| <= tol max g) (Alart & Curnier 1991, Comput. Methods Appl. Mech. Engrg 92, for the
     formulation; Vollebregt 2014, JOTA 162, on why a Gauss-Seidel sweep fails for the steady operator: its
     strong upwind coupling equals the diagonal). Returns (S, slip mask, iterations, converged).
     """
@@ -770,7 +790,7 @@ def _steady_newton(K, w, g, q, tol, maxit):
     tx = np.empty(m)
     ty = np.empty(m)
     alpha = np.empty(2 * m)
-    worst = _coulomb_residual(K, w, g, rho, q, S, z, F)
+    worst, norm = _coulomb_residual(K, w, g, rho, q, S, z, F)
     converged = False
     it = 0
     for it in range(1, maxit + 1):
@@ -782,13 +802,13 @@ def _steady_newton(K, w, g, q, tol, maxit):
         while True:
             for b_ in range(n2):
                 qt[b_] = q[b_] + lam * step[b_]
-            trial = _coulomb_residual(K, w, g, rho, qt, St, zt, Ft)
-            if trial < (1.0 - 1e-4 * lam) * worst or lam < 1e-3:
+            trial, trial_norm = _coulomb_residual(K, w, g, rho, qt, St, zt, Ft)
+            if trial_norm < (1.0 - 1e-4 * lam) * norm or lam < 1e-3:
                 break
             lam *= 0.5
         for b_ in range(n2):
             q[b_], S[b_], z[b_], F[b_] = qt[b_], St[b_], zt[b_], Ft[b_]
-        worst = trial
+        worst, norm = trial, trial_norm
     if not converged and worst <= limit:      # the last step reached the tolerance
         converged = True
     # the final state: the traction projected onto the discs (|q| <= g exactly; it moves by F, within the
@@ -946,7 +966,7 @@ class KalkerSolver:
 
     def _normal_matrix(self):
         """The dense normal influence matrix (n, n) of a grid below FFT_GRID_ELEMENTS (at most 8 MB): its
-        product is one BLAS call, several times faster than the loop over the Toeplitz table."""
+        products read its contiguous rows, several times faster than the loop over the Toeplitz table."""
         if getattr(self, "_dense_normal", None) is None:
             g = self.grid
             i, j = np.divmod(np.arange(g.nx * g.ny), g.ny)
@@ -1011,8 +1031,10 @@ class KalkerSolver:
         if solved is not None:
             p, delta, its, ok = solved
         else:
-            # on the whole grid: refuse an oversized contact before the solve (the candidates are few by design)
-            estimate = self.estimated_contact_elements(h, normal_force, approach)
+            # on the whole grid: refuse an oversized contact before the solve (the candidates are few by design);
+            # a warm start's contact (the previous step's) is the estimate where it has one
+            warm_contact = np.count_nonzero(p > 0)
+            estimate = warm_contact if warm_contact else self.estimated_contact_elements(h, normal_force, approach)
             if estimate > 2 * self.max_contact_elements:
                 raise ContactGridError(f"the contact would cover about {estimate:.0f} elements, more than twice "
                                        f"the solver's limit of {self.max_contact_elements}; use larger elements")

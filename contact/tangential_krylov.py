@@ -5,7 +5,7 @@ the projection P onto the discs |q_a| <= g_a, one rho per element; Alart & Curni
 w + K q of any linear operator K: the transient coupling A (symmetric) or the steady one A - A(x + dx). K is
 only applied, by FFT convolution on the grid (:mod:`contact.convolution`), so memory grows as the grid, not
 as the square of the contact set. Each Newton step J dq = -F, J = I - D (I - rho K), is solved inexactly by
-GMRES (forcing term 1e-2 ... 1e-1 of the residual), preconditioned by the inverse of J's 2 x 2 diagonal blocks
+GMRES (forcing term 1e-2 ... 1e-1 of the residual; backtracking on |F| as in the dense method), preconditioned by the inverse of J's 2 x 2 diagonal blocks
 (I - D_a + rho_a D_a C_aa with C_aa the element's own compliance).
 
 For the transient and shift problems K is symmetric positive definite and the Newton step has an SPD reduced
@@ -88,11 +88,12 @@ def coulomb_newton_krylov(apply_k, own_compliance, w, g, q, tol: float, maxit: i
                         atol=0.0, restart=60, maxiter=20, callback=count, callback_type="pr_norm")
         inner += counter[0]
         lam = 1.0
+        norm = float(np.linalg.norm(F))
         while True:
             trial = q + lam * step
             Ft, St, zt, magt = residual(trial)
             wt = float(np.max(np.abs(Ft), initial=0.0))
-            if wt < (1 - 1e-4 * lam) * worst or lam < 1e-3:
+            if float(np.linalg.norm(Ft)) < (1 - 1e-4 * lam) * norm or lam < 1e-3:
                 break
             lam *= 0.5
         q, F, S, z, mag, worst = trial, Ft, St, zt, magt, wt
@@ -201,12 +202,13 @@ def coulomb_newton_cg(apply_k, own_compliance, w, g, q, tol: float, maxit: int =
         step = embed(x) + alpha
         k_step = kpx + k_alpha
         lam = 1.0
+        norm = float(np.linalg.norm(F))
         while True:
             trial = q + lam * step
             S_trial = S + lam * k_step
             Ft, zxt, zyt, magt = state(trial, S_trial)
             wt = float(np.max(np.abs(Ft), initial=0.0))
-            if wt < (1 - 1e-4 * lam) * worst or lam < 1e-3:
+            if float(np.linalg.norm(Ft)) < (1 - 1e-4 * lam) * norm or lam < 1e-3:
                 break
             lam *= 0.5
         q, S, F, zx, zy, mag, worst = trial, S_trial, Ft, zxt, zyt, magt, wt
