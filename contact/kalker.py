@@ -1201,24 +1201,42 @@ class KalkerSolver:
         qx, qy, sx, sy, state = _scatter(idx, qv, sv, slip, g.nx, g.ny)
         return qx, qy, sx, sy, state, int(its)
 
+    def _box_convolution(self, bx: int, by: int):
+        """The tangential FFT convolutions of a box of bx x by elements inside the grid (the contact's bounding
+        box): the influence tables cut to the box's offsets, cached per box size (a few sizes per run)."""
+        cache = getattr(self, "_box_conv", None)
+        if cache is None or len(cache) > 8:
+            cache = self._box_conv = {}
+        if (bx, by) not in cache:
+            g, inf = self.grid, self.influence
+            rows = slice(g.nx - bx, g.nx + bx + 1)
+            cols = slice(g.ny - by, g.ny + by - 1)
+            cache[(bx, by)] = GridConvolution({name: np.ascontiguousarray(getattr(inf, name)[rows, cols])
+                                               for name in ("xx", "xy", "yy")}, bx, by)
+        return cache[(bx, by)]
+
     def _fft_coupling(self, idx, steady):
         """K v on the contact set ``idx`` by FFT (transient and shift: A; steady: A - A(x + dx)) and K's
-        diagonal."""
+        diagonal. The products run on the contact's bounding box, not the whole potential area: the Hertz
+        patch of the metro case at 0.25 mm fills a 40 x 32 box of the 49 x 40 grid, and its FFTs are 81 x 64
+        instead of 100 x 80."""
         g = self.grid
-        conv = self._convolution(0)
-        n = g.nx * g.ny
         m = idx.size
-
-        load = np.zeros((2, n))
+        ii, jj = np.divmod(idx, g.ny)
+        i0, j0 = int(ii.min()), int(jj.min())
+        bx, by = int(ii.max()) - i0 + 1, int(jj.max()) - j0 + 1
+        conv = self._box_convolution(bx, by)
+        local = (ii - i0) * by + (jj - j0)
+        load = np.zeros((2, bx * by))
 
         def apply_k(v):
-            load[0, idx], load[1, idx] = v[:m], v[m:]
-            full = conv.tangential_full(load.reshape(2, g.nx, g.ny))
+            load[0, local], load[1, local] = v[:m], v[m:]
+            full = conv.tangential_full(load.reshape(2, bx, by))
             u = conv.window(full, 0)
             if steady:
                 u = u - conv.window(full, 1)
-            u = u.reshape(2, n)
-            return np.concatenate([u[0, idx], u[1, idx]])
+            u = u.reshape(2, bx * by)
+            return np.concatenate([u[0, local], u[1, local]])
 
         inf = self.influence
         cxx, cyy = inf.xx[g.nx, g.ny - 1], inf.yy[g.nx, g.ny - 1]
