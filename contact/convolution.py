@@ -12,7 +12,50 @@ takes O(n).
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from scipy import fft
+
+
+@njit(cache=True)
+def _scatter_pair(values, rows, cols, buf):
+    """buf[k, rows[a], cols[a]] = values[k * m + a] for the m listed elements, k = 0, 1."""
+    m = rows.size
+    for a in range(m):
+        buf[0, rows[a], cols[a]] = values[a]
+        buf[1, rows[a], cols[a]] = values[m + a]
+
+
+@njit(cache=True)
+def _clear_pair(rows, cols, buf):
+    for a in range(rows.size):
+        buf[0, rows[a], cols[a]] = 0.0
+        buf[1, rows[a], cols[a]] = 0.0
+
+
+@njit(cache=True)
+def _pair_product(sxx, sxy, syy, sx, sy, out):
+    """out = [[xx, xy], [xy, yy]] (sx, sy), per frequency."""
+    n0, n1 = sx.shape
+    for i in range(n0):
+        for j in range(n1):
+            a, b, c = sxx[i, j], sxy[i, j], syy[i, j]
+            u, v = sx[i, j], sy[i, j]
+            out[0, i, j] = a * u + b * v
+            out[1, i, j] = b * u + c * v
+
+
+@njit(cache=True)
+def _gather_pair(full, rows, cols, steady, out):
+    """out[k * m + a] = full[k, rows[a], cols[a]] (minus the value one element further on, steady)."""
+    m = rows.size
+    for a in range(m):
+        i, j = rows[a], cols[a]
+        if steady:
+            out[a] = full[0, i, j] - full[0, i + 1, j]
+            out[m + a] = full[1, i, j] - full[1, i + 1, j]
+        else:
+            out[a] = full[0, i, j]
+            out[m + a] = full[1, i, j]
 
 
 class GridConvolution:
@@ -77,6 +120,25 @@ class GridConvolution:
         np.multiply(sp["xy"], sx, out=out[1])
         out[1] += sp["yy"] * sy
         return fft.irfft2(out, self.shape)
+
+    def tangential_at(self, values: np.ndarray, rows: np.ndarray, cols: np.ndarray, steady: bool) -> np.ndarray:
+        """The tangential displacement (2m,) at m listed elements (grid rows and columns) due to a traction
+        (2m,) on the same elements, stacked [x..., y...]: :meth:`tangential_full` with the scatter, the spectral
+        product and the gather compiled (a matrix-free solver's product; called tens of times per solve).
+        ``steady``: the displacement minus that seen one element further on (A - A(x + dx))."""
+        buf = getattr(self, "_pair_buffer", None)
+        if buf is None:
+            buf = self._pair_buffer = np.zeros((2,) + self.shape)
+        _scatter_pair(values, rows, cols, buf)
+        spectrum = fft.rfft2(buf)
+        _clear_pair(rows, cols, buf)
+        sp = self.spectra
+        product = np.empty_like(spectrum)
+        _pair_product(sp["xx"], sp["xy"], sp["yy"], spectrum[0], spectrum[1], product)
+        full = fft.irfft2(product, self.shape)
+        out = np.empty(values.size)
+        _gather_pair(full, rows, cols, steady, out)
+        return out
 
     def window(self, full: np.ndarray, shift: int) -> np.ndarray:
         """The (nx, ny) displacement seen from x + shift dx (shift 0 or 1) out of :meth:`full`."""

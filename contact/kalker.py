@@ -1226,17 +1226,11 @@ class KalkerSolver:
         i0, j0 = int(ii.min()), int(jj.min())
         bx, by = int(ii.max()) - i0 + 1, int(jj.max()) - j0 + 1
         conv = self._box_convolution(bx, by)
-        local = (ii - i0) * by + (jj - j0)
-        load = np.zeros((2, bx * by))
+        rows, cols = np.ascontiguousarray(ii - i0), np.ascontiguousarray(jj - j0)
+        steady = bool(steady)
 
         def apply_k(v):
-            load[0, local], load[1, local] = v[:m], v[m:]
-            full = conv.tangential_full(load.reshape(2, bx, by))
-            u = conv.window(full, 0)
-            if steady:
-                u = u - conv.window(full, 1)
-            u = u.reshape(2, bx * by)
-            return np.concatenate([u[0, local], u[1, local]])
+            return conv.tangential_at(np.ascontiguousarray(v, dtype=float), rows, cols, steady)
 
         inf = self.influence
         cxx, cyy = inf.xx[g.nx, g.ny - 1], inf.yy[g.nx, g.ny - 1]

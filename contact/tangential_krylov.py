@@ -15,6 +15,7 @@ form (:func:`coulomb_newton_cg`), solved by conjugate gradients with less work p
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from scipy.sparse.linalg import LinearOperator, gmres
 
 
@@ -109,6 +110,52 @@ def coulomb_newton_krylov(apply_k, own_compliance, w, g, q, tol: float, maxit: i
     return q, S, slip, it, inner, converged
 
 
+@njit(cache=True)
+def _embed(v, adh, tx, ty, out):
+    """out = P v: the reduced unknowns (x, y at adhesion elements; t-component at slip elements) as a traction
+    change (2m,)."""
+    m = adh.size
+    for a in range(m):
+        if adh[a]:
+            out[a] = v[a]
+            out[m + a] = v[m + a]
+        else:
+            b = v[2 * m + a]
+            out[a] = b * tx[a]
+            out[m + a] = b * ty[a]
+
+
+@njit(cache=True)
+def _reduce(kv, v, adh, tx, ty, d_slip, out):
+    """out = P^T (K P v) + D v from kv = K P v: the reduced system's product."""
+    m = adh.size
+    for a in range(m):
+        if adh[a]:
+            out[a] = kv[a]
+            out[m + a] = kv[m + a]
+            out[2 * m + a] = 0.0
+        else:
+            out[a] = 0.0
+            out[m + a] = 0.0
+            out[2 * m + a] = kv[a] * tx[a] + kv[m + a] * ty[a] + d_slip[a] * v[2 * m + a]
+
+
+@njit(cache=True)
+def _cg_update(alpha, d, ad, kd, x, kpx, r, diag, z):
+    """x += alpha d, K P x += alpha K P d, r -= alpha A d, z = r / diag. Returns (|r|, r . z)."""
+    rr = 0.0
+    rz = 0.0
+    for e in range(x.size):
+        x[e] += alpha * d[e]
+        r[e] -= alpha * ad[e]
+        z[e] = r[e] / diag[e]
+        rr += r[e] * r[e]
+        rz += r[e] * z[e]
+    for e in range(kpx.size):
+        kpx[e] += alpha * kd[e]
+    return np.sqrt(rr), rz
+
+
 def coulomb_newton_cg(apply_k, own_compliance, w, g, q, tol: float, maxit: int = 60, max_cg: int = 500):
     """:func:`coulomb_newton_krylov` for a symmetric positive definite K (transient and shift problems), with
     each Newton step solved by conjugate gradients in its reduced form.
@@ -166,40 +213,32 @@ def coulomb_newton_cg(apply_k, own_compliance, w, g, q, tol: float, maxit: int =
         r = np.concatenate([bx, by, bt])
         diag = np.concatenate([np.where(adh, cxx, 1.0), np.where(adh, cyy, 1.0),
                                np.where(slip, cxx * tx * tx + cyy * ty * ty + d_slip, 1.0)])
-        mask = np.concatenate([adh, adh, slip])
-
-        def embed(v):
-            return np.concatenate([np.where(adh, v[:m], v[2 * m:] * tx), np.where(adh, v[m:2 * m], v[2 * m:] * ty)])
-
-        def reduce(kv, v):
-            return np.concatenate([np.where(adh, kv[:m], 0.0), np.where(adh, kv[m:], 0.0),
-                                   np.where(slip, kv[:m] * tx + kv[m:] * ty + d_slip * v[2 * m:], 0.0)])
-
+        tx, ty = np.ascontiguousarray(tx), np.ascontiguousarray(ty)
         eta = max(0.3 * limit / worst, min(0.1, worst / gmax))
         target = eta * float(np.linalg.norm(r))
         x = np.zeros(3 * m)
         kpx = np.zeros(2 * m)                    # K P x
+        pd = np.empty(2 * m)
+        ad = np.empty(3 * m)
         z = r / diag
         d = z.copy()
         rz = float(r @ z)
         for _ in range(max_cg):
-            kd = apply_k(embed(d))
-            ad = reduce(kd, d)
+            _embed(d, adh, tx, ty, pd)
+            kd = apply_k(pd)
+            _reduce(kd, d, adh, tx, ty, d_slip, ad)
             inner += 1
             dad = float(d @ ad)
             if dad <= 0.0:
                 break
-            a = rz / dad
-            x += a * d
-            kpx += a * kd
-            r -= a * ad
-            if float(np.linalg.norm(r)) <= target:
+            rnorm, rz_new = _cg_update(rz / dad, d, ad, kd, x, kpx, r, diag, z)
+            if rnorm <= target:
                 break
-            z = r / diag
-            rz_new = float(r @ z)
-            d = z + (rz_new / rz) * d
+            d *= rz_new / rz
+            d += z
             rz = rz_new
-        step = embed(x) + alpha
+        _embed(x, adh, tx, ty, pd)
+        step = pd + alpha
         k_step = kpx + k_alpha
         lam = 1.0
         norm = float(np.linalg.norm(F))
