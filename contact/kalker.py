@@ -600,6 +600,43 @@ def _tangential_gs(K, r0, g, q, tol, maxit):
     return S, slip, sweep, converged
 
 
+@njit(cache=True)
+def _strip_theory_start(p, w, mu, dx, shear_modulus, out):
+    """A start for the steady tangential problem from strip theory: each grid row (fixed y) is marched from
+    the leading edge (high x index, where material enters) with a local compliance L per element, adhesion
+    while |q| <= mu p (q_i = q_(i+1) - w_i / L) and the trial traction scaled to the bound where it exceeds it
+    (FASTSIM's rule on the actual pressure). L = 8 a / (3 C G) is Kalker's simplified-theory flexibility with
+    a the row's half-length in contact and C = 3.8, the mean of C11 and C22 for a circle (Kalker 1990, table
+    E.3; 4.1 and 3.5 at nu 0.28). Only a start: Newton's result does not depend on it, but on the metro case
+    it cuts Newton's iterations at 0.5 mm from 10 to 6 (at 1 mm from 7 to 4; C = 2 or 6 still give 7-8)."""
+    nx, ny = p.shape
+    for j in range(ny):
+        first, last, count = -1, -1, 0
+        for i in range(nx):
+            if p[i, j] > 0.0:
+                count += 1
+                last = i
+                if first < 0:
+                    first = i
+        if count == 0:
+            continue
+        flexibility = 8.0 * 0.5 * count * dx / (3.0 * 3.8 * shear_modulus)
+        qx, qy = 0.0, 0.0
+        for i in range(last, first - 1, -1):
+            if p[i, j] <= 0.0:
+                qx, qy = 0.0, 0.0
+                continue
+            qx -= w[0, i, j] / flexibility
+            qy -= w[1, i, j] / flexibility
+            bound = mu * p[i, j]
+            mag = math.sqrt(qx * qx + qy * qy)
+            if mag > bound:
+                qx *= bound / mag
+                qy *= bound / mag
+            out[0, i, j] = qx
+            out[1, i, j] = qy
+
+
 @njit(cache=True, fastmath=True)
 def _coupling_blocks(idx, axx, axy, ayy, nx, ny, steady):
     """Dense coupling of the listed elements: K[t, s] = influence of source s on target t, as one
@@ -1171,6 +1208,9 @@ class KalkerSolver:
         g = self.grid
         pf = p.ravel()
         idx = _contact_list(pf, g.nx, g.ny)
+        if steady and not np.any(q):
+            q = np.zeros((2, g.nx, g.ny))
+            _strip_theory_start(p, np.ascontiguousarray(w), self.friction, g.dx, self.influence.shear_modulus, q)
         r0, q0, bound = _gather(idx, w, uprev, q, pf, self.friction)
         newton = True
         if idx.size > (DENSE_STEADY_ELEMENTS if steady else DENSE_TRANSIENT_ELEMENTS):

@@ -103,6 +103,23 @@ def test_warm_start_of_another_force_converges_to_the_cold_solution(monkeypatch,
     assert p_warm.sum() * grid.area == pytest.approx(force, rel=1e-12)
 
 
+@pytest.mark.parametrize("creep", [(-0.002, 0.005, 0.5), (-0.0005, 0.0, 0.0), (0.0, 0.0, 3.0)])
+def test_strip_theory_start_changes_the_steady_solution_only_within_the_tolerance(monkeypatch, creep):
+    """Steady rolling from the strip-theory start and from zero traction: the same forces (to 1e-8 of mu N)
+    and moment, in fewer Newton iterations from the start (metro case, 0.5 mm)."""
+    import contact.kalker as kalker
+
+    grid, solver, h = metro_case(0.5e-3)
+    started = solver.solve(h, 5e4, "steady", creep)
+    monkeypatch.setattr(kalker, "_strip_theory_start", lambda *args: None)
+    solver.clear_cache()
+    from_zero = solver.solve(h, 5e4, "steady", creep)
+    assert started.iterations["tangential"] < from_zero.iterations["tangential"]
+    scale = 0.6 * 5e4
+    assert abs(started.fx - from_zero.fx) < 1e-8 * scale and abs(started.fy - from_zero.fy) < 1e-8 * scale
+    assert abs(started.mz - from_zero.mz) < 1e-8 * scale * 5e-3
+
+
 def test_cattaneo_mindlin_shift_and_adhesion_radius():
     # sphere R = 50 mm, G = 200 MPa, nu = 0.42, N = 9.1954 N (a = 1 mm), mu = 0.4, Q = 0.875 mu N:
     # c = a (1 - Q/(mu N))^(1/3) = 0.5 a, shift = 3 mu N (2 - nu) / (8 G a) [1 - (1 - Q/(mu N))^(2/3)]
