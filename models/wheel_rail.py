@@ -56,13 +56,16 @@ def _drop_stale_kernel_cache() -> None:
     import hashlib
     from pathlib import Path
 
-    import contact
+    import contact.search
 
     here = Path(__file__)
     digest = hashlib.sha256()
+    # the folder of a module actually imported (a stale numba cache folder of an earlier installation can make
+    # the package itself a namespace package without __file__)
+    sources = Path(contact.search.__file__).parent
     for name in ("search.py", "fastsim.py", "creep.py"):
         try:
-            digest.update((Path(contact.__file__).parent / name).read_bytes())
+            digest.update((sources / name).read_bytes())
         except OSError:
             return
     cache = here.parent / "__pycache__"

@@ -389,6 +389,27 @@ def test_fft_products_equal_the_dense_ones():
     np.testing.assert_allclose(fy, uy, rtol=0, atol=1e-12 * scale)
 
 
+@pytest.mark.parametrize("steady", [False, True])
+def test_bounding_box_products_equal_the_dense_coupling(steady):
+    """The matrix-free coupling of a contact set (FFT on its bounding box, compiled scatter and gather) equals
+    the dense coupling matrix's product to round-off, transient (A) and steady (A - A(x + dx)), for an irregular
+    set that touches neither grid edge and one that spans the whole grid."""
+    rng = np.random.default_rng(5)
+    grid = Grid.covering(-0.012, 0.012, -0.009, 0.009, 1e-3)
+    solver = KalkerSolver(grid, G, NU, 0.3)
+    X, Y = grid.mesh()
+    for inside in ((X / 0.008) ** 2 + (Y / 0.005) ** 2 < 1) & (rng.random(X.shape) > 0.2), np.ones(X.shape, bool):
+        p = np.where(inside, 1.0, 0.0)
+        from contact.kalker import _contact_list
+        idx = _contact_list(p.ravel(), grid.nx, grid.ny)
+        v = rng.standard_normal(2 * idx.size)
+        apply_k, own = solver._fft_coupling(idx, steady)
+        K = solver._blocks(idx, steady)
+        expected = K @ v
+        np.testing.assert_allclose(apply_k(v), expected, rtol=0, atol=1e-12 * np.abs(expected).max())
+        np.testing.assert_allclose(own, np.diagonal(K), rtol=1e-14)
+
+
 def test_matrix_free_solvers_equal_the_dense_ones(monkeypatch):
     """Metro case at 0.5 mm (CONTACT's grid, 256 contact elements): the FFT normal solve, the matrix-free Newton
     steady solve and 20 matrix-free transient steps give the dense solvers' forces to 1e-8, and their spin moments
