@@ -108,9 +108,9 @@ class GridConvolution:
         [[xx, xy], [xy, yy]]: one forward and one inverse FFT of the stacked pair, from a zero-padded buffer kept
         between calls (a call's fixed cost in scipy.fft is about that of a 100 x 80 transform: stacked and
         pre-padded, the product takes 0.55 of the four separate transforms' time)."""
-        buf = getattr(self, "_pair_buffer", None)
+        buf = getattr(self, "_load_buffer", None)
         if buf is None:
-            buf = self._pair_buffer = np.zeros((2,) + self.shape)
+            buf = self._load_buffer = np.zeros((2,) + self.shape)
         buf[:, :self.nx, :self.ny] = load
         sx, sy = fft.rfft2(buf)
         sp = self.spectra
@@ -126,12 +126,14 @@ class GridConvolution:
         (2m,) on the same elements, stacked [x..., y...]: :meth:`tangential_full` with the scatter, the spectral
         product and the gather compiled (a matrix-free solver's product; called tens of times per solve).
         ``steady``: the displacement minus that seen one element further on (A - A(x + dx))."""
-        buf = getattr(self, "_pair_buffer", None)
+        buf = getattr(self, "_scatter_buffer", None)     # zero outside the elements of a call, between calls
         if buf is None:
-            buf = self._pair_buffer = np.zeros((2,) + self.shape)
+            buf = self._scatter_buffer = np.zeros((2,) + self.shape)
         _scatter_pair(values, rows, cols, buf)
-        spectrum = fft.rfft2(buf)
-        _clear_pair(rows, cols, buf)
+        try:
+            spectrum = fft.rfft2(buf)
+        finally:
+            _clear_pair(rows, cols, buf)
         sp = self.spectra
         product = np.empty_like(spectrum)
         _pair_product(sp["xx"], sp["xy"], sp["yy"], spectrum[0], spectrum[1], product)

@@ -292,7 +292,7 @@ def _normal_solve(h, an, nx, ny, area, force, approach, force_control, p, tol, m
         # a warm start carries the previous step's force: scaled to this one before the first direction, as the
         # later rescalings (exact while the directions sum to zero) would otherwise put an error outside the
         # conjugate directions. Unscaled, a re-evaluation step whose warm start was 7e-5 off in force stalled at
-        # a gap error of 2e-5 of the deformation for 5000 iterations.
+        # a gap error of 3e-6 ... 3e-5 of the deformation for 5000 iterations.
         scale0 = force / (area * total)
         for k in range(n):
             p[k] *= scale0
@@ -515,11 +515,13 @@ def _tangential_gs(K, r0, g, q, tol, maxit):
 
     Converged when one plain sweep changes no traction by more than tol * max g: the fixed point of the sweep
     is Coulomb's law. Between sweeps, the traction is replaced by the combination of the last
-    GS_ANDERSON_MEMORY + 1 sweep outputs whose sweep changes (residuals) combine to the least norm (Anderson
-    1965, J. ACM 12; as a quasi-Newton method: Walker & Ni 2011, SIAM J. Numer. Anal. 49). S is linear in q, so
-    the combined traction's shift is the same combination of the stored shifts (no product with K). On the
-    metro case at 0.5 mm this halves the sweeps (docs/kalker.md). A residual that grows over a sweep clears the
-    history (the contact state changed).
+    GS_ANDERSON_MEMORY + 1 sweep outputs (GS_ANDERSON_MEMORY differences) whose sweep changes (residuals)
+    combine to the least norm (Anderson 1965, J. ACM 12; as a quasi-Newton method: Walker & Ni 2011, SIAM J.
+    Numer. Anal. 49). S is linear in q, so the combined traction's shift is the same combination of the stored
+    shifts (no product with K); the returned shift is computed afresh. On the metro case at 0.5 mm, 100 steps
+    from rest took 3045 sweeps without mixing and 1869 with it (docs/kalker.md). A residual that grows over a
+    sweep clears the history (the contact state changed). GS_ANDERSON_MEMORY is compiled into the cached
+    kernel: changing it at run time has no effect.
     """
     m = g.size
     n2 = 2 * m
@@ -546,6 +548,7 @@ def _tangential_gs(K, r0, g, q, tol, maxit):
     stored = 0
     head = 0
     previous = np.inf
+    mixed = False
     converged = False
     sweep = 0
     for sweep in range(1, maxit + 1):
@@ -574,6 +577,7 @@ def _tangential_gs(K, r0, g, q, tol, maxit):
             new, old = (head - 1 - c) % ring, (head - 2 - c) % ring
             for e in range(n2):
                 dF[c, e] = f_hist[new, e] - f_hist[old, e]
+        trace = 0.0
         for c in range(k):
             acc = 0.0
             for e in range(n2):
@@ -585,14 +589,29 @@ def _tangential_gs(K, r0, g, q, tol, maxit):
                     acc += dF[c, e] * dF[d, e]
                 gram[c, d] = acc
                 gram[d, c] = acc
-            gram[c, c] *= 1.0 + 1e-12          # keeps nearly dependent differences solvable
+            trace += gram[c, c]
+        if not trace > 0.0:                    # no change between the stored sweeps: nothing to combine
+            continue
+        for c in range(k):
+            gram[c, c] += 1e-10 * trace / k    # Tikhonov: nearly dependent differences stay solvable
         gamma = np.linalg.solve(gram[:k, :k], rhs[:k])
+        mixed = True
         for c in range(k):
             new, old = (head - 1 - c) % ring, (head - 2 - c) % ring
             gc = gamma[c]
             for e in range(n2):
                 q[e] -= gc * (q_hist[new, e] - q_hist[old, e])
                 S[e] -= gc * (s_hist[new, e] - s_hist[old, e])
+    if mixed:
+        # the mixed shifts carry the combination's round-off: the returned shift is computed afresh
+        for a_ in range(n2):
+            S[a_] = r0[a_]
+        for b_ in range(n2):
+            v = q[b_]
+            if v != 0.0:
+                row = K[b_]
+                for a_ in range(n2):
+                    S[a_] += row[a_] * v
     for a_ in range(m):
         if not slip[a_]:
             S[a_] = 0.0
@@ -803,8 +822,8 @@ def _steady_newton(K, w, g, q, tol, maxit):
     element's own steady compliance (2 / (C_xx + C_yy) of its diagonal block). Newton's method on
     F(q) = q - P(q - rho S(q)) with the generalised
     Jacobian J = I - D (I - rho K), D = dP/dz (identity inside the disc, g/|z| (I - n n^T) outside), and a
-    backtracking line search on |F| (on max |F| the metro case took 11 iterations at 0.5 mm, on |F| 9; the
-    convergence test stays max |F| <= tol max g) (Alart & Curnier 1991, Comput. Methods Appl. Mech. Engrg 92, for the
+    backtracking line search on |F| (on max |F| the metro case took 12 iterations at 0.5 mm, on |F| 10, as
+    counted in ``iterations``; the convergence test stays max |F| <= tol max g) (Alart & Curnier 1991, Comput. Methods Appl. Mech. Engrg 92, for the
     formulation; Vollebregt 2014, JOTA 162, on why a Gauss-Seidel sweep fails for the steady operator: its
     strong upwind coupling equals the diagonal). Returns (S, slip mask, iterations, converged).
     """
@@ -1060,8 +1079,8 @@ class KalkerSolver:
         if approach is not None and not math.isfinite(approach):
             raise InputError(f"approach must be finite, got {approach}")
         g = self.grid
-        p = np.zeros(g.nx * g.ny) if warm is None else np.array(warm, dtype=float).ravel()
-        if p.size != g.nx * g.ny:
+        p = np.zeros(g.nx * g.ny) if warm is None else np.maximum(np.array(warm, dtype=float).ravel(), 0.0)
+        if p.size != g.nx * g.ny or not np.all(np.isfinite(p)):
             p = np.zeros(g.nx * g.ny)
         force_control = normal_force is not None
         solved = self._normal_on_candidates(h, normal_force, approach, p)
@@ -1069,9 +1088,14 @@ class KalkerSolver:
             p, delta, its, ok = solved
         else:
             # on the whole grid: refuse an oversized contact before the solve (the candidates are few by design);
-            # a warm start's contact (the previous step's) is the estimate where it has one
-            warm_contact = np.count_nonzero(p > 0)
-            estimate = warm_contact if warm_contact else self.estimated_contact_elements(h, normal_force, approach)
+            # with a prescribed force, a warm start's contact (the previous step's) scaled as a Hertz area with
+            # the force, F^(2/3), is the estimate where it has one (the curvature estimate costs 0.1 ms a step)
+            warm_contact = np.count_nonzero(p > 0) if force_control else 0
+            if warm_contact:
+                warm_force = float(p.sum()) * g.area
+                estimate = warm_contact * max(1.0, normal_force / warm_force) ** (2.0 / 3.0)
+            else:
+                estimate = self.estimated_contact_elements(h, normal_force, approach)
             if estimate > 2 * self.max_contact_elements:
                 raise ContactGridError(f"the contact would cover about {estimate:.0f} elements, more than twice "
                                        f"the solver's limit of {self.max_contact_elements}; use larger elements")
@@ -1208,10 +1232,12 @@ class KalkerSolver:
         g = self.grid
         pf = p.ravel()
         idx = _contact_list(pf, g.nx, g.ny)
+        start = q
         if steady and not np.any(q):
-            q = np.zeros((2, g.nx, g.ny))
-            _strip_theory_start(p, np.ascontiguousarray(w), self.friction, g.dx, self.influence.shear_modulus, q)
-        r0, q0, bound = _gather(idx, w, uprev, q, pf, self.friction)
+            start = np.zeros((2, g.nx, g.ny))
+            _strip_theory_start(p, np.ascontiguousarray(w), self.friction, g.dx, self.influence.shear_modulus,
+                                start)
+        r0, q0, bound = _gather(idx, w, uprev, start, pf, self.friction)
         newton = True
         if idx.size > (DENSE_STEADY_ELEMENTS if steady else DENSE_TRANSIENT_ELEMENTS):
             # a large contact: matrix-free semismooth Newton with FFT products (memory as the grid)
@@ -1500,6 +1526,7 @@ class TransientRolling:
         self.q_prev = np.zeros((2, g.nx, g.ny))
         self.q_before = None          # the traction of the step before the previous one (warm start's trend)
         self.p_prev = None
+        self.p_before = None
         self.n_steps = 0
         self.timings = {"normal": 0.0, "tangential": 0.0}  # seconds spent, for benchmarks
 
@@ -1519,7 +1546,11 @@ class TransientRolling:
         # warm start: the previous traction field on the contact-fixed grid (exact in steady state), carried on
         # by its change over the last step (the decaying transient; 3045 -> 2660 sweeps over the metro case's
         # first 100 steps at 0.5 mm); any start gives the same solution
-        warm = self.q_prev if self.q_before is None else 2.0 * self.q_prev - self.q_before
+        warm = self.q_prev
+        if self.q_before is not None:
+            # only where the element carried load at both steps (an element that entered or left has no trend)
+            both = (self.p_prev > 0) & (self.p_before > 0)
+            warm = np.where(both, 2.0 * self.q_prev - self.q_before, self.q_prev)
         iterations = {"normal": its, "tangential": 0}
 
         def solve_for(x):
@@ -1538,6 +1569,7 @@ class TransientRolling:
             res, _ = s._match_force(solve_for, target, creep[:2], s._linear_stiffness(p),
                                     1e-9 * s.friction * force_n)
         self.q_before = self.q_prev if self.n_steps > 0 else None
+        self.p_before = self.p_prev
         self.q_prev = np.stack([res.traction_x, res.traction_y])
         self.p_prev = p
         self.n_steps += 1

@@ -88,14 +88,34 @@ def test_warm_start_of_another_force_converges_to_the_cold_solution(monkeypatch,
     re-evaluation were skipped so)."""
     import contact.kalker as kalker
 
-    if path != "candidates":
+    if path == "candidates":
+        # the re-evaluation's potential area around the metro patch: the candidates are a small part of it
+        hz = hertz_from_semi_axes(0.005, 0.004, 5e4, G, NU)
+        grid = Grid.covering(-12e-3, 12e-3, -18e-3, 18e-3, element)
+        solver = KalkerSolver(grid, G, NU, 0.6)
+        h = hertz_undeformed_distance(grid, *hz.curvatures)
+    else:
         monkeypatch.setattr(kalker, "CANDIDATE_FRACTION", 0.0)
-    if path == "fft":
-        monkeypatch.setattr(kalker, "FFT_GRID_ELEMENTS", 1)
-    grid, solver, h = metro_case(element)
+        if path == "fft":
+            monkeypatch.setattr(kalker, "FFT_GRID_ELEMENTS", 1)
+        grid, solver, h = metro_case(element)
     warm, _, _ = solver.normal(h, 5e4)
     force = 5e4 * (1 + change)
+    sizes = []
+    original = kalker._normal_solve
+
+    def spy(h_solved, *args):
+        sizes.append(h_solved.size)
+        return original(h_solved, *args)
+
+    monkeypatch.setattr(kalker, "_normal_solve", spy)
     p_warm, delta_warm, its_warm = solver.normal(h, force, warm=warm)
+    if path == "candidates":
+        assert sizes and max(sizes) < grid.nx * grid.ny / 2        # solved on the candidates only
+    elif path == "dense":
+        assert sizes == [grid.nx * grid.ny]
+    else:
+        assert sizes == []                                         # the FFT solve
     p_cold, delta_cold, its_cold = solver.normal(h, force)
     assert its_warm < its_cold
     assert delta_warm == pytest.approx(delta_cold, rel=1e-7)
@@ -402,12 +422,17 @@ def test_bounding_box_products_equal_the_dense_coupling(steady):
         p = np.where(inside, 1.0, 0.0)
         from contact.kalker import _contact_list
         idx = _contact_list(p.ravel(), grid.nx, grid.ny)
-        v = rng.standard_normal(2 * idx.size)
-        apply_k, own = solver._fft_coupling(idx, steady)
-        K = solver._blocks(idx, steady)
-        expected = K @ v
-        np.testing.assert_allclose(apply_k(v), expected, rtol=0, atol=1e-12 * np.abs(expected).max())
-        np.testing.assert_allclose(own, np.diagonal(K), rtol=1e-14)
+        # a second set with the same bounding box (the cached box convolution and its buffer reused), each
+        # product twice with different tractions
+        fewer = idx[np.r_[0, 2:idx.size - 2, idx.size - 1]]
+        for contact_set in (idx, fewer):
+            apply_k, own = solver._fft_coupling(contact_set, steady)
+            K = solver._blocks(contact_set, steady)
+            for _ in range(2):
+                v = rng.standard_normal(2 * contact_set.size)
+                expected = K @ v
+                np.testing.assert_allclose(apply_k(v), expected, rtol=0, atol=1e-12 * np.abs(expected).max())
+            np.testing.assert_allclose(own, np.diagonal(K), rtol=1e-14)
 
 
 def test_matrix_free_solvers_equal_the_dense_ones(monkeypatch):
