@@ -473,6 +473,20 @@ def _local_slip_direction(rx, ry, g, cxx, cyy):
 
 
 @njit(cache=True, fastmath=True)
+def _symmetric_shift(K, r0, q, S):
+    """S = r0 + K q for a symmetric K, as the sum of K's contiguous rows of the nonzero tractions."""
+    n2 = r0.size
+    for a_ in range(n2):
+        S[a_] = r0[a_]
+    for b_ in range(n2):
+        v = q[b_]
+        if v != 0.0:
+            row = K[b_]
+            for a_ in range(n2):
+                S[a_] += row[a_] * v
+
+
+@njit(cache=True, fastmath=True)
 def _gs_sweep(K, S, g, q, slip):
     """One block Gauss-Seidel sweep over the m contact elements with the exact local Coulomb problem: q and
     S = r0 + K q updated in place, slip mask set. Returns the largest traction change (Pa)."""
@@ -525,13 +539,8 @@ def _tangential_gs(K, r0, g, q, tol, maxit):
     """
     m = g.size
     n2 = 2 * m
-    S = r0.copy()
-    for b_ in range(n2):
-        v = q[b_]
-        if v != 0.0:
-            row = K[b_]
-            for a_ in range(n2):
-                S[a_] += row[a_] * v
+    S = np.empty(n2)
+    _symmetric_shift(K, r0, q, S)
     gmax = 0.0
     for a_ in range(m):
         gmax = max(gmax, g[a_])
@@ -604,14 +613,7 @@ def _tangential_gs(K, r0, g, q, tol, maxit):
                 S[e] -= gc * (s_hist[new, e] - s_hist[old, e])
     if mixed:
         # the mixed shifts carry the combination's round-off: the returned shift is computed afresh
-        for a_ in range(n2):
-            S[a_] = r0[a_]
-        for b_ in range(n2):
-            v = q[b_]
-            if v != 0.0:
-                row = K[b_]
-                for a_ in range(n2):
-                    S[a_] += row[a_] * v
+        _symmetric_shift(K, r0, q, S)
     for a_ in range(m):
         if not slip[a_]:
             S[a_] = 0.0

@@ -40,6 +40,21 @@ def test_approach_control_matches_force_control():
     np.testing.assert_allclose(by_approach.pressure, by_force.pressure, rtol=1e-5, atol=1e-6 * hz.max_pressure)
 
 
+def record_normal_solve_sizes(monkeypatch):
+    """The list that records the number of elements of every dense normal solve from now on."""
+    import contact.kalker as kalker
+
+    sizes = []
+    original = kalker._normal_solve
+
+    def spy(h_solved, *args):
+        sizes.append(h_solved.size)
+        return original(h_solved, *args)
+
+    monkeypatch.setattr(kalker, "_normal_solve", spy)
+    return sizes
+
+
 @pytest.mark.parametrize("shift, solves", [(0.0, 2), (2e-3, 1)])
 def test_candidate_elements_give_the_whole_grids_normal_solution(monkeypatch, shift, solves):
     """A small Hertz patch (a = 5, b = 4 mm, 50 kN) on a large potential area (24 x 36 mm at 1 mm, as the
@@ -55,14 +70,7 @@ def test_candidate_elements_give_the_whole_grids_normal_solution(monkeypatch, sh
     h = hertz_undeformed_distance(grid, *hz.curvatures)
     X, Y = grid.mesh()
     warm = solver.normal(hz.curvatures[0] * (X - shift) ** 2 + hz.curvatures[1] * Y ** 2, 4e4)[0]
-    sizes = []
-    original = kalker._normal_solve
-
-    def spy(h_solved, *args):
-        sizes.append(h_solved.size)
-        return original(h_solved, *args)
-
-    monkeypatch.setattr(kalker, "_normal_solve", spy)
+    sizes = record_normal_solve_sizes(monkeypatch)
     p_force, delta, _ = solver.normal(h, 5e4, warm=warm)
     p_approach, _, _ = solver.normal(h, approach=delta)
     assert len(sizes) == solves + 1 and max(sizes) < 864 / 2
@@ -101,14 +109,7 @@ def test_warm_start_of_another_force_converges_to_the_cold_solution(monkeypatch,
         grid, solver, h = metro_case(element)
     warm, _, _ = solver.normal(h, 5e4)
     force = 5e4 * (1 + change)
-    sizes = []
-    original = kalker._normal_solve
-
-    def spy(h_solved, *args):
-        sizes.append(h_solved.size)
-        return original(h_solved, *args)
-
-    monkeypatch.setattr(kalker, "_normal_solve", spy)
+    sizes = record_normal_solve_sizes(monkeypatch)
     p_warm, delta_warm, its_warm = solver.normal(h, force, warm=warm)
     if path == "candidates":
         assert sizes and max(sizes) < grid.nx * grid.ny / 2        # solved on the candidates only
