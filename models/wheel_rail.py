@@ -396,7 +396,9 @@ class WheelRailElement:
                 self.tracks.append(add_moving_track(mbs, track_parameters, self._reaction(w)))
         self._modal = self._modal_wheels(wheelsets) if modal_wheels else None
         modal_rows = set() if self._modal is None else set(self._modal["rows"].tolist())
-        self._marker_rows = [k for k in range(len(self.markers)) if k not in modal_rows]
+        self._rigid = self._rigid_wheels([k for k in range(len(self.markers)) if k not in modal_rows])
+        compiled = modal_rows | set(() if self._rigid is None else self._rigid["rows"].tolist())
+        self._marker_rows = [k for k in range(len(self.markers)) if k not in compiled]
         for k, marker in enumerate(self.markers):
             if k in modal_rows:
                 continue
@@ -443,6 +445,33 @@ class WheelRailElement:
         for b, body in enumerate(bodies):
             mbs.SetObjectParameter(body, "forceUserFunction", self._modal_force_uf(b, out["generalized"]))
         return out
+
+    def _rigid_wheels(self, candidates):
+        """The wheel markers among ``candidates`` (rows) that sit on rigid bodies with a Lie-group rotation-vector
+        node, for :func:`models.modal_wheels.modal_wheel_states` with no modes: a rigid body's marker is a
+        flexible one whose mode matrices are empty (position x + A c, velocity v + A (w x c), angular velocity
+        A w, axle A e_y, with w the node's local angular velocity). Sixteen marker reads per evaluation cost
+        40 of 48 us of the state (None where no marker qualifies)."""
+        mbs = self.mbs
+        rows, nodes, centre, reference = [], [], [], []
+        for k in candidates:
+            m = mbs.GetMarker(self.markers[k])
+            if m["markerType"] != "BodyRigid":
+                continue
+            body = mbs.GetObject(m["bodyNumber"])
+            if body["objectType"] != "RigidBody":
+                continue
+            node = mbs.GetNode(body["nodeNumber"])
+            if node["nodeType"] != "RigidBodyRotVecLG":
+                continue
+            rows.append(k)
+            nodes.append(body["nodeNumber"])
+            centre.append(np.asarray(m["localPosition"], dtype=float))
+            reference.append(np.asarray(node["referenceCoordinates"], dtype=float))
+        if not rows:
+            return None
+        return {"rows": np.array(rows, dtype=np.int64), "nodes": nodes, "centre": np.array(centre),
+                "reference": np.array(reference), "none": np.zeros((len(rows), 3, 0)), "frame_index": None}
 
     def _modal_force_uf(self, b, generalized):
         def uf(mbs, t, item, q, q_t):
@@ -525,6 +554,13 @@ class WheelRailElement:
                 md["modal_index"] = np.array([self.mbs.GetNodeODE2Index(m) for _, m in md["nodes"]], dtype=np.int64)
             modal_wheel_states(q, q_t, md["frame_index"], md["modal_index"], md["n_modes"], md["reference"],
                                md["rows"], md["centre"], md["phi"], md["psi"], pos, vel, om, axle)
+        rigid = self._rigid
+        if rigid is not None:
+            if rigid["frame_index"] is None:
+                rigid["frame_index"] = np.array([self.mbs.GetNodeODE2Index(nd) for nd in rigid["nodes"]],
+                                                dtype=np.int64)
+            modal_wheel_states(q, q_t, rigid["frame_index"], rigid["frame_index"], 0, rigid["reference"],
+                               rigid["rows"], rigid["centre"], rigid["none"], rigid["none"], pos, vel, om, axle)
         for k in self._marker_rows:
             m = self.markers[k]
             pos[k] = self.mbs.GetMarkerOutput(m, ovt.Position)

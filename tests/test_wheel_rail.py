@@ -97,6 +97,35 @@ def test_non_finite_state_is_reported(cone_track):
     assert "wheel 0 (wheelset 1)" in element.failure
 
 
+def test_rigid_wheels_states_equal_exudyns_wheel_markers(cone_track):
+    """A rigid wheelset's wheel states computed from its Lie-group node (the compiled path of the modal wheels
+    with no modes) equal Exudyn's marker outputs at a turned, shifted, spinning state; no marker is read."""
+    geo, table = cone_track
+    ovt = exu.OutputVariableType
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    ws = add_rigid_wheelset(mbs, 800.0, (400.0, 50.0, 400.0), WheelsetGeometry(), [0.3, 0.002, 0.45],
+                            velocity=(8.0, 0.1, 0.0), angular_velocity=(0.3, 8.0 / R0, -0.2),
+                            rotation=[[math.cos(0.2), -math.sin(0.2), 0.0], [math.sin(0.2), math.cos(0.2), 0.0],
+                                      [0.0, 0.0, 1.0]])
+    element = WheelRailElement(mbs, [ws], table, 8.0, 0.3)
+    mbs.Assemble()
+    assert element._marker_rows == [] and element._rigid["rows"].tolist() == [0, 1]
+    data = mbs.systemData
+    rng = np.random.default_rng(4)
+    q = np.asarray(data.GetODE2Coordinates()) + rng.normal(0.0, 1e-2, len(data.GetODE2Coordinates()))
+    q_t = np.asarray(data.GetODE2Coordinates_t()) + rng.normal(0.0, 1.0, q.size)
+    data.SetODE2Coordinates(q)
+    data.SetODE2Coordinates_t(q_t)
+    pos, vel, om, axle = element._states(q, q_t)
+    for k, marker in enumerate(ws.wheel_markers):
+        np.testing.assert_allclose(pos[k], mbs.GetMarkerOutput(marker, ovt.Position), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(vel[k], mbs.GetMarkerOutput(marker, ovt.Velocity), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(om[k], mbs.GetMarkerOutput(marker, ovt.AngularVelocity), rtol=0, atol=1e-12)
+        rot = np.asarray(mbs.GetMarkerOutput(marker, ovt.RotationMatrix)).reshape(3, 3)
+        np.testing.assert_allclose(axle[k], rot[:, 1], rtol=0, atol=1e-12)
+
+
 def test_bad_element_input(cone_track):
     geo, table = cone_track
     sc = exu.SystemContainer()
