@@ -94,15 +94,6 @@ class GridConvolution:
         """Displacement (nx, ny) from the table ``name`` and a load's :meth:`spectrum`."""
         return self.window(fft.irfft2(self.spectra[name] * field_spectrum, self.shape), self.shift)
 
-    def full(self, terms) -> np.ndarray:
-        """The circular convolution of sum over (table name, load spectrum) pairs (one inverse FFT), from
-        which :meth:`window` cuts the displacement seen from x + shift dx."""
-        acc = None
-        for name, spec in terms:
-            prod = self.spectra[name] * spec
-            acc = prod if acc is None else acc + prod
-        return fft.irfft2(acc, self.shape)
-
     def tangential_full(self, load: np.ndarray) -> np.ndarray:
         """Both circular convolutions (2, *shape) of a tangential load (2, nx, ny) with the coupling
         [[xx, xy], [xy, yy]]: one forward and one inverse FFT of the stacked pair, from a zero-padded buffer kept
@@ -112,14 +103,14 @@ class GridConvolution:
         if buf is None:
             buf = self._load_buffer = np.zeros((2,) + self.shape)
         buf[:, :self.nx, :self.ny] = load
-        sx, sy = fft.rfft2(buf)
+        return self._pair_inverse(fft.rfft2(buf))
+
+    def _pair_inverse(self, spectrum: np.ndarray) -> np.ndarray:
+        """The circular convolutions (2, *shape) of a stacked pair of load spectra with the 2 x 2 coupling."""
         sp = self.spectra
-        out = np.empty((2,) + sx.shape, dtype=sx.dtype)
-        np.multiply(sp["xx"], sx, out=out[0])
-        out[0] += sp["xy"] * sy
-        np.multiply(sp["xy"], sx, out=out[1])
-        out[1] += sp["yy"] * sy
-        return fft.irfft2(out, self.shape)
+        product = np.empty_like(spectrum)
+        _pair_product(sp["xx"], sp["xy"], sp["yy"], spectrum[0], spectrum[1], product)
+        return fft.irfft2(product, self.shape)
 
     def tangential_at(self, values: np.ndarray, rows: np.ndarray, cols: np.ndarray, steady: bool) -> np.ndarray:
         """The tangential displacement (2m,) at m listed elements (grid rows and columns) due to a traction
@@ -134,16 +125,14 @@ class GridConvolution:
             spectrum = fft.rfft2(buf)
         finally:
             _clear_pair(rows, cols, buf)
-        sp = self.spectra
-        product = np.empty_like(spectrum)
-        _pair_product(sp["xx"], sp["xy"], sp["yy"], spectrum[0], spectrum[1], product)
-        full = fft.irfft2(product, self.shape)
+        full = self._pair_inverse(spectrum)
         out = np.empty(values.size)
         _gather_pair(full, rows, cols, steady, out)
         return out
 
     def window(self, full: np.ndarray, shift: int) -> np.ndarray:
-        """The (nx, ny) displacement seen from x + shift dx (shift 0 or 1) out of :meth:`full`."""
+        """The (nx, ny) displacement (leading axes kept) seen from x + shift dx (shift 0 or 1) out of a
+        circular convolution (:meth:`tangential_full`)."""
         return full[..., shift:self.nx + shift, :self.ny]
 
 

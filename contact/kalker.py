@@ -235,14 +235,11 @@ def _normal_submatrix(idx, an, nx, ny):
 
 
 @njit(cache=True)
-def _symmetric_product(dense, v, src, nsrc, out):
-    """out = dense v for a symmetric matrix and a v that is zero outside the listed sources: the sum of the
-    sources' rows (contiguous), so a contact on half the grid reads half the matrix (a full matrix-vector
-    product reads all of it)."""
-    out[:] = 0.0
+def _add_symmetric_product(dense, v, out):
+    """out += dense v for a symmetric matrix: the sum of the rows (contiguous) of v's nonzero entries, so a
+    contact on half the grid reads half the matrix (a full matrix-vector product reads all of it)."""
     n = out.size
-    for s in range(nsrc):
-        k = src[s]
+    for k in range(v.size):
         val = v[k]
         if val != 0.0:
             row = dense[k]
@@ -255,7 +252,7 @@ def _normal_solve(h, an, nx, ny, area, force, approach, force_control, p, tol, m
     """Polonsky-Keer conjugate gradients. Returns (p, approach, iterations, converged).
 
     The products u = A p use the dense (n, n) influence matrix ``dense`` (symmetric; its rows of the loaded
-    elements, :func:`_symmetric_product`; grids below FFT_GRID_ELEMENTS); ``an`` gives the element's own
+    elements, :func:`_add_symmetric_product`; grids below FFT_GRID_ELEMENTS); ``an`` gives the element's own
     compliance.
 
     force_control: total force prescribed (approach is an output); otherwise the approach is prescribed and
@@ -307,7 +304,8 @@ def _normal_solve(h, an, nx, ny, area, force, approach, force_control, p, tol, m
             if p[k] > 0.0:
                 src[nsrc] = k
                 nsrc += 1
-        _symmetric_product(dense, p, src, nsrc, u)
+        u[:] = 0.0
+        _add_symmetric_product(dense, p, u)
         gbar = 0.0
         for s in range(nsrc):
             k = src[s]
@@ -326,7 +324,8 @@ def _normal_solve(h, an, nx, ny, area, force, approach, force_control, p, tol, m
             else:
                 t[k] = 0.0
         g_old = G
-        _symmetric_product(dense, t, src, nsrc, r)
+        r[:] = 0.0
+        _add_symmetric_product(dense, t, r)
         rbar = 0.0
         if force_control:
             for s in range(nsrc):
@@ -473,20 +472,6 @@ def _local_slip_direction(rx, ry, g, cxx, cyy):
 
 
 @njit(cache=True, fastmath=True)
-def _symmetric_shift(K, r0, q, S):
-    """S = r0 + K q for a symmetric K, as the sum of K's contiguous rows of the nonzero tractions."""
-    n2 = r0.size
-    for a_ in range(n2):
-        S[a_] = r0[a_]
-    for b_ in range(n2):
-        v = q[b_]
-        if v != 0.0:
-            row = K[b_]
-            for a_ in range(n2):
-                S[a_] += row[a_] * v
-
-
-@njit(cache=True, fastmath=True)
 def _gs_sweep(K, S, g, q, slip):
     """One block Gauss-Seidel sweep over the m contact elements with the exact local Coulomb problem: q and
     S = r0 + K q updated in place, slip mask set. Returns the largest traction change (Pa)."""
@@ -539,8 +524,8 @@ def _tangential_gs(K, r0, g, q, tol, maxit):
     """
     m = g.size
     n2 = 2 * m
-    S = np.empty(n2)
-    _symmetric_shift(K, r0, q, S)
+    S = r0.copy()
+    _add_symmetric_product(K, q, S)
     gmax = 0.0
     for a_ in range(m):
         gmax = max(gmax, g[a_])
@@ -613,7 +598,8 @@ def _tangential_gs(K, r0, g, q, tol, maxit):
                 S[e] -= gc * (s_hist[new, e] - s_hist[old, e])
     if mixed:
         # the mixed shifts carry the combination's round-off: the returned shift is computed afresh
-        _symmetric_shift(K, r0, q, S)
+        S[:] = r0
+        _add_symmetric_product(K, q, S)
     for a_ in range(m):
         if not slip[a_]:
             S[a_] = 0.0
@@ -822,12 +808,12 @@ def _steady_newton(K, w, g, q, tol, maxit):
     projection P onto the discs, for any positive scalar rho per element (one rho for both directions: with
     different rho in x and y the fixed point no longer has q opposite to S); here rho_a = 1/C_aa with C_aa the
     element's own steady compliance (2 / (C_xx + C_yy) of its diagonal block). Newton's method on
-    F(q) = q - P(q - rho S(q)) with the generalised
-    Jacobian J = I - D (I - rho K), D = dP/dz (identity inside the disc, g/|z| (I - n n^T) outside), and a
-    backtracking line search on |F| (on max |F| the metro case took 12 iterations at 0.5 mm, on |F| 10, as
-    counted in ``iterations``; the convergence test stays max |F| <= tol max g) (Alart & Curnier 1991, Comput. Methods Appl. Mech. Engrg 92, for the
-    formulation; Vollebregt 2014, JOTA 162, on why a Gauss-Seidel sweep fails for the steady operator: its
-    strong upwind coupling equals the diagonal). Returns (S, slip mask, iterations, converged).
+    F(q) = q - P(q - rho S(q)) with the generalised Jacobian J = I - D (I - rho K), D = dP/dz (identity inside
+    the disc, g/|z| (I - n n^T) outside), and a backtracking line search on |F| (on max |F| the metro case took
+    12 iterations at 0.5 mm, on |F| 10, as counted in ``iterations``; the convergence test stays
+    max |F| <= tol max g) (Alart & Curnier 1991, Comput. Methods Appl. Mech. Engrg 92, for the formulation;
+    Vollebregt 2014, JOTA 162, on why a Gauss-Seidel sweep fails for the steady operator: its strong upwind
+    coupling equals the diagonal). Returns (S, slip mask, iterations, converged).
     """
     m = g.size
     n2 = 2 * m

@@ -5,8 +5,8 @@ the projection P onto the discs |q_a| <= g_a, one rho per element; Alart & Curni
 w + K q of any linear operator K: the transient coupling A (symmetric) or the steady one A - A(x + dx). K is
 only applied, by FFT convolution on the grid (:mod:`contact.convolution`), so memory grows as the grid, not
 as the square of the contact set. Each Newton step J dq = -F, J = I - D (I - rho K), is solved inexactly by
-GMRES (forcing term 1e-2 ... 1e-1 of the residual; backtracking on |F| as in the dense method), preconditioned by the inverse of J's 2 x 2 diagonal blocks
-(I - D_a + rho_a D_a C_aa with C_aa the element's own compliance).
+GMRES (forcing term 1e-2 ... 1e-1 of the residual; backtracking on |F| as in the dense method), preconditioned
+by the inverse of J's 2 x 2 diagonal blocks (I - D_a + rho_a D_a C_aa with C_aa the element's own compliance).
 
 For the transient and shift problems K is symmetric positive definite and the Newton step has an SPD reduced
 form (:func:`coulomb_newton_cg`), solved by conjugate gradients with less work per iteration than GMRES.
@@ -24,6 +24,19 @@ def _project(z, g):
     mag = np.hypot(z[:m], z[m:])
     scale = np.where(mag > g, g / np.maximum(mag, 1e-300), 1.0)
     return np.concatenate([z[:m] * scale, z[m:] * scale]), mag
+
+
+def _projected_solution(apply_k, w, g, rho2, q, F):
+    """The final state of a Newton solve: the traction projected onto the discs (it moves by F, within the
+    tolerance), its shift, the slip mask, and the adhesion elements' shift set to zero. Returns (q, S, slip)."""
+    m = g.size
+    q = q - F
+    S = w + apply_k(q)
+    z = q - rho2 * S
+    slip = (np.hypot(z[:m], z[m:]) > g) | (g <= 0)
+    S[:m][~slip] = 0.0
+    S[m:][~slip] = 0.0
+    return q, S, slip
 
 
 def coulomb_newton_krylov(apply_k, own_compliance, w, g, q, tol: float, maxit: int = 60):
@@ -44,9 +57,9 @@ def coulomb_newton_krylov(apply_k, own_compliance, w, g, q, tol: float, maxit: i
         S = w + apply_k(qv)
         z = qv - rho2 * S
         P, mag = _project(z, g)
-        return qv - P, S, z, mag
+        return qv - P, z, mag
 
-    F, S, z, mag = residual(q)
+    F, z, mag = residual(q)
     worst = float(np.max(np.abs(F), initial=0.0))
     inner = 0
     converged = False
@@ -92,22 +105,15 @@ def coulomb_newton_krylov(apply_k, own_compliance, w, g, q, tol: float, maxit: i
         norm = float(np.linalg.norm(F))
         while True:
             trial = q + lam * step
-            Ft, St, zt, magt = residual(trial)
+            Ft, zt, magt = residual(trial)
             wt = float(np.max(np.abs(Ft), initial=0.0))
             if float(np.linalg.norm(Ft)) < (1 - 1e-4 * lam) * norm or lam < 1e-3:
                 break
             lam *= 0.5
-        q, F, S, z, mag, worst = trial, Ft, St, zt, magt, wt
+        q, F, z, mag, worst = trial, Ft, zt, magt, wt
     if not converged and worst <= limit:      # the last step reached the tolerance
         converged = True
-    # the traction projected onto the discs (it moves by F, within the tolerance); adhesion shift zero
-    q = q - F
-    S = w + apply_k(q)
-    z = q - rho2 * S
-    slip = (np.hypot(z[:m], z[m:]) > g) | (g <= 0)
-    S[:m][~slip] = 0.0
-    S[m:][~slip] = 0.0
-    return q, S, slip, it, inner, converged
+    return _projected_solution(apply_k, w, g, rho2, q, F) + (it, inner, converged)
 
 
 @njit(cache=True)
@@ -174,16 +180,15 @@ def coulomb_newton_cg(apply_k, own_compliance, w, g, q, tol: float, maxit: int =
     m = g.size
     cxx, cyy = own_compliance[:m], own_compliance[m:]
     rho = 2.0 / (cxx + cyy)
+    rho2 = np.concatenate([rho, rho])
     gmax = max(float(g.max(initial=0.0)), 1e-300)
     limit = tol * gmax
     q = np.array(q, dtype=float)
 
     def state(qv, S):
-        zx, zy = qv[:m] - rho * S[:m], qv[m:] - rho * S[m:]
-        mag = np.hypot(zx, zy)
-        sc = np.where(mag > g, g / np.maximum(mag, 1e-300), 1.0)
-        F = np.concatenate([qv[:m] - zx * sc, qv[m:] - zy * sc])
-        return F, zx, zy, mag
+        z = qv - rho2 * S
+        P, mag = _project(z, g)
+        return qv - P, z[:m], z[m:], mag
 
     S = w + apply_k(q)
     F, zx, zy, mag = state(q, S)
@@ -253,10 +258,4 @@ def coulomb_newton_cg(apply_k, own_compliance, w, g, q, tol: float, maxit: int =
         q, S, F, zx, zy, mag, worst = trial, S_trial, Ft, zxt, zyt, magt, wt
     if not converged and worst <= limit:
         converged = True
-    q = q - F
-    S = w + apply_k(q)
-    z2 = q - np.concatenate([rho, rho]) * S
-    slip = (np.hypot(z2[:m], z2[m:]) > g) | (g <= 0)
-    S[:m][~slip] = 0.0
-    S[m:][~slip] = 0.0
-    return q, S, slip, it, inner, converged
+    return _projected_solution(apply_k, w, g, rho2, q, F) + (it, inner, converged)

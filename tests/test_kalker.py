@@ -402,9 +402,7 @@ def test_fft_products_equal_the_dense_ones():
     ux, uy = np.zeros(targets.size), np.zeros(targets.size)
     _shifted_displacement(qx.ravel().copy(), qy.ravel().copy(), inf.xx, inf.xy, inf.yy, grid.nx, grid.ny, 1,
                           targets, ux, uy)
-    sx, sy = conv.spectrum(qx), conv.spectrum(qy)
-    fx = conv.window(conv.full([("xx", sx), ("xy", sy)]), 1).ravel()
-    fy = conv.window(conv.full([("xy", sx), ("yy", sy)]), 1).ravel()
+    fx, fy = conv.window(conv.tangential_full(np.stack([qx, qy])), 1).reshape(2, -1)
     scale = max(np.abs(ux).max(), np.abs(uy).max())
     np.testing.assert_allclose(fx, ux, rtol=0, atol=1e-12 * scale)
     np.testing.assert_allclose(fy, uy, rtol=0, atol=1e-12 * scale)
