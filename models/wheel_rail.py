@@ -26,7 +26,8 @@ forces act on the wheel markers at the contact points (lever arms from the marke
 The loads are evaluated at every Runge-Kutta stage: on rigid wheelsets in Exudyn load user functions on the wheel
 markers, on flexible (FFRF) wheelsets as generalized forces in the body's force user function, with the wheel
 states computed from the body's coordinates (:mod:`models.modal_wheels`, the kinematics of Exudyn's ring markers),
-so the contact sees the wheel's own motion including the deformation modes. Integrate with an explicit method
+so the contact sees the wheel's own motion including the deformation modes; the rigid wheelsets' states come from
+their nodes by the same kinematics without modes. Integrate with an explicit method
 (RK44, about 2e-4 s steps). Verified against Klingel's kinematic oscillation of a free conical wheelset and
 against :class:`contact.geometry.ContactGeometry` at rigid-contact poses (tests/test_wheel_rail.py).
 """
@@ -48,6 +49,11 @@ from contact.search import (HERTZ_TABLE, MAX_PATCHES, P_A, P_ANGLE, P_B, P_RADIU
                             P_PEN, P_Y, P_Z, PATCH_FIELDS, SearchTables, hertz_unit, wheel_patches)
 
 from .modal_wheels import ModalWheel, modal_wheel_forces, modal_wheel_states
+
+# the node type whose coordinates give the wheel states directly (velocity coordinates = local angular velocity;
+# models.modal_wheels): the flexible bodies' reference frames and the rigid wheelsets' nodes
+_LIE_GROUP_NODE = "RigidBodyRotVecLG"
+
 
 def _drop_stale_kernel_cache() -> None:
     """numba's on-disk cache of this module's kernels is keyed on this file alone, but the kernel compiles in
@@ -412,14 +418,13 @@ class WheelRailElement:
         force user function of each such body (None without flexible wheelsets)."""
         mbs = self.mbs
         rows, bodies, nodes, wheels, reference, body_of = [], [], [], [], [], []
-        lie_group = "RigidBodyRotVecLG"       # velocity coordinates = local angular velocity (models.modal_wheels)
         k = 0
         for ws in wheelsets:
             n = len(ws.wheel_markers)
             if ws.kind == "flexible":
                 obj = mbs.GetObject(ws.body)
                 frame, modal = obj["nodeNumbers"]
-                if mbs.GetNode(frame)["nodeType"] != lie_group:
+                if mbs.GetNode(frame)["nodeType"] != _LIE_GROUP_NODE:
                     return None              # another reference node: through the wheel markers
                 basis, positions = np.asarray(obj["modeBasis"]), np.asarray(obj["referencePositions"])
                 b = len(bodies)
@@ -462,7 +467,7 @@ class WheelRailElement:
             if body["objectType"] != "RigidBody":
                 continue
             node = mbs.GetNode(body["nodeNumber"])
-            if node["nodeType"] != "RigidBodyRotVecLG":
+            if node["nodeType"] != _LIE_GROUP_NODE:
                 continue
             rows.append(k)
             nodes.append(body["nodeNumber"])
