@@ -149,6 +149,10 @@ def solve_explicit(mbs, end_time: float, step: float, sensor_period: float | Non
     sim.timeIntegration.startTime = start_time
     sim.timeIntegration.endTime = end_time
     sim.timeIntegration.verboseMode = 0
+    # Exudyn's default evaluates the right-hand side once more after each step only to report end-of-step
+    # accelerations (5 evaluations per RK44 step instead of 4); nothing here reads accelerations, and positions
+    # and velocities are bit for bit the same without it
+    sim.timeIntegration.explicitIntegration.computeEndOfStepAccelerations = False
     sim.solution.file.write = False
     if sensor_period is not None:
         sim.solution.sensors.writePeriod = sensor_period

@@ -127,3 +127,34 @@ def test_continuation_equals_one_run(tmp_path):
     np.savez(tmp_path / "obj.npz", version=2, time=np.array([object()], dtype=object))
     with pytest.raises(InputError, match="cannot read state file"):
         load_state(fresh(), tmp_path / "obj.npz")
+
+
+def test_solve_explicit_follows_exudyns_default_rk44_exactly():
+    """solve_explicit leaves out Exudyn's extra end-of-step evaluation (accelerations only); the motion of the
+    car with its flexible leading bogie must be bit for bit that of Exudyn's default RK44 settings."""
+    layout = TrackLayout()
+    speed, step, n = 30 / 3.6, 1.2e-4, 40
+
+    def fresh():
+        system = build_system(c20, layout, speed, 185.0, 0.6)
+        system.mbs.Assemble()
+        return system
+
+    ours = fresh()
+    assert any(ws.kind == "flexible" for ws in ours.vehicle.wheelsets)
+    solve_explicit(ours.mbs, n * step, step)
+    default = fresh()
+    sim = exu.SimulationSettings()
+    sim.timeIntegration.numberOfSteps = n
+    sim.timeIntegration.endTime = n * step
+    sim.timeIntegration.verboseMode = 0
+    sim.solution.file.write = False
+    assert sim.timeIntegration.explicitIntegration.computeEndOfStepAccelerations
+    exu.SolveDynamic(default.mbs, sim, solverType=exu.DynamicSolverType.RK44)
+    for part in (0, 1):                   # coordinates, velocities
+        a = np.asarray(ours.mbs.systemData.GetODE2Coordinates() if part == 0
+                       else ours.mbs.systemData.GetODE2Coordinates_t())
+        b = np.asarray(default.mbs.systemData.GetODE2Coordinates() if part == 0
+                       else default.mbs.systemData.GetODE2Coordinates_t())
+        assert np.abs(b).max() > 0
+        np.testing.assert_array_equal(a, b)
