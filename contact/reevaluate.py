@@ -90,10 +90,16 @@ class SequenceSummary:
 
 
 def reevaluate_sequence(samples: dict, rail: RailSurface, wheel: Profile, settings: ReevaluationSettings,
-                        on_step, mirror: bool = False) -> SequenceSummary:
+                        on_step, mirror: bool = False, warm_up: int = 0) -> SequenceSummary:
     """Solve the samples of one contact (dict of equal-length arrays named as in :data:`SAMPLE_FIELDS`, time
     order) on ``rail`` (profile already inclined) and call ``on_step(result, x_centres, u_centres)`` per step
-    with the :class:`contact.kalker.KalkerResult` and the rail coordinates (m) of its element centres."""
+    with the :class:`contact.kalker.KalkerResult` and the rail coordinates (m) of its element centres.
+
+    The first ``warm_up`` samples only build the transient's traction memory: they are solved, but go neither
+    to ``on_step`` nor into the summary. A piece of a longer sequence that starts this way equals the whole
+    sequence's steps (to the solver's tolerance) once every element in contact entered it after the piece's
+    start, i.e. after the patch's length of rolling: the traction memory moves with the material, one element
+    per step."""
     missing = [k for k in SAMPLE_FIELDS if k not in samples]
     if missing:
         raise InputError(f"contact samples lack {', '.join(missing)}")
@@ -119,11 +125,13 @@ def reevaluate_sequence(samples: dict, rail: RailSurface, wheel: Profile, settin
     with np.errstate(invalid="ignore"):              # samples without contact may carry NaN positions
         lateral = inclined_lateral(base, np.concatenate([arrays["rail_u"], arrays["grid_u"]]), beta)
         radii = s.nominal_radius + wheel.height_slope(arrays["wheel_s"])[0]
+    warm_up = max(0, int(warm_up))
     for k in range(n):
+        counted = k >= warm_up
         normal = arrays["normal_force"][k]
         if not (normal > 0 and math.isfinite(normal)):
-            summary.skipped += 1
-            summary.skipped_no_force += 1
+            summary.skipped += counted
+            summary.skipped_no_force += counted
             run = solver.transient()
             continue
         s_c, x_c = arrays["wheel_s"][k], arrays["contact_x"][k]
@@ -148,12 +156,14 @@ def reevaluate_sequence(samples: dict, rail: RailSurface, wheel: Profile, settin
         except (ContactGridError, ConvergenceError) as exc:
             # the patch does not fit the grid, or the solver did not converge: the step is left out (counted
             # by kind) and the transient starts afresh at the next step; any other error stops the run
-            summary.skipped += 1
+            summary.skipped += counted
             if isinstance(exc, ConvergenceError):
-                summary.skipped_convergence += 1
+                summary.skipped_convergence += counted
             else:
-                summary.skipped_grid += 1
+                summary.skipped_grid += counted
             run = solver.transient()
+            continue
+        if not counted:
             continue
         x_centres = x_c + grid.x
         u_centres = g_u + grid.y * math.cos(angle)

@@ -243,7 +243,7 @@ def run_iteration(study: Study, run: RunDirectory, manifest: dict, k: int, side:
     a process pool the classes run in parallel, one per worker."""
     import pandas as pd
 
-    from .reevaluation import reevaluate
+    from .reevaluation import StreamingReevaluation, reevaluate
 
     config = study.config
     it_dir = run.iteration(k)
@@ -276,14 +276,19 @@ def run_iteration(study: Study, run: RunDirectory, manifest: dict, k: int, side:
             t_dyn, t_re = t_dyn + seconds[0], t_re + seconds[1]
             contacts = pd.read_parquet(out / "contacts.parquet")
         else:
+            # with workers, the re-evaluation runs beside the dynamics, piece by piece as the recorder fills;
+            # the dynamics keeps one core of its own
+            stream = None if pool is None else StreamingReevaluation(leg, rail, side, pool,
+                                                                     in_flight=config.contact.workers - 1)
             t0 = time.perf_counter()
             simulate(leg, out, leg.config.section.run_in_start, end, from_state=run_in, restart_at=end,
-                     rail_surface=work / "surface.npz", sample_distance=config.contact.element_size)  # one per element
+                     rail_surface=work / "surface.npz", sample_distance=config.contact.element_size,  # one per element
+                     on_sample=None if stream is None else stream.on_sample)
             t_dyn += time.perf_counter() - t0
             contacts = pd.read_parquet(out / "contacts.parquet")
             t0 = time.perf_counter()
-            jobs = reevaluate(leg, contacts, rail, side, pool)
-            t_re += time.perf_counter() - t0
+            jobs = reevaluate(leg, contacts, rail, side) if stream is None else stream.finish(contacts)
+            t_re += time.perf_counter() - t0    # what the re-evaluation adds after the dynamics
         if not jobs:
             raise ConfigError(f"iteration {k}: no {config.contact.rail}-rail contacts of wheelsets "
                               f"{list(config.contact.wheelsets)} in the section"

@@ -36,6 +36,7 @@ class ReevaluationJob:
     wear_y: np.ndarray           # (nu,) lateral coordinate of the u nodes in the inclined rail frame (m)
     wear_coefficient: float      # Archard k (-)
     hardness: float              # Pa
+    warm_up: int = 0             # leading samples solved only for the transient's traction memory (no wear)
 
     @property
     def size(self) -> int:
@@ -76,7 +77,8 @@ def run_job(job: ReevaluationJob) -> JobResult:
                               job.hardness)
         mesh.add(depth, x_centres, u_centres, area)
 
-    summary = reevaluate_sequence(job.samples, rail, job.wheel.profile(), s, on_step, mirror=job.mirror)
+    summary = reevaluate_sequence(job.samples, rail, job.wheel.profile(), s, on_step, mirror=job.mirror,
+                                  warm_up=job.warm_up)
     return JobResult(job.wheelset, mesh.depth, mesh.lost_volume, summary.steps, summary.skipped,
                      summary.skipped_grid, summary.skipped_convergence, summary.max_pressure,
                      summary.mean_contact_elements, time.perf_counter() - t0)
@@ -96,34 +98,56 @@ def one_contact_per_sample(g, fields) -> dict:
     return out
 
 
+class _JobMaker:
+    """What every job of one passage on rail ``side`` shares (settings, profiles, the rail mesh and its wear),
+    and the jobs made from per-sample arrays."""
+
+    def __init__(self, study, rail: RailState, side: int):
+        from contact.reevaluate import inclined_lateral
+
+        config = study.config
+        self.study, self.rail, self.side = study, rail, side
+        self.settings = study.reevaluation_settings(side)
+        inclined = study.inclined_rail(side)
+        beta = math.atan(study.inclinations[side])
+        self.wear_y = inclined_lateral(inclined, rail.u, beta)
+        # a lateral shift of the profile lowers the surface by slope * shift: carried as extra "wear" on the mesh
+        removed = rail.wear[side]
+        if rail.lateral is not None:
+            removed = removed + rail.lateral[side][:, None] * inclined.height_slope(self.wear_y)[1][None, :]
+        self.removed = removed
+        self.rail_data = ProfileData.of(study.rails[side])
+        self.wheels = {}
+        self.wear = (config.wear.coefficient, config.wear.hardness)
+
+    def samples(self, contacts) -> dict:
+        """Per selected wheelset (in order), its per-sample arrays on the studied rail within the section (plus
+        the grid's half length)."""
+        from contact.reevaluate import SAMPLE_FIELDS
+
+        config = self.study.config
+        sec, k = config.section, config.contact
+        selected = contacts[(contacts.side == SIDES[self.side]) & contacts.wheelset.isin(list(k.wheelsets))
+                            & (contacts.contact_x >= sec.start - k.half_length)
+                            & (contacts.contact_x <= sec.start + sec.length + k.half_length)]
+        return {int(w): one_contact_per_sample(g, SAMPLE_FIELDS)
+                for w, g in selected.groupby("wheelset", sort=True)}
+
+    def job(self, wheelset: int, samples: dict, warm_up: int = 0) -> ReevaluationJob:
+        wheel = self.study.wheels[wheelset - 1]
+        if id(wheel) not in self.wheels:
+            self.wheels[id(wheel)] = ProfileData.of(wheel)
+        rail = self.rail
+        return ReevaluationJob(wheelset, self.side == RIGHT, samples, self.settings, self.rail_data,
+                               self.wheels[id(wheel)], rail.x, rail.u, rail.irregularity[self.side], self.removed,
+                               self.wear_y, *self.wear, warm_up=warm_up)
+
+
 def make_jobs(study, contacts, rail: RailState, side: int) -> list:
     """The jobs of one passage: the studied rail's contacts of each selected wheelset within the section
     (plus the grid's half length), longest first so that workers finish together."""
-    from contact.reevaluate import SAMPLE_FIELDS, inclined_lateral
-
-    config = study.config
-    sec, k = config.section, config.contact
-    settings = study.reevaluation_settings(side)
-    inclined = study.inclined_rail(side)
-    beta = math.atan(study.inclinations[side])
-    wear_y = inclined_lateral(inclined, rail.u, beta)
-    # a lateral shift of the profile lowers the surface by slope * shift: carried as extra "wear" on the mesh
-    removed = rail.wear[side]
-    if rail.lateral is not None:
-        removed = removed + rail.lateral[side][:, None] * inclined.height_slope(wear_y)[1][None, :]
-    rail_data = ProfileData.of(study.rails[side])
-    wheels = {}
-    jobs = []
-    selected = contacts[(contacts.side == SIDES[side]) & contacts.wheelset.isin(list(k.wheelsets))
-                        & (contacts.contact_x >= sec.start - k.half_length)
-                        & (contacts.contact_x <= sec.start + sec.length + k.half_length)]
-    for wheelset, g in selected.groupby("wheelset", sort=True):
-        wheel = study.wheels[int(wheelset) - 1]
-        if id(wheel) not in wheels:
-            wheels[id(wheel)] = ProfileData.of(wheel)
-        jobs.append(ReevaluationJob(int(wheelset), side == RIGHT, one_contact_per_sample(g, SAMPLE_FIELDS),
-                                    settings, rail_data, wheels[id(wheel)], rail.x, rail.u, rail.irregularity[side],
-                                    removed, wear_y, config.wear.coefficient, config.wear.hardness))
+    maker = _JobMaker(study, rail, side)
+    jobs = [maker.job(w, samples) for w, samples in maker.samples(contacts).items()]
     return sorted(jobs, key=lambda j: -j.size)
 
 
@@ -132,3 +156,104 @@ def reevaluate(study, contacts, rail: RailState, side: int, pool=None) -> list:
     jobs = make_jobs(study, contacts, rail, side)
     results = list(pool.map(run_job, jobs)) if pool is not None else [run_job(j) for j in jobs]
     return sorted(results, key=lambda r: r.wheelset)
+
+
+# m of the section per piece when the re-evaluation runs beside the dynamics: about 2000 steps, 2-3 s of a
+# worker, so that the pieces of the first metres are solved while the dynamics still runs and little is left
+# when it ends
+PIECE_LENGTH = 2.0
+# a piece's solve starts this many lengths of the potential contact area (2 half_length) before its first
+# recorded step, from rest. The transient's traction memory travels with the material, one element per step, and
+# the restart's trace fades as the patch rolls on: on the short test study the largest wear difference to the
+# whole sequence was 3e-3 after 1 length, 7e-6 after 2 and 1e-10 after 4 (of the largest depth)
+WARM_UP_AREAS = 4
+# m a wheelset must be beyond a piece's end before the piece is taken from the running recorder: a contact point
+# leads or trails its wheelset by a few cm at most (yaw, flange lead); after the dynamics every piece is checked
+# against the complete record
+READY_MARGIN = 0.2
+
+
+def piece_bounds(study) -> np.ndarray:
+    """Boundaries (m, contact point's arc length) of the section's re-evaluation pieces: the section plus the
+    grid's half length either side, in equal pieces of at most :data:`PIECE_LENGTH`."""
+    sec, k = study.config.section, study.config.contact
+    lo, hi = sec.start - k.half_length, sec.start + sec.length + k.half_length
+    return np.linspace(lo, hi, max(1, math.ceil((hi - lo) / PIECE_LENGTH - 1e-9)) + 1)
+
+
+def piece(samples: dict, bounds: np.ndarray, j: int, warm: float):
+    """Piece ``j`` of one wheelset's per-sample arrays: the samples whose contact point (its running maximum
+    along the sequence, so every sample belongs to exactly one piece) lies in ``bounds[j:j+2]``, preceded by
+    those within ``warm`` (m) before it as warm-up; returns (arrays, number of warm-up samples)."""
+    reach = np.maximum.accumulate(samples["contact_x"])
+    first = int(np.searchsorted(reach, bounds[j], side="left")) if j > 0 else 0
+    start = int(np.searchsorted(reach, bounds[j] - warm, side="left")) if j > 0 else 0
+    end = int(np.searchsorted(reach, bounds[j + 1], side="left")) if j + 2 < bounds.size else reach.size
+    return {f: a[start:end] for f, a in samples.items()}, first - start
+
+
+class StreamingReevaluation:
+    """The re-evaluation of one passage run beside its dynamics: each selected wheelset's section is cut into
+    pieces (:func:`piece_bounds`), and a piece goes to the ``pool`` as soon as the running recorder holds all of
+    it, at most ``in_flight`` at a time while the dynamics runs (the dynamics keeps a core of its own); what
+    is left goes when the dynamics ends (:meth:`finish`). A piece starts :data:`WARM_UP_AREAS` lengths of the
+    potential contact area early, so that its steps equal those of the whole sequence."""
+
+    def __init__(self, study, rail: RailState, side: int, pool, in_flight: int = 1):
+        self.maker = _JobMaker(study, rail, side)
+        self.pool, self.in_flight = pool, max(1, int(in_flight))
+        self.bounds = piece_bounds(study)
+        k = study.config.contact
+        self.warm = WARM_UP_AREAS * 2 * k.half_length
+        self._next = {int(w): 0 for w in sorted(k.wheelsets)}     # per wheelset, its next piece to take
+        self._queue = []                  # ready pieces not yet submitted: (wheelset, piece, job)
+        self._running = []                # (wheelset, piece, job, future)
+        self._calls = 0
+
+    def on_sample(self, t: float, recorder) -> None:
+        """The recorder's per-sample hook: take the pieces whose end the wheelsets have passed (they may have
+        slowed down: their arc lengths are read, not predicted from the time), submit what the workers can take."""
+        self._calls += 1
+        arcs = recorder.wheelset_arcs()
+        due = [w for w, j in self._next.items()
+               if j + 1 < self.bounds.size and arcs[w - 1] >= self.bounds[j + 1] + READY_MARGIN]
+        if due:
+            per_wheelset = self.maker.samples(recorder.to_pandas())
+            for w in due:
+                j = self._next[w]
+                self._next[w] = j + 1
+                if w in per_wheelset:
+                    arrays, warm_up = piece(per_wheelset[w], self.bounds, j, self.warm)
+                    if arrays["contact_x"].size:
+                        self._queue.append((w, j, self.maker.job(w, arrays, warm_up)))
+        if self._queue and (self._calls % 50 == 0 or not self._running):
+            busy = sum(not future.done() for *_, future in self._running)
+            while self._queue and busy < self.in_flight:
+                w, j, job = self._queue.pop(0)
+                self._running.append((w, j, job, self.pool.submit(run_job, job)))
+                busy += 1
+
+    def finish(self, contacts) -> list:
+        """After the dynamics: every piece from the complete ``contacts`` (a piece taken while the dynamics ran
+        is checked against it and made again if it differs), all solved; the results in wheelset and piece
+        order."""
+        per_wheelset = self.maker.samples(contacts)
+        expected = {}
+        for w, samples in per_wheelset.items():
+            for j in range(self.bounds.size - 1):
+                arrays, warm_up = piece(samples, self.bounds, j, self.warm)
+                if arrays["contact_x"].size:
+                    expected[(w, j)] = (arrays, warm_up)
+
+        def same(job, key):
+            arrays, warm_up = expected.get(key, (None, None))
+            return arrays is not None and job.warm_up == warm_up and all(
+                np.array_equal(job.samples[f], arrays[f], equal_nan=True) for f in arrays)
+
+        futures = {(w, j): future for w, j, job, future in self._running if same(job, (w, j))}
+        futures.update({(w, j): self.pool.submit(run_job, job) for w, j, job in self._queue if same(job, (w, j))})
+        self._queue, self._running = [], []
+        for key in sorted(expected, key=lambda key: -expected[key][0]["contact_x"].size):
+            if key not in futures:
+                futures[key] = self.pool.submit(run_job, self.maker.job(key[0], *expected[key]))
+        return [futures[key].result() for key in sorted(futures)]

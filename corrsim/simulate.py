@@ -26,7 +26,8 @@ FLANGE_ANGLE = 0.6    # rad (34 deg): a patch steeper than this is on the flange
 
 
 def _progress_bar(position0: float, to: float, start: float, speed: float, recorder):
-    """A tqdm bar over the simulated distance (m) on a terminal; None otherwise (or without tqdm)."""
+    """A tqdm bar over the simulated distance (m) on a terminal and its per-sample update; None otherwise (or
+    without tqdm)."""
     import sys
 
     if not sys.stderr.isatty():
@@ -45,8 +46,7 @@ def _progress_bar(position0: float, to: float, start: float, speed: float, recor
             bar.update(here - state["shown"])
             state["shown"] = here
 
-    recorder.on_sample = update
-    return bar
+    return bar, update
 
 
 def read_rail_surface(path):
@@ -94,13 +94,16 @@ def body_positions(system, layout) -> dict:
 
 def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=None, restart_at: float = 190.0,
              step: float = 2e-4, sample_distance: float = 1e-3, summary_length: float = 0.5,
-             record_from: float | None = None, rail_surface=None, record_distance: float | None = None) -> dict:
+             record_from: float | None = None, rail_surface=None, record_distance: float | None = None,
+             on_sample=None) -> dict:
     """Run one passage of the study's vehicle from ``start`` (or from the state in ``from_state``) to ``to``
     (m, vehicle centre), at the study's speed and friction, on its track; ``step`` (s) is the largest RK44
     step, shortened to a whole number of steps per ``sample_distance`` (m of travel). The histories keep one
     sample per ``record_distance`` (m, a whole multiple of ``sample_distance``; default ``sample_distance``):
     a coarser record of a long run that leaves the time step, and so the motion, unchanged. Returns the
-    summary (also written to ``out/summary.json``)."""
+    summary (also written to ``out/summary.json``). ``on_sample(t, recorder)``, if given, is called at every
+    recorded sample before it is recorded (the recorder holds the samples before t), e.g. to start work on the
+    samples while the dynamics runs."""
     import exudyn as exu
 
     from models.recorder import ContactRecorder
@@ -148,7 +151,12 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
         raise ConfigError(f"cannot create the run directory {out}: {exc.strerror or exc}") from None
     position0 = start + speed * t0
     t_end = (to - start) / speed
-    bar = _progress_bar(position0, to, start, speed, recorder)
+    shown = _progress_bar(position0, to, start, speed, recorder)
+    bar = None if shown is None else shown[0]
+    hooks = [h for h in (None if shown is None else shown[1],
+                         None if on_sample is None else (lambda t: on_sample(t, recorder))) if h is not None]
+    if hooks:
+        recorder.on_sample = hooks[0] if len(hooks) == 1 else (lambda t: [h(t) for h in hooks])
     if t_end <= t0:
         raise ConfigError(f"the state is already at {position0:.3f} m, beyond --to {to} m")
     wall = time.perf_counter()

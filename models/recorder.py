@@ -106,7 +106,7 @@ class ContactRecorder:
         # the sample would show the last stage of the previous step, y_n + h k3 instead of y_n)
         el.evaluate(t)
         pos, axle = el.wheel_position, el.wheel_axle            # track axes, from the last evaluation
-        arc = el.arc if el.layout is not None else 0.5 * (pos[0::2, 0] + pos[1::2, 0])
+        arc = self.wheelset_arcs()
         size = _append_rows(self._buffer, self._size, t, arc, pos, axle, el.rail, el.contact, _NORMAL_FORCE)
         if size < 0:
             grown = np.zeros((2 * self._buffer.shape[0] + el.contact.shape[0] * el.contact.shape[1], len(COLUMNS)))
@@ -115,6 +115,14 @@ class ContactRecorder:
             size = _append_rows(self._buffer, self._size, t, arc, pos, axle, el.rail, el.contact, _NORMAL_FORCE)
         self._size = size
         return True
+
+    def wheelset_arcs(self) -> np.ndarray:
+        """The wheelsets' arc lengths on the track (m) at the element's last evaluation."""
+        el = self.element
+        if el.layout is not None:
+            return np.asarray(el.arc, dtype=float)
+        pos = el.wheel_position
+        return 0.5 * (pos[0::2, 0] + pos[1::2, 0])
 
     def to_pandas(self):
         import pandas as pd

@@ -167,3 +167,79 @@ def test_friction_sweep_on_a_dask_local_cluster(small_config, tmp_path):
     assert res.exit_code == 2 and "friction" in res.output
     res = CliRunner().invoke(main, ["sweep", "--out", str(tmp_path / "bad")])
     assert res.exit_code == 2 and "at least one parameter list" in res.output
+
+
+class _Here:
+    """An executor that runs each job at once, in this process."""
+
+    def submit(self, function, *args):
+        from concurrent.futures import Future
+
+        future = Future()
+        future.set_result(function(*args))
+        return future
+
+
+class _Replay:
+    """A recorder stand-in that replays a recorded passage up to time t."""
+
+    def __init__(self, contacts):
+        self.contacts, self.t = contacts, 0.0
+        self.arcs = contacts.groupby(["t", "wheelset"]).s.first().unstack()
+
+    def to_pandas(self):
+        return self.contacts[self.contacts.t < self.t]
+
+    def wheelset_arcs(self):
+        return self.arcs[self.arcs.index < self.t].iloc[-1].to_numpy()
+
+
+def _streamed(study, contacts, rail, side):
+    import corrsim.reevaluation as reevaluation
+
+    stream = reevaluation.StreamingReevaluation(study, rail, side, _Here())
+    replay = _Replay(contacts)
+    for t in np.unique(contacts.t)[1:]:
+        replay.t = t
+        stream.on_sample(t, replay)
+    taken = len(stream._running) + len(stream._queue)
+    return stream.finish(contacts), taken
+
+
+def test_reevaluation_beside_the_dynamics_equals_the_whole_sequence(small_config, finished_run, monkeypatch):
+    """Pieces taken from the running record and solved with their warm-up give the whole sequence's wear
+    (1e-10 of the largest depth measured); without the warm-up (each piece from rest) they do not."""
+    import pandas as pd
+
+    import corrsim.reevaluation as reevaluation
+    from corrsim.config import load_config
+    from corrsim.rail_state import RailState
+    from corrsim.study import build_study
+
+    out, _ = finished_run
+    study = build_study(load_config(small_config))
+    contacts = pd.read_parquet(out / "iterations" / "0001" / "dynamics" / "contacts.parquet")
+    rail = RailState.load(out / "iterations" / "0000" / "rail.npz")
+    side = study.studied_side
+    whole = {r.wheelset: r for r in map(reevaluation.run_job, reevaluation.make_jobs(study, contacts, rail, side))}
+    monkeypatch.setattr(reevaluation, "PIECE_LENGTH", 0.07)          # 5 pieces of the 0.324 m
+    assert reevaluation.piece_bounds(study).size == 6
+    pieces, taken = _streamed(study, contacts, rail, side)
+    assert taken >= len(whole) * 3               # most pieces went before the record was complete
+    assert len(pieces) == 5 * len(whole)
+
+    def worn(results):
+        out = {}
+        for r in results:
+            out[r.wheelset] = out.get(r.wheelset, 0.0) + r.depth
+        return out
+
+    depth = worn(pieces)
+    for w, r in whole.items():
+        assert sum(p.steps for p in pieces if p.wheelset == w) == r.steps
+        scale = np.abs(r.depth).max()
+        assert scale > 0
+        np.testing.assert_allclose(depth[w], r.depth, rtol=0, atol=1e-6 * scale)
+    monkeypatch.setattr(reevaluation, "WARM_UP_AREAS", 0)
+    cold = worn(_streamed(study, contacts, rail, side)[0])
+    assert max(np.abs(cold[w] - r.depth).max() / np.abs(r.depth).max() for w, r in whole.items()) > 1e-3
