@@ -18,8 +18,8 @@ jacobians: [F, x_m x (A^T F) + A^T T, Phibar^T A^T F + Psibar^T A^T T].
 Why: Exudyn applies a load on such a marker through its jacobian, rebuilt from every ring node and mode at every
 evaluation, twice per wheel (force and torque load) and per Runge-Kutta stage, plus a marker read per output.
 That was about half of a flexible car's step. Here the three small matrices are built once, and the wheel states
-and generalized forces of a wheelset are one compiled call each, handed to Exudyn in the body's own force
-user function. Exudyn's exponential-map refinements (the tangent map of theta_m, of the order of theta_m, about
+and generalized forces of a wheelset are one compiled call each, handed to Exudyn by one force user function
+over all such bodies' nodes (``WheelRailElement._load_object``). Exudyn's exponential-map refinements (the tangent map of theta_m, of the order of theta_m, about
 1e-5 rad here) are left out.
 """
 

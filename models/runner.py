@@ -152,7 +152,7 @@ def solve_explicit(mbs, end_time: float, step: float, sensor_period: float | Non
     # Exudyn's default evaluates the right-hand side once more after each step only to report end-of-step
     # accelerations (5 evaluations per RK44 step instead of 4); nothing here reads accelerations, and positions
     # and velocities are bit for bit the same without it
-    sim.timeIntegration.explicitIntegration.computeEndOfStepAccelerations = False
+    sim.timeIntegration.explicit.computeEndOfStepAccelerations = False
     sim.solution.file.write = False
     if sensor_period is not None:
         sim.solution.sensors.writePeriod = sensor_period

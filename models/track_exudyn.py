@@ -4,8 +4,8 @@ One ``ObjectGenericODE2`` per wheelset carries the seven track coordinates (vert
 z_rail_right, z_sleeper, roll_sleeper; lateral: y_rail_left, y_rail_right, y_sleeper) with the mass, damping
 and stiffness matrices of :func:`models.track_model.vertical_matrices` / ``lateral_matrices``. The track moves
 with its wheelset (no longitudinal coordinate), as in the thesis' moving track model. The wheel-rail element
-reads the rail displacements of each side and returns its contact reactions to these coordinates through the
-object's force user function (evaluated at every Runge-Kutta stage, like the wheel loads).
+reads the rail displacements of each side and returns its contact reactions to these coordinates through its
+load object (one force user function over the wheelsets' and tracks' nodes, at every Runge-Kutta stage).
 
 Coordinate signs: vertical up; lateral along the ground y axis (to the left), like the wheelset coordinates.
 """

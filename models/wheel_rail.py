@@ -335,9 +335,9 @@ def _to_ground_axes(frames, force, torque, force_track):
 class WheelRailElement:
     """Applies wheel-rail contact forces to the wheel markers of Exudyn wheelsets (rigid or flexible).
 
-    One compiled call per evaluation computes all wheels; the results are cached per state, so the load user
-    functions of the rigid wheels, the force user functions of the flexible wheelsets and those of the moving
-    tracks share it.
+    One compiled call per evaluation computes all wheels; the results are cached per state. They reach Exudyn
+    through one force user function over the compiled wheelsets' and the moving tracks' nodes
+    (:meth:`_load_object`), and through force and torque loads on any other wheel markers.
     """
 
     def __init__(self, mbs, wheelsets, geometry, speed: float, friction: float,
@@ -347,9 +347,10 @@ class WheelRailElement:
                  modal_wheels: bool = True):
         """``geometry``: the wheel-rail geometry, a :class:`contact.geometry.TrackSetup` (or a
         :class:`contact.geometry.ContactGeometry`) for all wheelsets, or a list of them, one per wheelset.
-        ``modal_wheels``: flexible wheelsets' wheel states and loads from their coordinates in one compiled call
-        (:mod:`models.modal_wheels`, the body's force user function); False: through Exudyn's marker outputs and
-        force and torque loads on the wheel markers (the same mechanics, several times the cost)."""
+        ``modal_wheels``: the wheelsets' wheel states and loads from their nodes' coordinates in one compiled
+        call (:mod:`models.modal_wheels`; flexible and rigid wheelsets on rotation-vector Lie-group nodes), handed
+        to Exudyn by the element's load object; False: through Exudyn's marker outputs and force and torque loads
+        on the wheel markers (the same mechanics, several times the cost)."""
         import exudyn as exu
         import exudyn.itemInterface as eii
 
@@ -399,19 +400,19 @@ class WheelRailElement:
 
             self._rail_dofs = RAIL_DOFS
             for w in range(len(wheelsets)):
-                self.tracks.append(add_moving_track(mbs, track_parameters, self._reaction(w)))
+                self.tracks.append(add_moving_track(mbs, track_parameters))
         self._modal = self._modal_wheels(wheelsets) if modal_wheels else None
         modal_rows = set() if self._modal is None else set(self._modal["rows"].tolist())
-        self._rigid = self._rigid_wheels([k for k in range(len(self.markers)) if k not in modal_rows])
+        self._rigid = self._rigid_wheels([k for k in range(len(self.markers)) if k not in modal_rows]) \
+            if modal_wheels else None
         compiled = modal_rows | set(() if self._rigid is None else self._rigid["rows"].tolist())
         self._marker_rows = [k for k in range(len(self.markers)) if k not in compiled]
-        for k, marker in enumerate(self.markers):
-            if k in modal_rows:
-                continue
-            mbs.AddLoad(eii.LoadForceVector(markerNumber=marker, loadVector=[0.0, 0.0, 0.0],
+        for k in self._marker_rows:
+            mbs.AddLoad(eii.LoadForceVector(markerNumber=self.markers[k], loadVector=[0.0, 0.0, 0.0],
                                             loadVectorUserFunction=self._force_uf(k)))
-            mbs.AddLoad(eii.LoadTorqueVector(markerNumber=marker, loadVector=[0.0, 0.0, 0.0],
+            mbs.AddLoad(eii.LoadTorqueVector(markerNumber=self.markers[k], loadVector=[0.0, 0.0, 0.0],
                                              loadVectorUserFunction=self._torque_uf(k)))
+        self._loads = self._load_object()
 
     def _modal_wheels(self, wheelsets):
         """The flexible wheelsets' wheel markers as :class:`models.modal_wheels.ModalWheel` matrices, and the
@@ -442,14 +443,12 @@ class WheelRailElement:
         n_modes = wheels[0].phi.shape[1]
         if any(w.phi.shape[1] != n_modes for w in wheels):
             return None                  # wheelsets of different mode counts: through their markers
-        out = {"rows": np.array(rows, dtype=np.int64), "nodes": nodes, "n_modes": n_modes,
-               "centre": np.array([w.centre for w in wheels]), "phi": np.array([w.phi for w in wheels]),
-               "psi": np.array([w.psi for w in wheels]), "reference": np.array(reference),
-               "body_of": np.array(body_of, dtype=np.int64), "frame_index": None, "modal_index": None,
-               "generalized": np.zeros((len(bodies), 6 + n_modes))}
-        for b, body in enumerate(bodies):
-            mbs.SetObjectParameter(body, "forceUserFunction", self._modal_force_uf(b, out["generalized"]))
-        return out
+        body_nodes = [nodes[body_of.index(b)] for b in range(len(bodies))]
+        return {"rows": np.array(rows, dtype=np.int64), "nodes": nodes, "n_modes": n_modes,
+                "centre": np.array([w.centre for w in wheels]), "phi": np.array([w.phi for w in wheels]),
+                "psi": np.array([w.psi for w in wheels]), "reference": np.array(reference),
+                "body_of": np.array(body_of, dtype=np.int64), "frame_index": None, "modal_index": None,
+                "generalized": np.zeros((len(bodies), 6 + n_modes)), "body_nodes": body_nodes}
 
     def _rigid_wheels(self, candidates):
         """The wheel markers among ``candidates`` (rows) that sit on rigid bodies with a Lie-group rotation-vector
@@ -475,14 +474,46 @@ class WheelRailElement:
             reference.append(np.asarray(node["referenceCoordinates"], dtype=float))
         if not rows:
             return None
+        body_nodes = list(dict.fromkeys(nodes))
         return {"rows": np.array(rows, dtype=np.int64), "nodes": nodes, "centre": np.array(centre),
-                "reference": np.array(reference), "none": np.zeros((len(rows), 3, 0)), "frame_index": None}
+                "reference": np.array(reference), "none": np.zeros((len(rows), 3, 0)), "frame_index": None,
+                "body_of": np.array([body_nodes.index(nd) for nd in nodes], dtype=np.int64),
+                "body_nodes": body_nodes, "generalized": np.zeros((len(body_nodes), 6))}
 
-    def _modal_force_uf(self, b, generalized):
+    def _load_object(self):
+        """One Exudyn ``ObjectGenericODE2`` without matrices over the nodes of the flexible and rigid wheelsets
+        whose wheels are compiled and of the moving tracks: its force user function hands Exudyn all their
+        contact forces at once, as generalized forces on those nodes' coordinates (the wheels' as in
+        :func:`models.modal_wheels.modal_wheel_forces`, the tracks' minus the wheel forces on their rails).
+
+        Why: a Python user function costs about 10 us per call (Exudyn's dispatch, the state key); the
+        reference car had 14 per Runge-Kutta stage (a force and a torque load per rigid wheel, a force function
+        per flexible body and per track), about a quarter of its step. Returns the (coordinates,) array the
+        function returns, filled at every evaluation (None without such nodes)."""
+        import exudyn.itemInterface as eii
+
+        nodes, self._load_slices = [], {"modal": [], "rigid": [], "track": []}
+        offset = 0
+        for kind, group in (("modal", self._modal), ("rigid", self._rigid)):
+            for entry in ([] if group is None else group["body_nodes"]):
+                entry = entry if isinstance(entry, tuple) else (entry,)
+                size = sum(len(self.mbs.GetNode(nd)["referenceCoordinates"]) for nd in entry)
+                nodes += list(entry)
+                self._load_slices[kind].append(slice(offset, offset + size))
+                offset += size
+        for track in self.tracks:
+            nodes.append(track.node)
+            self._load_slices["track"].append(offset)
+            offset += 7
+        if not nodes:
+            return None
+        loads = np.zeros(offset)
+
         def uf(mbs, t, item, q, q_t):
             self.evaluate(t)
-            return generalized[b]
-        return uf
+            return loads
+        self.mbs.AddObject(eii.ObjectGenericODE2(nodeNumbers=nodes, forceUserFunction=uf))
+        return loads
 
     def set_rail_surface(self, x0: float, dx: float, y0: float, dy: float, dz) -> None:
         """Rail surface seen by the wheels: ``dz`` (2 sides [left, right], nx, ny) height above the design
@@ -530,19 +561,6 @@ class WheelRailElement:
             self.evaluate(t)
             return list(self.torque[k])
         return uf
-
-    def _reaction(self, w):
-        """Generalized contact forces on the moving track of wheelset w: minus the wheel forces, on its rails."""
-        def reaction(t, q, q_t):
-            self.evaluate(t)
-            out = np.zeros(7)
-            for side in range(2):
-                k = 2 * w + side
-                vert, lat = self._rail_dofs[side]
-                out[vert] -= self.force_track[k, 2]
-                out[lat] -= self.force_track[k, 1]
-            return out
-        return reaction
 
     def _states(self, q, q_t):
         exu = self.exu
@@ -646,10 +664,23 @@ class WheelRailElement:
             _to_ground_axes(self.frames, self.force, self.torque, self.force_track)
         else:
             self.force_track[:] = self.force
-        md = self._modal
+        md, rigid, loads = self._modal, self._rigid, self._loads
         if md is not None:
             modal_wheel_forces(q, md["frame_index"], md["modal_index"], md["n_modes"], md["reference"], md["rows"],
                                md["centre"], md["phi"], md["psi"], self.force, self.torque, md["body_of"],
                                md["generalized"])
+            for b, part in enumerate(self._load_slices["modal"]):
+                loads[part] = md["generalized"][b]
+        if rigid is not None:
+            modal_wheel_forces(q, rigid["frame_index"], rigid["frame_index"], 0, rigid["reference"], rigid["rows"],
+                               rigid["centre"], rigid["none"], rigid["none"], self.force, self.torque,
+                               rigid["body_of"], rigid["generalized"])
+            for b, part in enumerate(self._load_slices["rigid"]):
+                loads[part] = rigid["generalized"][b]
+        for w, first in enumerate(self._load_slices["track"]):
+            for side in range(2):
+                vert, lat = self._rail_dofs[side]
+                loads[first + vert] = -self.force_track[2 * w + side, 2]
+                loads[first + lat] = -self.force_track[2 * w + side, 1]
         self._key = key
         self.evaluation_time += _clock() - started

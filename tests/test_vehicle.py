@@ -149,7 +149,7 @@ def test_solve_explicit_follows_exudyns_default_rk44_exactly():
     sim.timeIntegration.endTime = n * step
     sim.timeIntegration.verboseMode = 0
     sim.solution.file.write = False
-    assert sim.timeIntegration.explicitIntegration.computeEndOfStepAccelerations
+    assert sim.timeIntegration.explicit.computeEndOfStepAccelerations
     exu.SolveDynamic(default.mbs, sim, solverType=exu.DynamicSolverType.RK44)
     for part in (0, 1):                   # coordinates, velocities
         a = np.asarray(ours.mbs.systemData.GetODE2Coordinates() if part == 0
@@ -158,3 +158,31 @@ def test_solve_explicit_follows_exudyns_default_rk44_exactly():
                        else default.mbs.systemData.GetODE2Coordinates_t())
         assert np.abs(b).max() > 0
         np.testing.assert_array_equal(a, b)
+
+
+def test_one_load_object_moves_the_car_as_exudyns_marker_loads():
+    """The element's single force user function over the wheelsets' and tracks' nodes (generalized forces
+    computed here) moves the rigid car on the moving track as Exudyn's force and torque loads on every wheel
+    marker do (its own jacobians): to round-off. (The flexible wheelsets' compiled path differs from the
+    markers' by Exudyn's exponential-map refinements: test_wheel_rail.)"""
+    from models.track_model import TrackParameters
+
+    layout = TrackLayout()
+    speed, step, n = 30 / 3.6, 1.2e-4, 200
+    runs = []
+    for compiled in (True, False):
+        system = build_system(c20, layout, speed, 185.0, 0.6, modal_wheels=compiled, flexible=False,
+                              track_parameters=TrackParameters())
+        system.mbs.Assemble()
+        assert (system.mbs.systemData.NumberOfLoads() > 16) is not compiled      # 2 loads per wheel marker
+        solve_explicit(system.mbs, n * step, step)
+        data = system.mbs.systemData
+        system.element.evaluate(n * step)
+        runs.append((np.asarray(data.GetODE2Coordinates()), np.asarray(data.GetODE2Coordinates_t()),
+                     system.element.contact[:, :, 0].sum(axis=1), system.element.rail.copy()))
+    (q1, v1, n1, r1), (q0, v0, n0, r0) = runs
+    assert q1.size == 4 * 6 + 3 * 6 + 4 * 7      # wheelsets, bogies and car, tracks
+    assert n1.min() > 10e3 and np.abs(r1[:, 1]).min() > 1e-5      # every wheel carries its load into the rails
+    np.testing.assert_allclose(q1, q0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(v1, v0, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(n1, n0, rtol=1e-9)
