@@ -332,6 +332,47 @@ def _to_ground_axes(frames, force, torque, force_track):
                 arr[k, i] = f[i, 0] * v0 + f[i, 1] * v1 + f[i, 2] * v2
 
 
+@njit(cache=True)
+def _rails_of_state(q, q_t, firsts, dofs, rail, rail_rate):
+    """Rail displacement and rate (lateral, vertical) under each wheel from the moving tracks' coordinates:
+    track w's coordinates start at ``firsts[w]`` of ``q``; ``dofs[side]`` = (vertical, lateral) index there."""
+    for w in range(firsts.size):
+        for side in range(2):
+            k, vert, lat = 2 * w + side, firsts[w] + dofs[side, 0], firsts[w] + dofs[side, 1]
+            rail[k, 0], rail[k, 1] = q[lat], q[vert]
+            rail_rate[k, 0], rail_rate[k, 1] = q_t[lat], q_t[vert]
+
+
+@njit(cache=True)
+def _track_loads(loads, firsts, dofs, force_track):
+    """Minus the wheel forces (track axes) on the rails' coordinates of the moving tracks in ``loads``: track
+    w's seven coordinates start at ``firsts[w]``."""
+    for w in range(firsts.size):
+        for side in range(2):
+            k = 2 * w + side
+            loads[firsts[w] + dofs[side, 0]] = -force_track[k, 2]
+            loads[firsts[w] + dofs[side, 1]] = -force_track[k, 1]
+
+
+@njit(cache=True)
+def _lift_watch(contact, lift_since, t, max_lift_time):
+    """Keep in ``lift_since`` when each wheel lost all contact force (NaN while loaded); return the first wheel
+    unloaded for longer than ``max_lift_time`` (s) at time ``t``, or -1."""
+    lost = -1
+    for k in range(contact.shape[0]):
+        total = 0.0
+        for m in range(contact.shape[1]):
+            total += contact[k, m, 0]
+        if total > 0.0:
+            lift_since[k] = np.nan
+            continue
+        if np.isnan(lift_since[k]):
+            lift_since[k] = t
+        if lost < 0 and t - lift_since[k] > max_lift_time:
+            lost = k
+    return lost
+
+
 class WheelRailElement:
     """Applies wheel-rail contact forces to the wheel markers of Exudyn wheelsets (rigid or flexible).
 
@@ -391,6 +432,7 @@ class WheelRailElement:
         self._arc_ready = False
         self.frames = np.zeros((len(wheelsets), 3, 3))   # columns: track axes in ground coordinates
         self.force_track = np.zeros((n, 3))
+        self._arc_of_wheel, self._no_arc = np.zeros(n), np.zeros(n)
         self.rail = np.zeros((n, 2))
         self.rail_rate = np.zeros((n, 2))
         self.tracks = []
@@ -398,7 +440,7 @@ class WheelRailElement:
         if track_parameters is not None:
             from .track_exudyn import RAIL_DOFS, add_moving_track
 
-            self._rail_dofs = RAIL_DOFS
+            self._rail_dofs = np.array(RAIL_DOFS, dtype=np.int64)
             for w in range(len(wheelsets)):
                 self.tracks.append(add_moving_track(mbs, track_parameters))
         self._modal = self._modal_wheels(wheelsets) if modal_wheels else None
@@ -489,25 +531,35 @@ class WheelRailElement:
         Why: a Python user function costs about 10 us per call (Exudyn's dispatch, the state key); the
         reference car had 14 per Runge-Kutta stage (a force and a torque load per rigid wheel, a force function
         per flexible body and per track), about a quarter of its step. Returns the (coordinates,) array the
-        function returns, filled at every evaluation (None without such nodes)."""
+        function returns, written at every evaluation: the bodies' generalized forces in place, the tracks'
+        by :func:`_track_loads` (None without such nodes)."""
         import exudyn.itemInterface as eii
 
-        nodes, self._load_slices = [], {"modal": [], "rigid": [], "track": []}
-        offset = 0
-        for kind, group in (("modal", self._modal), ("rigid", self._rigid)):
-            for entry in ([] if group is None else group["body_nodes"]):
-                entry = entry if isinstance(entry, tuple) else (entry,)
-                size = sum(len(self.mbs.GetNode(nd)["referenceCoordinates"]) for nd in entry)
-                nodes += list(entry)
-                self._load_slices[kind].append(slice(offset, offset + size))
-                offset += size
+        nodes, parts, offset = [], [], 0
+        for group in (self._modal, self._rigid):
+            if group is None:
+                continue
+            first = len(nodes)
+            for entry in group["body_nodes"]:
+                nodes += list(entry) if isinstance(entry, tuple) else [entry]
+            size = sum(len(self.mbs.GetNode(nd)["referenceCoordinates"]) for nd in nodes[first:])
+            assert size == group["generalized"].size       # one body's generalized forces per row
+            parts.append((group, offset))
+            offset += size
+        tracks = []
         for track in self.tracks:
             nodes.append(track.node)
-            self._load_slices["track"].append(offset)
-            offset += 7
+            tracks.append(offset)
+            offset += len(self.mbs.GetNode(track.node)["referenceCoordinates"])
+        self._load_tracks = np.array(tracks, dtype=np.int64)
         if not nodes:
             return None
         loads = np.zeros(offset)
+        for group, first in parts:
+            # the bodies' generalized forces are written in place: each body's coordinates follow one another
+            # in the object's node order (frame node, then modal node)
+            shape = group["generalized"].shape
+            group["generalized"] = loads[first:first + group["generalized"].size].reshape(shape)
 
         def uf(mbs, t, item, q, q_t):
             self.evaluate(t)
@@ -546,6 +598,14 @@ class WheelRailElement:
         # Exudyn reports an exception in a user function as its own error: keep the cause for the caller
         self.failure = message
         raise InputError(message)
+
+    def _wheel_arc(self) -> np.ndarray:
+        """Each wheel's arc length on the track (m; zeros without a layout)."""
+        if self.layout is None:
+            return self._no_arc
+        self._arc_of_wheel[0::2] = self.arc
+        self._arc_of_wheel[1::2] = self.arc
+        return self._arc_of_wheel
 
     def _where(self, wheel: int) -> str:
         return f", track position {self.arc[wheel // 2]:.3f} m" if self.layout is not None else ""
@@ -615,13 +675,11 @@ class WheelRailElement:
         started = _clock()
         self.evaluations += 1
         if self._track_index is None:
-            self._track_index = [self.mbs.GetNodeODE2Index(track.node) for track in self.tracks]
+            self._track_index = np.array([self.mbs.GetNodeODE2Index(track.node) for track in self.tracks],
+                                         dtype=np.int64)
         pos, vel, om, axle = self._states(q, q_t)
-        for w, first in enumerate(self._track_index):
-            for side in range(2):
-                vert, lat = self._rail_dofs[side]
-                self.rail[2 * w + side] = (q[first + lat], q[first + vert])
-                self.rail_rate[2 * w + side] = (q_t[first + lat], q_t[first + vert])
+        if self.tracks:
+            _rails_of_state(q, q_t, self._track_index, self._rail_dofs, self.rail, self.rail_rate)
         if self.layout is not None:
             if not hasattr(self, "_track_table"):
                 self._layout_table()
@@ -642,19 +700,15 @@ class WheelRailElement:
                                 self.speed, self.wheel_of, self._wheels, self._wheel_meta, self._rails,
                                 self._rail_meta, self.friction, self.material[0], self.material[1],
                                 self.normal_damping, self.grid, self.force, self.torque, self.contact,
-                                np.repeat(self.arc, 2) if self.layout is not None else np.zeros(len(self.markers)),
+                                self._wheel_arc(),
                                 *self._surface, HERTZ_TABLE, self._patches)
         if status < 0:
             k = -status - 1
             self._fail(f"wheel {k} (wheelset {k // 2 + 1}) derailed at t = {t:.4f} s{self._where(k)} (lateral "
                        f"shift beyond +/- {_MAX_SHIFT * 1e3:.0f} mm, yaw beyond {_MAX_YAW:g} rad, or a non-finite "
                        "state): derailment or solver divergence")
-        lifted = self.contact[:, :, 0].sum(axis=1) <= 0.0
-        self._lift_since[~lifted] = np.nan
-        self._lift_since[lifted & np.isnan(self._lift_since)] = t
-        lost = np.flatnonzero(t - self._lift_since > self.max_lift_time)
-        if lost.size:
-            k = int(lost[0])
+        k = _lift_watch(self.contact, self._lift_since, t, self.max_lift_time)
+        if k >= 0:
             self._fail(f"wheel {k} (wheelset {k // 2 + 1}) lost rail contact for more than "
                              f"{self.max_lift_time:g} s at t = {t:.4f} s{self._where(k)}: derailment or solver "
                              "divergence")
@@ -669,18 +723,11 @@ class WheelRailElement:
             modal_wheel_forces(q, md["frame_index"], md["modal_index"], md["n_modes"], md["reference"], md["rows"],
                                md["centre"], md["phi"], md["psi"], self.force, self.torque, md["body_of"],
                                md["generalized"])
-            for b, part in enumerate(self._load_slices["modal"]):
-                loads[part] = md["generalized"][b]
         if rigid is not None:
             modal_wheel_forces(q, rigid["frame_index"], rigid["frame_index"], 0, rigid["reference"], rigid["rows"],
                                rigid["centre"], rigid["none"], rigid["none"], self.force, self.torque,
                                rigid["body_of"], rigid["generalized"])
-            for b, part in enumerate(self._load_slices["rigid"]):
-                loads[part] = rigid["generalized"][b]
-        for w, first in enumerate(self._load_slices["track"]):
-            for side in range(2):
-                vert, lat = self._rail_dofs[side]
-                loads[first + vert] = -self.force_track[2 * w + side, 2]
-                loads[first + lat] = -self.force_track[2 * w + side, 1]
+        if self.tracks:
+            _track_loads(loads, self._load_tracks, self._rail_dofs, self.force_track)
         self._key = key
         self.evaluation_time += _clock() - started
