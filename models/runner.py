@@ -123,7 +123,8 @@ def build_system(vehicle_module, layout, speed: float, s0: float, friction: floa
 
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
-    vehicle = assemble_vehicle(mbs, builder, placement, speed, mass, inertia, rigid, flex, turning)
+    vehicle = assemble_vehicle(mbs, builder, placement, speed, mass, inertia, rigid, flex, turning,
+                               compiled_springs=modal_wheels)
     element_kwargs = {}
     if material is not None:
         element_kwargs = {"shear_modulus": float(material[0]), "poisson_ratio": float(material[1])}

@@ -101,14 +101,21 @@ class VehicleSystem:
 
 
 def assemble_vehicle(mbs, builder: VehicleBuilder, placement, speed: float, wheelset_mass: float,
-                     wheelset_inertia, rigid_wheelset, flexible_wheelset, turning=None) -> VehicleSystem:
+                     wheelset_inertia, rigid_wheelset, flexible_wheelset, turning=None,
+                     compiled_springs: bool = True) -> VehicleSystem:
     """Create the vehicle's Exudyn items.
 
     ``placement(x_vehicle) -> (origin (3,), rotation (3, 3))`` gives the track frame (forward, left, up) at a
     point x along the vehicle; ``rigid_wheelset(mbs, x, name)`` and ``flexible_wheelset(mbs, x, name)`` create
     the wheelset ``name`` at x and return :class:`models.wheelset.WheelsetHandles`;
     ``turning(x) -> (3,)`` the angular velocity of a body following the track at x (curves).
+    ``compiled_springs``: translational springs to a flexible wheelset's axle box in one compiled force function
+    (:mod:`models.springs`; the same law as Exudyn's connector), else every spring as Exudyn's
+    ``ObjectConnectorRigidBodySpringDamper``. ``VehicleSystem.springs`` maps each spring's name to its Exudyn
+    object (for compiled ones, the shared force object).
     """
+    from .springs import CompiledSprings, compilable
+
     import exudyn as exu
     import exudyn.itemInterface as eii
     from exudyn.utilities import RigidBodyInertia
@@ -134,6 +141,7 @@ def assemble_vehicle(mbs, builder: VehicleBuilder, placement, speed: float, whee
         handles.append(ws)
         index[name] = ws
     springs = {}
+    compiled = CompiledSprings(mbs)
     for sp in builder.springs:
         markers = []
         for body, point in ((sp.body_a, sp.point_a), (sp.body_b, sp.point_b)):
@@ -147,8 +155,14 @@ def assemble_vehicle(mbs, builder: VehicleBuilder, placement, speed: float, whee
                 markers.append(mbs.AddMarker(eii.MarkerBodyRigid(bodyNumber=b_num, localPosition=list(local))))
             else:
                 raise InputError(f"spring {sp.name!r}: unknown body {body!r}")
+        offset = [f / k if k > 0 else 0.0 for f, k in zip(sp.preload, sp.stiffness)]
+        if compiled_springs and compilable(mbs, markers[0], markers[1], sp.stiffness, sp.damping, offset):
+            compiled.add(markers[0], markers[1], sp.stiffness, sp.damping, offset)
+            springs[sp.name] = None
+            continue
         springs[sp.name] = mbs.AddObject(eii.ObjectConnectorRigidBodySpringDamper(
-            markerNumbers=markers, stiffness=np.diag(sp.stiffness), damping=np.diag(sp.damping),
-            offset=[f / k if k > 0 else 0.0 for f, k in zip(sp.preload, sp.stiffness)]))
+            markerNumbers=markers, stiffness=np.diag(sp.stiffness), damping=np.diag(sp.damping), offset=offset))
+    shared = compiled.finish()
+    springs = {name: shared if obj is None else obj for name, obj in springs.items()}
     mass = builder.total_mass + wheelset_mass * len(handles)
     return VehicleSystem(out, handles, springs, mass)

@@ -186,3 +186,29 @@ def test_one_load_object_moves_the_car_as_exudyns_marker_loads():
     np.testing.assert_allclose(q1, q0, rtol=0, atol=1e-12)
     np.testing.assert_allclose(v1, v0, rtol=0, atol=1e-10)
     np.testing.assert_allclose(n1, n0, rtol=1e-9)
+
+
+def test_compiled_axle_box_springs_equal_exudyns_connectors(monkeypatch):
+    """The flexible wheelsets' primary springs in one compiled force function move the car as Exudyn's
+    RigidBodySpringDamper connectors on the axle-box super-element markers do: to round-off."""
+    import models.springs as springs
+    from models.track_model import TrackParameters
+
+    layout = TrackLayout()
+    speed, step, n = 30 / 3.6, 1.2e-4, 200
+    exudyns = springs.compilable
+    runs = []
+    for compiled in (True, False):
+        monkeypatch.setattr(springs, "compilable", exudyns if compiled else (lambda *args: False))
+        system = build_system(c20, layout, speed, 185.0, 0.6, track_parameters=TrackParameters())
+        objects = system.vehicle.springs
+        primary = {objects[f"primary{w}_{side}"] for w in (1, 2) for side in ("left", "right")}
+        assert (len(primary) == 1) is compiled and len(set(objects.values())) == (9 if compiled else 12)
+        system.mbs.Assemble()
+        solve_explicit(system.mbs, n * step, step)
+        data = system.mbs.systemData
+        runs.append((np.asarray(data.GetODE2Coordinates()), np.asarray(data.GetODE2Coordinates_t())))
+    (q1, v1), (q0, v0) = runs
+    assert np.abs(v1).max() > 1.0
+    np.testing.assert_allclose(q1, q0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(v1, v0, rtol=0, atol=1e-9)
