@@ -68,8 +68,10 @@ class RailSurface:
         x = np.asarray(x, dtype=float)
         if self._spline is None:
             return np.zeros_like(x)
-        inside = (x >= self.x[0]) & (x <= self.x[-1])
-        return np.where(inside, self._spline(np.clip(x, self.x[0], self.x[-1])), 0.0)
+        out = np.empty(x.size)
+        # the spline's own piecewise cubics, evaluated compiled (scipy's call costs ~80 us per grid)
+        _piecewise_cubic(self._spline.x, self._spline.c, np.ascontiguousarray(x).ravel(), out)
+        return out.reshape(x.shape)
 
     def wear_depth(self, x, y):
         """Accumulated wear depth (m) at (x, y), bilinear on the wear mesh; 0 outside it."""
@@ -98,6 +100,20 @@ class RailSurface:
         if self.wear is None:
             return z
         return z - _bilinear_on_grid(self.x, self.wear_y, self.wear, x, y)
+
+
+@njit(cache=True)
+def _piecewise_cubic(breaks, coefficients, x, out):
+    """Piecewise cubic (scipy's PPoly layout: ``coefficients`` (4, n - 1), highest power first, on ``breaks``
+    (n,), increasing) at ``x`` into ``out``; 0 outside [breaks[0], breaks[-1]]."""
+    last = breaks.size - 2
+    for k in range(x.size):
+        if not (breaks[0] <= x[k] <= breaks[-1]):
+            out[k] = 0.0
+            continue
+        i = min(max(np.searchsorted(breaks, x[k], side="right") - 1, 0), last)
+        d = x[k] - breaks[i]
+        out[k] = ((coefficients[0, i] * d + coefficients[1, i]) * d + coefficients[2, i]) * d + coefficients[3, i]
 
 
 @njit(cache=True)
