@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 from scipy.interpolate import CubicSpline, make_smoothing_spline
 
 from .errors import ProfileError
@@ -238,14 +239,12 @@ class Profile:
             table = self._dense = (self.lateral_min, (self.lateral_max - self.lateral_min) / (n - 1), h, sl)
         y0, step, h, sl = table
         y = np.asarray(lateral, dtype=float)
-        f = (y - y0) / step
-        inside = (f >= 0.0) & (f <= h.size - 1)
-        i = np.clip(f.astype(np.int64), 0, h.size - 2)
-        w = np.clip(f - i, 0.0, 1.0)
-        height = np.where(inside, h[i] + w * (h[i + 1] - h[i]), np.nan)
-        slope = np.where(inside, sl[i] + w * (sl[i + 1] - sl[i]), np.nan)
-        steep = np.abs(slope) > 0.5
-        if np.any(steep):
+        flat = np.ascontiguousarray(y).ravel()
+        height, slope = np.empty(flat.size), np.empty(flat.size)
+        steeper = _table_lookup(y0, step, h, sl, flat, height, slope)
+        height, slope = height.reshape(y.shape), slope.reshape(y.shape)
+        if steeper:
+            steep = np.abs(slope) > 0.5
             # flanks and flange: the height changes too fast along y for the table; use the spline there
             exact_h, exact_sl, _ = self.evaluate(y[steep])
             height[steep], slope[steep] = exact_h, exact_sl
@@ -297,6 +296,26 @@ _S1002_B = (0.0, 3.358537058e-2, 1.565681624e-3, 2.810427944e-5, 5.844240864e-8,
 _S1002_C = (4.320221063e3, 1.038384026e3, 1.065501873e2, 6.051367875, 2.054332446e-1, 4.169739389e-3,
             4.687195829e-5, 2.252755540e-7)
 _S1002_LIMITS = (60.0, 32.15796, -26.0, -35.0, -38.426669071, -39.764473993, -49.662510381, -62.764705882, -70.0)
+
+
+@njit(cache=True)
+def _table_lookup(y0, step, heights, slopes, y, out_height, out_slope):
+    """Linear interpolation in the dense table (first node y0, spacing step) at ``y``; NaN outside it; returns
+    how many points are steeper than |slope| 0.5 (or NaN), for the spline."""
+    last = heights.size - 1
+    steeper = 0
+    for k in range(y.size):
+        f = (y[k] - y0) / step
+        if not (0.0 <= f <= last):
+            out_height[k] = out_slope[k] = np.nan
+            continue
+        i = min(max(int(f), 0), last - 1)
+        w = min(max(f - i, 0.0), 1.0)
+        out_height[k] = heights[i] + w * (heights[i + 1] - heights[i])
+        out_slope[k] = slopes[i] + w * (slopes[i + 1] - slopes[i])
+        if abs(out_slope[k]) > 0.5:
+            steeper += 1
+    return steeper
 
 
 def s1002_height_mm(S):
