@@ -36,6 +36,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from numba import njit
@@ -117,13 +118,14 @@ class Grid:
         xc, yc = 0.5 * (x_min + x_max), 0.5 * (y_min + y_max)
         return cls(xc - 0.5 * (nx - 1) * dx, yc - 0.5 * (ny - 1) * dy, float(dx), float(dy), nx, ny)
 
-    @property
+    # element centres, computed once per grid (a re-evaluation asks for them at every step) and read-only
+    @cached_property
     def x(self) -> np.ndarray:
-        return self.x0 + self.dx * np.arange(self.nx)
+        return _read_only(self.x0 + self.dx * np.arange(self.nx))
 
-    @property
+    @cached_property
     def y(self) -> np.ndarray:
-        return self.y0 + self.dy * np.arange(self.ny)
+        return _read_only(self.y0 + self.dy * np.arange(self.ny))
 
     @property
     def area(self) -> float:
@@ -131,8 +133,17 @@ class Grid:
         return self.dx * self.dy
 
     def mesh(self):
-        """Element centre coordinates (X, Y), arrays (nx, ny)."""
-        return np.meshgrid(self.x, self.y, indexing="ij")
+        """Element centre coordinates (X, Y), arrays (nx, ny) (read-only)."""
+        return self._mesh
+
+    @cached_property
+    def _mesh(self):
+        return tuple(_read_only(np.ascontiguousarray(a)) for a in np.meshgrid(self.x, self.y, indexing="ij"))
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
 
 
 # ------------------------------------------------------------------------------------ influence numbers
