@@ -36,6 +36,21 @@ class WheelsetHandles:
     mode_labels: tuple = ()   # shape label of each flexible mode ("first symmetric bending (vertical)", ...)
 
 
+# per FE model in this process: Exudyn's reduced-order interface (its inertia invariants take about 0.9 s per
+# wheelset to compute) and the marker rings (0.07 s each), the same for every wheelset and every continuation run
+_INTERFACES = {}
+
+
+def _interface(modes, interface_class):
+    """The FFRF interface of ``modes``' FE model and a dict of its node rings, made once per model."""
+    entry = _INTERFACES.get(id(modes))
+    if entry is None or entry[0] is not modes:
+        # rotation-vector reference node: no algebraic constraint, so explicit Runge-Kutta integration works
+        cms = interface_class(modes.fem, rigidBodyNodeType="NodeType.RotationRotationVector")
+        entry = _INTERFACES[id(modes)] = (modes, cms, {})
+    return entry[1], entry[2]
+
+
 def _ring(fem, centre_y: float, radius: float, max_nodes: int = 24):
     """Nodes on the circle of ``radius`` in the plane y = centre_y and their arc-length weights, so that the
     weighted mean of the ring is its centre (trapezoidal rule on the circle). Rings with more than
@@ -82,8 +97,7 @@ def add_flexible_wheelset(mbs, modes: WheelsetModes, geometry: WheelsetGeometry,
     from exudyn.FEM import ObjectFFRFreducedOrderInterface
 
     fem = modes.fem
-    # rotation-vector reference node: no algebraic constraint, so explicit Runge-Kutta integration works
-    cms = ObjectFFRFreducedOrderInterface(fem, rigidBodyNodeType="NodeType.RotationRotationVector")
+    cms, rings = _interface(modes, ObjectFFRFreducedOrderInterface)
     obj = cms.AddObjectFFRFreducedOrder(mbs, positionRef=list(position), initialVelocity=list(velocity),
                                         rotationMatrixRef=[] if rotation is None else np.asarray(rotation),
                                         initialAngularVelocity=list(angular_velocity),
@@ -102,9 +116,14 @@ def add_flexible_wheelset(mbs, modes: WheelsetModes, geometry: WheelsetGeometry,
                                                           weightingFactors=weights,
                                                           useAlternativeApproach=True))
 
+    def ring(y, radius):
+        if (y, radius) not in rings:
+            rings[(y, radius)] = _ring(fem, y, radius)
+        return rings[(y, radius)]
+
     wheel_y = g.rim_centre - g.rim_half_width
-    wheels = tuple(marker(_ring(fem, s * wheel_y, g.rim_inner_radius)) for s in (1.0, -1.0))  # (left, right): +y is left
-    boxes = tuple(marker(_ring(fem, s * g.journal_end, g.journal_diameter / 2)) for s in (1.0, -1.0))  # (left, right): +y is left
+    wheels = tuple(marker(ring(s * wheel_y, g.rim_inner_radius)) for s in (1.0, -1.0))  # (left, right): +y is left
+    boxes = tuple(marker(ring(s * g.journal_end, g.journal_diameter / 2)) for s in (1.0, -1.0))  # (left, right): +y is left
     return WheelsetHandles("flexible", obj["nRigidBody"], body, wheels, boxes, modes.mass, modes.inertia,
                            int(modes.frequencies.size), tuple(modes.labels))
 
@@ -175,16 +194,20 @@ def _modes_from_tree(tree: dict, key: str) -> WheelsetModes:
                          tree["n_nodes"], fem)
 
 
+_MODELS = {}        # this process's models by cache key, with their file's stamp: every continuation run of a
+                    # study builds the same one
+
+
 def flexible_wheelset_model(n_modes: int = 7, maxh: float = 0.05, geometry: WheelsetGeometry | None = None,
                             cache: bool = True):
     """FE wheelset with ``n_modes`` free-free modes, ready for :func:`add_flexible_wheelset`.
 
     Meshing and the eigen solve take 10-15 s; with ``cache`` the result is kept in ``$CORRSIM_CACHE`` (default
     ``~/.cache/corrsim``, about 75 MB per model) under a key of the inputs and of the FE code's source, so every
-    continuation run of a study reuses it. The file is plain data (:mod:`models.plain_data`: JSON and numeric
-    arrays, read without pickle) with its key inside, so a planted or damaged file cannot run code. The mode
-    basis is canonical (:func:`models.wheelset_fe.canonical_modes`), so a cached and a fresh model are the same.
-    An unusable cache is rebuilt.
+    continuation run of a study reuses it; within one process, the model object itself. The file is plain data
+    (:mod:`models.plain_data`: JSON and numeric arrays, read without pickle) with its key inside, so a planted or
+    damaged file cannot run code. The mode basis is canonical (:func:`models.wheelset_fe.canonical_modes`), so a
+    cached and a fresh model are the same. An unusable cache is rebuilt.
     """
     import dataclasses
     import hashlib
@@ -202,11 +225,21 @@ def flexible_wheelset_model(n_modes: int = 7, maxh: float = 0.05, geometry: Whee
                          + source).hexdigest()[:20]
     folder = Path(os.environ.get("CORRSIM_CACHE", Path.home() / ".cache" / "corrsim"))
     path = folder / f"wheelset-{key}.npz"
+
+    def stamp():                     # the file as it is now: a changed or removed file is read again
+        try:
+            st = path.stat()
+            return str(path), st.st_ino, st.st_size, st.st_mtime_ns
+        except OSError:
+            return str(path), None
+    if _MODELS.get(key, (None, None))[0] == stamp():
+        return _MODELS[key][1], geometry
     try:
         if not trusted_cache_file(path):
             raise OSError("cache file not trusted")
         modes = _modes_from_tree(load_tree(path), key)
         if int(modes.frequencies.size) == n_modes:
+            _MODELS[key] = (stamp(), modes)
             return modes, geometry
     except Exception:   # missing, truncated, planted or from another version: build again
         pass
@@ -216,4 +249,5 @@ def flexible_wheelset_model(n_modes: int = 7, maxh: float = 0.05, geometry: Whee
         save_tree(path, _modes_to_tree(modes, key))
     except (OSError, ValueError):
         pass            # a read-only home, or data that is not plain: run without the cache
+    _MODELS[key] = (stamp(), modes)
     return modes, geometry
