@@ -300,8 +300,8 @@ _S1002_LIMITS = (60.0, 32.15796, -26.0, -35.0, -38.426669071, -39.764473993, -49
 
 @njit(cache=True)
 def _table_lookup(y0, step, heights, slopes, y, out_height, out_slope):
-    """Linear interpolation in the dense table (first node y0, spacing step) at ``y``; NaN outside it; returns
-    how many points are steeper than |slope| 0.5 (or NaN), for the spline."""
+    """Linear interpolation of heights (m) and slopes in the dense table (first node y0, spacing step, m) at
+    ``y`` (m); NaN outside it; returns how many points are steeper than |slope| 0.5, for the spline."""
     last = heights.size - 1
     steeper = 0
     for k in range(y.size):

@@ -69,7 +69,7 @@ class RailSurface:
         if self._spline is None:
             return np.zeros_like(x)
         out = np.empty(x.size)
-        # the spline's own piecewise cubics, evaluated compiled (scipy's call costs ~80 us per grid)
+        # the spline's own piecewise cubics, evaluated compiled as scipy does (its call costs ~80 us per grid)
         _piecewise_cubic(self._spline.x, self._spline.c, np.ascontiguousarray(x).ravel(), out)
         return out.reshape(x.shape)
 
@@ -105,7 +105,7 @@ class RailSurface:
 @njit(cache=True)
 def _piecewise_cubic(breaks, coefficients, x, out):
     """Piecewise cubic (scipy's PPoly layout: ``coefficients`` (4, n - 1), highest power first, on ``breaks``
-    (n,), increasing) at ``x`` into ``out``; 0 outside [breaks[0], breaks[-1]]."""
+    (n,), increasing) at ``x`` (m) into ``out``; 0 outside [breaks[0], breaks[-1]]."""
     last = breaks.size - 2
     for k in range(x.size):
         if not (breaks[0] <= x[k] <= breaks[-1]):
@@ -113,7 +113,12 @@ def _piecewise_cubic(breaks, coefficients, x, out):
             continue
         i = min(max(np.searchsorted(breaks, x[k], side="right") - 1, 0), last)
         d = x[k] - breaks[i]
-        out[k] = ((coefficients[0, i] * d + coefficients[1, i]) * d + coefficients[2, i]) * d + coefficients[3, i]
+        # scipy's order of operations (lowest power first, powers by repeated products): the same bits
+        power, value = 1.0, 0.0
+        for m in range(3, -1, -1):
+            value += coefficients[m, i] * power
+            power *= d
+        out[k] = value
 
 
 @njit(cache=True)

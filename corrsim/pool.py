@@ -106,6 +106,21 @@ class DaskExecutor:
         self.shutdown()
 
 
+class InProcess:
+    """The ``submit`` of an executor that runs each job at once, here (its future holds the result or the
+    error)."""
+
+    def submit(self, function, *args):
+        from concurrent.futures import Future
+
+        future = Future()
+        try:
+            future.set_result(function(*args))
+        except Exception as exc:
+            future.set_exception(exc)
+        return future
+
+
 def executor(workers: int = 1, scheduler: str | None = None):
     """Where parallel work goes: a :class:`DaskExecutor` given a ``scheduler``, a :func:`process_pool` of
     ``workers`` if more than one, else None (here, in this process)."""

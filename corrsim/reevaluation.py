@@ -1,10 +1,11 @@
 """Kalker re-evaluation of one passage's recorded contacts, and the Archard wear it leaves on the rail mesh.
 
-The recorded histories of the studied rail's contacts of the selected wheelsets become one
-:class:`ReevaluationJob` per wheelset (plain data: arrays, settings, profiles as points), solved in a worker
-process by :func:`run_job` (:func:`contact.reevaluate.reevaluate_sequence`, Archard depth per element mapped
-onto the rail mesh with :class:`wear.WearMesh`). The rail, wheel, inclination and material of a job are the
-study's, the dynamics' own.
+The recorded histories of the studied rail's contacts of the selected wheelsets become :class:`ReevaluationJob`
+pieces of each wheelset's section (plain data: arrays, settings, profiles as points;
+:class:`StreamingReevaluation`, which also takes them while the dynamics still runs), solved in worker processes
+by :func:`run_job` (:func:`contact.reevaluate.reevaluate_sequence`, Archard depth per element mapped onto the
+rail mesh with :class:`wear.WearMesh`). The rail, wheel, inclination and material of a job are the study's, the
+dynamics' own.
 """
 
 from __future__ import annotations
@@ -152,10 +153,10 @@ def make_jobs(study, contacts, rail: RailState, side: int) -> list:
 
 
 def reevaluate(study, contacts, rail: RailState, side: int, pool=None) -> list:
-    """Re-evaluate one passage's contacts on rail ``side`` (on ``pool`` if given); results by wheelset."""
-    jobs = make_jobs(study, contacts, rail, side)
-    results = list(pool.map(run_job, jobs)) if pool is not None else [run_job(j) for j in jobs]
-    return sorted(results, key=lambda r: r.wheelset)
+    """Re-evaluate one passage's contacts on rail ``side`` (on ``pool`` if given, else here); results by
+    wheelset and piece. Always in the pieces of :class:`StreamingReevaluation`, so the wear does not depend on
+    where, or whether beside the dynamics, it was solved."""
+    return StreamingReevaluation(study, rail, side, pool).finish(contacts)
 
 
 # m of the section per piece when the re-evaluation runs beside the dynamics: about 2000 steps, 2-3 s of a
@@ -200,8 +201,11 @@ class StreamingReevaluation:
     potential contact area early, so that its steps equal those of the whole sequence."""
 
     def __init__(self, study, rail: RailState, side: int, pool, in_flight: int = 1):
+        from .pool import InProcess
+
         self.maker = _JobMaker(study, rail, side)
-        self.pool, self.in_flight = pool, max(1, int(in_flight))
+        self.pool, self.in_flight = pool if pool is not None else InProcess(), max(1, int(in_flight))
+        self.failure = None               # what stopped the taking of pieces while the dynamics ran
         self.bounds = piece_bounds(study)
         k = study.config.contact
         self.warm = WARM_UP_AREAS * 2 * k.half_length
@@ -212,7 +216,16 @@ class StreamingReevaluation:
 
     def on_sample(self, t: float, recorder) -> None:
         """The recorder's per-sample hook: take the pieces whose end the wheelsets have passed (they may have
-        slowed down: their arc lengths are read, not predicted from the time), submit what the workers can take."""
+        slowed down: their arc lengths are read, not predicted from the time), submit what the workers can take.
+        An error here (a broken pool) stops the taking, not the dynamics; :meth:`finish` meets it again."""
+        if self.failure is not None:
+            return
+        try:
+            self._take(recorder)
+        except Exception as exc:      # e.g. a broken pool: the dynamics goes on, finish() meets it again
+            self.failure = exc
+
+    def _take(self, recorder) -> None:
         self._calls += 1
         arcs = recorder.wheelset_arcs()
         due = [w for w, j in self._next.items()
@@ -224,7 +237,7 @@ class StreamingReevaluation:
                 self._next[w] = j + 1
                 if w in per_wheelset:
                     arrays, warm_up = piece(per_wheelset[w], self.bounds, j, self.warm)
-                    if arrays["contact_x"].size:
+                    if arrays["contact_x"].size > warm_up:          # some samples to wear
                         self._queue.append((w, j, self.maker.job(w, arrays, warm_up)))
         if self._queue and (self._calls % 50 == 0 or not self._running):
             busy = sum(not future.done() for *_, future in self._running)
@@ -242,7 +255,7 @@ class StreamingReevaluation:
         for w, samples in per_wheelset.items():
             for j in range(self.bounds.size - 1):
                 arrays, warm_up = piece(samples, self.bounds, j, self.warm)
-                if arrays["contact_x"].size:
+                if arrays["contact_x"].size > warm_up:
                     expected[(w, j)] = (arrays, warm_up)
 
         def same(job, key):
@@ -250,7 +263,12 @@ class StreamingReevaluation:
             return arrays is not None and job.warm_up == warm_up and all(
                 np.array_equal(job.samples[f], arrays[f], equal_nan=True) for f in arrays)
 
-        futures = {(w, j): future for w, j, job, future in self._running if same(job, (w, j))}
+        futures = {}
+        for w, j, job, future in self._running:
+            if same(job, (w, j)):
+                futures[(w, j)] = future
+            else:
+                future.cancel()             # made again below (a running one just finishes unused)
         futures.update({(w, j): self.pool.submit(run_job, job) for w, j, job in self._queue if same(job, (w, j))})
         self._queue, self._running = [], []
         for key in sorted(expected, key=lambda key: -expected[key][0]["contact_x"].size):

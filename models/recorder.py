@@ -121,7 +121,9 @@ class ContactRecorder:
         el = self.element
         if el.layout is not None:
             return np.asarray(el.arc, dtype=float)
-        pos = el.wheel_position
+        pos = getattr(el, "wheel_position", None)
+        if pos is None:                     # not evaluated yet
+            return np.full(len(el.arc), -np.inf)
         return 0.5 * (pos[0::2, 0] + pos[1::2, 0])
 
     def to_pandas(self):

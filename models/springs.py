@@ -23,44 +23,10 @@ axle box, which these springs do not use, is not computed.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
-from .modal_wheels import ModalWheel, _rotation
+from .modal_wheels import ModalWheel, spring_loads
 
 _LIE_GROUP_NODE = "RigidBodyRotVecLG"
-
-
-@njit(cache=True)
-def spring_loads(q, q_t, frame0, reference0, local0, frame1, modal1, n_modes, reference1, centre1, phi1,
-                 stiffness, damping, offset, slot0, slot1, out):
-    """Generalized forces of the springs (one row each of the (n, 3) arrays) into ``out`` (overwritten):
-    spring s joins the point ``local0[s]`` of the rigid body whose six coordinates start at ``frame0[s]`` of the
-    coordinates ``q`` (displacement and rotation vector relative to ``reference0[s]``) to the axle box
-    (``centre1[s]``, ``phi1[s]`` (3, n_modes)) of the flexible body whose frame coordinates start at
-    ``frame1[s]`` and modal coordinates at ``modal1[s]``; ``stiffness``, ``damping`` (N/m, N s/m) and ``offset``
-    (m) along marker 0's axes; the rigid body's forces go to ``out[slot0[s]:]``, the flexible body's to
-    ``out[slot1[s]:]`` (frame, then modes)."""
-    out[:] = 0.0
-    for s in range(frame0.size):
-        f0, f1, m1 = frame0[s], frame1[s], modal1[s]
-        a0 = _rotation(reference0[s, 3:] + q[f0 + 3:f0 + 6])
-        c0 = local0[s]
-        p0 = reference0[s, :3] + q[f0:f0 + 3] + a0 @ c0
-        v0 = q_t[f0:f0 + 3] + a0 @ np.cross(q_t[f0 + 3:f0 + 6], c0)
-        a1 = _rotation(reference1[s, 3:] + q[f1 + 3:f1 + 6])
-        x1 = centre1[s] + phi1[s] @ q[m1:m1 + n_modes]
-        p1 = reference1[s, :3] + q[f1:f1 + 3] + a1 @ x1
-        v1 = q_t[f1:f1 + 3] + a1 @ (np.cross(q_t[f1 + 3:f1 + 6], x1) + phi1[s] @ q_t[m1:m1 + n_modes])
-        local = stiffness[s] * (a0.T @ (p1 - p0) - offset[s]) + damping[s] * (a0.T @ (v1 - v0))
-        force = a0 @ local                       # on marker 0; minus it on marker 1
-        k = slot0[s]
-        out[k:k + 3] += force
-        out[k + 3:k + 6] += np.cross(c0, local)
-        back = -(a1.T @ force)
-        k = slot1[s]
-        out[k:k + 3] -= force
-        out[k + 3:k + 6] += np.cross(x1, back)
-        out[k + 6:k + 6 + n_modes] += phi1[s].T @ back
 
 
 def compilable(mbs, marker0: int, marker1: int, stiffness, damping, offset) -> bool:

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
 from scipy.linalg import block_diag
 
 from .track_model import TrackParameters, lateral_matrices, vertical_matrices
@@ -39,8 +38,8 @@ def track_matrices(params: TrackParameters):
     return block_diag(Mv, Ml), block_diag(Cv, Cl), block_diag(Kv, Kl)
 
 
-def add_moving_track(mbs, params: TrackParameters | None = None, reaction=None) -> TrackHandles:
-    """Add a moving track; ``reaction(t, q, q_t) -> (7,)`` gives the generalized contact forces on it."""
+def add_moving_track(mbs, params: TrackParameters | None = None) -> TrackHandles:
+    """Add a moving track (its contact forces come from the wheel-rail element's load object)."""
     import exudyn as exu
     import exudyn.itemInterface as eii
 
@@ -48,13 +47,7 @@ def add_moving_track(mbs, params: TrackParameters | None = None, reaction=None) 
     M, C, K = track_matrices(params)
     node = mbs.AddNode(eii.NodeGenericODE2(referenceCoordinates=[0.0] * 7, initialCoordinates=[0.0] * 7,
                                           initialCoordinates_t=[0.0] * 7, numberOfODE2Coordinates=7))
-    kwargs = {}
-    if reaction is not None:
-        def force(mbs, t, item, q, q_t):
-            return list(reaction(t, np.asarray(q), np.asarray(q_t)))
-        kwargs["forceUserFunction"] = force
     body = mbs.AddObject(eii.ObjectGenericODE2(nodeNumbers=[node], massMatrix=exu.MatrixContainer(M),
                                                stiffnessMatrix=exu.MatrixContainer(K),
-                                               dampingMatrix=exu.MatrixContainer(C),
-                                               **kwargs))
+                                               dampingMatrix=exu.MatrixContainer(C)))
     return TrackHandles(node, body, params)

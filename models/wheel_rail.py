@@ -23,13 +23,14 @@ at zero force):
 Frames: the track frame of each wheelset (x forward along the track, y left, z up, origin on the centre line at
 top-of-rail height); the moving track model's rail displacements are subtracted from the wheel's pose, and the
 forces act on the wheel markers at the contact points (lever arms from the marker, including the lead).
-The loads are evaluated at every Runge-Kutta stage: on rigid wheelsets in Exudyn load user functions on the wheel
-markers, on flexible (FFRF) wheelsets as generalized forces in the body's force user function, with the wheel
-states computed from the body's coordinates (:mod:`models.modal_wheels`, the kinematics of Exudyn's ring markers),
-so the contact sees the wheel's own motion including the deformation modes; the rigid wheelsets' states come from
-their nodes by the same kinematics without modes. Integrate with an explicit method
-(RK44, about 2e-4 s steps). Verified against Klingel's kinematic oscillation of a free conical wheelset and
-against :class:`contact.geometry.ContactGeometry` at rigid-contact poses (tests/test_wheel_rail.py).
+The loads are evaluated at every Runge-Kutta stage and reach Exudyn as generalized forces through one force user
+function over the wheelsets' and the moving tracks' nodes (:meth:`WheelRailElement._load_object`). The wheel
+states are computed from the bodies' coordinates (:mod:`models.modal_wheels`, the kinematics of Exudyn's ring
+markers), so the contact sees a flexible (FFRF) wheel's own motion including the deformation modes; the rigid
+wheelsets' states come from their nodes by the same kinematics without modes (other wheel markers: Exudyn's
+marker outputs and force and torque loads). Integrate with an explicit method (RK44, about 2e-4 s steps).
+Verified against Klingel's kinematic oscillation of a free conical wheelset and against
+:class:`contact.geometry.ContactGeometry` at rigid-contact poses (tests/test_wheel_rail.py).
 """
 
 from __future__ import annotations
@@ -334,8 +335,9 @@ def _to_ground_axes(frames, force, torque, force_track):
 
 @njit(cache=True)
 def _rails_of_state(q, q_t, firsts, dofs, rail, rail_rate):
-    """Rail displacement and rate (lateral, vertical) under each wheel from the moving tracks' coordinates:
-    track w's coordinates start at ``firsts[w]`` of ``q``; ``dofs[side]`` = (vertical, lateral) index there."""
+    """Rail displacement (m) and rate (m/s), (lateral, vertical), under each wheel from the moving tracks'
+    coordinates: track w's coordinates start at ``firsts[w]`` of ``q``; ``dofs[side]`` = (vertical, lateral)
+    index there."""
     for w in range(firsts.size):
         for side in range(2):
             k, vert, lat = 2 * w + side, firsts[w] + dofs[side, 0], firsts[w] + dofs[side, 1]
@@ -345,7 +347,7 @@ def _rails_of_state(q, q_t, firsts, dofs, rail, rail_rate):
 
 @njit(cache=True)
 def _track_loads(loads, firsts, dofs, force_track):
-    """Minus the wheel forces (track axes) on the rails' coordinates of the moving tracks in ``loads``: track
+    """Minus the wheel forces (N, track axes) on the rails' coordinates of the moving tracks in ``loads``: track
     w's seven coordinates start at ``firsts[w]``."""
     for w in range(firsts.size):
         for side in range(2):
@@ -363,7 +365,7 @@ def _lift_watch(contact, lift_since, t, max_lift_time):
         total = 0.0
         for m in range(contact.shape[1]):
             total += contact[k, m, 0]
-        if total > 0.0:
+        if not total <= 0.0:               # loaded (or a non-finite force, which the kernel reports)
             lift_since[k] = np.nan
             continue
         if np.isnan(lift_since[k]):
@@ -457,8 +459,8 @@ class WheelRailElement:
         self._loads = self._load_object()
 
     def _modal_wheels(self, wheelsets):
-        """The flexible wheelsets' wheel markers as :class:`models.modal_wheels.ModalWheel` matrices, and the
-        force user function of each such body (None without flexible wheelsets)."""
+        """The flexible wheelsets' wheel markers as :class:`models.modal_wheels.ModalWheel` matrices, with their
+        bodies' nodes for the load object (None without flexible wheelsets)."""
         mbs = self.mbs
         rows, bodies, nodes, wheels, reference, body_of = [], [], [], [], [], []
         k = 0

@@ -36,19 +36,17 @@ class WheelsetHandles:
     mode_labels: tuple = ()   # shape label of each flexible mode ("first symmetric bending (vertical)", ...)
 
 
-# per FE model in this process: Exudyn's reduced-order interface (its inertia invariants take about 0.9 s per
-# wheelset to compute) and the marker rings (0.07 s each), the same for every wheelset and every continuation run
-_INTERFACES = {}
-
-
 def _interface(modes, interface_class):
-    """The FFRF interface of ``modes``' FE model and a dict of its node rings, made once per model."""
-    entry = _INTERFACES.get(id(modes))
-    if entry is None or entry[0] is not modes:
+    """Exudyn's reduced-order interface of ``modes``' FE model and a dict of its node rings, made once per model
+    and kept on it (the interface's inertia invariants take about 0.9 s per wheelset, a ring 0.07 s; every
+    wheelset and continuation run of a study uses the same). Sharing one interface is safe: of the attributes
+    its AddObjectFFRFreducedOrder writes per object only its Python user functions read, which are not used."""
+    entry = getattr(modes, "_ffrf_interface", None)
+    if entry is None:
         # rotation-vector reference node: no algebraic constraint, so explicit Runge-Kutta integration works
-        cms = interface_class(modes.fem, rigidBodyNodeType="NodeType.RotationRotationVector")
-        entry = _INTERFACES[id(modes)] = (modes, cms, {})
-    return entry[1], entry[2]
+        interface = interface_class(modes.fem, rigidBodyNodeType="NodeType.RotationRotationVector")
+        entry = modes._ffrf_interface = (interface, {})
+    return entry
 
 
 def _ring(fem, centre_y: float, radius: float, max_nodes: int = 24):

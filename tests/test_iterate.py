@@ -170,11 +170,15 @@ def test_friction_sweep_on_a_dask_local_cluster(small_config, tmp_path):
 
 
 class _Here:
-    """An executor that runs each job at once, in this process."""
+    """An executor that runs each job at once, in this process, and counts them."""
+
+    def __init__(self):
+        self.submitted = 0
 
     def submit(self, function, *args):
         from concurrent.futures import Future
 
+        self.submitted += 1
         future = Future()
         future.set_result(function(*args))
         return future
@@ -194,16 +198,27 @@ class _Replay:
         return self.arcs[self.arcs.index < self.t].iloc[-1].to_numpy()
 
 
-def _streamed(study, contacts, rail, side):
+def _streamed(study, contacts, rail, side, tamper=False):
+    """The pieces of a passage taken while it is replayed, then finished; with ``tamper``, the first piece
+    taken is changed before the end, so finish() must make it again."""
+    import dataclasses
+
     import corrsim.reevaluation as reevaluation
 
-    stream = reevaluation.StreamingReevaluation(study, rail, side, _Here())
+    pool = _Here()
+    stream = reevaluation.StreamingReevaluation(study, rail, side, pool)
     replay = _Replay(contacts)
     for t in np.unique(contacts.t)[1:]:
         replay.t = t
         stream.on_sample(t, replay)
     taken = len(stream._running) + len(stream._queue)
-    return stream.finish(contacts), taken
+    if tamper:
+        w, j, job, future = stream._running[0]
+        changed = dict(job.samples, xi=job.samples["xi"] * 2.0)
+        stream._running[0] = (w, j, dataclasses.replace(job, samples=changed), future)
+    before = pool.submitted
+    results = stream.finish(contacts)
+    return results, taken, pool.submitted - before
 
 
 def test_reevaluation_beside_the_dynamics_equals_the_whole_sequence(small_config, finished_run, monkeypatch):
@@ -224,9 +239,16 @@ def test_reevaluation_beside_the_dynamics_equals_the_whole_sequence(small_config
     whole = {r.wheelset: r for r in map(reevaluation.run_job, reevaluation.make_jobs(study, contacts, rail, side))}
     monkeypatch.setattr(reevaluation, "PIECE_LENGTH", 0.07)          # 5 pieces of the 0.324 m
     assert reevaluation.piece_bounds(study).size == 6
-    pieces, taken = _streamed(study, contacts, rail, side)
+    pieces, taken, at_end = _streamed(study, contacts, rail, side)
     assert taken >= len(whole) * 3               # most pieces went before the record was complete
     assert len(pieces) == 5 * len(whole)
+    assert at_end == len(pieces) - taken         # the pieces taken early were used, not made again
+    again, _, at_end = _streamed(study, contacts, rail, side, tamper=True)
+    assert at_end == len(pieces) - taken + 1     # a piece that differs from the final record is made again
+    assert all(np.array_equal(a.depth, b.depth) for a, b in zip(again, pieces))
+    # the serial path (no pool) solves the same pieces: the wear does not depend on the worker count
+    serial = reevaluation.reevaluate(study, contacts, rail, side)
+    assert all(np.array_equal(a.depth, b.depth) for a, b in zip(serial, pieces))
 
     def worn(results):
         out = {}

@@ -480,3 +480,16 @@ def test_a_contact_beyond_the_memory_limit_is_refused_with_its_size():
     with pytest.raises(InputError, match=r"4040 contact elements on a 97 x 80 grid would need about .* GB, more "
                                          r"than the limit of 0.00 GB"):
         solver.solve(h, 5e4, "steady", (-0.002, 0.005, 0.5))
+
+
+def test_grid_centres_are_computed_once_and_read_only():
+    grid = Grid.covering(-12e-3, 12e-3, -18e-3, 18e-3, 1e-3)
+    X, Y = grid.mesh()
+    assert grid.mesh()[0] is X and grid.x is grid.x
+    np.testing.assert_array_equal(X[:, 0], grid.x)
+    np.testing.assert_array_equal(Y[0], grid.y)
+    np.testing.assert_allclose(grid.x, -11.5e-3 + 1e-3 * np.arange(24), atol=1e-15)
+    for a in (grid.x, grid.y, X, Y):
+        with pytest.raises(ValueError):
+            a[0] = 1.0
+    assert grid == Grid.covering(-12e-3, 12e-3, -18e-3, 18e-3, 1e-3)     # equality by the grid's fields only

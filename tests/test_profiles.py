@@ -157,3 +157,33 @@ def test_dense_table_matches_the_spline():
         assert np.max(np.abs(h - h_ref)) < 2e-9
         assert np.max(np.abs(sl - sl_ref)) < 1e-4
         assert np.isnan(prof.height_slope(np.array([prof.lateral_max + 1e-3]))[0]).all()
+
+
+def _table_height_slope(profile, y):
+    """The dense table's interpolation written with numpy (the compiled loop's specification)."""
+    y0, step, h, sl = profile._dense
+    f = (y - y0) / step
+    inside = (f >= 0.0) & (f <= h.size - 1)
+    i = np.clip(f.astype(np.int64), 0, h.size - 2)
+    w = np.clip(f - i, 0.0, 1.0)
+    height = np.where(inside, h[i] + w * (h[i + 1] - h[i]), np.nan)
+    slope = np.where(inside, sl[i] + w * (sl[i + 1] - sl[i]), np.nan)
+    steep = np.abs(slope) > 0.5
+    exact_h, exact_sl, _ = profile.evaluate(y[steep])
+    height[steep], slope[steep] = exact_h, exact_sl
+    return height, slope
+
+
+@pytest.mark.parametrize("make", [rail_50e3, wheel_s1002])
+def test_height_slope_table_is_the_numpy_interpolation_bit_for_bit(make):
+    profile = make()
+    rng = np.random.default_rng(5)
+    y = np.concatenate([rng.uniform(profile.lateral_min - 0.005, profile.lateral_max + 0.005, 20000),
+                        [profile.lateral_min, profile.lateral_max]])
+    height, slope = profile.height_slope(y)
+    expected = _table_height_slope(profile, y)
+    assert np.isnan(height).sum() > 100 and np.count_nonzero(np.abs(slope) > 0.5) > 10
+    np.testing.assert_array_equal(height, expected[0])
+    np.testing.assert_array_equal(slope, expected[1])
+    h0, s0 = profile.height_slope(0.0)
+    assert np.shape(h0) == () and h0 == profile.height_slope(np.zeros(1))[0][0]

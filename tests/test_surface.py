@@ -110,3 +110,15 @@ def test_bad_surfaces():
     grid = Grid.covering(-4e-3, 4e-3, -60e-3, 60e-3, 1e-3)
     with pytest.raises(InputError, match="beyond"):
         undeformed_distance(rail, wheel_s1002(), R0, WheelPose((0.0, 0.0, R0)), grid)
+
+
+def test_compiled_irregularity_is_scipys_spline_bit_for_bit():
+    rng = np.random.default_rng(3)
+    x = 195.0 + np.arange(10001) * 1e-3
+    rail = RailSurface(rail_50e3(), x, 1e-5 * rng.normal(size=x.size))
+    at = np.concatenate([rng.uniform(194.9, 205.1, 20000), x[::7], [x[0], x[-1]]])
+    inside = (at >= x[0]) & (at <= x[-1])
+    expected = np.where(inside, rail._spline(np.clip(at, x[0], x[-1])), 0.0)
+    assert np.count_nonzero(~inside) > 100
+    np.testing.assert_array_equal(rail.vertical_irregularity(at), expected)
+    assert rail.vertical_irregularity(np.float64(200.0)).shape == ()

@@ -83,6 +83,8 @@ def test_mode_basis_is_reproducible_and_cached(tmp_path, monkeypatch):
         raise AssertionError("the cached model was built again")
 
     monkeypatch.setattr(wheelset_module, "wheelset_modes", no_build)
+    assert flexible_wheelset_model(7, 0.08)[0] is first            # this process's own model
+    monkeypatch.setattr(wheelset_module, "_MODELS", {})             # a new process: read from the file
     cached, _ = flexible_wheelset_model(7, 0.08)
     monkeypatch.undo()
     monkeypatch.setenv("CORRSIM_CACHE", str(tmp_path))
