@@ -25,7 +25,8 @@ wheel's vertical approach is found by iteration (each patch's normal problem app
 approach times the cosine of its contact angle) until the patches' normal forces carry it; each patch then
 solves steady rolling with Kalker's method. Output per patch: the pressure centre on the rail (profile coordinate
 u) and on the wheel (s), the contact angle there, normal and tangential forces, spin moment about the centre,
-maximum pressure, area, elements in adhesion and slip.
+maximum pressure, area, elements in adhesion and slip; and CONTACT's contact reference location, the centre of
+the rigid interpenetration (``interpenetration_centre``).
 
 Conventions: the rail coordinate u and wheel coordinate s are the profiles' own (module ``contact.profiles``: +
 towards the field side); x along the track in the rolling direction; in each patch y runs along the tilted
@@ -213,8 +214,9 @@ def solve_wheel_rail(case, wr: dict) -> dict:
         raise ConfigError(f"the wheel touches the rail in {len(patches)} places: give load.vertical_force (a normal "
                           "force belongs to one patch)")
     approach = place()
-    # the reference point of each patch moved to its pressure centre (where CONTACT puts it too), its grid
-    # re-centred and tilted by the contact angle there, so the creepages belong to the patch's centre
+    # the reference point of each patch moved to its pressure centre (CONTACT's is the interpenetration's centre,
+    # reported beside it: the two agree except on a flat gap), its grid re-centred and tilted by the contact
+    # angle there, so the creepages belong to the patch's centre
     for patch in patches:
         pressure = _normal_pressure(patch, approach, wr)
         if pressure is None:
@@ -393,8 +395,9 @@ def _vertical_approach(patches, wr, target: float) -> float:
 
 
 def _patch_summary(res, patch, inclined, setup, creep) -> dict:
-    """One patch's result: pressure centre on rail and wheel, contact angle there, forces, moment about the
-    centre, maximum pressure, area, adhesion and slip elements."""
+    """One patch's result: pressure centre on rail and wheel (m), contact angle there, forces, moment about the
+    centre, maximum pressure, area, adhesion and slip elements; and the centre of the rigid interpenetration
+    (CONTACT's contact reference location), which differs from the pressure centre where the gap is flat."""
     p, grid = patch["point"], patch["grid"]
     X, Y = grid.mesh()
     w = res.pressure
@@ -409,7 +412,15 @@ def _patch_summary(res, patch, inclined, setup, creep) -> dict:
     sign = -1.0 if slope_0 * angle < 0 else 1.0
     contact_angle = sign * math.atan(slope_at)
     mz_centre = res.mz - (xc * res.fy - yc * res.fx)
+    # CONTACT's contact reference location, for comparison: the centre of gravity of the rigid interpenetration
+    # weighted by its square (its default weights; m_wr_locatecp.f90, "interpenetration center of gravity")
+    weight = np.maximum(res.approach - patch["h"], 0.0) ** 2
+    yg = float(np.sum(weight * Y) / weight.sum()) if weight.sum() > 0 else yc
+    xg = float(np.sum(weight * X) / weight.sum()) if weight.sum() > 0 else xc
+    reference = {"rail_u": p.rail_lateral + yg * math.cos(angle), "wheel_s": p.wheel_lateral + yg * math.cos(angle),
+                 "x": patch["centre"][0] + xg}
     return {"rail_u": u, "wheel_s": s, "x": patch["centre"][0] + xc, "contact_angle": contact_angle,
+            "interpenetration_centre": reference,
             "rolling_radius": p.rolling_radius,
             "normal_force": res.normal_force, "fx": res.fx, "fs": res.fy, "mz": mz_centre,
             "max_pressure": res.max_pressure, "area": res.n_contact * grid.area, "n_contact": res.n_contact,

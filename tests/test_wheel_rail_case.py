@@ -76,6 +76,22 @@ def test_manchester_benchmark_beside_contact(number, profiles_dir, tmp_path):
     assert out["total_forces"]["vertical"] == pytest.approx(10000.0, rel=1e-4)
 
 
+@pytest.mark.parametrize("number", [1, *sorted(CONTACT_A22)])
+def test_manchester_contact_reference_location_beside_contact(number, profiles_dir, tmp_path):
+    """CONTACT places a patch's contact reference at the centre of the rigid interpenetration (squared-gap
+    weights); corrsim reports that point beside its pressure centre: within 0.2 mm of CONTACT's on rail and
+    wheel, also for case 1 (centred), whose gap is flat to 10 um over 14 mm and whose pressure centre lies 0.4 mm
+    from it."""
+    ref = CONTACT_A22.get(number, dict(shift=0.0, yaw=0.0, u=-8.660, s=1.8726, vpitch=4.3481181))
+    res = solve(tmp_path, case_text(profiles_dir, ref["shift"], ref["yaw"], ref["vpitch"]))
+    assert res.exit_code == 0, res.output
+    (p,) = json.loads(res.output)["patches"]
+    centre = p["interpenetration_centre"]
+    assert abs(centre["rail_u"] * 1e3 - ref["u"]) <= 0.2 and abs(centre["wheel_s"] * 1e3 - ref["s"]) <= 0.2
+    if number == 1:
+        assert abs(p["rail_u"] - centre["rail_u"]) > 2e-4          # the pressure centre is another point here
+
+
 def test_bad_wheel_rail_cases(profiles_dir, tmp_path):
     """Profiles that do not meet, a vertical force that cannot be carried, a patch beyond the memory limit, a
     mode other than steady, an unknown key: one error line each, exit 2."""
