@@ -243,7 +243,7 @@ def run_iteration(study: Study, run: RunDirectory, manifest: dict, k: int, side:
     a process pool the classes run in parallel, one per worker."""
     import pandas as pd
 
-    from .reevaluation import StreamingReevaluation, reevaluate
+    from .reevaluation import StreamingReevaluation
 
     config = study.config
     it_dir = run.iteration(k)
@@ -277,17 +277,16 @@ def run_iteration(study: Study, run: RunDirectory, manifest: dict, k: int, side:
             contacts = pd.read_parquet(out / "contacts.parquet")
         else:
             # with workers, the re-evaluation runs beside the dynamics, piece by piece as the recorder fills;
-            # the dynamics keeps one core of its own
-            stream = None if pool is None else StreamingReevaluation(leg, rail, side, pool,
-                                                                     in_flight=config.contact.workers - 1)
+            # the dynamics keeps one core of its own (without, the same pieces are solved here afterwards)
+            stream = StreamingReevaluation(leg, rail, side, pool, in_flight=config.contact.workers - 1)
             t0 = time.perf_counter()
             simulate(leg, out, leg.config.section.run_in_start, end, from_state=run_in, restart_at=end,
                      rail_surface=work / "surface.npz", sample_distance=config.contact.element_size,  # one per element
-                     on_sample=None if stream is None else stream.on_sample)
+                     on_sample=None if pool is None else stream.on_sample)
             t_dyn += time.perf_counter() - t0
             contacts = pd.read_parquet(out / "contacts.parquet")
             t0 = time.perf_counter()
-            jobs = reevaluate(leg, contacts, rail, side) if stream is None else stream.finish(contacts)
+            jobs = stream.finish(contacts)
             t_re += time.perf_counter() - t0    # what the re-evaluation adds after the dynamics
         if not jobs:
             raise ConfigError(f"iteration {k}: no {config.contact.rail}-rail contacts of wheelsets "

@@ -145,8 +145,9 @@ class _JobMaker:
 
 
 def make_jobs(study, contacts, rail: RailState, side: int) -> list:
-    """The jobs of one passage: the studied rail's contacts of each selected wheelset within the section
-    (plus the grid's half length), longest first so that workers finish together."""
+    """The studied rail's contacts of each selected wheelset within the section (plus the grid's half length)
+    as one whole-sequence job per wheelset, longest first: the reference the pieces of
+    :class:`StreamingReevaluation` (what the studies solve) equal."""
     maker = _JobMaker(study, rail, side)
     jobs = [maker.job(w, samples) for w, samples in maker.samples(contacts).items()]
     return sorted(jobs, key=lambda j: -j.size)

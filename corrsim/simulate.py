@@ -25,17 +25,17 @@ from .store import atomic_write_json
 FLANGE_ANGLE = 0.6    # rad (34 deg): a patch steeper than this is on the flange (S1002: root 29 deg, flank 70 deg)
 
 
-def _progress_bar(position0: float, to: float, start: float, speed: float, recorder):
-    """A tqdm bar over the simulated distance (m) on a terminal and its per-sample update; None otherwise (or
-    without tqdm)."""
+def _progress_bar(position0: float, to: float, start: float, speed: float):
+    """A tqdm bar over the simulated distance (m) on a terminal and its per-sample update; (None, None)
+    otherwise (or without tqdm)."""
     import sys
 
     if not sys.stderr.isatty():
-        return None
+        return None, None
     try:
         from tqdm import tqdm
     except ImportError:
-        return None
+        return None, None
     bar = tqdm(total=round(to - position0, 3), unit="m", desc=f"dynamics {position0:.1f}-{to:.1f} m", leave=False,
                file=sys.stderr, bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} m [{elapsed}<{remaining}]")
     state = {"shown": position0}
@@ -151,12 +151,14 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
         raise ConfigError(f"cannot create the run directory {out}: {exc.strerror or exc}") from None
     position0 = start + speed * t0
     t_end = (to - start) / speed
-    shown = _progress_bar(position0, to, start, speed, recorder)
-    bar = None if shown is None else shown[0]
-    hooks = [h for h in (None if shown is None else shown[1],
-                         None if on_sample is None else (lambda t: on_sample(t, recorder))) if h is not None]
-    if hooks:
-        recorder.on_sample = hooks[0] if len(hooks) == 1 else (lambda t: [h(t) for h in hooks])
+    bar, update = _progress_bar(position0, to, start, speed)
+    if update is not None or on_sample is not None:
+        def sampled(t):
+            if update is not None:
+                update(t)
+            if on_sample is not None:
+                on_sample(t, recorder)
+        recorder.on_sample = sampled
     if t_end <= t0:
         raise ConfigError(f"the state is already at {position0:.3f} m, beyond --to {to} m")
     wall = time.perf_counter()

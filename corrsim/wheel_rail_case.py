@@ -222,8 +222,7 @@ def solve_wheel_rail(case, wr: dict) -> dict:
         if pressure is None:
             continue
         X, Y = patch["grid"].mesh()
-        xc = float(np.sum(pressure * X) / pressure.sum())
-        yc = float(np.sum(pressure * Y) / pressure.sum())
+        xc, yc = _centroid(pressure, X, Y)
         ref = patch["point"]
         moved = yc * math.cos(ref.contact_angle)
         y_new = patch["centre"][1] + moved
@@ -394,14 +393,18 @@ def _vertical_approach(patches, wr, target: float) -> float:
     raise ConfigError("the vertical force could not be matched (the approach iteration did not converge)")
 
 
+def _centroid(weight, X, Y) -> tuple:
+    """The ``weight``-weighted mean (m) of the grid's element centres X, Y."""
+    return float(np.sum(weight * X) / weight.sum()), float(np.sum(weight * Y) / weight.sum())
+
+
 def _patch_summary(res, patch, inclined, setup, creep) -> dict:
     """One patch's result: pressure centre on rail and wheel (m), contact angle there, forces, moment about the
     centre, maximum pressure, area, adhesion and slip elements; and the centre of the rigid interpenetration
     (CONTACT's contact reference location), which differs from the pressure centre where the gap is flat."""
     p, grid = patch["point"], patch["grid"]
     X, Y = grid.mesh()
-    w = res.pressure
-    xc, yc = float(np.sum(w * X) / w.sum()), float(np.sum(w * Y) / w.sum())
+    xc, yc = _centroid(res.pressure, X, Y)
     angle = p.contact_angle
     u = p.rail_lateral + yc * math.cos(angle)
     s = p.wheel_lateral + yc * math.cos(angle)
@@ -415,8 +418,7 @@ def _patch_summary(res, patch, inclined, setup, creep) -> dict:
     # CONTACT's contact reference location, for comparison: the centre of gravity of the rigid interpenetration
     # weighted by its square (its default weights; m_wr_locatecp.f90, "interpenetration center of gravity")
     weight = np.maximum(res.approach - patch["h"], 0.0) ** 2
-    yg = float(np.sum(weight * Y) / weight.sum()) if weight.sum() > 0 else yc
-    xg = float(np.sum(weight * X) / weight.sum()) if weight.sum() > 0 else xc
+    xg, yg = _centroid(weight, X, Y) if weight.sum() > 0 else (xc, yc)
     reference = {"rail_u": p.rail_lateral + yg * math.cos(angle), "wheel_s": p.wheel_lateral + yg * math.cos(angle),
                  "x": patch["centre"][0] + xg}
     return {"rail_u": u, "wheel_s": s, "x": patch["centre"][0] + xc, "contact_angle": contact_angle,

@@ -76,6 +76,31 @@ def _rotation(v):
 
 
 @njit(cache=True)
+def _marker_frame(q, f, mi, n_modes, reference, centre, phi):
+    """The floating frame's rotation A (frame coordinates from ``q[f]``, relative to ``reference`` (6,)) and the
+    marker's local position x_m = c + Phibar eta (modal coordinates from ``q[mi]``)."""
+    return _rotation(reference[3:] + q[f + 3:f + 6]), centre + phi @ q[mi:mi + n_modes]
+
+
+@njit(cache=True)
+def _marker_motion(q, q_t, f, mi, n_modes, reference, a, xm, phi):
+    """The marker's global position p + A x_m and velocity pdot + A (omega_r x x_m + Phibar etadot)."""
+    vloc = np.cross(q_t[f + 3:f + 6], xm) + phi @ q_t[mi:mi + n_modes]
+    return reference[:3] + q[f:f + 3] + a @ xm, q_t[f:f + 3] + a @ vloc
+
+
+@njit(cache=True)
+def _add_marker_load(out, a, xm, phi, psi, force, torque):
+    """Add to one body's generalized forces ``out`` (6 + n_modes) those of a global force and torque at the
+    marker: [F, x_m x (A^T F) + A^T T, Phibar^T A^T F + Psibar^T A^T T]."""
+    fl = a.T @ force
+    tl = a.T @ torque
+    out[:3] += force
+    out[3:6] += np.cross(xm, fl) + tl
+    out[6:] += phi.T @ fl + psi.T @ tl
+
+
+@njit(cache=True)
 def modal_wheel_states(q, q_t, frame_index, modal_index, n_modes, reference, rows, centre, phi, psi,
                        pos, vel, om, axle):
     """Global position, velocity, angular velocity and axle direction (rows ``rows`` of the (n_wheels, 3)
@@ -85,16 +110,10 @@ def modal_wheel_states(q, q_t, frame_index, modal_index, n_modes, reference, row
     and ``psi`` (k, 3, n_modes) its marker's matrices."""
     for k in range(rows.size):
         f, mi, r = frame_index[k], modal_index[k], rows[k]
-        A = _rotation(reference[k, 3:] + q[f + 3:f + 6])
-        wr = q_t[f + 3:f + 6]
-        eta = q[mi:mi + n_modes]
-        eta_t = q_t[mi:mi + n_modes]
-        xm = centre[k] + phi[k] @ eta
-        vloc = np.cross(wr, xm) + phi[k] @ eta_t
-        pos[r] = reference[k, :3] + q[f:f + 3] + A @ xm
-        vel[r] = q_t[f:f + 3] + A @ vloc
-        om[r] = A @ (wr + psi[k] @ eta_t)
-        axle[r] = A @ np.ascontiguousarray(_rotation(psi[k] @ eta)[:, 1])
+        A, xm = _marker_frame(q, f, mi, n_modes, reference[k], centre[k], phi[k])
+        pos[r], vel[r] = _marker_motion(q, q_t, f, mi, n_modes, reference[k], A, xm, phi[k])
+        om[r] = A @ (q_t[f + 3:f + 6] + psi[k] @ q_t[mi:mi + n_modes])
+        axle[r] = A @ np.ascontiguousarray(_rotation(psi[k] @ q[mi:mi + n_modes])[:, 1])
 
 
 @njit(cache=True)
@@ -105,21 +124,16 @@ def modal_wheel_forces(q, frame_index, modal_index, n_modes, reference, rows, ce
     :func:`modal_wheel_states`); ``body_of[k]`` the row of ``out`` of wheel k."""
     out[:] = 0.0
     for k in range(rows.size):
-        f, mi, r, b = frame_index[k], modal_index[k], rows[k], body_of[k]
-        A = _rotation(reference[k, 3:] + q[f + 3:f + 6])
-        xm = centre[k] + phi[k] @ q[mi:mi + n_modes]
-        fl = A.T @ force[r]
-        tl = A.T @ torque[r]
-        out[b, :3] += force[r]
-        out[b, 3:6] += np.cross(xm, fl) + tl
-        out[b, 6:] += phi[k].T @ fl + psi[k].T @ tl
+        f, mi = frame_index[k], modal_index[k]
+        A, xm = _marker_frame(q, f, mi, n_modes, reference[k], centre[k], phi[k])
+        _add_marker_load(out[body_of[k]], A, xm, phi[k], psi[k], force[rows[k]], torque[rows[k]])
 
 
 @njit(cache=True)
 def spring_loads(q, q_t, frame0, reference0, local0, frame1, modal1, n_modes, reference1, centre1, phi1,
                  stiffness, damping, offset, slot0, slot1, out):
     """Generalized forces of translational spring-dampers between rigid bodies and reduced-order flexible bodies
-    (:mod:`models.springs`; here, beside the marker kinematics it compiles in, so numba's per-file cache stays
+    (:mod:`models.springs`; here, beside the marker kinematics it uses, so numba's per-file cache stays
     consistent) into ``out`` (overwritten), one spring per row of the (n, 3) arrays:
     spring s joins the point ``local0[s]`` of the rigid body whose six coordinates start at ``frame0[s]`` of the
     coordinates ``q`` (displacement and rotation vector relative to ``reference0[s]``) to the axle box
@@ -128,23 +142,16 @@ def spring_loads(q, q_t, frame0, reference0, local0, frame1, modal1, n_modes, re
     (m) along marker 0's axes; the rigid body's forces go to ``out[slot0[s]:]``, the flexible body's to
     ``out[slot1[s]:]`` (frame, then modes)."""
     out[:] = 0.0
+    rigid = np.zeros((3, 0))               # a rigid body's marker: one with no modes
+    no_torque = np.zeros(3)
+    no_rotation = np.zeros((3, n_modes))   # the springs carry no torque, so the axle box's rotation is not needed
     for s in range(frame0.size):
         f0, f1, m1 = frame0[s], frame1[s], modal1[s]
-        a0 = _rotation(reference0[s, 3:] + q[f0 + 3:f0 + 6])
-        c0 = local0[s]
-        p0 = reference0[s, :3] + q[f0:f0 + 3] + a0 @ c0
-        v0 = q_t[f0:f0 + 3] + a0 @ np.cross(q_t[f0 + 3:f0 + 6], c0)
-        a1 = _rotation(reference1[s, 3:] + q[f1 + 3:f1 + 6])
-        x1 = centre1[s] + phi1[s] @ q[m1:m1 + n_modes]
-        p1 = reference1[s, :3] + q[f1:f1 + 3] + a1 @ x1
-        v1 = q_t[f1:f1 + 3] + a1 @ (np.cross(q_t[f1 + 3:f1 + 6], x1) + phi1[s] @ q_t[m1:m1 + n_modes])
+        a0, c0 = _marker_frame(q, f0, f0, 0, reference0[s], local0[s], rigid)
+        p0, v0 = _marker_motion(q, q_t, f0, f0, 0, reference0[s], a0, c0, rigid)
+        a1, x1 = _marker_frame(q, f1, m1, n_modes, reference1[s], centre1[s], phi1[s])
+        p1, v1 = _marker_motion(q, q_t, f1, m1, n_modes, reference1[s], a1, x1, phi1[s])
         local = stiffness[s] * (a0.T @ (p1 - p0) - offset[s]) + damping[s] * (a0.T @ (v1 - v0))
         force = a0 @ local                       # on marker 0; minus it on marker 1
-        k = slot0[s]
-        out[k:k + 3] += force
-        out[k + 3:k + 6] += np.cross(c0, local)
-        back = -(a1.T @ force)
-        k = slot1[s]
-        out[k:k + 3] -= force
-        out[k + 3:k + 6] += np.cross(x1, back)
-        out[k + 6:k + 6 + n_modes] += phi1[s].T @ back
+        _add_marker_load(out[slot0[s]:slot0[s] + 6], a0, c0, rigid, rigid, force, no_torque)
+        _add_marker_load(out[slot1[s]:slot1[s] + 6 + n_modes], a1, x1, phi1[s], no_rotation, -force, no_torque)

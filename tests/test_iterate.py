@@ -170,18 +170,16 @@ def test_friction_sweep_on_a_dask_local_cluster(small_config, tmp_path):
 
 
 class _Here:
-    """An executor that runs each job at once, in this process, and counts them."""
+    """corrsim's in-process executor, counting the jobs it is given."""
 
     def __init__(self):
-        self.submitted = 0
+        from corrsim.pool import InProcess
+
+        self.submitted, self._pool = 0, InProcess()
 
     def submit(self, function, *args):
-        from concurrent.futures import Future
-
         self.submitted += 1
-        future = Future()
-        future.set_result(function(*args))
-        return future
+        return self._pool.submit(function, *args)
 
 
 class _Replay:
