@@ -320,15 +320,17 @@ def iterate_cmd(passes, passes_per_iteration, friction, speed, model, config_fil
 @click.option("--passes", help="Comma-separated total passage counts.")
 @click.option("--passes-per-iteration", help="Comma-separated passages per iteration.")
 @click.option("--seed", help="Comma-separated roughness seeds.")
+@click.option("--set", "settings", multiple=True, metavar="SECTION.KEY=V1,V2",
+              help="Any value of the study config, e.g. track_model.pad_stiffness_lateral=60e6,90e6 (repeatable).")
 @click.option("--config", "config_file", type=click.Path(dir_okay=False), help="Base study configuration (TOML).")
 @click.option("--workers", type=int, default=2, show_default=True, help="Parallel runs on this machine.")
 @click.option("--scheduler", help="Dask scheduler address (tcp://host:8786), or 'local' for a LocalCluster.")
 @click.option("--out", default="corrsim-sweep", show_default=True, type=click.Path(file_okay=False),
               help="Directory of the run directories.")
-def sweep_cmd(friction, speed, passes, passes_per_iteration, seed, config_file, workers, scheduler, out):
+def sweep_cmd(friction, speed, passes, passes_per_iteration, seed, settings, config_file, workers, scheduler, out):
     """Independent corrsim iterate runs over parameter lists, on a process pool or a Dask cluster."""
     from corrsim.config import load_config
-    from corrsim.sweep import parse_list, run_sweep
+    from corrsim.sweep import parse_list, parse_settings, run_sweep
 
     if workers < 1:
         raise click.BadParameter("--workers must be at least 1")
@@ -337,6 +339,7 @@ def sweep_cmd(friction, speed, passes, passes_per_iteration, seed, config_file, 
               "passes_per_iteration": parse_list(passes_per_iteration, int, "passes-per-iteration"),
               "seed": parse_list(seed, int, "seed")}
     values = {k: v for k, v in values.items() if v}
+    values.update(parse_settings(settings))
     _json(run_sweep(load_config(config_file), values, out, workers, scheduler))
 
 

@@ -2,7 +2,9 @@
 
 Every combination of the given lists (e.g. friction 0.2, 0.3, 0.4, 0.6) becomes one run directory
 ``OUT/friction=0.3[,speed=30]`` holding a complete ``corrsim iterate`` run (so each one resumes on its own and
-``corrsim report`` works on it). Runs go to a local process pool (``workers``) or to a Dask distributed
+``corrsim report`` works on it). Besides the study's own values, any number, word or flag of the study
+configuration can be swept by its dotted name (``track_model.pad_stiffness_lateral``: ``--set
+track_model.pad_stiffness_lateral=60e6,73e6,90e6``); a value takes the type of the default it replaces. Runs go to a local process pool (``workers``) or to a Dask distributed
 cluster (``scheduler``: a scheduler address, or ``"local"`` for a ``dask.distributed.LocalCluster`` on this
 machine). Only plain data crosses process boundaries: the configuration as a dict and the directory path;
 each worker builds its own Exudyn model (solved systems do not pickle). Inside a sweep every run re-evaluates
@@ -38,23 +40,79 @@ def _run_one(job: dict) -> dict:
                 "error": (str(exc).splitlines() or [repr(exc)])[0]}
 
 
+def _typed(name: str, default, text):
+    """``text`` (a value given on the command line, or already typed) as the type of the config's ``default``."""
+    if not isinstance(text, str):
+        return text
+    word = text.strip()
+    if isinstance(default, bool):
+        if word.lower() not in ("true", "false"):
+            raise ConfigError(f"--set {name} takes true or false, got {word!r}")
+        return word.lower() == "true"
+    if isinstance(default, (int, float)):
+        try:
+            value = float(word)
+        except ValueError:
+            raise ConfigError(f"--set {name} takes numbers, got {word!r}") from None
+        if isinstance(default, int):
+            if not value.is_integer():
+                raise ConfigError(f"--set {name} takes whole numbers, got {word!r}")
+            return int(value)
+        return value
+    if isinstance(default, str):
+        return word
+    raise ConfigError(f"--set {name}: a {type(default).__name__} cannot be swept (numbers, words and flags can)")
+
+
+def _config_values(data: dict, values: dict) -> dict:
+    """The dotted names of ``values`` (``section.key``) checked against the config dict ``data`` and typed;
+    {section: {key: [values]}}."""
+    out = {}
+    for name, items in values.items():
+        section, _, key = name.partition(".")
+        table = data.get(section)
+        if not key or not isinstance(table, dict) or key not in table:
+            known = ", ".join(s for s, t in data.items() if isinstance(t, dict))
+            raise ConfigError(f"cannot sweep {name!r}: give SECTION.KEY of the study config (sections: {known})")
+        if (section, key) in (("contact", "workers"),):
+            raise ConfigError(f"cannot sweep {name}: a sweep runs each study in one process")
+        typed = [_typed(name, table[key], v) for v in items]
+        if len(set(map(repr, typed))) < len(typed):
+            raise ConfigError(f"--set {name} lists a value twice: each value would be the same run")
+        out.setdefault(section, {})[key] = typed
+    return out
+
+
 def plan(base: Config, values: dict, out) -> list:
-    """The jobs of a sweep: one per combination of ``values`` ({"friction": [0.2, 0.6], ...})."""
-    unknown = [k for k in values if k not in SWEEPABLE]
+    """The jobs of a sweep: one per combination of ``values`` ({"friction": [0.2, 0.6], ...}; other config
+    values by dotted name, {"track_model.pad_stiffness_lateral": [6e7, 9e7]})."""
+    unknown = [k for k in values if k not in SWEEPABLE and "." not in k]
     if unknown:
-        raise ConfigError(f"cannot sweep {', '.join(unknown)} (sweepable: {', '.join(SWEEPABLE)})")
-    names = [k for k in SWEEPABLE if values.get(k)]
+        raise ConfigError(f"cannot sweep {', '.join(unknown)} (sweepable: {', '.join(SWEEPABLE)}, or any "
+                          "SECTION.KEY of the study config with --set)")
+    names = [k for k in SWEEPABLE if values.get(k)] + [k for k in values if "." in k and values[k]]
+    twice = [k for k in names if k.startswith("study.") and k.partition(".")[2] in names]
+    if twice:
+        raise ConfigError(f"{twice[0]} is swept twice (also by --{twice[0][6:].replace('_', '-')})")
     if not names:
         raise ConfigError("give at least one parameter list to sweep, e.g. --friction 0.2,0.3,0.4,0.6")
+    base_data = replace(base, contact=replace(base.contact, workers=1)).to_dict()
+    dotted = _config_values(base_data, {k: values[k] for k in names if "." in k})
+    lists = [values[k] if "." not in k else dotted[k.partition(".")[0]][k.partition(".")[2]] for k in names]
     jobs = []
-    for combo in itertools.product(*(values[k] for k in names)):
-        study = {k: v for k, v in zip(names, combo)}
+    for combo in itertools.product(*lists):
+        chosen = dict(zip(names, combo))
+        study = {k: v for k, v in chosen.items() if "." not in k}
         config = replace(base, study=replace(base.study, **study), contact=replace(base.contact, workers=1))
         data = config.to_dict()
+        for name, value in chosen.items():
+            if "." in name:
+                section, _, key = name.partition(".")
+                data[section][key] = value
         build_study(load_config(None, data))          # validate every combination before any run starts
-        label = ",".join(f"{k}={v!r}" for k, v in study.items())
+        label = ",".join(f"{k}={v!r}" for k, v in chosen.items())
         cmd = "corrsim sweep (" + label + ")"
-        jobs.append({"config": data, "out": str(Path(out) / label), "values": study, "command": cmd})
+        jobs.append({"config": data, "out": str(Path(out) / label), "values": chosen, "command": cmd})
     outs = [j["out"] for j in jobs]
     if len(set(outs)) < len(outs):
         twice = sorted({o for o in outs if outs.count(o) > 1})[0]
@@ -91,6 +149,21 @@ def run_sweep(base, values: dict, out, workers: int = 2, scheduler: str | None =
     return summary
 
 
+def parse_settings(settings) -> dict:
+    """``--set SECTION.KEY=V1,V2`` options (repeatable) as {"SECTION.KEY": ["V1", "V2"]} (typed by :func:`plan`)."""
+    out = {}
+    for text in settings or ():
+        name, eq, listed = text.partition("=")
+        name = name.strip()
+        items = [v for v in listed.split(",") if v.strip()]
+        if not eq or "." not in name or not items:
+            raise ConfigError(f"--set takes SECTION.KEY=V1,V2,..., got {text!r}")
+        if name in out:
+            raise ConfigError(f"--set {name} is given twice: list all its values in one --set")
+        out[name] = items
+    return out
+
+
 def parse_list(text: str | None, kind=float, name: str = "") -> list | None:
     if text is None:
         return None
@@ -108,4 +181,4 @@ def parse_list(text: str | None, kind=float, name: str = "") -> list | None:
     return values
 
 
-__all__ = ["plan", "run_sweep", "parse_list"]
+__all__ = ["plan", "run_sweep", "parse_list", "parse_settings"]

@@ -31,6 +31,19 @@ def _fails_cleanly(args, message):
     return lines[0]
 
 
+def test_sweep_set_bad_names_and_values(tmp_path):
+    out = ["--out", str(tmp_path / "s")]
+    _fails_cleanly(["sweep", "--set", "track_model.pad_stiffnes=1e6", *out], "cannot sweep 'track_model.pad_stiffnes'")
+    _fails_cleanly(["sweep", "--set", "track_model.rail_mass=60,abc", *out], "takes numbers, got 'abc'")
+    _fails_cleanly(["sweep", "--set", "track_model.rail_mass=-60", *out], "rail_mass must be positive")
+    _fails_cleanly(["sweep", "--set", "study.passes=2.5", *out], "takes whole numbers")
+    _fails_cleanly(["sweep", "--set", "rail_mass=60", *out], "SECTION.KEY=V1,V2")
+    _fails_cleanly(["sweep", "--friction", "0.3", "--set", "study.friction=0.6", *out], "swept twice")
+    _fails_cleanly(["sweep", "--set", "contact.workers=1,2", *out], "one process")
+    _fails_cleanly(["sweep", "--set", "track_model.rail_mass=60,60.0", *out], "lists a value twice")
+    assert not (tmp_path / "s").exists()
+
+
 def test_negative_seed_and_unwritable_out_for_roughness(tmp_path):
     _fails_cleanly(["roughness", "generate", "--iso3095", "--seed", "-1", "--out", str(tmp_path / "r.csv")],
                    "--seed must be a non-negative integer")

@@ -169,6 +169,26 @@ def test_friction_sweep_on_a_dask_local_cluster(small_config, tmp_path):
     assert res.exit_code == 2 and "at least one parameter list" in res.output
 
 
+def test_sweep_any_config_value_by_its_dotted_name(small_config, tmp_path):
+    from corrsim.config import load_config
+    from corrsim.study import build_study
+    from corrsim.sweep import parse_settings, plan
+
+    base = load_config(small_config)
+    values = {"friction": [0.3], **parse_settings(["track_model.pad_stiffness_lateral=60e6,9e7",
+                                                    "study.flexible=false"])}
+    jobs = plan(base, values, tmp_path)
+    assert [Path(j["out"]).name for j in jobs] == [
+        f"friction=0.3,track_model.pad_stiffness_lateral={k!r},study.flexible=False" for k in (6e7, 9e7)]
+    for job, k in zip(jobs, (6e7, 9e7)):
+        study = build_study(load_config(None, job["config"]))     # what the worker builds
+        assert study.track_parameters.pad_stiffness_lateral == k
+        assert study.config.study.flexible is False and study.config.study.friction == 0.3
+        # everything else is the base study's
+        assert study.track_parameters.pad_damping_lateral == base.track_model.pad_damping_lateral
+        assert job["values"] == {"friction": 0.3, "track_model.pad_stiffness_lateral": k, "study.flexible": False}
+
+
 class _Here:
     """corrsim's in-process executor, counting the jobs it is given."""
 
