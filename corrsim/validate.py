@@ -160,19 +160,24 @@ def tie_mode(frequency: float, modes: list, wheelset: int = 1, tolerance: float 
     return best
 
 
-def tf_peaks(wavelength, magnitude, speed: float, modes=None, wheelset: int = 1, n: int = 6) -> list:
+def tf_peaks(wavelength, magnitude, speed: float, modes=None, wheelset: int = 1, n: int = 6, phase=None,
+             passes: int | None = None) -> list:
     """Distinct peaks of a TF magnitude over 1/12-octave bands (wavelength in m, any order): local maxima whose
     prominence on a log scale is at least :data:`PEAK_PROMINENCE` (scipy.signal.find_peaks), largest first, at
     most ``n``; each {wavelength (m), frequency (Hz) = speed / wavelength, magnitude, coupled_mode (Hz or
-    None)}."""
+    None)}. Given the TF's ``phase`` (rad) and the ``passes`` of an iteration, each peak also holds its phase
+    (rad) and ``growth_db``: what this wheelset's wear alone does to the band in one iteration,
+    20 log10 |1 - passes H| (dB). The rail loses passes H R, so only a phase beyond +/-90 degrees (wear in the
+    troughs) makes a peak grow; a large |H| near 0 degrees wears the crests down."""
     from scipy.signal import find_peaks
 
     wl = np.asarray(wavelength, dtype=float)
     mag = np.asarray(magnitude, dtype=float)
+    ph = np.zeros_like(mag) if phase is None else np.asarray(phase, dtype=float)
     ok = np.isfinite(mag) & (mag > 0)
-    wl, mag = wl[ok], mag[ok]
+    wl, mag, ph = wl[ok], mag[ok], ph[ok]
     order = np.argsort(wl)
-    wl, mag = wl[order], mag[order]
+    wl, mag, ph = wl[order], mag[order], ph[order]
     if mag.size < 3:
         return []
     idx, _ = find_peaks(np.log(mag), prominence=PEAK_PROMINENCE)
@@ -180,8 +185,12 @@ def tf_peaks(wavelength, magnitude, speed: float, modes=None, wheelset: int = 1,
     out = []
     for i in idx:
         f = speed / wl[i]
-        out.append({"wavelength": float(wl[i]), "frequency": float(f), "magnitude": float(mag[i]),
-                    "coupled_mode": tie_mode(f, modes or [], wheelset)})
+        peak = {"wavelength": float(wl[i]), "frequency": float(f), "magnitude": float(mag[i]),
+                "coupled_mode": tie_mode(f, modes or [], wheelset)}
+        if phase is not None and passes:
+            peak["phase"] = float(ph[i])
+            peak["growth_db"] = float(20.0 * np.log10(abs(1.0 - passes * mag[i] * np.exp(1j * ph[i]))))
+        out.append(peak)
     return out
 
 
@@ -741,7 +750,8 @@ def run_validation(out, quick: bool = False, workers: int = 2, reference_run=Non
         tfs[case.key] = {}
         for w, (wl, mag, phase) in transfer_function_of(run).items():
             tfs[case.key][w] = {"wavelength": wl, "magnitude": mag, "phase": phase,
-                                "peaks": tf_peaks(wl, mag, speed, modes[case.key], w)}
+                                "peaks": tf_peaks(wl, mag, speed, modes[case.key], w, phase=phase,
+                                                  passes=base.study.passes_per_iteration)}
     transfer = {}
     for key, per_ws in tfs.items():
         for w, entry in per_ws.items():
@@ -825,10 +835,20 @@ def report_markdown(summary: dict) -> str:
     lines += [f"| {_cell(s['figure'])} | {_cell(s['statement'])} | {_cell(s['thesis'])} | {_cell(s['corrsim'])} | "
               f"{mark[s['holds']]} |" for s in summary["statements"]]
     lines += ["", "## Transfer-function peaks (1/12-octave bands, largest first)", "",
-              "| case | peaks: wavelength (frequency) \\|H\\| -> coupled mode |", "|---|---|"]
+              "Each peak: wavelength (frequency), |H|, the phase of H, the growth of that band in one iteration "
+              "from this wheelset's wear alone (20 log10 \\|1 - N H\\|, N passages per iteration: a phase within "
+              "+/-90 degrees wears the band down), and the coupled mode it is tied to.", "",
+              "| case | peaks: wavelength (frequency) \\|H\\|, phase, growth per iteration -> coupled mode |",
+              "|---|---|"]
     for key, entry in summary["transfer_functions"].items():
+        def growth(p):
+            if "phase" not in p:
+                return ""
+            return f", {math.degrees(p['phase']):+.0f} deg, {p['growth_db']:+.2f} dB"
+
         peaks = "; ".join(f"{p['wavelength'] * 100:.1f} cm ({p['frequency']:.0f} Hz) {p['magnitude']:.2e}"
-                          + (f" -> {p['coupled_mode']:.1f} Hz" if p["coupled_mode"] else "") for p in entry["peaks"])
+                          + growth(p) + (f" -> {p['coupled_mode']:.1f} Hz" if p["coupled_mode"] else "")
+                          for p in entry["peaks"])
         lines.append(f"| {key} | {peaks or 'none'} |")
     lines += ["", "## Figures", ""]
     for name, path in summary["figures"].items():

@@ -36,6 +36,45 @@ def test_tf_peaks_finds_distinct_peaks_largest_first_and_ties_them_to_modes():
     assert second["coupled_mode"] is None
 
 
+def test_tf_peak_growth_follows_the_phase_of_the_wear():
+    """The growth a peak reports is what the rail update R - N dZ does to that band: wear on the crests
+    (phase 0) wears a band down, wear in the troughs (phase 180 deg) grows it, a quarter wavelength
+    behind (-90 deg) barely changes it."""
+    from corrsim.roughness import band_centres, transfer_function
+
+    dx, length, passes = 1e-3, 10.0, 2000
+    x = np.arange(0.0, length, dx)
+    centres = band_centres(0.02, 0.2, 12)
+    # whole wavelengths on the section (no leakage); the wear's depth per passage is a fraction c of the
+    # roughness, largest at the 4 cm band, shifted by a phase
+    picked = [length / round(length / c) for c in centres[::4]]
+    main = min(picked, key=lambda w: abs(w - 0.04))
+    for phase_deg in (0.0, 180.0, -90.0):
+        rough = np.zeros_like(x)
+        wear = np.zeros_like(x)
+        for j, wl in enumerate(picked):
+            c = 1e-4 if wl == main else 1e-5
+            theta = 2 * math.pi * x / wl + 0.7 * j
+            rough += 1e-6 * np.cos(theta)
+            wear += c * 1e-6 * np.cos(theta + math.radians(phase_deg))
+        wl12, h = transfer_function(rough, wear, dx, 0.02, 0.2, 12)
+        ok = np.isfinite(h)
+        peaks = tf_peaks(wl12[ok], np.abs(h[ok]), SPEED, phase=np.angle(h[ok]), passes=passes)
+        first = peaks[0]
+        assert abs(first["wavelength"] / main - 1) < 2 ** (1 / 24) - 1
+        assert abs(np.exp(1j * first["phase"]) - np.exp(1j * math.radians(phase_deg))) < 0.02   # 1 degree
+        # the band after one iteration, from the rail update itself
+        after = rough - passes * wear
+        k = 2 * math.pi / main
+        amp = lambda z: abs(np.sum(z * np.exp(-1j * k * x))) * 2 / x.size
+        measured = 20 * math.log10(amp(after) / amp(rough))
+        assert first["growth_db"] == pytest.approx(measured, abs=0.05)
+        expected = {0.0: 20 * math.log10(0.8), 180.0: 20 * math.log10(1.2), -90.0: 10 * math.log10(1.04)}
+        assert measured == pytest.approx(expected[phase_deg], abs=0.02)
+    assert tf_peaks(wl12[ok], np.abs(h[ok]), SPEED)[0].keys() == {"wavelength", "frequency", "magnitude",
+                                                                  "coupled_mode"}
+
+
 def test_tf_peaks_ignores_ripple_below_the_prominence():
     wl = _bands()
     mag = 1e-5 * (1 + 0.05 * np.sin(np.arange(wl.size)))        # 5 % ripple: no distinct peak
