@@ -553,9 +553,22 @@ def mode_statements(rigid: list, flexible: list) -> list:
     return rows
 
 
-def tf_statements(tfs: dict, ratios: dict, growth: dict, speed: float) -> list:
+def fastest_growth(entry: dict, passes: int, low: float = 0.03, high: float = 0.2) -> tuple:
+    """The band of a TF (``{"wavelength", "magnitude", "phase"}``, 1/12-octave) between ``low`` and ``high`` (m)
+    that one wheelset's wear grows fastest in one iteration of ``passes``: (growth 20 log10 |1 - passes H| in
+    dB, its wavelength in m)."""
+    best = (-math.inf, float("nan"))
+    for w, m, ph in zip(entry["wavelength"], entry["magnitude"], entry["phase"]):
+        if low <= w <= high:
+            g = 20.0 * math.log10(abs(1.0 - passes * m * complex(math.cos(ph), math.sin(ph))))
+            best = max(best, (g, float(w)))
+    return best
+
+
+def tf_statements(tfs: dict, ratios: dict, growth: dict, speed: float, passes: int = 2000) -> list:
     """Rows for figs. 4.11-4.15 from the cases' peaks (``tfs[key][wheelset] = {"wavelength", "magnitude",
-    "peaks"}``), their worn-volume ratios and their first-iteration dominant-band growth (dB)."""
+    "phase", "peaks"}``), their worn-volume ratios and their first-iteration dominant-band growth (dB);
+    ``passes`` per iteration."""
     rows = []
     lead, trail = tfs["flexible_mu0.6"][1], tfs["flexible_mu0.6"][2]
 
@@ -629,6 +642,12 @@ def tf_statements(tfs: dict, ratios: dict, growth: dict, speed: float) -> list:
                      "(predecessor model; field tests with a friction modifier)", "almost no growth below 0.3",
                      "largest |H| (3-20 cm) " + ", ".join(f"mu {mu}: {v / top(flex):.2f}" for mu, v in low_peaks.items())
                      + " of mu 0.6", all(v <= 0.5 * top(flex) for v in low_peaks.values())))
+    fast = {mu: fastest_growth(tfs[f"flexible_mu{mu:g}"][1], passes) for mu in (0.2, 0.3, 0.6)}
+    rows.append(_row("4.14", "mu <= 0.3: the leading wheelset's fastest-growing TF band (3-20 cm, phase included: "
+                     "20 log10|1 - N H|) grows at most half as fast as at mu 0.6", "almost no growth below 0.3",
+                     ", ".join(f"mu {mu}: {g:+.2f} dB ({w * 100:.1f} cm)" for mu, (g, w) in fast.items())
+                     + f" per {passes} passages", fast[0.6][0] > 0
+                     and all(fast[mu][0] <= 0.5 * fast[0.6][0] for mu in (0.2, 0.3))))
     rows.append(_row("4.14", "mu <= 0.3: the dominant band grows at most half as fast as at mu 0.6 (first "
                      "iteration)", "almost no growth below 0.3",
                      ", ".join(f"mu {mu}: {growth.get(f'flexible_mu{mu:g}', float('nan')):+.2f} dB"
@@ -778,7 +797,8 @@ def run_validation(out, quick: bool = False, workers: int = 2, reference_run=Non
     kalker = {p: kalker_against_hertz(studies[key02], run_in02, p) for p in KALKER_POSITIONS}
 
     statements = (curving_statements(steady, onset, root_onset) + mode_statements(modes["rigid_mu0.6"], modes["flexible_mu0.6"])
-                  + kalker_statements(kalker) + tf_statements(tfs, ratios, growth, speed))
+                  + kalker_statements(kalker) + tf_statements(tfs, ratios, growth, speed,
+                                                                            base.study.passes_per_iteration))
     long_term = None
     if reference is not None:
         from .iterate import final_summary, load_results
@@ -857,6 +877,6 @@ def report_markdown(summary: dict) -> str:
 
 
 __all__ = ["CASES", "Case", "case_config", "run_validation", "tf_peaks", "tie_mode", "own_energy", "band_phase",
-           "translation_per_iteration", "kalker_against_hertz", "steady_values", "per_wheel", "curving_history",
+           "translation_per_iteration", "kalker_against_hertz", "fastest_growth", "steady_values", "per_wheel", "curving_history",
            "flange_onset", "curving_statements", "mode_statements", "tf_statements", "kalker_statements",
            "long_term_statements", "report_markdown"]

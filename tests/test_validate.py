@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from corrsim.validate import (band_phase, case_config, CASES, curving_statements, in_band, per_wheel,
-                              reference_config, steady_values, tf_peaks, tie_mode)
+                              reference_config, steady_values, tf_peaks, tie_mode, fastest_growth)
 
 SPEED = 30 / 3.6
 
@@ -73,6 +73,15 @@ def test_tf_peak_growth_follows_the_phase_of_the_wear():
         assert measured == pytest.approx(expected[phase_deg], abs=0.02)
     assert tf_peaks(wl12[ok], np.abs(h[ok]), SPEED)[0].keys() == {"wavelength", "frequency", "magnitude",
                                                                   "coupled_mode"}
+
+
+def test_fastest_growth_takes_the_phase_not_the_largest_magnitude():
+    # the largest |H| wears the crests (0 deg); a smaller one in the troughs (180 deg) is what grows;
+    # a growing band outside 3-20 cm does not count
+    entry = {"wavelength": [0.04, 0.1, 0.3], "magnitude": [2e-4, 5e-5, 1e-3], "phase": [0.0, math.pi, math.pi]}
+    g, w = fastest_growth(entry, 2000)
+    assert w == 0.1 and g == pytest.approx(20 * math.log10(1.1))
+    assert fastest_growth({**entry, "phase": [0.0, 0.0, math.pi]}, 2000)[0] == pytest.approx(20 * math.log10(0.9))
 
 
 def test_tf_peaks_ignores_ripple_below_the_prominence():
