@@ -695,6 +695,12 @@ def long_term_statements(summary: dict, shifts: list, wavelength: float) -> list
                  "4 cm (field: 4.5-5 cm and 8-10 cm)",
                  f"{dom * 100:.1f} cm, {growth:+.1f} dB over the initial level" if dom else "none",
                  dom is not None and in_band(dom, 0.036, 0.045))]
+    # the field campaigns on the same curve (thesis section 4.1): largest levels at about 5 and 10 cm (2015),
+    # 4.5 and 8 cm (2008)
+    rows.append(_row("4.1/4.16", "after 40,000 passages the dominant corrugation lies at a wavelength the field "
+                     "measurements on this curve show (section 4.1)", "field: 4.5-5 cm and 8-10 cm",
+                     f"{dom * 100:.1f} cm" if dom else "none",
+                     dom is not None and (in_band(dom, 0.045, 0.05) or in_band(dom, 0.08, 0.10))))
     mean = float(np.mean(shifts)) if shifts else float("nan")
     rows.append(_row("4.16", "the growing corrugation translates backwards against the travelling direction",
                      "backwards", f"{wavelength * 100:.1f} cm band: mean shift {mean * 1e3:+.2f} mm per iteration "

@@ -8,7 +8,8 @@ import pandas as pd
 import pytest
 
 from corrsim.validate import (band_phase, case_config, CASES, curving_statements, in_band, per_wheel,
-                              reference_config, steady_values, tf_peaks, tie_mode, fastest_growth)
+                              reference_config, steady_values, tf_peaks, tie_mode, fastest_growth,
+                              long_term_statements)
 
 SPEED = 30 / 3.6
 
@@ -262,3 +263,16 @@ def test_mode_verdicts_read_the_energy_groups_by_shape_name():
     assert rows == {"4.6": True, "4.6a": True, "4.6b-d": True, "4.7a": True, "4.7b": True, "4.7c-e": True}
     flexible[1]["energy"] = {anti: 0.9}
     assert {r["figure"]: r["holds"] for r in mode_statements(rigid, flexible)}["4.7b"] is False
+
+
+def test_long_term_rows_compare_the_dominant_band_with_the_thesis_and_the_field():
+    def holds(dom):
+        rows = long_term_statements({"dominant_wavelength": dom, "growth_per_iteration_db": [1.0, 2.0]}, [-1e-4], dom)
+        return [r["holds"] for r in rows[:2]]
+
+    # 1/3-octave band centres: 4 cm is the thesis' result, 5 and 10 cm the field's (8-10 cm, 4.5-5 cm)
+    assert holds(0.0398) == [True, False]
+    assert holds(0.1) == [False, True]
+    assert holds(0.0501) == [False, True]
+    assert holds(0.0631) == [False, False]
+    assert holds(0.0794) == [False, True]           # its band (7.1-8.9 cm) reaches into 8-10 cm
