@@ -47,6 +47,11 @@ class TrackParameters:
     * vertical pad stiffness and damping, ballast damping, sleeper mass: Zhai et al. (JSV 270, 2004).
     * rail mass (the rail moving with one wheel), sleeper roll inertia, lateral ballast and the rail-to-ground
       springs (the continuous rail's bending stiffness, undamped as in the thesis): assumptions of this model.
+      The lateral ballast decides a result: it sets the coupled mode near 75 Hz (track lateral motion with the
+      wheelset's first symmetric bending and antisymmetric torsion), and the reference study's dominant band
+      grows 12-16 % above that mode's frequency: 10 cm at 50 MN/m, 10.6 and 8.9 cm at 30 and 80 MN/m
+      (``docs/validation.md``, one-iteration parameter study). A measured lateral receptance below 100 Hz
+      would fix it (:func:`calibrate`).
     """
 
     rail_mass: float = 60.0                  # effective rail mass per rail moving with the wheel
