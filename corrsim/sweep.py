@@ -136,6 +136,8 @@ def run_sweep(base, values: dict, out, workers: int = 2, scheduler: str | None =
             s = r["summary"]
             row.update({k: s.get(k) for k in ("passes", "dominant_wavelength", "leading_trailing_wear_ratio",
                                               "max_wear_depth")})
+            growth = s.get("growth_per_iteration_db") or [None]
+            row["dominant_growth_db"] = growth[-1]          # the dominant band over the whole run (dB)
             row["wear_volume"] = s.get("wear_volume")
         else:
             row["error"] = r["error"]

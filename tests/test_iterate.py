@@ -157,6 +157,7 @@ def test_friction_sweep_on_a_dask_local_cluster(small_config, tmp_path):
         # the sweep's row is that run's result, and the friction reached its dynamics: FASTSIM's creep force
         # never exceeds mu N, and at 0.6 the curving leading wheelset uses more than 0.3 of it
         assert row["wear_volume"] == json.loads((run / "summary.json").read_text())["wear_volume"]
+        assert row["dominant_growth_db"] == json.loads((run / "summary.json").read_text())["growth_per_iteration_db"][-1]
         c = pd.read_parquet(run / "iterations" / "0001" / "dynamics" / "contacts.parquet")
         ratio[mu] = float((np.hypot(c.fx, c.fy) / c.normal_force).max())
         assert ratio[mu] <= mu * (1 + 1e-9)

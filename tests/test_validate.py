@@ -276,3 +276,24 @@ def test_long_term_rows_compare_the_dominant_band_with_the_thesis_and_the_field(
     assert holds(0.0501) == [False, True]
     assert holds(0.0631) == [False, False]
     assert holds(0.0794) == [False, True]           # its band (7.1-8.9 cm) reaches into 8-10 cm
+
+
+def test_tf_figure_draws_the_phase_panel_when_every_curve_has_a_phase(tmp_path):
+    import struct
+
+    from corrsim.validation_figures import tf_figure
+
+    wl = _bands()
+    entry = {"wavelength": wl, "magnitude": 1e-5 * (1 + wl), "phase": np.linspace(-3, 3, wl.size),
+             "peaks": [{"wavelength": 0.04, "frequency": 208.0, "magnitude": 1.4e-5, "coupled_mode": 210.0}]}
+    plain = {k: v for k, v in entry.items() if k != "phase"}
+
+    def height(path):
+        with open(path, "rb") as f:
+            head = f.read(24)
+        assert head[:8] == b"\x89PNG\r\n\x1a\n"
+        return struct.unpack(">II", head[16:24])[1]
+
+    both = tf_figure(tmp_path / "both.png", [("a", entry, "C0-")], "t", annotate=True)
+    one = tf_figure(tmp_path / "one.png", [("a", entry, "C0-"), ("b", plain, "C1-")], "t")
+    assert height(both) > 1.3 * height(one)        # 6.5 against 4.5 inches: the phase panel is there
