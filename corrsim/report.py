@@ -3,7 +3,7 @@
 Writes into ``DIR/report/``: ``rail_surface.png`` (rail roughness along the section after 0, 1/4, 1/2, 3/4 and
 all iterations, offset like the thesis' fig. 4.16a), ``spectra.png`` (1/3-octave roughness levels, initial and
 final, with the ISO 3095 limit), ``transfer_function.png`` (|H| = |dZ / R| per wheelset in 1/12-octave bands,
-first iteration, thesis fig. 4.11), ``wear.png`` (worn volume per wheelset and the mean wear depth across the
+first iteration, thesis fig. 4.11, and the phase of H, which decides whether a band grows), ``wear.png`` (worn volume per wheelset and the mean wear depth across the
 rail head) and ``summary.json`` (dominant wavelength, band levels, wear per wheelset, growth per iteration).
 """
 
@@ -19,7 +19,7 @@ from .errors import ConfigError
 from .iterate import final_summary, load_results
 from .rail_state import RailState
 from .rundir import RunDirectory
-from .spectra import band_mean, kept, rail_line
+from .spectra import band_mean, fastest_growth, kept, rail_line
 from .store import atomic_write_json
 
 
@@ -90,6 +90,52 @@ def _save_tf(fig, ax, path: Path, ylabel: str, title: str, legend_size: int) -> 
     fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
+
+
+def tf_figure(path: Path, curves: list, title: str, speed: float | None = None, annotate: bool = False) -> Path:
+    """A TF figure: ``curves`` = [(label, entry, style)], entry {"wavelength", "magnitude", "peaks"} and, if
+    every entry has it, "phase" (rad), drawn in a second panel: a band grows only where the phase lies beyond
+    +/-90 degrees (the rail loses N H R per iteration), so the panel shades the band that wears down."""
+    import matplotlib.pyplot as plt
+
+    with_phase = all("phase" in entry for _, entry, _ in curves)
+    if with_phase:
+        fig, (ax, axp) = plt.subplots(2, 1, figsize=(7.5, 6.5), sharex=True, height_ratios=(3, 2))
+    else:
+        fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    for label, entry, style in curves:
+        wl, mag = np.asarray(entry["wavelength"]), np.asarray(entry["magnitude"])
+        ok = np.isfinite(mag) & (mag > 0)
+        ax.loglog(wl[ok] * 100, mag[ok], style, lw=0.9, label=label)
+        if with_phase:
+            axp.semilogx(wl[ok] * 100, np.degrees(np.asarray(entry["phase"])[ok]), style, lw=0.9, label=label)
+        if annotate:
+            for p in entry["peaks"][:4]:
+                text = f"{p['wavelength'] * 100:.1f} cm\n{p['frequency']:.0f} Hz"
+                if p["coupled_mode"]:
+                    text += f" ({p['coupled_mode']:.0f})"
+                ax.annotate(text, (p["wavelength"] * 100, p["magnitude"]), fontsize=6, ha="center",
+                            xytext=(0, 6), textcoords="offset points")
+    ax.set_ylabel("|H| = |dZ / R| per passage (-)")
+    ax.set_title(title, fontsize=9)
+    ax.grid(True, which="both", lw=0.3)
+    ax.legend(fontsize=7)
+    bottom = ax
+    if with_phase:
+        axp.axhspan(-90.0, 90.0, color="0.9", zorder=0)
+        axp.text(0.01, 0.5, "wear on the crests: the band wears down", transform=axp.transAxes, fontsize=6,
+                 va="center", color="0.4")
+        axp.set_ylim(-180.0, 180.0)
+        axp.set_yticks([-180, -90, 0, 90, 180])
+        axp.set_ylabel("phase of H (deg)")
+        axp.grid(True, which="both", lw=0.3)
+        bottom = axp
+    _wavelength_axis(bottom)
+    bottom.set_xlabel("wavelength (cm)")
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+    return path
 
 
 def _class_growth_figure(growth: dict, path: Path) -> None:
@@ -196,18 +242,24 @@ def make_report(run_dir, study=None) -> dict:
 
     transfer = transfer_functions(config, run, side)
     summary["transfer_function_peaks"] = {}
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    for w, (band, wl, h) in transfer.items():
+    curves = []
+    passes = config.study.passes_per_iteration
+    for k, (w, (band, wl, h)) in enumerate(transfer.items()):
         mag = np.abs(h)
         ok = np.isfinite(mag) & (mag > 0)
         if not ok.any():
             continue
-        ax.loglog(wl[ok] * 100, mag[ok], label=f"wheelset {w} (u = {band * 1e3:.1f} mm)")
+        entry = {"wavelength": wl[ok], "magnitude": mag[ok], "phase": np.angle(h[ok]), "peaks": []}
+        curves.append((f"wheelset {w} (u = {band * 1e3:.1f} mm)", entry, f"C{k}-"))
+        growth, growth_wl = fastest_growth(entry, passes, 0.0, np.inf)      # over every band of the TF
         summary["transfer_function_peaks"][w] = {"running_band_u": band,
                                                  "wavelength": float(wl[ok][np.argmax(mag[ok])]),
-                                                 "magnitude_per_passage": float(mag[ok].max())}
-    _save_tf(fig, ax, out / "transfer_function.png", "|H| = |dZ / R| per passage (-)",
-             "rail roughness -> wear depth per passage, 1/12-octave bands (iteration 1)", 8)
+                                                 "magnitude_per_passage": float(mag[ok].max()),
+                                                 "fastest_growing": {"wavelength": growth_wl,
+                                                                     "growth_db_per_iteration": growth}}
+    if curves:
+        tf_figure(out / "transfer_function.png", curves,
+                  "rail roughness -> wear depth per passage, 1/12-octave bands (iteration 1)")
 
     classes = sorted({k[len("class_"):].rsplit("_wheelset", 1)[0]
                       for k in _wear_file(run / "iterations" / "0001" / "wear.npz") if k.startswith("class_")})

@@ -70,6 +70,27 @@ def spectra(rail: RailState, side: int, band: float, shortest: float, longest: f
     return out
 
 
+def band_growth_db(h, passes: int):
+    """What a wheelset's wear does to a band of the rail in one iteration of ``passes`` passages, from its
+    transfer function ``h`` = dZ / R (complex, per passage): 20 log10 |1 - passes h| (dB). The rail loses
+    passes h R, so only a phase of h beyond +/-90 degrees (wear in the troughs) makes the band grow."""
+    return 20.0 * np.log10(np.abs(1.0 - passes * np.asarray(h)))
+
+
+def fastest_growth(entry: dict, passes: int, low: float = 0.03, high: float = 0.2) -> tuple:
+    """The band of a TF (``{"wavelength", "magnitude", "phase"}``, 1/12-octave) between ``low`` and ``high`` (m)
+    that one wheelset's wear grows fastest in one iteration of ``passes``: (:func:`band_growth_db` in dB, its
+    wavelength in m); (-inf, nan) if no band lies in the range."""
+    wl = np.asarray(entry["wavelength"], dtype=float)
+    h = np.asarray(entry["magnitude"], dtype=float) * np.exp(1j * np.asarray(entry["phase"], dtype=float))
+    inside = (wl >= low) & (wl <= high) & np.isfinite(h)
+    if not inside.any():
+        return -np.inf, float("nan")
+    g = band_growth_db(h[inside], passes)
+    i = int(np.argmax(g))
+    return float(g[i]), float(wl[inside][i])
+
+
 def levels_of(spec: dict) -> np.ndarray:
     """The 1/3-octave levels of a :func:`spectra` result (NaN where a band has no content)."""
     return np.array([np.nan if b["level_db"] is None else b["level_db"] for b in spec["third_octave"]])

@@ -32,6 +32,7 @@ import numpy as np
 from .config import Config, load_config
 from .errors import ConfigError
 from .rail_state import LEFT
+from .spectra import band_growth_db, fastest_growth
 from .store import atomic_write_json, atomic_write_text
 
 FRICTIONS = (0.2, 0.3, 0.4, 0.6)
@@ -189,7 +190,7 @@ def tf_peaks(wavelength, magnitude, speed: float, modes=None, wheelset: int = 1,
                 "coupled_mode": tie_mode(f, modes or [], wheelset)}
         if phase is not None and passes:
             peak["phase"] = float(ph[i])
-            peak["growth_db"] = float(20.0 * np.log10(abs(1.0 - passes * mag[i] * np.exp(1j * ph[i]))))
+            peak["growth_db"] = float(band_growth_db(mag[i] * np.exp(1j * ph[i]), passes))
         out.append(peak)
     return out
 
@@ -553,18 +554,6 @@ def mode_statements(rigid: list, flexible: list) -> list:
     return rows
 
 
-def fastest_growth(entry: dict, passes: int, low: float = 0.03, high: float = 0.2) -> tuple:
-    """The band of a TF (``{"wavelength", "magnitude", "phase"}``, 1/12-octave) between ``low`` and ``high`` (m)
-    that one wheelset's wear grows fastest in one iteration of ``passes``: (growth 20 log10 |1 - passes H| in
-    dB, its wavelength in m)."""
-    best = (-math.inf, float("nan"))
-    for w, m, ph in zip(entry["wavelength"], entry["magnitude"], entry["phase"]):
-        if low <= w <= high:
-            g = 20.0 * math.log10(abs(1.0 - passes * m * complex(math.cos(ph), math.sin(ph))))
-            best = max(best, (g, float(w)))
-    return best
-
-
 def tf_statements(tfs: dict, ratios: dict, growth: dict, speed: float, passes: int = 2000) -> list:
     """Rows for figs. 4.11-4.15 from the cases' peaks (``tfs[key][wheelset] = {"wavelength", "magnitude",
     "phase", "peaks"}``), their worn-volume ratios and their first-iteration dominant-band growth (dB);
@@ -883,6 +872,6 @@ def report_markdown(summary: dict) -> str:
 
 
 __all__ = ["CASES", "Case", "case_config", "run_validation", "tf_peaks", "tie_mode", "own_energy", "band_phase",
-           "translation_per_iteration", "kalker_against_hertz", "fastest_growth", "steady_values", "per_wheel", "curving_history",
+           "translation_per_iteration", "kalker_against_hertz", "steady_values", "per_wheel", "curving_history",
            "flange_onset", "curving_statements", "mode_statements", "tf_statements", "kalker_statements",
            "long_term_statements", "report_markdown"]

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .report import _save, _wavelength_axis
+from .report import _save, tf_figure
 
 _STYLE = {0.2: "-", 0.3: "-.", 0.4: ":", 0.6: "--"}
 
@@ -195,51 +195,6 @@ def kalker_figure(path: Path, result: dict, study, figure: str) -> Path:
                  f"(N {result['normal_force'] / 1e3:.1f} kN, {result['patches']} Hertz patch(es))", fontsize=9)
     for ax in (a, b):
         ax.grid(True, lw=0.3)
-    fig.tight_layout()
-    _save(fig, path)
-    plt.close(fig)
-    return path
-
-
-def tf_figure(path: Path, curves: list, title: str, speed: float | None = None, annotate: bool = False) -> Path:
-    """A TF figure: ``curves`` = [(label, entry, style)], entry {"wavelength", "magnitude", "peaks"} and, if
-    every entry has it, "phase" (rad), drawn in a second panel: a band grows only where the phase lies beyond
-    +/-90 degrees (the rail loses N H R per iteration), so the panel shades the band that wears down."""
-    plt = _plt()
-    with_phase = all("phase" in entry for _, entry, _ in curves)
-    if with_phase:
-        fig, (ax, axp) = plt.subplots(2, 1, figsize=(7.5, 6.5), sharex=True, height_ratios=(3, 2))
-    else:
-        fig, ax = plt.subplots(figsize=(7.5, 4.5))
-    for label, entry, style in curves:
-        wl, mag = np.asarray(entry["wavelength"]), np.asarray(entry["magnitude"])
-        ok = np.isfinite(mag) & (mag > 0)
-        ax.loglog(wl[ok] * 100, mag[ok], style, lw=0.9, label=label)
-        if with_phase:
-            axp.semilogx(wl[ok] * 100, np.degrees(np.asarray(entry["phase"])[ok]), style, lw=0.9, label=label)
-        if annotate:
-            for p in entry["peaks"][:4]:
-                text = f"{p['wavelength'] * 100:.1f} cm\n{p['frequency']:.0f} Hz"
-                if p["coupled_mode"]:
-                    text += f" ({p['coupled_mode']:.0f})"
-                ax.annotate(text, (p["wavelength"] * 100, p["magnitude"]), fontsize=6, ha="center",
-                            xytext=(0, 6), textcoords="offset points")
-    ax.set_ylabel("|H| = |dZ / R| per passage (-)")
-    ax.set_title(title, fontsize=9)
-    ax.grid(True, which="both", lw=0.3)
-    ax.legend(fontsize=7)
-    bottom = ax
-    if with_phase:
-        axp.axhspan(-90.0, 90.0, color="0.9", zorder=0)
-        axp.text(0.01, 0.5, "wear on the crests: the band wears down", transform=axp.transAxes, fontsize=6,
-                 va="center", color="0.4")
-        axp.set_ylim(-180.0, 180.0)
-        axp.set_yticks([-180, -90, 0, 90, 180])
-        axp.set_ylabel("phase of H (deg)")
-        axp.grid(True, which="both", lw=0.3)
-        bottom = axp
-    _wavelength_axis(bottom)
-    bottom.set_xlabel("wavelength (cm)")
     fig.tight_layout()
     _save(fig, path)
     plt.close(fig)

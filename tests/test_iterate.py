@@ -95,7 +95,7 @@ def test_report_writes_figures_and_summary(finished_run):
 
     # each figure is a PNG of the size it is drawn at (inches x 120 dpi)
     for name, size in (("rail_surface.png", (600, 1080)), ("spectra.png", (540, 840)),
-                       ("transfer_function.png", (540, 840)), ("wear.png", (480, 1200))):
+                       ("transfer_function.png", (780, 900)), ("wear.png", (480, 1200))):
         assert (out / "report" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
         assert matplotlib.image.imread(out / "report" / name).shape[:2] == size, name
     # the report's totals are the run's, and it adds the transfer-function peaks of both re-evaluated wheelsets
@@ -107,6 +107,19 @@ def test_report_writes_figures_and_summary(finished_run):
     for peak in summary["transfer_function_peaks"].values():
         assert 0.02 <= peak["wavelength"] <= 0.64 and peak["magnitude_per_passage"] > 0
         assert -0.035 <= peak["running_band_u"] <= 0.035
+    # the band each wheelset's wear grows fastest: the largest 20 log10|1 - N H| over the TF's bands
+    from corrsim.config import load_config
+    from corrsim.report import transfer_functions
+    from corrsim.study import build_study
+
+    study = build_study(load_config(out / "config.toml"))
+    passes = study.config.study.passes_per_iteration
+    for w, (_, wl, h) in transfer_functions(study.config, out, study.studied_side).items():
+        ok = np.isfinite(h)
+        growth = 20 * np.log10(np.abs(1 - passes * h[ok]))
+        fastest = summary["transfer_function_peaks"][str(w)]["fastest_growing"]
+        assert fastest["growth_db_per_iteration"] == pytest.approx(growth.max(), abs=1e-12)
+        assert fastest["wavelength"] == pytest.approx(wl[ok][np.argmax(growth)])
 
 
 @pytest.mark.parametrize("args, message", [

@@ -8,8 +8,8 @@ import pandas as pd
 import pytest
 
 from corrsim.validate import (band_phase, case_config, CASES, curving_statements, in_band, per_wheel,
-                              reference_config, steady_values, tf_peaks, tie_mode, fastest_growth,
-                              long_term_statements)
+                              reference_config, steady_values, tf_peaks, tie_mode, long_term_statements)
+from corrsim.spectra import fastest_growth
 
 SPEED = 30 / 3.6
 
@@ -281,7 +281,7 @@ def test_long_term_rows_compare_the_dominant_band_with_the_thesis_and_the_field(
 def test_tf_figure_draws_the_phase_panel_when_every_curve_has_a_phase(tmp_path):
     import struct
 
-    from corrsim.validation_figures import tf_figure
+    from corrsim.report import tf_figure
 
     wl = _bands()
     entry = {"wavelength": wl, "magnitude": 1e-5 * (1 + wl), "phase": np.linspace(-3, 3, wl.size),
