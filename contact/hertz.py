@@ -136,7 +136,8 @@ def hertz_from_semi_axes(a: float, b: float, normal_force: float, shear_modulus:
     if long_axis / short_axis > 1e4:
         raise InputError(f"semi-axis ratio {long_axis / short_axis:.3g} too extreme for Hertz")
     m = 1.0 - (short_axis / long_axis) ** 2
-    a_small = 3.0 * normal_force * _k_minus_e_over_m(m) / (2.0 * math.pi * estar * long_axis**3)
+    with np.errstate(over="ignore"):      # an absurd modulus gives inf here; callers refuse non-finite results
+        a_small = 3.0 * normal_force * _k_minus_e_over_m(m) / (2.0 * math.pi * estar * long_axis**3)
     a_big = a_small * (_curvature_ratio(m) if m > _M_CIRCLE else 1.0)
     curv = (a_small, a_big) if a >= b else (a_big, a_small)
     p0 = 3.0 * normal_force / (2.0 * math.pi * a * b)
