@@ -265,7 +265,8 @@ def plan(path, criterion: Criterion, fit_last: int = 5, passages_per_day: float 
         try:
             sweep = json.loads((path / "sweep.json").read_text())
             runs = [(r["out"], {k: v for k, v in r.items() if k in ("friction", "speed", "passes",
-                                                                   "passes_per_iteration", "seed")})
+                                                                   "passes_per_iteration", "seed")
+                                or "." in k})                  # and every value swept with --set
                     for r in sweep["runs"] if r.get("ok")]
         except (OSError, ValueError, KeyError, TypeError) as exc:
             raise ConfigError(f"{path}/sweep.json is unreadable ({exc})") from None

@@ -94,8 +94,9 @@ def _save_tf(fig, ax, path: Path, ylabel: str, title: str, legend_size: int) -> 
 
 def tf_figure(path: Path, curves: list, title: str, speed: float | None = None, annotate: bool = False) -> Path:
     """A TF figure: ``curves`` = [(label, entry, style)], entry {"wavelength", "magnitude", "peaks"} and, if
-    every entry has it, "phase" (rad), drawn in a second panel: a band grows only where the phase lies beyond
-    +/-90 degrees (the rail loses N H R per iteration), so the panel shades the band that wears down."""
+    every entry has it, "phase" (rad), drawn in a second panel. The rail loses N H R per iteration, so a band grows where
+    cos(phase) < N |H| / 2: for N |H| << 1 (0.1-0.3 here), where the phase lies beyond about +/-90 degrees. The
+    panel shades +/-90 degrees, where such a band wears down."""
     import matplotlib.pyplot as plt
 
     with_phase = all("phase" in entry for _, entry, _ in curves)
@@ -123,7 +124,7 @@ def tf_figure(path: Path, curves: list, title: str, speed: float | None = None, 
     bottom = ax
     if with_phase:
         axp.axhspan(-90.0, 90.0, color="0.9", zorder=0)
-        axp.text(0.01, 0.5, "wear on the crests: the band wears down", transform=axp.transAxes, fontsize=6,
+        axp.text(0.01, 0.5, "wear on the crests: the band wears down (N|H| << 1)", transform=axp.transAxes, fontsize=6,
                  va="center", color="0.4")
         axp.set_ylim(-180.0, 180.0)
         axp.set_yticks([-180, -90, 0, 90, 180])

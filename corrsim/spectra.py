@@ -73,7 +73,8 @@ def spectra(rail: RailState, side: int, band: float, shortest: float, longest: f
 def band_growth_db(h, passes: int):
     """What a wheelset's wear does to a band of the rail in one iteration of ``passes`` passages, from its
     transfer function ``h`` = dZ / R (complex, per passage): 20 log10 |1 - passes h| (dB). The rail loses
-    passes h R, so only a phase of h beyond +/-90 degrees (wear in the troughs) makes the band grow."""
+    passes h R, so the band grows where cos(phase) < passes |h| / 2: for passes |h| << 1, where the phase lies
+    beyond about +/-90 degrees (wear in the troughs)."""
     return 20.0 * np.log10(np.abs(1.0 - passes * np.asarray(h)))
 
 

@@ -2,13 +2,18 @@
 
 Every combination of the given lists (e.g. friction 0.2, 0.3, 0.4, 0.6) becomes one run directory
 ``OUT/friction=0.3[,speed=30]`` holding a complete ``corrsim iterate`` run (so each one resumes on its own and
-``corrsim report`` works on it). Besides the study's own values, any number, word or flag of the study
-configuration can be swept by its dotted name (``track_model.pad_stiffness_lateral``: ``--set
-track_model.pad_stiffness_lateral=60e6,73e6,90e6``); a value takes the type of the default it replaces. Runs go to a local process pool (``workers``) or to a Dask distributed
-cluster (``scheduler``: a scheduler address, or ``"local"`` for a ``dask.distributed.LocalCluster`` on this
-machine). Only plain data crosses process boundaries: the configuration as a dict and the directory path;
-each worker builds its own Exudyn model (solved systems do not pickle). Inside a sweep every run re-evaluates
-its contacts in one process, the parallelism being the sweep's.
+``corrsim report`` works on it).
+
+Besides the study's own values, any number, word or flag of the study configuration can be swept by its dotted
+name (``--set track_model.pad_stiffness_lateral=60e6,73e6,90e6``); a value takes the type of the default it
+replaces. A run-in start the base study derived from its track is derived again for each swept ``track.*`` or
+``section.*`` value. A vehicle-model parameter can be swept once the base config's ``[vehicle]`` table gives it.
+
+Runs go to a local process pool (``workers``) or to a Dask distributed cluster (``scheduler``: a scheduler
+address, or ``"local"`` for a ``dask.distributed.LocalCluster`` on this machine). Only plain data crosses
+process boundaries: the configuration as a dict and the directory path; each worker builds its own Exudyn model
+(solved systems do not pickle). Inside a sweep every run re-evaluates its contacts in one process, the
+parallelism being the sweep's.
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ import itertools
 from dataclasses import replace
 from pathlib import Path
 
-from .config import Config, load_config
+from .config import Config, default_run_in_start, load_config
 from .errors import ConfigError
 from .store import atomic_write_json
 from .study import build_study
@@ -58,10 +63,16 @@ def _typed(name: str, default, text):
             if not value.is_integer():
                 raise ConfigError(f"--set {name} takes whole numbers, got {word!r}")
             return int(value)
-        return value
+        return value + 0.0                   # -0 and 0 are one run
     if isinstance(default, str):
         return word
     raise ConfigError(f"--set {name}: a {type(default).__name__} cannot be swept (numbers, words and flags can)")
+
+
+def _label_value(value) -> str:
+    """A swept value as it appears in a run directory's name: its repr, with path separators replaced (a
+    profile file's path must not make nested directories or leave the sweep's directory)."""
+    return repr(value).replace("/", "_").replace("\\", "_")
 
 
 def _config_values(data: dict, values: dict) -> dict:
@@ -73,14 +84,25 @@ def _config_values(data: dict, values: dict) -> dict:
         table = data.get(section)
         if not key or not isinstance(table, dict) or key not in table:
             known = ", ".join(s for s, t in data.items() if isinstance(t, dict))
-            raise ConfigError(f"cannot sweep {name!r}: give SECTION.KEY of the study config (sections: {known})")
-        if (section, key) in (("contact", "workers"),):
+            hint = (" (a vehicle-model parameter: give it in the base config's [vehicle] table first)"
+                    if section == "vehicle" and key else "")
+            raise ConfigError(f"cannot sweep {name!r}: give SECTION.KEY of the study config (sections: {known})"
+                              + hint)
+        if (section, key) == ("contact", "workers"):
             raise ConfigError(f"cannot sweep {name}: a sweep runs each study in one process")
+        if (section, key) == ("track_model", "file"):
+            raise ConfigError(f"cannot sweep {name}: the config already holds every track parameter; sweep the "
+                              "parameters themselves (--set track_model.pad_stiffness_lateral=...)")
         typed = [_typed(name, table[key], v) for v in items]
         if len(set(map(repr, typed))) < len(typed):
             raise ConfigError(f"--set {name} lists a value twice: each value would be the same run")
         out.setdefault(section, {})[key] = typed
     return out
+
+
+def dotted_names(names) -> list:
+    """The names of config values given by ``SECTION.KEY`` (``--set``), in order."""
+    return [k for k in names if "." in k]
 
 
 def plan(base: Config, values: dict, out) -> list:
@@ -98,6 +120,11 @@ def plan(base: Config, values: dict, out) -> list:
         raise ConfigError("give at least one parameter list to sweep, e.g. --friction 0.2,0.3,0.4,0.6")
     base_data = replace(base, contact=replace(base.contact, workers=1)).to_dict()
     dotted = _config_values(base_data, {k: values[k] for k in names if "." in k})
+    # a run-in start the base derived from its track and section is derived again for each swept track or
+    # section (e.g. another tangent length), not carried over
+    derive_run_in = any(k.partition(".")[0] in ("track", "section") and k != "section.run_in_start"
+                        for k in dotted_names(names)) \
+        and base.section.run_in_start == default_run_in_start(base.track, base.section)
     lists = [values[k] if "." not in k else dotted[k.partition(".")[0]][k.partition(".")[2]] for k in names]
     jobs = []
     for combo in itertools.product(*lists):
@@ -109,8 +136,10 @@ def plan(base: Config, values: dict, out) -> list:
             if "." in name:
                 section, _, key = name.partition(".")
                 data[section][key] = value
+        if derive_run_in:
+            del data["section"]["run_in_start"]
         build_study(load_config(None, data))          # validate every combination before any run starts
-        label = ",".join(f"{k}={v!r}" for k, v in chosen.items())
+        label = ",".join(f"{k}={_label_value(v)}" for k, v in chosen.items())
         cmd = "corrsim sweep (" + label + ")"
         jobs.append({"config": data, "out": str(Path(out) / label), "values": chosen, "command": cmd})
     outs = [j["out"] for j in jobs]

@@ -168,8 +168,9 @@ def tf_peaks(wavelength, magnitude, speed: float, modes=None, wheelset: int = 1,
     most ``n``; each {wavelength (m), frequency (Hz) = speed / wavelength, magnitude, coupled_mode (Hz or
     None)}. Given the TF's ``phase`` (rad) and the ``passes`` of an iteration, each peak also holds its phase
     (rad) and ``growth_db``: what this wheelset's wear alone does to the band in one iteration,
-    20 log10 |1 - passes H| (dB). The rail loses passes H R, so only a phase beyond +/-90 degrees (wear in the
-    troughs) makes a peak grow; a large |H| near 0 degrees wears the crests down."""
+    20 log10 |1 - passes H| (dB). The rail loses passes H R, so a band grows where cos(phase) < passes |H| / 2:
+    for passes |H| << 1, only a phase beyond about +/-90 degrees (wear in the troughs) makes a peak grow, and a
+    large |H| near 0 degrees wears the crests down."""
     from scipy.signal import find_peaks
 
     wl = np.asarray(wavelength, dtype=float)
@@ -217,9 +218,9 @@ def band_value(wavelength, magnitude, at: float) -> float:
     return float(np.asarray(magnitude)[int(np.argmin(np.abs(np.log(wl / at))))])
 
 
-def in_band(wavelength: float, low: float, high: float) -> bool:
-    """A 1/12-octave band (centre ``wavelength``) overlaps [low, high] (m)."""
-    half = 2.0 ** (1.0 / 24.0)
+def in_band(wavelength: float, low: float, high: float, fraction: int = 12) -> bool:
+    """A 1/``fraction``-octave band (centre ``wavelength``) overlaps [low, high] (m)."""
+    half = 2.0 ** (1.0 / (2 * fraction))
     return wavelength * half >= low and wavelength / half <= high
 
 
@@ -680,16 +681,18 @@ def long_term_statements(summary: dict, shifts: list, wavelength: float) -> list
     """Rows for fig. 4.16 from the reference run's final summary and the shifts of its dominant band."""
     dom = summary.get("dominant_wavelength")
     growth = (summary.get("growth_per_iteration_db") or [float("nan")])[-1]
-    rows = [_row("4.16", "after 40,000 passages the dominant corrugation wavelength is about 4 cm",
+    passes = summary.get("passes", 40000)
+    rows = [_row("4.16", f"after {passes:,} passages the dominant corrugation wavelength is about 4 cm",
                  "4 cm (field: 4.5-5 cm and 8-10 cm)",
                  f"{dom * 100:.1f} cm, {growth:+.1f} dB over the initial level" if dom else "none",
                  dom is not None and in_band(dom, 0.036, 0.045))]
     # the field campaigns on the same curve (thesis section 4.1): largest levels at about 5 and 10 cm (2015),
-    # 4.5 and 8 cm (2008)
-    rows.append(_row("4.1/4.16", "after 40,000 passages the dominant corrugation lies at a wavelength the field "
-                     "measurements on this curve show (section 4.1)", "field: 4.5-5 cm and 8-10 cm",
+    # 4.5 and 8 cm (2008); the dominant wavelength is a 1/3-octave band centre (the thesis' 4 cm row above keeps
+    # the 1/12-octave width it was set with)
+    rows.append(_row("4.1/4.16", f"after {passes:,} passages the dominant corrugation lies at a wavelength the "
+                     "field measurements on this curve show (section 4.1)", "field: 4.5-5 cm and 8-10 cm",
                      f"{dom * 100:.1f} cm" if dom else "none",
-                     dom is not None and (in_band(dom, 0.045, 0.05) or in_band(dom, 0.08, 0.10))))
+                     dom is not None and (in_band(dom, 0.045, 0.05, 3) or in_band(dom, 0.08, 0.10, 3))))
     mean = float(np.mean(shifts)) if shifts else float("nan")
     rows.append(_row("4.16", "the growing corrugation translates backwards against the travelling direction",
                      "backwards", f"{wavelength * 100:.1f} cm band: mean shift {mean * 1e3:+.2f} mm per iteration "
@@ -851,8 +854,9 @@ def report_markdown(summary: dict) -> str:
               f"{mark[s['holds']]} |" for s in summary["statements"]]
     lines += ["", "## Transfer-function peaks (1/12-octave bands, largest first)", "",
               "Each peak: wavelength (frequency), |H|, the phase of H, the growth of that band in one iteration "
-              "from this wheelset's wear alone (20 log10 \\|1 - N H\\|, N passages per iteration: a phase within "
-              "+/-90 degrees wears the band down), and the coupled mode it is tied to.", "",
+              "from this wheelset's wear alone (20 log10 \\|1 - N H\\|, N passages per iteration: it grows where "
+              "cos(phase) < N\\|H\\|/2, so for N\\|H\\| << 1 a phase within about +/-90 degrees wears the band "
+              "down), and the coupled mode it is tied to.", "",
               "| case | peaks: wavelength (frequency) \\|H\\|, phase, growth per iteration -> coupled mode |",
               "|---|---|"]
     for key, entry in summary["transfer_functions"].items():

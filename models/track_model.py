@@ -48,9 +48,10 @@ class TrackParameters:
     * rail mass (the rail moving with one wheel), sleeper roll inertia, lateral ballast and the rail-to-ground
       springs (the continuous rail's bending stiffness, undamped as in the thesis): assumptions of this model.
       The lateral ballast decides a result: it sets the coupled mode near 75 Hz (track lateral motion with the
-      wheelset's first symmetric bending and antisymmetric torsion), and the reference study's dominant band
-      grows 12-16 % above that mode's frequency: 10 cm at 50 MN/m, 10.6 and 8.9 cm at 30 and 80 MN/m
-      (``docs/validation.md``, one-iteration parameter study). A measured lateral receptance below 100 Hz
+      wheelset's first symmetric bending and antisymmetric torsion), and the band that the leading
+      wheelset's wear grows fastest in the reference study lies 12-16 % above that mode's frequency: 10 cm at
+      50 MN/m, 10.6 and 8.9 cm at 30 and 80 MN/m (``docs/validation.md``, one-iteration parameter study; the
+      rail's dominant band after that iteration: 10, 10 and 7.9 cm). A measured lateral receptance below 100 Hz
       would fix it (:func:`calibrate`).
     """
 

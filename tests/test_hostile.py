@@ -41,6 +41,9 @@ def test_sweep_set_bad_names_and_values(tmp_path):
     _fails_cleanly(["sweep", "--friction", "0.3", "--set", "study.friction=0.6", *out], "swept twice")
     _fails_cleanly(["sweep", "--set", "contact.workers=1,2", *out], "one process")
     _fails_cleanly(["sweep", "--set", "track_model.rail_mass=60,60.0", *out], "lists a value twice")
+    _fails_cleanly(["sweep", "--set", "track.cant=0,-0", *out], "lists a value twice")        # -0 is 0
+    _fails_cleanly(["sweep", "--set", "track_model.file=a.toml", *out], "sweep the parameters themselves")
+    _fails_cleanly(["sweep", "--set", "vehicle.primary_stiffness=1e6", *out], "[vehicle] table")
     assert not (tmp_path / "s").exists()
 
 

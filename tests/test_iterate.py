@@ -201,6 +201,25 @@ def test_sweep_any_config_value_by_its_dotted_name(small_config, tmp_path):
         # everything else is the base study's
         assert study.track_parameters.pad_damping_lateral == base.track_model.pad_damping_lateral
         assert job["values"] == {"friction": 0.3, "track_model.pad_stiffness_lateral": k, "study.flexible": False}
+    # a swept tangent moves the run-in start that the base derived from its track (10 m before the
+    # transition); a run-in start the base config gives itself (182 m here) stays
+    from corrsim.config import default_run_in_start
+
+    derived = load_config(None)
+    starts = []
+    for job in plan(derived, parse_settings(["track.tangent_length=40,100"]), tmp_path):
+        config = build_study(load_config(None, job["config"])).config
+        assert config.section.run_in_start == default_run_in_start(config.track, config.section)
+        starts.append(config.section.run_in_start)
+    assert starts == [30.0, 90.0]
+    for job in plan(base, parse_settings(["track.tangent_length=95,100"]), tmp_path):
+        assert build_study(load_config(None, job["config"])).config.section.run_in_start == \
+            base.section.run_in_start
+    # a profile file's path does not nest directories in the run's name
+    profile = Path(__file__).parent.parent / "examples" / "data" / "worn_s1002.csv"
+    jobs = plan(base, {"profiles.wheel": ["S1002", str(profile)]}, tmp_path)
+    assert [Path(j["out"]).parent for j in jobs] == [tmp_path, tmp_path]
+    assert jobs[1]["config"]["profiles"]["wheel"] == str(profile)
 
 
 class _Here:

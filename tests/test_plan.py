@@ -100,13 +100,14 @@ def test_plan_on_a_sweep_directory_and_its_outputs(tmp_path):
     for mu, growth in ((0.3, GROWTH / 2), (0.6, GROWTH)):
         out = sweep / f"friction={mu!r}"
         _synthetic_run(out, growth=growth)
-        rows.append({"out": str(out), "friction": mu, "ok": True})
+        rows.append({"out": str(out), "friction": mu, "track_model.pad_damping_lateral": 7e3 * mu, "ok": True})
     (sweep / "sweep.json").write_text(json.dumps({"runs": rows}))
     res = CliRunner().invoke(main, ["plan", str(sweep), "--limit", "iso3095+25", "--bands", "0.03:0.06"])
     assert res.exit_code == 0, res.output
     out = json.loads(res.stdout)
     slow, fast = out["rows"]
     assert slow["friction"] == 0.3 and fast["friction"] == 0.6
+    assert fast["track_model.pad_damping_lateral"] == 7e3 * 0.6      # a value swept with --set stays on its row
     assert slow["passages"] == pytest.approx(2 * fast["passages"], rel=0.02)   # half the growth rate
     assert (sweep / "plan.png").stat().st_size > 10_000 and (sweep / "plan.json").is_file()
 

@@ -270,12 +270,14 @@ def test_long_term_rows_compare_the_dominant_band_with_the_thesis_and_the_field(
         rows = long_term_statements({"dominant_wavelength": dom, "growth_per_iteration_db": [1.0, 2.0]}, [-1e-4], dom)
         return [r["holds"] for r in rows[:2]]
 
-    # 1/3-octave band centres: 4 cm is the thesis' result, 5 and 10 cm the field's (8-10 cm, 4.5-5 cm)
+    # 1/3-octave band centres: 4 cm is the thesis' result, 5 and 10 cm the field's (8-10 cm, 4.5-5 cm); the
+    # field row takes the 1/3-octave band's edges
     assert holds(0.0398) == [True, False]
     assert holds(0.1) == [False, True]
     assert holds(0.0501) == [False, True]
     assert holds(0.0631) == [False, False]
-    assert holds(0.0794) == [False, True]           # its band (7.1-8.9 cm) reaches into 8-10 cm
+    assert holds(0.0794) == [False, True]           # its 1/3-octave band (7.1-8.9 cm) reaches into 8-10 cm
+    assert holds(0.0398)[1] is False                # 3.5-4.5 cm stops short of 4.5 cm
 
 
 def test_tf_figure_draws_the_phase_panel_when_every_curve_has_a_phase(tmp_path):
