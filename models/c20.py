@@ -11,6 +11,10 @@ Sketch (side view, x forward)::
       (ws1)   (ws2)           (ws3)   (ws4)      primary: axle-box springs at the journals
 """
 
+import math
+
+from contact.errors import InputError
+
 PARAMETERS = {
     "car_mass": 30600.0,                 # kg: loaded, 8 wheels x ~50 kN with bogies and wheelsets
     "car_inertia": (43000.0, 520000.0, 520000.0),   # kg m^2, box of 14 x 2.8 x 3 m
@@ -30,12 +34,18 @@ PARAMETERS = {
     "secondary_half_distance": 1.0,      # m, air springs at +/- laterally
     "secondary_height": 0.90,            # m
     "flexible_leading_bogie": True,
+    # kg per axle box, lumped on the wheelset's journals (models.wheelset_fe.WheelsetGeometry.axle_box_mass):
+    # 0 as in the seed thesis, which names the omission as an error source (section 5.1)
+    "axle_box_mass": 0.0,
 }
 
 
 def build(builder, p):
     """Describe the car with the :class:`models.vehicle.VehicleBuilder`."""
     r0 = builder.wheel_radius                 # axle height: the study's nominal wheel radius
+    box = p.get("axle_box_mass", 0.0)
+    if not (math.isfinite(box) and box >= 0):
+        raise InputError(f"axle_box_mass must be a mass of at least 0 kg, got {box}")
     g = 9.81
     air_spring_load = p["car_mass"] * g / 4                              # on the car, upwards
     axle_box_load = -(p["car_mass"] + 2 * p["bogie_mass"]) * g / 8       # on the wheelset, downwards

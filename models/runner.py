@@ -77,13 +77,18 @@ def build_system(vehicle_module, layout, speed: float, s0: float, friction: floa
     if len(setups) != n_wheelsets:
         raise InputError(f"{len(setups)} wheel-rail setups for {n_wheelsets} wheelsets")
     r0 = setups[0].nominal_radius
-    geometry = WheelsetGeometry()
+    geometry = WheelsetGeometry(axle_box_mass=float(params.get("axle_box_mass", 0.0)))
     modes = None
     explicit = "wheelset_mass" in params and "wheelset_inertia" in params
     if any(w[2] for w in builder.wheelsets) or not explicit:
         modes, geometry = flexible_wheelset_model(n_modes, maxh, geometry)
     if explicit:
         mass, inertia = float(params["wheelset_mass"]), tuple(map(float, params["wheelset_inertia"]))
+        box, yj, rj = geometry.axle_box_mass, geometry.journal_end, geometry.journal_diameter / 2
+        if box > 0:        # the FE model's lumped rings, as point masses: x and z inertia about the centre
+            mass += 2 * box
+            inertia = (inertia[0] + 2 * box * (yj ** 2 + rj ** 2 / 2), inertia[1] + 2 * box * rj ** 2,
+                       inertia[2] + 2 * box * (yj ** 2 + rj ** 2 / 2))
     else:
         mass, inertia = modes.mass, modes.inertia
 

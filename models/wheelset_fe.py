@@ -53,10 +53,15 @@ class WheelsetGeometry:
     gear_radius: float = 0.1972          # spur gear on the axle body centre (motorised wheelset), 0 = none
     gear_half_width: float = 0.016
     wheel_stiffness_factor: float = 100.0
+    # kg per axle box (bearing, housing, what moves with the journal but not with the bogie), lumped on the
+    # journal's end ring: 0 as in the seed thesis, whose section 5.1 names its omission as a reason why its
+    # wheelset eigenfrequencies may be too high and its wavelengths too short. Translational mass: on the ring it
+    # also adds m r^2 to the spin inertia (0.4 kg m^2 for 100 kg, 0.7 % of Iyy), which a real bearing does not.
+    axle_box_mass: float = 0.0
 
     def __post_init__(self):
         for k, v in asdict(self).items():
-            if not (math.isfinite(v) and (v > 0 or (k == "gear_radius" and v == 0))):
+            if not (math.isfinite(v) and (v > 0 or (k in ("gear_radius", "axle_box_mass") and v == 0))):
                 raise InputError(f"wheelset dimension {k} must be positive, got {v}")
         if not (self.journal_diameter <= self.seat_diameter and self.body_diameter <= self.seat_diameter):
             raise InputError("wheel seats must be the thickest part of the axle")
@@ -238,14 +243,32 @@ def canonical_modes(frequencies, modes, positions, weights, tolerance: float = 1
     return modes
 
 
-def free_modes(mesh, materials: dict, n_modes: int) -> WheelsetModes:
-    """Mass, inertia and labelled free-free flexible modes of an ngsolve mesh (second-order elements)."""
+def add_ring_masses(fem, rings) -> None:
+    """Lump point masses on node rings of the FE mesh: ``rings`` = [(centre y (m), radius (m), mass (kg))], each
+    mass shared equally by the ring's nodes in x, y and z (added to the consistent mass matrix)."""
+    from scipy.sparse import diags
+
+    extra = np.zeros(fem.massMatrix.shape[0])
+    for centre_y, radius, mass in rings:
+        nodes = np.asarray(fem.GetNodesOnCircle([0.0, centre_y, 0.0], [0.0, 1.0, 0.0], radius, tolerance=1e-4))
+        if nodes.size < 3:
+            raise InputError(f"no node ring of radius {radius} m at y = {centre_y} m for a lumped mass")
+        for k in range(3):
+            extra[3 * nodes + k] += mass / nodes.size
+    fem.massMatrix = (fem.massMatrix + diags(extra, format="csr")).tocsr()
+
+
+def free_modes(mesh, materials: dict, n_modes: int, lumped=()) -> WheelsetModes:
+    """Mass, inertia and labelled free-free flexible modes of an ngsolve mesh (second-order elements), with
+    point masses ``lumped`` on node rings (:func:`add_ring_masses`)."""
     from exudyn.FEM import FEMinterface
 
     if not (1 <= n_modes <= 100):
         raise InputError(f"number of modes must be between 1 and 100, got {n_modes}")
     fem = FEMinterface()
     fem.ImportMeshFromNGsolve(mesh, materials=materials, meshOrder=2)
+    if lumped:
+        add_ring_masses(fem, lumped)
     mass, inertia = rigid_body_properties(fem)
     # the free-free modes by shift-invert Lanczos (scipy's ARPACK). Exudyn's ComputeEigenmodes shifts to
     # sigma = 0, where K is singular (the six rigid-body modes), and starts from ARPACK's own random vector: its
@@ -281,4 +304,6 @@ def wheelset_modes(geom: WheelsetGeometry | None = None, n_modes: int = 12, maxh
     geom = geom or WheelsetGeometry()
     steel = dict(STEEL, **(material or {}))
     wheel = dict(steel, youngsModulus=steel["youngsModulus"] * geom.wheel_stiffness_factor)
-    return free_modes(build_mesh(geom, maxh), {"axle": steel, "wheel": wheel}, n_modes)
+    boxes = [(s * geom.journal_end, geom.journal_diameter / 2, geom.axle_box_mass) for s in (1.0, -1.0)
+             if geom.axle_box_mass > 0]
+    return free_modes(build_mesh(geom, maxh), {"axle": steel, "wheel": wheel}, n_modes, boxes)

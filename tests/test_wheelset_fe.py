@@ -177,3 +177,33 @@ def test_cache_files_others_can_write_are_not_trusted(tmp_path):
     link = folder / "wheelset-y.npz"
     link.symlink_to(path)
     assert not trusted_cache_file(link) and not trusted_cache_file(folder / "missing.npz")
+
+
+def test_ring_masses_shift_the_modes_as_rayleighs_quotient_predicts(cylinder):
+    """Masses lumped on the end rings (the axle boxes' option): the mass grows by exactly what was added, and
+    each mode's frequency is the Rayleigh quotient of the unloaded mode shape with the loaded mass matrix,
+    omega^2 = phi^T K phi / phi^T (M + dM) phi, to within the error of the shape (second order)."""
+    box = 2.0                                     # kg per end, 0.5 % of the cylinder's 400 kg
+    loaded = free_modes(cylinder_mesh(2.0, 0.18, maxh=0.05), {"axle": STEEL}, 8, lumped=[(1.0, 0.09, box),
+                                                                                          (-1.0, 0.09, box)])
+    assert loaded.mass - cylinder.mass == pytest.approx(2 * box, rel=1e-9)
+    # x (and z) inertia about the centre: the ring's points at |y| = 1 m and radius 0.09 m
+    assert loaded.inertia[0] - cylinder.inertia[0] == pytest.approx(2 * box * (1.0 + 0.09**2 / 2), rel=1e-3)
+    m0, m1 = cylinder.fem.massMatrix, loaded.fem.massMatrix
+    assert m0.shape == m1.shape                   # the same mesh, node for node
+    dm = m1 - m0
+    assert dm.nnz > 0 and abs(dm.sum() - 3 * 2 * box) < 1e-9     # x, y and z of every ring node
+    phi = np.asarray(cylinder.fem.modeBasis["matrix"])
+    ratio = np.einsum("ij,ij->j", phi, dm @ phi) / np.einsum("ij,ij->j", phi, m0 @ phi)
+    predicted = cylinder.frequencies / np.sqrt(1.0 + ratio)
+    shift = cylinder.frequencies - loaded.frequencies
+    assert np.all(shift[ratio > 1e-4] > 0)        # added mass only lowers the modes that move the ends
+    # 2 kg at each end lower the first bending pair by 1.9 %; the change of the shapes leaves at most 5 % of
+    # each mode's shift unexplained (2e-4 of the frequency for the first pair, 6e-4 for the third bending)
+    np.testing.assert_allclose(loaded.frequencies, predicted, rtol=1e-3)
+    moved = ratio > 1e-4
+    error = np.abs(loaded.frequencies / predicted - 1)[moved]
+    assert np.all(error < 0.05 * (shift / cylinder.frequencies)[moved])
+    # and the bending modes, whose ends swing most, move by more than 0.3 %
+    bending = [k for k, label in enumerate(cylinder.labels) if "bending" in label]
+    assert min(shift[bending] / cylinder.frequencies[bending]) > 3e-3
