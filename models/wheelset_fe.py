@@ -33,7 +33,7 @@ THESIS_TABLE_3_1 = {
 
 @dataclass(frozen=True)
 class WheelsetGeometry:
-    """Dimensions (m) of the axle and wheels; wheels symmetric about y = 0."""
+    """Dimensions (m) of the axle and wheels, wheels symmetric about y = 0, and the axle boxes' mass (kg)."""
 
     journal_end: float = 1.14            # axle end (half length)
     journal_diameter: float = 0.12
@@ -54,14 +54,19 @@ class WheelsetGeometry:
     gear_half_width: float = 0.016
     wheel_stiffness_factor: float = 100.0
     # kg per axle box (bearing, housing, what moves with the journal but not with the bogie), lumped on the
-    # journal's end ring: 0 as in the seed thesis, whose section 5.1 names its omission as a reason why its
-    # wheelset eigenfrequencies may be too high and its wavelengths too short. Translational mass: on the ring it
-    # also adds m r^2 to the spin inertia (0.4 kg m^2 for 100 kg, 0.7 % of Iyy), which a real bearing does not.
+    # journal's end ring, where the primary springs act: 0 as in the seed thesis, whose section 5.1 names its
+    # omission as a reason why its wheelset eigenfrequencies may be too high and its wavelengths too short. A real
+    # bearing's centre lies 0.1-0.15 m inboard of the axle end, where bending moves the journal less, so for a
+    # given mass this overstates the shift of the bending modes. Translational mass: on the ring it also adds
+    # m r^2 to the spin inertia (both boxes of 100 kg: 0.7 kg m^2, 1.4 % of Iyy), which a real bearing does not.
     axle_box_mass: float = 0.0
 
     def __post_init__(self):
         for k, v in asdict(self).items():
-            if not (math.isfinite(v) and (v > 0 or (k in ("gear_radius", "axle_box_mass") and v == 0))):
+            if k == "axle_box_mass":
+                if not (math.isfinite(v) and v >= 0):
+                    raise InputError(f"axle_box_mass must be a mass of at least 0 kg, got {v}")
+            elif not (math.isfinite(v) and (v > 0 or (k == "gear_radius" and v == 0))):
                 raise InputError(f"wheelset dimension {k} must be positive, got {v}")
         if not (self.journal_diameter <= self.seat_diameter and self.body_diameter <= self.seat_diameter):
             raise InputError("wheel seats must be the thickest part of the axle")

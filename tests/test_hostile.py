@@ -47,6 +47,13 @@ def test_sweep_set_bad_names_and_values(tmp_path):
     assert not (tmp_path / "s").exists()
 
 
+def test_a_negative_axle_box_mass_is_refused_before_anything_runs(tmp_path):
+    (tmp_path / "c.toml").write_text("[vehicle]\naxle_box_mass = -50.0\n")
+    _fails_cleanly(["iterate", "--config", str(tmp_path / "c.toml"), "--out", str(tmp_path / "run")],
+                   "axle_box_mass must be a mass of at least 0 kg")
+    assert not (tmp_path / "run").exists()
+
+
 def test_negative_seed_and_unwritable_out_for_roughness(tmp_path):
     _fails_cleanly(["roughness", "generate", "--iso3095", "--seed", "-1", "--out", str(tmp_path / "r.csv")],
                    "--seed must be a non-negative integer")

@@ -189,8 +189,9 @@ def test_ring_masses_shift_the_modes_as_rayleighs_quotient_predicts(cylinder):
     assert loaded.mass - cylinder.mass == pytest.approx(2 * box, rel=1e-9)
     # x (and z) inertia about the centre: the ring's points at |y| = 1 m and radius 0.09 m
     assert loaded.inertia[0] - cylinder.inertia[0] == pytest.approx(2 * box * (1.0 + 0.09**2 / 2), rel=1e-3)
-    m0, m1 = cylinder.fem.massMatrix, loaded.fem.massMatrix
-    assert m0.shape == m1.shape                   # the same mesh, node for node
+    assert loaded.inertia[1] - cylinder.inertia[1] == pytest.approx(2 * box * 0.09**2, rel=1e-6)   # spin axis
+    np.testing.assert_array_equal(loaded.fem.GetNodePositionsAsArray(), cylinder.fem.GetNodePositionsAsArray())
+    m0, m1 = cylinder.fem.massMatrix, loaded.fem.massMatrix       # the same mesh, node for node
     dm = m1 - m0
     assert dm.nnz > 0 and abs(dm.sum() - 3 * 2 * box) < 1e-9     # x, y and z of every ring node
     phi = np.asarray(cylinder.fem.modeBasis["matrix"])
