@@ -129,12 +129,14 @@ def modes():
 
 @modes.command("wheelset")
 @click.option("--modes", "n_modes", type=int, default=12, show_default=True, help="Number of flexible modes.")
+@click.option("--axle-box-mass", type=float, default=0.0, show_default=True,
+              help="kg per axle box, lumped on the journals (the vehicle parameter axle_box_mass).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
-def modes_wheelset(n_modes, as_json):
+def modes_wheelset(n_modes, axle_box_mass, as_json):
     """Mass, inertia and free-free flexible modes (with shape labels) of the FE wheelset."""
     from corrsim.modes import format_wheelset, wheelset_report
 
-    rep = wheelset_report(n_modes)
+    rep = wheelset_report(n_modes, axle_box_mass=axle_box_mass)
     if as_json:
         _json(rep)
     else:

@@ -7,14 +7,15 @@ import numpy as np
 from contact.errors import InputError
 
 
-def wheelset_report(n_modes: int = 12, maxh: float = 0.05) -> dict:
+def wheelset_report(n_modes: int = 12, maxh: float = 0.05, axle_box_mass: float = 0.0) -> dict:
     """Mass (kg), inertia [Ixx, Iyy, Izz] (kg m^2, y along the axle) and the lowest free-free flexible modes
-    (Hz, with shape labels) of the default flexible wheelset, with Table 3.1 of the thesis for comparison."""
-    from models.wheelset_fe import THESIS_TABLE_3_1, wheelset_modes
+    (Hz, with shape labels) of the default flexible wheelset with ``axle_box_mass`` (kg per box) on its
+    journals, with Table 3.1 of the thesis (no axle boxes) for comparison."""
+    from models.wheelset_fe import THESIS_TABLE_3_1, WheelsetGeometry, wheelset_modes
 
     if not 1 <= n_modes <= 60:
         raise InputError(f"number of modes must be between 1 and 60, got {n_modes}")
-    modes = wheelset_modes(n_modes=n_modes, maxh=maxh)
+    modes = wheelset_modes(WheelsetGeometry(axle_box_mass=axle_box_mass), n_modes=n_modes, maxh=maxh)
     out = modes.to_dict()
     out["distinct"] = [{"frequency": f, "label": lab} for f, lab in modes.distinct()]
     out["reference"] = {"source": "seed thesis, Table 3.1", "mass": THESIS_TABLE_3_1["mass"],

@@ -52,6 +52,7 @@ def test_a_negative_axle_box_mass_is_refused_before_anything_runs(tmp_path):
     _fails_cleanly(["iterate", "--config", str(tmp_path / "c.toml"), "--out", str(tmp_path / "run")],
                    "axle_box_mass must be a mass of at least 0 kg")
     assert not (tmp_path / "run").exists()
+    _fails_cleanly(["modes", "wheelset", "--axle-box-mass", "-1"], "axle_box_mass must be a mass of at least 0 kg")
 
 
 def test_negative_seed_and_unwritable_out_for_roughness(tmp_path):
