@@ -41,6 +41,22 @@ def test_rigid_wheelsets_take_the_mass_the_model_gives():
     assert all(ws.mass == 900.0 and ws.inertia == (420.0, 60.0, 420.0) for ws in system.vehicle.wheelsets)
 
 
+def test_axle_boxes_add_their_point_masses_to_a_rigid_wheelset_the_model_gives():
+    # the FE model lumps each box on the journal's end ring (y = +/- 1.14 m, radius 0.06 m); a rigid wheelset of
+    # given mass and inertia gets the same ring masses: 2 m more mass, x and z inertia 2 m (y^2 + r^2 / 2),
+    # spin inertia 2 m r^2
+    box, yj, rj = 50.0, 1.14, 0.06
+    params = dict(c20.PARAMETERS, wheelset_mass=900.0, wheelset_inertia=(420.0, 60.0, 420.0), axle_box_mass=box)
+    system = build_system(c20, TrackLayout(tangent_length=1000.0), 8.0, 20.0, 0.6, parameters=params,
+                          flexible=False)
+    across = 420.0 + 2 * box * (yj**2 + rj**2 / 2)
+    for ws in system.vehicle.wheelsets:
+        assert ws.mass == pytest.approx(1000.0, rel=1e-12)
+        assert ws.inertia == pytest.approx((across, 60.0 + 2 * box * rj**2, across), rel=1e-12)
+    assert system.vehicle.mass == pytest.approx(c20.PARAMETERS["car_mass"] + 2 * c20.PARAMETERS["bogie_mass"]
+                                                + 4 * 1000.0, rel=1e-12)
+
+
 def test_builder_refuses_bad_parts():
     b = VehicleBuilder()
     b.body("car", 1000.0, (1.0, 1.0, 1.0), (0.0, 0.0, 1.0))
