@@ -3,8 +3,8 @@
 Writes into ``DIR/report/``: ``rail_surface.png`` (rail roughness along the section after 0, 1/4, 1/2, 3/4 and
 all iterations, offset like the thesis' fig. 4.16a), ``spectra.png`` (1/3-octave roughness levels, initial and
 final, with the ISO 3095 limit), ``transfer_function.png`` (|H| = |dZ / R| per wheelset in 1/12-octave bands,
-first iteration, thesis fig. 4.11, and the phase of H, which decides whether a band grows), ``wear.png`` (worn volume per wheelset and the mean wear depth across the
-rail head) and ``summary.json`` (dominant wavelength, band levels, wear per wheelset, growth per iteration).
+first iteration, thesis fig. 4.11, and the phase of H, which decides whether a band grows), ``wear.png`` (worn
+volume per wheelset and the mean wear depth across the rail head) and ``summary.json`` (dominant wavelength, band levels, wear per wheelset, growth per iteration).
 """
 
 from __future__ import annotations
@@ -92,11 +92,11 @@ def _save_tf(fig, ax, path: Path, ylabel: str, title: str, legend_size: int) -> 
     plt.close(fig)
 
 
-def tf_figure(path: Path, curves: list, title: str, speed: float | None = None, annotate: bool = False) -> Path:
+def tf_figure(path: Path, curves: list, title: str, annotate: bool = False) -> Path:
     """A TF figure: ``curves`` = [(label, entry, style)], entry {"wavelength", "magnitude", "peaks"} and, if
-    every entry has it, "phase" (rad), drawn in a second panel. The rail loses N H R per iteration, so a band grows where
-    cos(phase) < N |H| / 2: for N |H| << 1 (0.1-0.3 here), where the phase lies beyond about +/-90 degrees. The
-    panel shades +/-90 degrees, where such a band wears down."""
+    every entry has it, "phase" (rad), drawn in a second panel. The rail loses N H R per iteration, so a band
+    grows where cos(phase) < N |H| / 2: for N |H| << 1 (0.1-0.3 here), where the phase lies beyond about
+    +/-90 degrees. The panel shades +/-90 degrees, where such a band wears down."""
     import matplotlib.pyplot as plt
 
     with_phase = all("phase" in entry for _, entry, _ in curves)
@@ -124,8 +124,8 @@ def tf_figure(path: Path, curves: list, title: str, speed: float | None = None, 
     bottom = ax
     if with_phase:
         axp.axhspan(-90.0, 90.0, color="0.9", zorder=0)
-        axp.text(0.01, 0.5, "wear on the crests: the band wears down (N|H| << 1)", transform=axp.transAxes, fontsize=6,
-                 va="center", color="0.4")
+        axp.text(0.01, 0.5, "wear on the crests: the band wears down (N|H| << 1)", transform=axp.transAxes,
+                 fontsize=6, va="center", color="0.4")
         axp.set_ylim(-180.0, 180.0)
         axp.set_yticks([-180, -90, 0, 90, 180])
         axp.set_ylabel("phase of H (deg)")

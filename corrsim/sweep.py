@@ -18,6 +18,7 @@ parallelism being the sweep's.
 
 from __future__ import annotations
 
+import copy
 import itertools
 from dataclasses import replace
 from pathlib import Path
@@ -76,8 +77,8 @@ def _label_value(value) -> str:
 
 
 def _config_values(data: dict, values: dict) -> dict:
-    """The dotted names of ``values`` (``section.key``) checked against the config dict ``data`` and typed;
-    {section: {key: [values]}}."""
+    """The lists of ``values`` by dotted name (``section.key``), checked against the config dict ``data`` and
+    typed as its defaults: {name: [values]}."""
     out = {}
     for name, items in values.items():
         section, _, key = name.partition(".")
@@ -96,13 +97,8 @@ def _config_values(data: dict, values: dict) -> dict:
         typed = [_typed(name, table[key], v) for v in items]
         if len(set(map(repr, typed))) < len(typed):
             raise ConfigError(f"--set {name} lists a value twice: each value would be the same run")
-        out.setdefault(section, {})[key] = typed
+        out[name] = typed
     return out
-
-
-def dotted_names(names) -> list:
-    """The names of config values given by ``SECTION.KEY`` (``--set``), in order."""
-    return [k for k in names if "." in k]
 
 
 def plan(base: Config, values: dict, out) -> list:
@@ -113,29 +109,27 @@ def plan(base: Config, values: dict, out) -> list:
         raise ConfigError(f"cannot sweep {', '.join(unknown)} (sweepable: {', '.join(SWEEPABLE)}, or any "
                           "SECTION.KEY of the study config with --set)")
     names = [k for k in SWEEPABLE if values.get(k)] + [k for k in values if "." in k and values[k]]
-    twice = [k for k in names if k.startswith("study.") and k.partition(".")[2] in names]
-    if twice:
-        raise ConfigError(f"{twice[0]} is swept twice (also by --{twice[0][6:].replace('_', '-')})")
+    # the study's own values are config values too: one way to apply them all
+    target = {k: k if "." in k else f"study.{k}" for k in names}
+    for k in names:
+        if "." not in k and target[k] in names:
+            raise ConfigError(f"{target[k]} is swept twice (also by --{k.replace('_', '-')})")
     if not names:
         raise ConfigError("give at least one parameter list to sweep, e.g. --friction 0.2,0.3,0.4,0.6")
     base_data = replace(base, contact=replace(base.contact, workers=1)).to_dict()
-    dotted = _config_values(base_data, {k: values[k] for k in names if "." in k})
+    lists = _config_values(base_data, {target[k]: values[k] for k in names})
     # a run-in start the base derived from its track and section is derived again for each swept track or
     # section (e.g. another tangent length), not carried over
-    derive_run_in = any(k.partition(".")[0] in ("track", "section") and k != "section.run_in_start"
-                        for k in dotted_names(names)) \
+    derive_run_in = any(t.partition(".")[0] in ("track", "section") and t != "section.run_in_start"
+                        for t in target.values()) \
         and base.section.run_in_start == default_run_in_start(base.track, base.section)
-    lists = [values[k] if "." not in k else dotted[k.partition(".")[0]][k.partition(".")[2]] for k in names]
     jobs = []
-    for combo in itertools.product(*lists):
+    for combo in itertools.product(*(lists[target[k]] for k in names)):
         chosen = dict(zip(names, combo))
-        study = {k: v for k, v in chosen.items() if "." not in k}
-        config = replace(base, study=replace(base.study, **study), contact=replace(base.contact, workers=1))
-        data = config.to_dict()
+        data = copy.deepcopy(base_data)
         for name, value in chosen.items():
-            if "." in name:
-                section, _, key = name.partition(".")
-                data[section][key] = value
+            section, _, key = target[name].partition(".")
+            data[section][key] = value
         if derive_run_in:
             del data["section"]["run_in_start"]
         build_study(load_config(None, data))          # validate every combination before any run starts

@@ -859,12 +859,10 @@ def report_markdown(summary: dict) -> str:
               "down), and the coupled mode it is tied to.", "",
               "| case | peaks: wavelength (frequency) \\|H\\|, phase, growth per iteration -> coupled mode |",
               "|---|---|"]
-    for key, entry in summary["transfer_functions"].items():
-        def growth(p):
-            if "phase" not in p:
-                return ""
-            return f", {math.degrees(p['phase']):+.0f} deg, {p['growth_db']:+.2f} dB"
+    def growth(p):
+        return f", {math.degrees(p['phase']):+.0f} deg, {p['growth_db']:+.2f} dB" if "phase" in p else ""
 
+    for key, entry in summary["transfer_functions"].items():
         peaks = "; ".join(f"{p['wavelength'] * 100:.1f} cm ({p['frequency']:.0f} Hz) {p['magnitude']:.2e}"
                           + growth(p) + (f" -> {p['coupled_mode']:.1f} Hz" if p["coupled_mode"] else "")
                           for p in entry["peaks"])

@@ -11,9 +11,7 @@ Sketch (side view, x forward)::
       (ws1)   (ws2)           (ws3)   (ws4)      primary: axle-box springs at the journals
 """
 
-import math
-
-from contact.errors import InputError
+from models.wheelset_fe import WheelsetGeometry
 
 PARAMETERS = {
     "car_mass": 30600.0,                 # kg: loaded, 8 wheels x ~50 kN with bogies and wheelsets
@@ -43,9 +41,7 @@ PARAMETERS = {
 def build(builder, p):
     """Describe the car with the :class:`models.vehicle.VehicleBuilder`."""
     r0 = builder.wheel_radius                 # axle height: the study's nominal wheel radius
-    box = p.get("axle_box_mass", 0.0)
-    if not (math.isfinite(box) and box >= 0):
-        raise InputError(f"axle_box_mass must be a mass of at least 0 kg, got {box}")
+    WheelsetGeometry(axle_box_mass=p.get("axle_box_mass", 0.0))     # refuses a negative mass before any run
     g = 9.81
     air_spring_load = p["car_mass"] * g / 4                              # on the car, upwards
     axle_box_load = -(p["car_mass"] + 2 * p["bogie_mass"]) * g / 8       # on the wheelset, downwards

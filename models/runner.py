@@ -18,7 +18,7 @@ from contact.geometry import ContactGeometry, TrackSetup
 from .vehicle import GRAVITY, VehicleBuilder, assemble_vehicle
 from .wheel_rail import WheelRailElement
 from .wheelset import add_flexible_wheelset, add_rigid_wheelset, flexible_wheelset_model
-from .wheelset_fe import WheelsetGeometry
+from .wheelset_fe import WheelsetGeometry, axle_box_rings
 
 
 @dataclass
@@ -84,11 +84,10 @@ def build_system(vehicle_module, layout, speed: float, s0: float, friction: floa
         modes, geometry = flexible_wheelset_model(n_modes, maxh, geometry)
     if explicit:
         mass, inertia = float(params["wheelset_mass"]), tuple(map(float, params["wheelset_inertia"]))
-        box, yj, rj = geometry.axle_box_mass, geometry.journal_end, geometry.journal_diameter / 2
-        if box > 0:        # the FE model's lumped rings, as point masses: x and z inertia about the centre
-            mass += 2 * box
-            inertia = (inertia[0] + 2 * box * (yj ** 2 + rj ** 2 / 2), inertia[1] + 2 * box * rj ** 2,
-                       inertia[2] + 2 * box * (yj ** 2 + rj ** 2 / 2))
+        for y, r, m in axle_box_rings(geometry):     # the FE model's lumped rings, about the centre
+            mass += m
+            inertia = (inertia[0] + m * (y ** 2 + r ** 2 / 2), inertia[1] + m * r ** 2,
+                       inertia[2] + m * (y ** 2 + r ** 2 / 2))
     else:
         mass, inertia = modes.mass, modes.inertia
 

@@ -263,6 +263,14 @@ def add_ring_masses(fem, rings) -> None:
     fem.massMatrix = (fem.massMatrix + diags(extra, format="csr")).tocsr()
 
 
+def axle_box_rings(geom: WheelsetGeometry) -> list:
+    """The axle boxes as lumped ring masses [(centre y (m), radius (m), mass (kg))] on the journals' end rings,
+    where the primary springs act (none for a mass of 0)."""
+    if geom.axle_box_mass <= 0:
+        return []
+    return [(s * geom.journal_end, geom.journal_diameter / 2, geom.axle_box_mass) for s in (1.0, -1.0)]
+
+
 def free_modes(mesh, materials: dict, n_modes: int, lumped=()) -> WheelsetModes:
     """Mass, inertia and labelled free-free flexible modes of an ngsolve mesh (second-order elements), with
     point masses ``lumped`` on node rings (:func:`add_ring_masses`)."""
@@ -309,6 +317,4 @@ def wheelset_modes(geom: WheelsetGeometry | None = None, n_modes: int = 12, maxh
     geom = geom or WheelsetGeometry()
     steel = dict(STEEL, **(material or {}))
     wheel = dict(steel, youngsModulus=steel["youngsModulus"] * geom.wheel_stiffness_factor)
-    boxes = [(s * geom.journal_end, geom.journal_diameter / 2, geom.axle_box_mass) for s in (1.0, -1.0)
-             if geom.axle_box_mass > 0]
-    return free_modes(build_mesh(geom, maxh), {"axle": steel, "wheel": wheel}, n_modes, boxes)
+    return free_modes(build_mesh(geom, maxh), {"axle": steel, "wheel": wheel}, n_modes, axle_box_rings(geom))
