@@ -38,7 +38,7 @@ from pathlib import Path
 from contact.geometry import TrackSetup
 from contact.hertz import STEEL_POISSON_RATIO, STEEL_SHEAR_MODULUS
 from contact.kalker import SPIN_OFFSET
-from models.track_model import TrackParameters
+from models.track_model import TrackParameters, parameter_problem
 
 from .errors import ConfigError
 from .track import TrackLayout
@@ -687,8 +687,9 @@ def validate(c: Config) -> None:
                           f"{mat.shear_modulus}, {mat.poisson_ratio}")
     tm = c.track_model
     for f in fields(TrackParameters):
-        if not getattr(tm, f.name) > 0:
-            raise ConfigError(f"track_model.{f.name} must be positive, got {getattr(tm, f.name)}")
+        problem = parameter_problem(f.name, getattr(tm, f.name))
+        if problem:
+            raise ConfigError(f"track_model.{f.name} {problem}")
     if any(w < 1 for w in c.vehicle.flexible_wheelsets):
         raise ConfigError("vehicle.flexible_wheelsets must list wheelset numbers from 1")
     sec = c.section

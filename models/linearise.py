@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .track_model import COORDINATES as TRACK_COORDINATES, N_VERTICAL
+
 
 @dataclass
 class LinearModes:
@@ -145,8 +147,6 @@ def linearise_by_flow(mbs, time: float, step: float, element=None, n_steps: int 
     return LinearModes(lam, vectors, shares[0], n, mass, shares)
 
 
-TRACK_COORDINATES = ("z_rail_left", "z_rail_right", "z_sleeper", "roll_sleeper", "y_rail_left", "y_rail_right",
-                     "y_sleeper")
 _RIGID_COORDINATES = ("x", "y", "z", "roll", "spin/pitch", "yaw")
 
 
@@ -178,8 +178,8 @@ def coordinate_groups(system) -> list:
                         names[first + k] = f"wheelset{w + 1} {label}"
     for w, track in enumerate(system.element.tracks):
         first = mbs.GetNodeODE2Index(track.node)
-        for i, c in enumerate(TRACK_COORDINATES):
-            names[first + i] = f"track{w + 1} {'vertical' if i < 4 else 'lateral'}"
+        for i in range(len(TRACK_COORDINATES)):
+            names[first + i] = f"track{w + 1} {'vertical' if i < N_VERTICAL else 'lateral'}"
     return names
 
 

@@ -6,9 +6,14 @@ laterally on its rail pad above the sleeper. The bending stiffness of the contin
 cannot represent, is an undamped spring from each rail to the ground (the thesis' "added undamped connection").
 Rails are at y = +/- rail_half_distance from the track centre, the ballast support at +/- ballast_half_width.
 
-Degrees of freedom (vertical set): z_rail_left, z_rail_right, z_sleeper, roll_sleeper;
-(lateral set): y_rail_left, y_rail_right, y_sleeper. The two sets are uncoupled here (the lateral load acts at
-the rail head, whose height above the pad is neglected).
+Degrees of freedom: z_rail_left, z_rail_right, z_sleeper, roll_sleeper ("vertical set"); y_rail_left,
+y_rail_right, y_sleeper ("lateral set"). The sets are coupled through the sleeper's roll: the rails' lateral
+loads act at the rail head, ``rail_height`` above the rail seat, which lies ``sleeper_seat_height`` above the
+sleeper's roll axis, so a lateral load at the head rolls the sleeper and moves both rails vertically (the
+thesis' coupled modes near 185 Hz include "lateral, vertical and rotational vibration of the sleeper", section
+4.2.2). The rail is taken as clamped in roll to the sleeper: its own roll on the pad is not modelled, and its
+lateral compliance at the head is lumped into the lateral pad, which is chosen to reproduce the measured
+lateral receptance (see :class:`TrackParameters`). With both heights 0 the sets are uncoupled.
 
 The direct receptance H = u / F at a rail (m/N, complex) follows from (K - w^2 M + i w C) u = F. Parameters
 live in one place, :class:`TrackParameters`; :func:`calibrate` fits them to a measured receptance (magnitude
@@ -53,6 +58,13 @@ class TrackParameters:
       50 MN/m, 10.6 and 8.9 cm at 30 and 80 MN/m (``docs/validation.md``, one-iteration parameter study; the
       rail's dominant band after that iteration: 10, 10 and 7.9 cm). A measured lateral receptance below 100 Hz
       would fix it (:func:`calibrate`).
+    * ``rail_height`` 0.155 m: the 50E3 rail's height (``../shared/reference/rail_50E3.md``); the contact
+      forces act at the head top. ``sleeper_seat_height`` 0.10 m: assumed, half the depth of a concrete
+      monoblock sleeper at the rail seat (about 0.2 m) with the pad; the sleeper's roll axis is taken at its
+      centroid and the lateral ballast to act there. The two set the lever, 0.255 m, by which a lateral load at
+      the head rolls the sleeper: the rail's vertical displacement under a lateral load is then 8-35 % of that
+      under the same vertical load at 50-230 Hz (``tests/test_track_model.py``). Geometry, not calibrated; 0
+      uncouples the vertical and lateral sets.
     """
 
     rail_mass: float = 60.0                  # effective rail mass per rail moving with the wheel
@@ -70,15 +82,38 @@ class TrackParameters:
     rail_ground_stiffness_lateral: float = 8e6
     rail_half_distance: float = 0.75
     ballast_half_width: float = 0.75
+    rail_height: float = 0.155               # head top above the rail seat (50E3)
+    sleeper_seat_height: float = 0.10        # rail seat above the sleeper's roll axis, assumption
 
     def __post_init__(self):
         for f in fields(self):
-            v = getattr(self, f.name)
-            if not (math.isfinite(v) and v > 0):
-                raise InputError(f"track parameter {f.name} must be positive, got {v}")
+            problem = parameter_problem(f.name, getattr(self, f.name))
+            if problem:
+                raise InputError(f"track parameter {f.name} {problem}")
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+# lengths that may be 0 (no lever: the vertical and lateral sets uncouple); every other parameter must be > 0
+LEVER_LENGTHS = ("rail_height", "sleeper_seat_height")
+
+# the coordinates of :func:`track_matrices`, in order; the first four are the vertical set
+COORDINATES = ("z_rail_left", "z_rail_right", "z_sleeper", "roll_sleeper", "y_rail_left", "y_rail_right",
+               "y_sleeper")
+N_VERTICAL = 4
+
+
+def parameter_problem(name: str, value) -> str | None:
+    """What is wrong with a track parameter's value (``None`` if nothing): every parameter is a finite number,
+    above 0, or at least 0 for the lever lengths."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return f"must be a number, got {value!r}"
+    if name in LEVER_LENGTHS:
+        return None if math.isfinite(v) and v >= 0 else f"must be at least 0, got {value}"
+    return None if math.isfinite(v) and v > 0 else f"must be positive, got {value}"
 
 
 def vertical_matrices(p: TrackParameters):
@@ -105,61 +140,86 @@ def vertical_matrices(p: TrackParameters):
     return M, C, K
 
 
-def lateral_matrices(p: TrackParameters):
-    """M, C, K of the lateral set [y_rail_left, y_rail_right, y_sleeper]."""
-    M = np.diag([p.rail_mass, p.rail_mass, p.sleeper_mass])
-
-    def assemble(k_pad, k_ballast, k_ground):
-        K = np.zeros((3, 3))
-        for i in (0, 1):
-            t = np.zeros(3)
-            t[i], t[2] = 1.0, -1.0
-            K += k_pad * np.outer(t, t)
-            K[i, i] += k_ground
-        K[2, 2] += k_ballast
-        return K
-
-    K = assemble(p.pad_stiffness_lateral, p.ballast_stiffness_lateral, p.rail_ground_stiffness_lateral)
-    C = assemble(p.pad_damping_lateral, p.ballast_damping_lateral, 0.0)
+def track_matrices(p: TrackParameters):
+    """M, C, K (7 x 7) of the whole track in :data:`COORDINATES`: the vertical set of
+    :func:`vertical_matrices` and the lateral set, coupled by the lateral pad's lever about the sleeper's roll
+    axis. A roll (about the travelling direction, + lifting the +y rail, as in :func:`vertical_matrices`)
+    moves a point at height e above the axis by -e roll laterally; the rail seat is at sleeper_seat_height and
+    the rail, clamped in roll to the sleeper, carries the head rail_height higher. So the pad's lateral
+    deflection is y_rail - y_sleeper + (rail_height + sleeper_seat_height) roll_sleeper."""
+    Mv, Cv, Kv = vertical_matrices(p)
+    M, C, K = (np.zeros((7, 7)) for _ in range(3))
+    M[:4, :4], C[:4, :4], K[:4, :4] = Mv, Cv, Kv
+    M[4:, 4:] = np.diag([p.rail_mass, p.rail_mass, p.sleeper_mass])
+    lever = p.rail_height + p.sleeper_seat_height
+    for rail in (4, 5):
+        t = np.zeros(7)
+        t[rail], t[6], t[3] = 1.0, -1.0, lever
+        K += p.pad_stiffness_lateral * np.outer(t, t)
+        C += p.pad_damping_lateral * np.outer(t, t)
+        K[rail, rail] += p.rail_ground_stiffness_lateral
+    K[6, 6] += p.ballast_stiffness_lateral
+    C[6, 6] += p.ballast_damping_lateral
     return M, C, K
 
 
-def receptance(p: TrackParameters, frequencies, direction: str = "vertical"):
-    """Direct receptance (m/N, complex) at the left rail in ``direction`` ("vertical" or "lateral") at the
-    given frequencies (Hz)."""
+_DIRECTION_INDEX = {"vertical": 0, "lateral": 4}   # the left rail's coordinate in each direction
+
+
+def _direction(direction: str) -> int:
+    if direction not in _DIRECTION_INDEX:
+        raise InputError(f"direction must be 'vertical' or 'lateral', got {direction!r}")
+    return _DIRECTION_INDEX[direction]
+
+
+def receptance(p: TrackParameters, frequencies, direction: str = "vertical", response: str | None = None):
+    """Receptance (m/N, complex) of the left rail at the given frequencies (Hz): its displacement in
+    ``response`` (default: ``direction``, the direct receptance) under a unit harmonic load in ``direction``
+    ("vertical" or "lateral")."""
     f = np.asarray(frequencies, dtype=float)
     if np.any(~np.isfinite(f)) or np.any(f <= 0):
         raise InputError("receptance frequencies must be positive")
-    if direction == "vertical":
-        M, C, K = vertical_matrices(p)
-    elif direction == "lateral":
-        M, C, K = lateral_matrices(p)
-    else:
-        raise InputError(f"direction must be 'vertical' or 'lateral', got {direction!r}")
+    load, out = _direction(direction), _direction(response or direction)
+    M, C, K = track_matrices(p)
     w = 2.0 * math.pi * f
     dyn = K[None] - (w**2)[:, None, None] * M[None] + 1j * w[:, None, None] * C[None]
     rhs = np.zeros((f.size, M.shape[0], 1), dtype=complex)
-    rhs[:, 0, 0] = 1.0
-    return np.linalg.solve(dyn, rhs)[:, 0, 0]
+    rhs[:, load, 0] = 1.0
+    return np.linalg.solve(dyn, rhs)[:, out, 0]
+
+
+def _in_direction(shapes, mass_diagonal, direction: str):
+    """Which mode shapes (columns) carry more than half their kinetic energy (M_ii |v_i|^2) in ``direction``'s
+    set of coordinates."""
+    energy = mass_diagonal[:, None] * np.abs(shapes) ** 2
+    vertical = energy[:N_VERTICAL].sum(axis=0) / energy.sum(axis=0)
+    return vertical > 0.5 if direction == "vertical" else vertical <= 0.5
 
 
 def natural_frequencies(p: TrackParameters, direction: str = "vertical"):
-    """Undamped natural frequencies (Hz) of a track set."""
-    M, _, K = vertical_matrices(p) if direction == "vertical" else lateral_matrices(p)
-    w2 = np.linalg.eigvals(np.linalg.solve(M, K))
-    return np.sort(np.sqrt(np.abs(w2.real))) / (2 * math.pi)
+    """Undamped natural frequencies (Hz) of the track's modes that lie mostly (by kinetic energy) in
+    ``direction``'s set, sorted; with the sets uncoupled, those of the set alone."""
+    from scipy.linalg import eigh
+
+    _direction(direction)
+    M, _, K = track_matrices(p)
+    w2, shapes = eigh(K, M)
+    keep = _in_direction(shapes, np.diag(M), direction)
+    return np.sort(np.sqrt(np.abs(w2[keep]))) / (2 * math.pi)
 
 
 def damped_modes(p: TrackParameters, direction: str = "vertical"):
-    """Damped modes of a track set: natural frequencies |lambda| / 2 pi (Hz) and damping ratios -Re(lambda) /
-    |lambda| of the oscillating eigenvalues of (M s^2 + C s + K) u = 0, sorted by frequency."""
-    M, C, K = vertical_matrices(p) if direction == "vertical" else lateral_matrices(p)
+    """Damped modes of the track that lie mostly in ``direction``'s set: natural frequencies |lambda| / 2 pi
+    (Hz) and damping ratios -Re(lambda) / |lambda| of the oscillating eigenvalues of (M s^2 + C s + K) u = 0,
+    sorted by frequency."""
+    _direction(direction)
+    M, C, K = track_matrices(p)
     n = M.shape[0]
     A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, K), -np.linalg.solve(M, C)]])
-    lam = np.linalg.eigvals(A)
-    lam = lam[lam.imag > 1e-9]
-    order = np.argsort(np.abs(lam))
-    lam = lam[order]
+    lam, vectors = np.linalg.eig(A)
+    keep = (lam.imag > 1e-9) & _in_direction(vectors[:n], np.diag(M), direction)
+    lam = lam[keep]
+    lam = lam[np.argsort(np.abs(lam))]
     return np.abs(lam) / (2 * math.pi), -lam.real / np.abs(lam)
 
 

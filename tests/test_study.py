@@ -239,6 +239,7 @@ def test_canted_profile_file_is_used_without_inclination(profiles_dir):
     ('[material]\npoisson_ratio = 0.6\n', "poisson_ratio"),
     ('[track_model]\nfile = "none.toml"\n', "cannot read track model file"),
     ('[track_model]\nrail_mass = -1.0\n', "track_model.rail_mass must be positive"),
+    ('[track_model]\nsleeper_seat_height = -0.1\n', "track_model.sleeper_seat_height must be at least 0"),
     ('[contact]\nelement_size = 5e-5\n[mesh]\ndx = 1e-4\n', "more than 200000"),
     ('[mesh]\nnu = 90\n', "reaches beyond profiles.rail_left"),
     ('[profiles]\nnominal_radius = 0.46\n', "flexible (FE) wheelset"),

@@ -13,12 +13,15 @@ from models.track_model import (CALIBRATED, TrackParameters, calibrate, damped_m
 
 def test_static_receptance_is_the_static_compliance():
     p = TrackParameters()
-    h0 = receptance(p, [1e-3], "vertical")[0]
-    assert abs(h0.imag) / abs(h0) < 1e-4
-    # rail pad in series with (ground spring + rest): at very low frequency the compliance of the springs
-    from models.track_model import vertical_matrices
-    _, _, K = vertical_matrices(p)
-    assert h0.real == pytest.approx(np.linalg.inv(K)[0, 0], rel=1e-6)
+    from models.track_model import COORDINATES, track_matrices
+
+    # at very low frequency the receptance is the springs' compliance (K^-1, the whole coupled track's)
+    _, _, K = track_matrices(p)
+    for direction, coordinate in (("vertical", "z_rail_left"), ("lateral", "y_rail_left")):
+        h0 = receptance(p, [1e-3], direction)[0]
+        assert abs(h0.imag) / abs(h0) < 1e-4
+        k = COORDINATES.index(coordinate)
+        assert h0.real == pytest.approx(np.linalg.inv(K)[k, k], rel=1e-6)
 
 
 def test_receptance_resonances_and_energy():
@@ -75,3 +78,55 @@ def test_reference_track_has_the_poorly_damped_lateral_peak_near_185_hz():
     h = np.abs(receptance(p, freq, "lateral"))
     assert freq[np.argmax(h)] == pytest.approx(185.0, abs=5.0)
     assert h.max() > 3 * h[freq <= 120].max()          # a resonance peak, not a falling receptance
+
+
+def test_the_lateral_lever_couples_the_sets_as_a_rigid_cross_section():
+    """The coupling is the geometry of a cross-section rolling about the sleeper's axis: with the ground
+    connections (ballast, rail-to-ground springs) all but removed, a rigid roll of sleeper and clamped rails
+    (rail heads rail_height + sleeper_seat_height above the axis moving -lever * roll laterally, the rails
+    +/- rail_half_distance * roll vertically) strains nothing, and the two translations neither."""
+    from models.track_model import COORDINATES, track_matrices
+
+    soft = {n: 1e-9 for n in ("ballast_stiffness_vertical", "ballast_stiffness_lateral",
+                              "rail_ground_stiffness_vertical", "rail_ground_stiffness_lateral")}
+    p = TrackParameters(**soft)
+    _, _, K = track_matrices(p)
+    lever, half = p.rail_height + p.sleeper_seat_height, p.rail_half_distance
+    roll = dict(z_rail_left=-half, z_rail_right=half, z_sleeper=0.0, roll_sleeper=1.0, y_rail_left=-lever,
+                y_rail_right=-lever, y_sleeper=0.0)
+    shapes = [np.array([roll[c] for c in COORDINATES]),
+              np.array([1.0 if c.startswith("z_") else 0.0 for c in COORDINATES]),
+              np.array([1.0 if c.startswith("y_") else 0.0 for c in COORDINATES])]
+    scale = p.pad_stiffness_vertical
+    for v in shapes:
+        assert np.abs(K @ v).max() < 1e-6 * scale
+    # the wrong sign of the lever strains the lateral pads
+    wrong = shapes[0].copy()
+    wrong[4:6] = lever
+    assert np.abs(K @ wrong).max() > 0.1 * scale * lever
+
+
+def test_lateral_loads_move_the_rail_vertically_through_the_sleeper_roll():
+    """Cross receptance: reciprocal (Maxwell-Betti), zero without a lever, and at 185-230 Hz, where the
+    reference curve's lateral peak lies, the rail's vertical displacement under a lateral load is 20-40 % of
+    that under the same vertical load (the size the TrackParameters docstring states); the poorly damped
+    185 Hz lateral mode (the rails in antiphase, the sleeper at rest) is not moved by the lever."""
+    p = TrackParameters()
+    f = np.array([50.0, 120.0, 185.0, 210.0, 230.0])
+    zy, yz = receptance(p, f, "lateral", "vertical"), receptance(p, f, "vertical", "lateral")
+    np.testing.assert_allclose(zy, yz, rtol=1e-9)
+    ratio = np.abs(zy) / np.abs(receptance(p, f, "vertical"))
+    assert np.all((ratio > 0.05) & (ratio < 0.4))
+    assert np.all((ratio[2:] > 0.2))
+    flat = replace(p, rail_height=0.0, sleeper_seat_height=0.0)
+    assert np.abs(receptance(flat, f, "lateral", "vertical")).max() == 0.0
+    pad_mode = [m for m in damped_modes(p, "lateral")[0] if abs(m - 185) < 5]
+    assert pad_mode == pytest.approx([m for m in damped_modes(flat, "lateral")[0] if abs(m - 185) < 5], rel=1e-9)
+
+
+def test_lever_lengths_may_be_zero_but_not_negative():
+    assert TrackParameters(rail_height=0.0, sleeper_seat_height=0.0).rail_height == 0.0
+    with pytest.raises(InputError, match="at least 0"):
+        TrackParameters(sleeper_seat_height=-0.1)
+    with pytest.raises(InputError, match="positive"):
+        TrackParameters(pad_stiffness_lateral=0.0)
