@@ -173,19 +173,23 @@ def track():
 
 
 @track.command("receptance")
+@click.option("--config", "config_file", type=click.Path(dir_okay=False),
+              help="Study configuration (TOML) whose [track_model] to use  [default: the reference track].")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
-def track_receptance(as_json):
-    """Direct vertical and lateral rail receptance of the track model, 10-600 Hz."""
-    from corrsim.receptance import receptance_report
+def track_receptance(config_file, as_json):
+    """Vertical, lateral and cross (lateral load, vertical response) rail receptance, 10-600 Hz."""
+    from corrsim.receptance import receptance_report, study_track
 
-    rep = receptance_report()
+    rep = receptance_report(params=study_track(config_file))
     if as_json:
         _json(rep)
         return
-    click.echo(f"{'f (Hz)':>8} {'|Hv| (m/N)':>11} {'phase':>7} {'|Hl| (m/N)':>11} {'phase':>7}")
+    click.echo(f"{'f (Hz)':>8} {'|Hv| (m/N)':>11} {'phase':>7} {'|Hl| (m/N)':>11} {'phase':>7} "
+               f"{'|Hvl| (m/N)':>11} {'phase':>7}")
     for r in rep["receptance"]:
         click.echo(f"{r['frequency']:8.1f} {r['vertical_magnitude']:11.3e} {r['vertical_phase']:7.1f} "
-                   f"{r['lateral_magnitude']:11.3e} {r['lateral_phase']:7.1f}")
+                   f"{r['lateral_magnitude']:11.3e} {r['lateral_phase']:7.1f} "
+                   f"{r['cross_magnitude']:11.3e} {r['cross_phase']:7.1f}")
 
 
 @track.command("calibrate")

@@ -35,6 +35,7 @@ import tomllib
 from dataclasses import asdict, dataclass, field, fields, make_dataclass, replace
 from pathlib import Path
 
+from contact.errors import InputError
 from contact.geometry import TrackSetup
 from contact.hertz import STEEL_POISSON_RATIO, STEEL_SHEAR_MODULUS
 from contact.kalker import SPIN_OFFSET
@@ -588,6 +589,17 @@ def class_config(config: Config, cls: TrafficClass) -> Config:
     variant = replace(config, study=study, profiles=profiles, vehicle=vehicle, traffic=())
     validate(variant)
     return variant
+
+
+def track_parameters(config: Config) -> TrackParameters | None:
+    """The moving track's parameters of a study config (``None`` with rigid rails, ``moving = false``)."""
+    tm = config.track_model
+    if not tm.moving:
+        return None
+    try:
+        return TrackParameters(**{f.name: getattr(tm, f.name) for f in fields(TrackParameters)})
+    except InputError as exc:
+        raise ConfigError(f"track_model: {exc}") from None
 
 
 def load_config(path=None, overrides: dict | None = None) -> Config:

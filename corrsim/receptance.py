@@ -9,17 +9,34 @@ from models.track_model import TrackParameters, calibrate, natural_frequencies, 
 
 def receptance_report(f_min: float = 10.0, f_max: float = 600.0, n: int = 60,
                       params: TrackParameters | None = None) -> dict:
-    """Direct vertical and lateral rail receptance (m/N: magnitude, phase in degrees) on a log frequency grid."""
+    """Rail receptance (m/N: magnitude, phase in degrees) on a log frequency grid: direct vertical and lateral,
+    and the cross receptance (vertical displacement under a lateral load at the head, equal to the lateral
+    displacement under a vertical load) through the sleeper's roll."""
     p = params or TrackParameters()
     f = np.geomspace(f_min, f_max, n)
     rows = []
-    hv, hl = receptance(p, f, "vertical"), receptance(p, f, "lateral")
+    series = {"vertical": receptance(p, f, "vertical"), "lateral": receptance(p, f, "lateral"),
+              "cross": receptance(p, f, "lateral", "vertical")}
     for k in range(f.size):
-        rows.append({"frequency": float(f[k]), "vertical_magnitude": float(abs(hv[k])),
-                     "vertical_phase": float(np.degrees(np.angle(hv[k]))), "lateral_magnitude": float(abs(hl[k])),
-                     "lateral_phase": float(np.degrees(np.angle(hl[k])))})
+        row = {"frequency": float(f[k])}
+        for name, h in series.items():
+            row[f"{name}_magnitude"] = float(abs(h[k]))
+            row[f"{name}_phase"] = float(np.degrees(np.angle(h[k]))) if h[k] != 0 else 0.0
+        rows.append(row)
     return {"parameters": p.to_dict(), "natural_frequencies": {
         d: [float(v) for v in natural_frequencies(p, d)] for d in ("vertical", "lateral")}, "receptance": rows}
+
+
+def study_track(config_file=None) -> TrackParameters:
+    """The moving track of a study configuration (the reference track without one); rigid rails
+    (``track_model.moving = false``) have no receptance, which is a :class:`ConfigError`."""
+    from .config import load_config, track_parameters
+    from .errors import ConfigError
+
+    params = track_parameters(load_config(config_file))
+    if params is None:
+        raise ConfigError(f"{config_file}: track_model.moving is false: rigid rails have no receptance")
+    return params
 
 
 def calibration_report(path, out=None) -> dict:

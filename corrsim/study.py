@@ -19,7 +19,7 @@ import importlib
 import importlib.util
 import math
 import os
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +29,7 @@ from contact.geometry import ContactGeometry, TrackSetup, check_profile_orientat
 from contact.profiles import Profile, rail_50e3, rail_60e1, read_profile, wheel_s1002
 
 from .config import BUILTIN_RAILS, BUILTIN_WHEELS, Config, is_builtin_profile
+from .config import track_parameters as track_parameters_of
 from .errors import ConfigError
 from .track import TrackLayout
 
@@ -355,8 +356,6 @@ def build_study(config: Config) -> Study:
     """Resolve a configuration into a :class:`Study`: read the profiles, load the vehicle model and check its
     parameters, build the layout and the track parameters. Every input error is a :class:`ConfigError`
     raised before any work is done (contact tables are built on first use)."""
-    from models.track_model import TrackParameters
-
     t, p = config.track, config.profiles
     try:
         layout = TrackLayout(tangent_length=t.tangent_length, transition_length=t.transition_length,
@@ -402,13 +401,7 @@ def build_study(config: Config) -> Study:
     bad = [w for w in config.contact.wheelsets if w > n]
     if bad:
         raise ConfigError(f"contact.wheelsets {list(config.contact.wheelsets)}: the model has {n} wheelsets")
-    tm = config.track_model
-    track_parameters = None
-    if tm.moving:
-        try:
-            track_parameters = TrackParameters(**{f.name: getattr(tm, f.name) for f in fields(TrackParameters)})
-        except InputError as exc:
-            raise ConfigError(f"track_model: {exc}") from None
+    track_parameters = track_parameters_of(config)
     material = (config.material.shear_modulus, config.material.poisson_ratio)
     study = Study(config, layout, rails, inclinations, tuple(wheels), material, track_parameters, module,
                   parameters, flexible, tuple(float(x) for _, x, _ in builder.wheelsets))

@@ -4,7 +4,8 @@ Layout (after the seed thesis, fig. 3.2, and the moving-track models it cites): 
 with vertical, lateral and roll motion on the ballast, and two rail bodies, each moving vertically and
 laterally on its rail pad above the sleeper. The bending stiffness of the continuous rail, which a moving model
 cannot represent, is an undamped spring from each rail to the ground (the thesis' "added undamped connection").
-Rails are at y = +/- rail_half_distance from the track centre, the ballast support at +/- ballast_half_width.
+The left rail is at y = +rail_half_distance from the track centre (y to the left, as the wheelset's wheels and the
+wheel-rail element's side 0), the right rail at -rail_half_distance, the ballast support at +/- ballast_half_width.
 
 Degrees of freedom: z_rail_left, z_rail_right, z_sleeper, roll_sleeper ("vertical set"); y_rail_left,
 y_rail_right, y_sleeper ("lateral set"). The sets are coupled through the sleeper's roll: the rails' lateral
@@ -123,8 +124,8 @@ def vertical_matrices(p: TrackParameters):
 
     def assemble(k_pad, k_ballast, k_ground):
         K = np.zeros((4, 4))
-        # rail pads between rail i and the sleeper point at y_i = -l (left), +l (right): z_s + y_i roll
-        for i, y in ((0, -l), (1, l)):
+        # rail pads between rail i and the sleeper point at y_i = +l (left), -l (right): z_s + y_i roll
+        for i, y in ((0, l), (1, -l)):
             t = np.zeros(4)
             t[i], t[2], t[3] = 1.0, -1.0, -y
             K += k_pad * np.outer(t, t)

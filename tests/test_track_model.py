@@ -84,7 +84,8 @@ def test_the_lateral_lever_couples_the_sets_as_a_rigid_cross_section():
     """The coupling is the geometry of a cross-section rolling about the sleeper's axis: with the ground
     connections (ballast, rail-to-ground springs) all but removed, a rigid roll of sleeper and clamped rails
     (rail heads rail_height + sleeper_seat_height above the axis moving -lever * roll laterally, the rails
-    +/- rail_half_distance * roll vertically) strains nothing, and the two translations neither."""
+    +/- rail_half_distance * roll vertically, the left one at +y) strains nothing, and the two translations
+    neither."""
     from models.track_model import COORDINATES, track_matrices
 
     soft = {n: 1e-9 for n in ("ballast_stiffness_vertical", "ballast_stiffness_lateral",
@@ -92,7 +93,7 @@ def test_the_lateral_lever_couples_the_sets_as_a_rigid_cross_section():
     p = TrackParameters(**soft)
     _, _, K = track_matrices(p)
     lever, half = p.rail_height + p.sleeper_seat_height, p.rail_half_distance
-    roll = dict(z_rail_left=-half, z_rail_right=half, z_sleeper=0.0, roll_sleeper=1.0, y_rail_left=-lever,
+    roll = dict(z_rail_left=half, z_rail_right=-half, z_sleeper=0.0, roll_sleeper=1.0, y_rail_left=-lever,
                 y_rail_right=-lever, y_sleeper=0.0)
     shapes = [np.array([roll[c] for c in COORDINATES]),
               np.array([1.0 if c.startswith("z_") else 0.0 for c in COORDINATES]),
@@ -118,6 +119,9 @@ def test_lateral_loads_move_the_rail_vertically_through_the_sleeper_roll():
     ratio = np.abs(zy) / np.abs(receptance(p, f, "vertical"))
     assert np.all((ratio > 0.05) & (ratio < 0.4))
     assert np.all((ratio[2:] > 0.2))
+    # a static lateral load towards +y at the left rail's head (the left rail is at +y: towards its field side)
+    # overturns the sleeper towards +y and presses that rail down
+    assert receptance(p, [1e-3], "lateral", "vertical")[0].real < 0
     flat = replace(p, rail_height=0.0, sleeper_seat_height=0.0)
     assert np.abs(receptance(flat, f, "lateral", "vertical")).max() == 0.0
     pad_mode = [m for m in damped_modes(p, "lateral")[0] if abs(m - 185) < 5]
