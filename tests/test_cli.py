@@ -323,6 +323,17 @@ def test_track_receptance_and_calibrate(tmp_path):
     assert res.exit_code == 0, res.output
     rows = json.loads(res.output)["receptance"]
     assert rows[0]["frequency"] == pytest.approx(10.0) and rows[-1]["frequency"] == pytest.approx(600.0)
+    assert all(r["cross_magnitude"] > 0 for r in rows)
+    # a study's own track: without the lever the cross receptance vanishes; rigid rails are refused
+    flat = tmp_path / "flat.toml"
+    flat.write_text("[track_model]\nrail_height = 0.0\nsleeper_seat_height = 0.0\npad_stiffness_lateral = 9e7\n")
+    out = json.loads(run("track", "receptance", "--config", flat, "--json").output)
+    assert out["parameters"]["pad_stiffness_lateral"] == 9e7
+    assert all(r["cross_magnitude"] == 0 for r in out["receptance"])
+    rigid = tmp_path / "rigid.toml"
+    rigid.write_text("[track_model]\nmoving = false\n")
+    res = run("track", "receptance", "--config", rigid)
+    assert res.exit_code == 2 and res.output.startswith("error:") and "rigid rails" in res.output
     path = tmp_path / "measured.csv"
     path.write_text("frequency,vertical_magnitude,vertical_phase\n" + "\n".join(
         f"{r['frequency']},{r['vertical_magnitude']},{r['vertical_phase']}" for r in rows if r["frequency"] >= 50))
