@@ -39,7 +39,7 @@ from contact.errors import InputError
 from contact.geometry import TrackSetup
 from contact.hertz import STEEL_POISSON_RATIO, STEEL_SHEAR_MODULUS
 from contact.kalker import SPIN_OFFSET
-from models.track_model import TrackParameters, parameter_problem
+from models.track_model import LEVER_LENGTHS, TrackParameters, parameter_problem
 
 from .errors import ConfigError
 from .track import TrackLayout
@@ -602,6 +602,18 @@ def track_parameters(config: Config) -> TrackParameters | None:
         raise ConfigError(f"track_model: {exc}") from None
 
 
+def _before_the_lever(data: dict) -> None:
+    """A saved config.toml gives every track parameter; one written before the track had its lateral lever
+    (``rail_height``, ``sleeper_seat_height``) was computed with uncoupled vertical and lateral sets, so those
+    two are 0 for it, and its run directory resumes with the track it began with."""
+    tm = data.get("track_model")
+    if not isinstance(tm, dict):
+        return
+    others = {f.name for f in fields(TrackParameters)} - set(LEVER_LENGTHS)
+    if others <= set(tm) and not set(LEVER_LENGTHS) & set(tm):
+        tm.update({name: 0.0 for name in LEVER_LENGTHS})
+
+
 def load_config(path=None, overrides: dict | None = None) -> Config:
     """Defaults <- TOML file <- ``overrides`` ({"study": {"friction": 0.3}, ...}); validated. File names in the
     file are relative to its folder, those in ``overrides`` to the working directory."""
@@ -610,6 +622,7 @@ def load_config(path=None, overrides: dict | None = None) -> Config:
         path = Path(path)
         data = read_toml(path)
         _resolve_paths(data, path.resolve().parent)
+        _before_the_lever(data)
     given = {}
     for section, values in (overrides or {}).items():
         if isinstance(values, list):            # the traffic mix (a config's dict, e.g. for a worker)

@@ -10,11 +10,16 @@ wheel-rail element's side 0), the right rail at -rail_half_distance, the ballast
 Degrees of freedom: z_rail_left, z_rail_right, z_sleeper, roll_sleeper ("vertical set"); y_rail_left,
 y_rail_right, y_sleeper ("lateral set"). The sets are coupled through the sleeper's roll: the rails' lateral
 loads act at the rail head, ``rail_height`` above the rail seat, which lies ``sleeper_seat_height`` above the
-sleeper's roll axis, so a lateral load at the head rolls the sleeper and moves both rails vertically (the
-thesis' coupled modes near 185 Hz include "lateral, vertical and rotational vibration of the sleeper", section
-4.2.2). The rail is taken as clamped in roll to the sleeper: its own roll on the pad is not modelled, and its
-lateral compliance at the head is lumped into the lateral pad, which is chosen to reproduce the measured
-lateral receptance (see :class:`TrackParameters`). With both heights 0 the sets are uncoupled.
+sleeper's roll axis, so a lateral load at the head rolls the sleeper and moves both rails vertically. (The
+thesis' coupled modes near 185 Hz include "lateral, vertical and rotational vibration of the sleeper",
+section 4.2.2.) Here the lever acts on the track's modes in which the sleeper moves, the sleeper's roll at
+117 Hz and the rails' in-phase lateral mode at 225 Hz, and not on the rails' antiphase lateral mode at 185 Hz,
+in which the sleeper rests. Simplifications: the rail is clamped in roll to the sleeper (its own roll on the
+pad is not modelled; its lateral compliance at the head is lumped into the lateral pad, which is chosen to
+reproduce the measured lateral receptance, see :class:`TrackParameters`); the rail's mass is lumped at the
+head and its roll inertia left out (about 5 % of the sleeper's); the vertical wheel load acts on the rail's
+axis, so the moment of its lateral offset on the head (about a tenth of the lateral load's at the low rail's
+crown contact) is left out. With both heights 0 the sets are uncoupled.
 
 The direct receptance H = u / F at a rail (m/N, complex) follows from (K - w^2 M + i w C) u = F. Parameters
 live in one place, :class:`TrackParameters`; :func:`calibrate` fits them to a measured receptance (magnitude
@@ -63,9 +68,11 @@ class TrackParameters:
       forces act at the head top. ``sleeper_seat_height`` 0.10 m: assumed, half the depth of a concrete
       monoblock sleeper at the rail seat (about 0.2 m) with the pad; the sleeper's roll axis is taken at its
       centroid and the lateral ballast to act there. The two set the lever, 0.255 m, by which a lateral load at
-      the head rolls the sleeper: the rail's vertical displacement under a lateral load is then 8-35 % of that
-      under the same vertical load at 50-230 Hz (``tests/test_track_model.py``). Geometry, not calibrated; 0
-      uncouples the vertical and lateral sets.
+      the head rolls the sleeper: the rail's vertical displacement under a lateral load is then 7 % (85 Hz) to
+      38 % (220 Hz) of that under the same vertical load over 50-230 Hz (``corrsim track receptance``; tested
+      at 185-230 Hz). Geometry, not calibrated, but not certain either: were the lateral ballast to act at the
+      sleeper's base, 0.1 m lower, the cross receptance would be up to 70 % larger. ``rail_height`` belongs to
+      the rail: give 0.172 for 60E1. Both 0 uncouple the vertical and lateral sets.
     """
 
     rail_mass: float = 60.0                  # effective rail mass per rail moving with the wheel
@@ -186,7 +193,14 @@ def receptance(p: TrackParameters, frequencies, direction: str = "vertical", res
     dyn = K[None] - (w**2)[:, None, None] * M[None] + 1j * w[:, None, None] * C[None]
     rhs = np.zeros((f.size, M.shape[0], 1), dtype=complex)
     rhs[:, load, 0] = 1.0
-    return np.linalg.solve(dyn, rhs)[:, out, 0]
+    try:
+        with np.errstate(all="ignore"):
+            h = np.linalg.solve(dyn, rhs)[:, out, 0]
+    except np.linalg.LinAlgError:
+        h = np.array([np.nan])
+    if not np.all(np.isfinite(h)):
+        raise InputError("the track parameters make the track singular (no finite receptance): check their sizes")
+    return h
 
 
 def _in_direction(shapes, mass_diagonal, direction: str):
@@ -203,8 +217,13 @@ def natural_frequencies(p: TrackParameters, direction: str = "vertical"):
     from scipy.linalg import eigh
 
     _direction(direction)
+    from scipy.linalg import LinAlgError
+
     M, _, K = track_matrices(p)
-    w2, shapes = eigh(K, M)
+    try:
+        w2, shapes = eigh(K, M)
+    except (LinAlgError, ValueError):
+        raise InputError("the track parameters make the track singular (no modes): check their sizes") from None
     keep = _in_direction(shapes, np.diag(M), direction)
     return np.sort(np.sqrt(np.abs(w2[keep]))) / (2 * math.pi)
 

@@ -346,3 +346,24 @@ def test_the_run_in_starts_before_the_transition_unless_told():
     assert load_config(None, {"section": {"run_in_start": 0.0}}).section.run_in_start == 0.0
     saved = load_config(None, {}).to_dict()
     assert saved["section"]["run_in_start"] == 90.0          # the resolved value goes into a run's config
+
+
+def test_a_config_saved_before_the_track_lever_keeps_the_uncoupled_track(tmp_path):
+    """A run directory's config.toml gives every track parameter. One saved before rail_height and
+    sleeper_seat_height existed was computed with uncoupled vertical and lateral sets: it loads with both 0, so
+    its run resumes with its own track, while a user's partial [track_model] gets the defaults."""
+    import re
+
+    from corrsim.config import load_config
+
+    text = load_config(None).to_toml()
+    old = re.sub(r"^(rail_height|sleeper_seat_height) = .*\n", "", text, flags=re.M)
+    assert old != text
+    path = tmp_path / "config.toml"
+    path.write_text(old)
+    tm = load_config(path).track_model
+    assert (tm.rail_height, tm.sleeper_seat_height) == (0.0, 0.0)
+    path.write_text(text)
+    assert load_config(path).track_model.rail_height == pytest.approx(0.155)
+    path.write_text("[track_model]\npad_stiffness_lateral = 9e7\n")
+    assert load_config(path).track_model.sleeper_seat_height == pytest.approx(0.10)

@@ -32,7 +32,7 @@ def test_receptance_resonances_and_energy():
         # a passive system dissipates: the phase of a direct receptance lies in (-180, 0] degrees
         assert np.all(h.imag <= 1e-18)
         nat = natural_frequencies(p, direction)
-        assert np.all(nat > 10)
+        assert nat.size == (4 if direction == "vertical" else 3) and np.all(nat > 10)
 
 
 def test_calibration_recovers_known_parameters():
@@ -65,6 +65,11 @@ def test_bad_parameters():
         TrackParameters(rail_mass=-1.0)
     with pytest.raises(InputError):
         receptance(TrackParameters(), [0.0])
+    # absurd sizes overflow the solve: one clear error instead of NaN in a report
+    from corrsim.receptance import receptance_report
+
+    with pytest.raises(InputError, match="singular"):
+        receptance_report(params=TrackParameters(pad_stiffness_lateral=1e300))
 
 
 def test_reference_track_has_the_poorly_damped_lateral_peak_near_185_hz():
@@ -89,29 +94,31 @@ def test_the_lateral_lever_couples_the_sets_as_a_rigid_cross_section():
     from models.track_model import COORDINATES, track_matrices
 
     soft = {n: 1e-9 for n in ("ballast_stiffness_vertical", "ballast_stiffness_lateral",
-                              "rail_ground_stiffness_vertical", "rail_ground_stiffness_lateral")}
+                              "rail_ground_stiffness_vertical", "rail_ground_stiffness_lateral",
+                              "ballast_damping_vertical", "ballast_damping_lateral")}
     p = TrackParameters(**soft)
-    _, _, K = track_matrices(p)
+    _, C, K = track_matrices(p)
     lever, half = p.rail_height + p.sleeper_seat_height, p.rail_half_distance
     roll = dict(z_rail_left=half, z_rail_right=-half, z_sleeper=0.0, roll_sleeper=1.0, y_rail_left=-lever,
                 y_rail_right=-lever, y_sleeper=0.0)
     shapes = [np.array([roll[c] for c in COORDINATES]),
               np.array([1.0 if c.startswith("z_") else 0.0 for c in COORDINATES]),
               np.array([1.0 if c.startswith("y_") else 0.0 for c in COORDINATES])]
-    scale = p.pad_stiffness_vertical
-    for v in shapes:
-        assert np.abs(K @ v).max() < 1e-6 * scale
-    # the wrong sign of the lever strains the lateral pads
-    wrong = shapes[0].copy()
-    wrong[4:6] = lever
-    assert np.abs(K @ wrong).max() > 0.1 * scale * lever
+    # the pads' damping sees the same deflections as their springs
+    for A, scale in ((K, p.pad_stiffness_vertical), (C, p.pad_damping_vertical)):
+        for v in shapes:
+            assert np.abs(A @ v).max() < 1e-6 * scale
+        # the wrong sign of the lever strains the lateral pads
+        wrong = shapes[0].copy()
+        wrong[4:6] = lever
+        assert np.abs(A @ wrong).max() > 0.05 * scale * lever
 
 
 def test_lateral_loads_move_the_rail_vertically_through_the_sleeper_roll():
-    """Cross receptance: reciprocal (Maxwell-Betti), zero without a lever, and at 185-230 Hz, where the
-    reference curve's lateral peak lies, the rail's vertical displacement under a lateral load is 20-40 % of
-    that under the same vertical load (the size the TrackParameters docstring states); the poorly damped
-    185 Hz lateral mode (the rails in antiphase, the sleeper at rest) is not moved by the lever."""
+    """Cross receptance: zero without a lever, and at 185-230 Hz, where the reference curve's lateral peak lies,
+    the rail's vertical displacement under a lateral load is 20-40 % of that under the same vertical load
+    (TrackParameters: up to 38 % at 220 Hz); the poorly damped 185 Hz lateral mode (the rails in antiphase,
+    the sleeper at rest) is not moved by the lever."""
     p = TrackParameters()
     f = np.array([50.0, 120.0, 185.0, 210.0, 230.0])
     zy, yz = receptance(p, f, "lateral", "vertical"), receptance(p, f, "vertical", "lateral")
@@ -125,7 +132,29 @@ def test_lateral_loads_move_the_rail_vertically_through_the_sleeper_roll():
     flat = replace(p, rail_height=0.0, sleeper_seat_height=0.0)
     assert np.abs(receptance(flat, f, "lateral", "vertical")).max() == 0.0
     pad_mode = [m for m in damped_modes(p, "lateral")[0] if abs(m - 185) < 5]
+    assert len(pad_mode) == 1
     assert pad_mode == pytest.approx([m for m in damped_modes(flat, "lateral")[0] if abs(m - 185) < 5], rel=1e-9)
+
+
+def test_modes_are_sorted_into_the_sets_they_move():
+    """Without the lever the classified modes are those of each set alone: the vertical set of
+    vertical_matrices and a lateral set written out here (rails on their pads and ground springs, sleeper on
+    the lateral ballast); with the lever the same counts, each mode nearest its uncoupled one."""
+    from models.track_model import vertical_matrices
+
+    p = replace(TrackParameters(), rail_height=0.0, sleeper_seat_height=0.0)
+    Mv, Cv, Kv = vertical_matrices(p)
+    kp, kg, kb = p.pad_stiffness_lateral, p.rail_ground_stiffness_lateral, p.ballast_stiffness_lateral
+    Kl = np.array([[kp + kg, 0, -kp], [0, kp + kg, -kp], [-kp, -kp, 2 * kp + kb]])
+    Ml = np.diag([p.rail_mass, p.rail_mass, p.sleeper_mass])
+    for direction, M, K in (("vertical", Mv, Kv), ("lateral", Ml, Kl)):
+        alone = np.sort(np.sqrt(np.linalg.eigvals(np.linalg.solve(M, K)).real)) / (2 * math.pi)
+        np.testing.assert_allclose(natural_frequencies(p, direction), alone, rtol=1e-9)
+        coupled = natural_frequencies(TrackParameters(), direction)
+        assert coupled.size == alone.size
+        np.testing.assert_allclose(coupled, alone, rtol=0.05)
+        f, zeta = damped_modes(p, direction)
+        assert f.size == alone.size and np.all((zeta > 0) & (zeta < 1))
 
 
 def test_lever_lengths_may_be_zero_but_not_negative():

@@ -354,3 +354,20 @@ def test_wheels_ride_on_the_rail_surface(cone_track):
     assert element.contact[:, :, 0].sum() == pytest.approx(100e3, rel=0.05)
     with pytest.raises(InputError, match="shape"):
         element.set_rail_surface(0.0, 1.0, 0.0, 1.0, np.zeros((1, 3, 3)))
+
+
+def test_side_zero_is_the_left_wheel_at_plus_y_on_the_left_rail():
+    """The track's lateral lever rolls the sleeper by where each rail lies (the left one at +y): the element's
+    side 0 must be the wheelset's wheel at +y and the track's left-rail coordinates."""
+    from models.track_exudyn import RAIL_DOFS
+    from models.track_model import COORDINATES
+
+    assert [COORDINATES[i] for i in RAIL_DOFS[0]] == ["z_rail_left", "y_rail_left"]
+    assert [COORDINATES[i] for i in RAIL_DOFS[1]] == ["z_rail_right", "y_rail_right"]
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    ws = add_rigid_wheelset(mbs, 800.0, (400.0, 50.0, 400.0), WheelsetGeometry(), [0.0, 0.0, 0.0])
+    mbs.Assemble()
+    y = [mbs.GetMarkerOutput(m, exu.OutputVariableType.Position, configuration=exu.ConfigurationType.Reference)[1]
+         for m in ws.wheel_markers]
+    assert y[0] > 0.5 and y[1] < -0.5
