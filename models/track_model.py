@@ -18,8 +18,9 @@ in which the sleeper rests. Simplifications: the rail is clamped in roll to the 
 pad is not modelled; its lateral compliance at the head is lumped into the lateral pad, which is chosen to
 reproduce the measured lateral receptance, see :class:`TrackParameters`); the rail's mass is lumped at the
 head and its roll inertia left out (about 5 % of the sleeper's); the vertical wheel load acts on the rail's
-axis, so the moment of its lateral offset on the head (about a tenth of the lateral load's at the low rail's
-crown contact) is left out. With both heights 0 the sets are uncoupled.
+axis, so the moment of its lateral offset on the head is left out (at the low rail's crown contact a few per
+cent of the lateral load's moment: 0.23 against 6.3 kN m in the reference study, ``docs/validation.md``).
+With both heights 0 the sets are uncoupled.
 
 The direct receptance H = u / F at a rail (m/N, complex) follows from (K - w^2 M + i w C) u = F. Parameters
 live in one place, :class:`TrackParameters`; :func:`calibrate` fits them to a measured receptance (magnitude
@@ -48,9 +49,9 @@ class TrackParameters:
 
     * ``ballast_stiffness_vertical`` 55 MN/m per rail seat: chosen so that the P2 resonance of the vehicle-track
       system with rigid wheelsets lies at about 50 Hz, as the thesis reports for this track (section 4.3.1):
-      ``corrsim modes coupled --rigid`` gives the leading wheelset's bounce on the track at 50.8 Hz and its roll
-      at 52.5 Hz (Zhai's 137.75 MN/m gave 59 Hz). Within the range of ballast stiffness per sleeper end in the
-      literature (about 20-200 MN/m).
+      ``corrsim modes coupled --rigid`` gives the leading wheelset's bounce on the track at 49.5 Hz and its roll
+      at 54.2 Hz (50.8 and 52.5 Hz without the lateral lever below; Zhai's 137.75 MN/m gave 59 Hz). Within the
+      range of ballast stiffness per sleeper end in the literature (about 20-200 MN/m).
     * ``pad_stiffness_lateral`` 73 MN/m and ``pad_damping_lateral`` 7 kN s/m: chosen to reproduce the poorly
       damped peak of the reference curve's measured lateral receptance near 185 Hz (thesis fig. 3.3b and
       section 4.3.2): the rails' lateral mode on their pads lies at 184.9 Hz with 5 % of critical damping
@@ -60,10 +61,10 @@ class TrackParameters:
       springs (the continuous rail's bending stiffness, undamped as in the thesis): assumptions of this model.
       The lateral ballast decides a result: it sets the coupled mode near 75 Hz (track lateral motion with the
       wheelset's first symmetric bending and antisymmetric torsion), and the band that the leading
-      wheelset's wear grows fastest in the reference study lies 12-16 % above that mode's frequency: 10 cm at
-      50 MN/m, 10.6 and 8.9 cm at 30 and 80 MN/m (``docs/validation.md``, one-iteration parameter study; the
-      rail's dominant band after that iteration: 10, 10 and 7.9 cm). A measured lateral receptance below 100 Hz
-      would fix it (:func:`calibrate`).
+      wheelset's wear grows fastest in the reference study lies just above that mode's frequency: 10 cm
+      (83 Hz) at 30 and 50 MN/m (modes at 66.9 and 74.4 Hz), 8.9 cm (93 Hz) at 80 MN/m (83.4 Hz), growing by
+      +1.03, +1.29 and +0.78 dB per iteration (``docs/validation.md``, one-iteration parameter study). A
+      measured lateral receptance below 100 Hz would fix it (:func:`calibrate`).
     * ``rail_height`` 0.155 m: the 50E3 rail's height (``../shared/reference/rail_50E3.md``); the contact
       forces act at the head top. ``sleeper_seat_height`` 0.10 m: assumed, half the depth of a concrete
       monoblock sleeper at the rail seat (about 0.2 m) with the pad; the sleeper's roll axis is taken at its
