@@ -53,23 +53,29 @@ def test_two_identical_classes_give_the_rail_of_one(runs):
     assert (runs["same"] / "traffic" / "x" / "run_in" / "state.npz").is_file()
 
 
-def test_two_speeds_give_a_rail_between_the_single_speed_runs(runs):
-    """Per 1/3-octave band, the growth of the roughness level over one iteration lies between the two
-    single-speed runs' (all three along the same running band). The mix's wear is the mean of theirs."""
-    before = _rail(runs["v30"], 0)
+def test_two_speeds_give_the_rail_of_their_mean_wear(runs):
+    """The mix's wear is the mean of the two single-speed runs' wear. A band's roughness energy is a quadratic
+    form of the rail line (mean removal, window and DFT are linear), so the parallelogram law holds per
+    1/3-octave band exactly: E_mix = (E_30 + E_20) / 2 - E(line_30 - line_20) / 4. So the mix's level never
+    exceeds the louder run's, but it can fall below the quieter run's where the two speeds wear a band out of
+    phase. An earlier version of this test asked for 'between the two'. That held by a margin, until the
+    track's lateral lever changed the dynamics and one band came out 0.002 dB below."""
     band = json.loads((runs["v30"] / "iterations" / "0001" / "spectra.json").read_text())["band_u"]
+    fast, slow, mix = (_rail(runs[k]) for k in ("v30", "v20", "mix"))
+    line = {k: rail_line(r, LEFT, band)[kept(r)] for k, r in (("v30", fast), ("v20", slow), ("mix", mix))}
 
-    def levels(rail):
-        return third_octave_levels(rail_line(rail, LEFT, band)[kept(rail)], rail.dx, 0.02, 0.64)[1]
+    def energy(z):
+        return 10.0 ** (third_octave_levels(z, fast.dx, 0.02, 0.64)[1] / 10.0)
 
-    start = levels(before)
-    grow = {k: levels(_rail(runs[k])) - start for k in ("v30", "v20", "mix")}
-    ok = np.isfinite(start)
-    low = np.minimum(grow["v30"], grow["v20"])[ok]
-    high = np.maximum(grow["v30"], grow["v20"])[ok]
-    assert np.all(grow["mix"][ok] >= low - 1e-3) and np.all(grow["mix"][ok] <= high + 1e-3)
-    fast, slow, mix = (_rail(runs[k]).wear[LEFT] for k in ("v30", "v20", "mix"))
-    np.testing.assert_allclose(mix, 0.5 * (fast + slow), rtol=0, atol=1e-12 * np.abs(fast).max())
+    e = {k: energy(z) for k, z in line.items()}
+    difference = energy(line["v30"] - line["v20"])
+    ok = np.isfinite(e["v30"])
+    assert ok.sum() >= 5 and np.all(difference[ok] > 0)     # the two speeds wear differently in every band
+    expected = 0.5 * (e["v30"] + e["v20"]) - 0.25 * difference
+    np.testing.assert_allclose(e["mix"][ok], expected[ok], rtol=1e-6)
+    assert np.all(e["mix"][ok] <= np.maximum(e["v30"], e["v20"])[ok] * (1 + 1e-9))
+    np.testing.assert_allclose(mix.wear[LEFT], 0.5 * (fast.wear[LEFT] + slow.wear[LEFT]), rtol=0,
+                               atol=1e-12 * np.abs(fast.wear[LEFT]).max())
 
 
 @pytest.mark.parametrize("traffic, message", [
