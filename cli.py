@@ -194,13 +194,15 @@ def track_receptance(config_file, as_json):
 
 @track.command("calibrate")
 @click.argument("measured", type=click.Path(dir_okay=False))
+@click.option("--config", "config_file", type=click.Path(dir_okay=False),
+              help="Start from this study's [track_model] (and keep its geometry)  [default: the reference track].")
 @click.option("--out", type=click.Path(dir_okay=False),
               help="Also write the fitted parameters as a TOML file for a study's [track_model] file.")
-def track_calibrate(measured, out):
+def track_calibrate(measured, config_file, out):
     """Fit the track parameters to MEASURED.csv (frequency, vertical/lateral magnitude and phase)."""
-    from corrsim.receptance import calibration_report
+    from corrsim.receptance import calibration_report, study_track
 
-    _json(calibration_report(measured, out))
+    _json(calibration_report(measured, out, study_track(config_file)))
 
 
 @main.command("simulate")

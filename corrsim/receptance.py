@@ -39,16 +39,18 @@ def study_track(config_file=None) -> TrackParameters:
     return params
 
 
-def calibration_report(path, out=None) -> dict:
-    """Fit the track parameters to a measured receptance CSV; returns fitted parameters and the fit error.
-    With ``out``, also writes them as a ``[track_model]`` TOML file for a study's ``[track_model] file``."""
+def calibration_report(path, out=None, start: TrackParameters | None = None) -> dict:
+    """Fit the track parameters to a measured receptance CSV, starting from ``start`` (the reference track by
+    default; its masses and stiffnesses are fitted, its geometry kept); returns fitted parameters and the fit
+    error. With ``out``, also writes them as a ``[track_model]`` TOML file for a study's ``[track_model]
+    file``."""
     from pathlib import Path
 
     from .config import track_model_toml
     from .store import atomic_write_text
 
     f, vert, lat = read_receptance_csv(path)
-    fitted, res = calibrate(f, vert, lat)
+    fitted, res = calibrate(f, vert, lat, start)
     rms = float(np.sqrt(np.mean(res.fun ** 2)))
     report = {"parameters": fitted.to_dict(), "rms_log_error": rms, "evaluations": int(res.nfev),
               "frequencies": [float(f.min()), float(f.max())]}

@@ -297,7 +297,14 @@ def read_receptance_csv(path):
     cols = {c.strip().lower(): c for c in df.columns}
     if "frequency" not in cols:
         raise InputError(f"{path}: needs a 'frequency' column (Hz)")
-    f = df[cols["frequency"]].to_numpy(float)
+
+    def numbers(column):
+        try:
+            return df[column].to_numpy(float)
+        except (TypeError, ValueError):
+            raise InputError(f"{path}: column {column!r} holds values that are not numbers") from None
+
+    f = numbers(cols["frequency"])
     out = []
     for d in ("vertical", "lateral"):
         mag, ph = cols.get(f"{d}_magnitude"), cols.get(f"{d}_phase")
@@ -306,7 +313,7 @@ def read_receptance_csv(path):
             continue
         if mag is None or ph is None:
             raise InputError(f"{path}: {d} receptance needs both {d}_magnitude and {d}_phase")
-        m, a = df[mag].to_numpy(float), df[ph].to_numpy(float)
+        m, a = numbers(mag), numbers(ph)
         if not (np.all(np.isfinite(m)) and np.all(m > 0) and np.all(np.isfinite(a))):
             raise InputError(f"{path}: {d} receptance must be positive magnitudes and finite phases")
         out.append(m * np.exp(1j * np.radians(a)))

@@ -340,6 +340,26 @@ def test_track_receptance_and_calibrate(tmp_path):
     out = json.loads(run("track", "calibrate", path).output)
     assert out["parameters"]["pad_stiffness_vertical"] == pytest.approx(65e6, rel=1e-3)
     assert out["rms_log_error"] < 1e-6
+    # --config: start from the study's track and keep its geometry (here without the lateral lever)
+    from dataclasses import replace
+
+    from models.track_model import TrackParameters, receptance
+
+    truth = replace(TrackParameters(), rail_height=0.0, sleeper_seat_height=0.0, pad_stiffness_vertical=8e7)
+    f = np.geomspace(50, 600, 40)
+    h = receptance(truth, f, "vertical")
+    path.write_text("frequency,vertical_magnitude,vertical_phase\n" + "\n".join(
+        f"{float(a)!r},{float(abs(b))!r},{float(np.degrees(np.angle(b)))!r}" for a, b in zip(f, h)))
+    out = json.loads(run("track", "calibrate", path, "--config", flat, "--out", tmp_path / "fit.toml").output)
+    assert out["parameters"]["rail_height"] == 0.0 and out["parameters"]["sleeper_seat_height"] == 0.0
+    assert out["parameters"]["pad_stiffness_vertical"] == pytest.approx(8e7, rel=1e-3)
+    assert out["rms_log_error"] < 1e-6
+    res = run("track", "calibrate", path, "--config", rigid)
+    assert res.exit_code == 2 and res.output.startswith("error:")
+    words = tmp_path / "words.csv"
+    words.write_text("frequency,vertical_magnitude,vertical_phase\n50,one,-10\n")
+    res = run("track", "calibrate", words)
+    assert res.exit_code == 2 and res.output.startswith("error:") and "not numbers" in res.output
     bad = tmp_path / "bad.csv"
     bad.write_text("f,x\n1,2\n")
     res = run("track", "calibrate", bad)
