@@ -63,41 +63,88 @@ class ModalWheel:
         return cls(centre, phi, np.linalg.solve(W, moment))
 
 
+# The kernels below work on 3-vectors, 3 x 3 rotations and 3 x m mode matrices (m = 7 here). numba's `@` sends
+# such tiny products to BLAS at about 110 ns each against 20 ns for the loops (measured), and the wheel states
+# and loads are evaluated at every Runge-Kutta stage, so the products are written out.
+
+@njit(cache=True)
+def _matvec(a, x):
+    """a (n, m) times x (m,)."""
+    out = np.zeros(a.shape[0])
+    for i in range(a.shape[0]):
+        acc = 0.0
+        for j in range(a.shape[1]):
+            acc += a[i, j] * x[j]
+        out[i] = acc
+    return out
+
+
+@njit(cache=True)
+def _matTvec(a, x):
+    """a (n, m) transposed times x (n,)."""
+    out = np.zeros(a.shape[1])
+    for j in range(a.shape[1]):
+        acc = 0.0
+        for i in range(a.shape[0]):
+            acc += a[i, j] * x[i]
+        out[j] = acc
+    return out
+
+
+@njit(cache=True)
+def _cross(a, b):
+    out = np.empty(3)
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+    return out
+
+
 @njit(cache=True)
 def _rotation(v):
-    """Rotation matrix of the rotation vector v (Rodrigues)."""
-    a = np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    """Rotation matrix of the rotation vector v (Rodrigues): I + s K + c1 K^2, with K^2 = v v^T - |v|^2 I."""
+    a2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
+    a = np.sqrt(a2)
     out = np.eye(3)
     if a < 1e-300:
         return out
-    s, c1 = np.sin(a) / a, (1.0 - np.cos(a)) / (a * a)
-    k = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-    return out + s * k + c1 * (k @ k)
+    s, c1 = np.sin(a) / a, (1.0 - np.cos(a)) / a2
+    for i in range(3):
+        for j in range(3):
+            out[i, j] += c1 * v[i] * v[j]
+        out[i, i] -= c1 * a2
+    out[0, 1] -= s * v[2]
+    out[0, 2] += s * v[1]
+    out[1, 0] += s * v[2]
+    out[1, 2] -= s * v[0]
+    out[2, 0] -= s * v[1]
+    out[2, 1] += s * v[0]
+    return out
 
 
 @njit(cache=True)
 def _marker_frame(q, f, mi, n_modes, reference, centre, phi):
     """The floating frame's rotation A (frame coordinates from ``q[f]``, relative to ``reference`` (6,)) and the
     marker's local position x_m = c + Phibar eta (modal coordinates from ``q[mi]``)."""
-    return _rotation(reference[3:] + q[f + 3:f + 6]), centre + phi @ q[mi:mi + n_modes]
+    return _rotation(reference[3:] + q[f + 3:f + 6]), centre + _matvec(phi, q[mi:mi + n_modes])
 
 
 @njit(cache=True)
 def _marker_motion(q, q_t, f, mi, n_modes, reference, a, xm, phi):
     """The marker's global position p + A x_m and velocity pdot + A (omega_r x x_m + Phibar etadot)."""
-    vloc = np.cross(q_t[f + 3:f + 6], xm) + phi @ q_t[mi:mi + n_modes]
-    return reference[:3] + q[f:f + 3] + a @ xm, q_t[f:f + 3] + a @ vloc
+    vloc = _cross(q_t[f + 3:f + 6], xm) + _matvec(phi, q_t[mi:mi + n_modes])
+    return reference[:3] + q[f:f + 3] + _matvec(a, xm), q_t[f:f + 3] + _matvec(a, vloc)
 
 
 @njit(cache=True)
 def _add_marker_load(out, a, xm, phi, psi, force, torque):
     """Add to one body's generalized forces ``out`` (6 + n_modes) those of a global force and torque at the
     marker: [F, x_m x (A^T F) + A^T T, Phibar^T A^T F + Psibar^T A^T T]."""
-    fl = a.T @ force
-    tl = a.T @ torque
+    fl = _matTvec(a, force)
+    tl = _matTvec(a, torque)
     out[:3] += force
-    out[3:6] += np.cross(xm, fl) + tl
-    out[6:] += phi.T @ fl + psi.T @ tl
+    out[3:6] += _cross(xm, fl) + tl
+    out[6:] += _matTvec(phi, fl) + _matTvec(psi, tl)
 
 
 @njit(cache=True)
@@ -112,8 +159,8 @@ def modal_wheel_states(q, q_t, frame_index, modal_index, n_modes, reference, row
         f, mi, r = frame_index[k], modal_index[k], rows[k]
         A, xm = _marker_frame(q, f, mi, n_modes, reference[k], centre[k], phi[k])
         pos[r], vel[r] = _marker_motion(q, q_t, f, mi, n_modes, reference[k], A, xm, phi[k])
-        om[r] = A @ (q_t[f + 3:f + 6] + psi[k] @ q_t[mi:mi + n_modes])
-        axle[r] = A @ np.ascontiguousarray(_rotation(psi[k] @ q[mi:mi + n_modes])[:, 1])
+        om[r] = _matvec(A, q_t[f + 3:f + 6] + _matvec(psi[k], q_t[mi:mi + n_modes]))
+        axle[r] = _matvec(A, np.ascontiguousarray(_rotation(_matvec(psi[k], q[mi:mi + n_modes]))[:, 1]))
 
 
 @njit(cache=True)
@@ -151,7 +198,7 @@ def spring_loads(q, q_t, frame0, reference0, local0, frame1, modal1, n_modes, re
         p0, v0 = _marker_motion(q, q_t, f0, f0, 0, reference0[s], a0, c0, rigid)
         a1, x1 = _marker_frame(q, f1, m1, n_modes, reference1[s], centre1[s], phi1[s])
         p1, v1 = _marker_motion(q, q_t, f1, m1, n_modes, reference1[s], a1, x1, phi1[s])
-        local = stiffness[s] * (a0.T @ (p1 - p0) - offset[s]) + damping[s] * (a0.T @ (v1 - v0))
-        force = a0 @ local                       # on marker 0; minus it on marker 1
+        local = stiffness[s] * (_matTvec(a0, p1 - p0) - offset[s]) + damping[s] * _matTvec(a0, v1 - v0)
+        force = _matvec(a0, local)               # on marker 0; minus it on marker 1
         _add_marker_load(out[slot0[s]:slot0[s] + 6], a0, c0, rigid, rigid, force, no_torque)
         _add_marker_load(out[slot1[s]:slot1[s] + 6 + n_modes], a1, x1, phi1[s], no_rotation, -force, no_torque)
