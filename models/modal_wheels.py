@@ -82,13 +82,7 @@ def _matvec(a, x):
 @njit(cache=True)
 def _matTvec(a, x):
     """a (n, m) transposed times x (n,)."""
-    out = np.zeros(a.shape[1])
-    for j in range(a.shape[1]):
-        acc = 0.0
-        for i in range(a.shape[0]):
-            acc += a[i, j] * x[i]
-        out[j] = acc
-    return out
+    return _matvec(a.T, x)
 
 
 @njit(cache=True)

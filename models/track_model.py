@@ -156,13 +156,13 @@ def track_matrices(p: TrackParameters):
     moves a point at height e above the axis by -e roll laterally; the rail seat is at sleeper_seat_height and
     the rail, clamped in roll to the sleeper, carries the head rail_height higher. So the pad's lateral
     deflection is y_rail - y_sleeper + (rail_height + sleeper_seat_height) roll_sleeper."""
-    Mv, Cv, Kv = vertical_matrices(p)
-    M, C, K = (np.zeros((7, 7)) for _ in range(3))
-    M[:4, :4], C[:4, :4], K[:4, :4] = Mv, Cv, Kv
-    M[4:, 4:] = np.diag([p.rail_mass, p.rail_mass, p.sleeper_mass])
+    n, v = len(COORDINATES), N_VERTICAL
+    M, C, K = (np.zeros((n, n)) for _ in range(3))
+    M[:v, :v], C[:v, :v], K[:v, :v] = vertical_matrices(p)
+    M[v:, v:] = np.diag([p.rail_mass, p.rail_mass, p.sleeper_mass])
     lever = p.rail_height + p.sleeper_seat_height
     for rail in (4, 5):
-        t = np.zeros(7)
+        t = np.zeros(n)
         t[rail], t[6], t[3] = 1.0, -1.0, lever
         K += p.pad_stiffness_lateral * np.outer(t, t)
         C += p.pad_damping_lateral * np.outer(t, t)
@@ -194,13 +194,14 @@ def receptance(p: TrackParameters, frequencies, direction: str = "vertical", res
     dyn = K[None] - (w**2)[:, None, None] * M[None] + 1j * w[:, None, None] * C[None]
     rhs = np.zeros((f.size, M.shape[0], 1), dtype=complex)
     rhs[:, load, 0] = 1.0
+    singular = InputError("the track parameters make the track singular (no finite receptance): check their sizes")
     try:
         with np.errstate(all="ignore"):
             h = np.linalg.solve(dyn, rhs)[:, out, 0]
     except np.linalg.LinAlgError:
-        h = np.array([np.nan])
+        raise singular from None
     if not np.all(np.isfinite(h)):
-        raise InputError("the track parameters make the track singular (no finite receptance): check their sizes")
+        raise singular
     return h
 
 
@@ -215,11 +216,9 @@ def _in_direction(shapes, mass_diagonal, direction: str):
 def natural_frequencies(p: TrackParameters, direction: str = "vertical"):
     """Undamped natural frequencies (Hz) of the track's modes that lie mostly (by kinetic energy) in
     ``direction``'s set, sorted; with the sets uncoupled, those of the set alone."""
-    from scipy.linalg import eigh
+    from scipy.linalg import LinAlgError, eigh
 
     _direction(direction)
-    from scipy.linalg import LinAlgError
-
     M, _, K = track_matrices(p)
     try:
         w2, shapes = eigh(K, M)
