@@ -32,8 +32,29 @@ from .kalker import Grid, KalkerSolver
 from .profiles import Profile
 from .surface import RailSurface, WheelPose, undeformed_distance
 
-SAMPLE_FIELDS = ("contact_x", "rail_u", "wheel_s", "normal_force", "xi", "eta", "phi", "contact_angle", "yaw",
+# "s" is the wheelset's arc length on the track (m): its steps are the travel per sample, checked against the
+# element size (the transient moves its traction memory one element per step)
+SAMPLE_FIELDS = ("s", "contact_x", "rail_u", "wheel_s", "normal_force", "xi", "eta", "phi", "contact_angle", "yaw",
                  "roll")
+# relative: the travel between two samples must be a whole number of elements within this (one element between
+# successive samples; more where samples are missing, which restarts the transient)
+TRAVEL_TOLERANCE = 0.01
+
+
+def check_travel(s, element_size: float) -> np.ndarray:
+    """The number of elements (int array, len(s) - 1) travelled between successive samples at arc lengths ``s``
+    (m); raises :class:`InputError` where a travel is not a whole number (>= 1) of ``element_size`` (m) within
+    :data:`TRAVEL_TOLERANCE`: the histories were not recorded one element of travel apart."""
+    steps = np.diff(np.asarray(s, dtype=float)) / element_size
+    whole = np.maximum(np.round(steps), 1.0)
+    bad = ~(np.abs(steps - whole) <= TRAVEL_TOLERANCE * whole)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise InputError(f"the travel between contact samples {k} and {k + 1} (s = {s[k]:.4f} m) is "
+                         f"{steps[k] * element_size * 1e3:.4f} mm, not a whole number of {element_size * 1e3:g} mm "
+                         f"elements within {TRAVEL_TOLERANCE:.0%} ({int(bad.sum())} of {bad.size} samples): the "
+                         "histories must be recorded once per element of travel")
+    return whole.astype(np.int64)
 
 
 def inclined_lateral(inclined_profile: Profile, u, beta: float) -> np.ndarray:
@@ -54,7 +75,7 @@ class ReevaluationSettings:
     (the dynamics' material, friction, wheel radius and rail inclination), so the re-evaluation cannot
     silently differ from the dynamics."""
 
-    element_size: float                 # m, square elements; must equal the travel per sample
+    element_size: float                 # m, square elements; the travel per sample (checked)
     half_length: float                  # m, potential contact area -half_length ... +half_length along x
     half_width: float                   # m, across (in the contact plane)
     shear_modulus: float                # Pa
@@ -92,7 +113,7 @@ class SequenceSummary:
 def reevaluate_sequence(samples: dict, rail: RailSurface, wheel: Profile, settings: ReevaluationSettings,
                         on_step, mirror: bool = False, warm_up: int = 0) -> SequenceSummary:
     """Solve the samples of one contact (dict of equal-length arrays named as in :data:`SAMPLE_FIELDS`, time
-    order) on ``rail`` (profile already inclined) and call ``on_step(result, x_centres, u_centres)`` per step
+    order, one element of travel apart: :func:`check_travel`) on ``rail`` (profile already inclined) and call ``on_step(result, x_centres, u_centres)`` per step
     with the :class:`contact.kalker.KalkerResult` and the rail coordinates (m) of its element centres.
 
     The first ``warm_up`` samples only build the transient's traction memory: they are solved, but go neither
@@ -109,6 +130,7 @@ def reevaluate_sequence(samples: dict, rail: RailSurface, wheel: Profile, settin
     n = arrays["contact_x"].size
     if any(a.size != n for a in arrays.values()):
         raise InputError("contact sample arrays differ in length")
+    elements = check_travel(arrays["s"], settings.element_size)
     s = settings
     grid = Grid.covering(-s.half_length, s.half_length, -s.half_width, s.half_width, s.element_size)
     solver = KalkerSolver(grid, s.shear_modulus, s.poisson_ratio, s.friction, tol=s.tolerance,
@@ -143,7 +165,7 @@ def reevaluate_sequence(samples: dict, rail: RailSurface, wheel: Profile, settin
         radius = float(radii[k])
         pose = WheelPose((x_c, y_c - s_c * math.cos(roll) - radius * math.sin(roll), s.nominal_radius + 0.05),
                          sign * arrays["yaw"][k], roll)
-        if k > 0 and abs(x_c - previous_x) > 1.5 * s.element_size:
+        if k > 0 and (elements[k - 1] > 1 or abs(x_c - previous_x) > 1.5 * s.element_size):
             run = solver.transient()         # a gap in the samples: the traction memory no longer applies
         previous_x = x_c
         angle = arrays["contact_angle"][k]

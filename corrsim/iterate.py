@@ -6,11 +6,14 @@ Kalker's method (:mod:`corrsim.reevaluation`), multiplies one passage's Archard 
 iteration and updates the rail (:class:`corrsim.rail_state.RailState`). The run directory
 (:class:`corrsim.rundir.RunDirectory`) makes it resumable. Positions: the vehicle's position is its centre; the
 continuation runs start where the leading selected wheelset is before the worn-profile transition and end where
-the trailing one is ``margin`` beyond the section.
+the trailing one is the re-evaluation grid's half length and ``margin`` beyond the section. The car is held at
+the study speed (:mod:`models.speed_hold`); a passage whose measured section speed is off by more than
+:data:`SPEED_TOLERANCE`, or whose wear leaves part of the section unworn by a studied wheelset, is refused.
 """
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import sys
@@ -39,16 +42,22 @@ def _log(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
 
+# relative: a passage whose speed over the section (any studied wheelset's mean, or any 0.1 m window) differs
+# from the study's by more than this is refused
+SPEED_TOLERANCE = 0.005
+
+
 def run_positions(study: Study) -> dict:
     """Wheelset offsets (m, + forward), the restart position of the continuation runs and their end (m,
-    vehicle centre)."""
+    vehicle centre): the end is where the last studied wheelset has passed the section's end by the
+    re-evaluation grid's half length (its last contacts' wear reaches the end) and the margin."""
     config = study.config
     offsets = list(study.wheelset_offsets)
     xs = [offsets[w - 1] for w in config.contact.wheelsets]
     sec = config.section
     # the leading wheelset starts before the worn-profile transition (no step onto a partly worn rail)
     restart = sec.start - max(xs) - max(sec.margin, config.mesh.transition_length + 0.1)
-    end = sec.start + sec.length - min(xs) + sec.margin
+    end = sec.start + sec.length + config.contact.half_length - min(xs) + sec.margin
     if end + max(offsets) > study.layout.end:
         raise ConfigError(f"the section ends beyond the track layout ({study.layout.end:.1f} m: tangent, transition "
                           "and one full circle)")
@@ -87,7 +96,10 @@ def initial_rail(study: Study) -> RailState:
 @dataclass(frozen=True)
 class IterationResult:
     """What one iteration did (its ``summary.json``): wear volume of one passage per wheelset (m^3), the
-    largest accumulated wear depth (m), the re-evaluation's counts and the timings (s)."""
+    largest accumulated wear depth (m), the re-evaluation's counts, the timings (s), the car's speed over the
+    section as its passage measured it (m/s: mean, and min and max over 0.1 m windows of the studied
+    wheelsets) and the part of the section each studied wheelset wore (``worn_from``, ``worn_to``, m); in a
+    traffic mix the last two per class."""
 
     iteration: int
     passes: int
@@ -103,6 +115,8 @@ class IterationResult:
     max_pressure: float
     timings: dict = field(default_factory=dict)
     classes: dict = field(default_factory=dict)    # traffic mix: per class its share and wear per passage
+    section_speed: dict = field(default_factory=dict)   # m/s over the section: mean, min, max (per class in a mix)
+    worn: dict = field(default_factory=dict)            # per wheelset (per class in a mix): worn_from, worn_to (m)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -117,6 +131,48 @@ class IterationResult:
             return cls(**values)
         except TypeError as exc:
             raise ConfigError(f"an iteration summary is incomplete ({exc})") from None
+
+
+def section_speed(study: Study, dynamics: dict, what: str) -> dict:
+    """The studied wheelsets' speed over the section (m/s: mean, and min and max over 0.1 m windows) from a
+    passage's ``summary.json`` (``dynamics``), checked: a studied wheelset without samples in the section, or a
+    speed beyond :data:`SPEED_TOLERANCE` of the study's, is refused (``what`` names the passage)."""
+    speed = study.config.study.speed / 3.6
+    section = dynamics.get("section", {}).get("wheelsets", {})
+    entries = []
+    for w in study.config.contact.wheelsets:
+        entry = section.get(str(w))
+        if entry is None:
+            raise ConfigError(f"{what}: wheelset {w} has no samples in the section")
+        entries.append(entry["speed"])
+    out = {"mean": float(np.mean([e["mean"] for e in entries])), "min": float(min(e["min"] for e in entries)),
+           "max": float(max(e["max"] for e in entries))}
+    worst = max(abs(out["min"] / speed - 1.0), abs(out["max"] / speed - 1.0))
+    if worst > SPEED_TOLERANCE:
+        raise ConfigError(f"{what}: the car ran the section at {out['min'] * 3.6:.2f}-{out['max'] * 3.6:.2f} km/h, "
+                          f"not the study's {speed * 3.6:g} km/h within {SPEED_TOLERANCE:.1%}")
+    return out
+
+
+def worn_extent(study: Study, rail: RailState, depth: dict, what: str) -> dict:
+    """Per studied wheelset (str), the part of the section its passage wore (``worn_from``, ``worn_to``: the first
+    and last rail-mesh node along the track with wear, m), from its wear depth on the mesh (``depth``, by
+    wheelset); a passage that leaves more than one mesh spacing at either end of the section unworn by a studied
+    wheelset is refused (``what`` names the passage)."""
+    out = {}
+    sec = study.config.section
+    end = sec.start + sec.length
+    for w in study.config.contact.wheelsets:
+        d = depth.get(w)
+        worn = np.flatnonzero(d.sum(axis=1) > 0) if d is not None else np.zeros(0, dtype=int)
+        if worn.size == 0:
+            raise ConfigError(f"{what}: wheelset {w} wore nothing of the section")
+        lo, hi = float(rail.x[worn[0]]), float(rail.x[worn[-1]])
+        if lo > sec.start + rail.dx * 1.0001 or hi < end - rail.dx * 1.0001:
+            raise ConfigError(f"{what}: wheelset {w} wore only {lo:.3f}-{hi:.3f} m of the section {sec.start:g}-"
+                              f"{end:g} m: the passage must cover the whole section")
+        out[str(w)] = {"worn_from": lo, "worn_to": hi}
+    return out
 
 
 def plan_iterate(study: Study) -> dict:
@@ -255,7 +311,7 @@ def run_iteration(study: Study, run: RunDirectory, manifest: dict, k: int, side:
     work.mkdir(parents=True)
     rail = RailState.load(run.iteration(k - 1) / "rail.npz")
     rail.save_surface_grid(work / "surface.npz", study.rail_profile_slopes)
-    per_wheelset, per_class, all_jobs = {}, {}, []
+    per_wheelset, per_class, all_jobs, speeds, extents = {}, {}, [], {}, {}
     t_dyn = t_re = 0.0
     band = None
     sec = config.section
@@ -301,6 +357,9 @@ def run_iteration(study: Study, run: RunDirectory, manifest: dict, k: int, side:
         for w, d in mine.items():
             per_wheelset.setdefault(w, np.zeros_like(rail.wear[side]))
             per_wheelset[w] += d if share == 1.0 else share * d
+        what = f"iteration {k}" + ("" if name is None else f" (traffic class {name!r})")
+        speeds[name] = section_speed(leg, json.loads((out / "summary.json").read_text()), what)
+        extents[name] = worn_extent(leg, rail, mine, what)
         if name is not None:
             per_class[name] = (share, mine)
         all_jobs += [(share, r) for r in jobs]
@@ -327,6 +386,8 @@ def run_iteration(study: Study, run: RunDirectory, manifest: dict, k: int, side:
         skipped_grid=int(sum(r.skipped_grid for _, r in all_jobs)),
         skipped_convergence=int(sum(r.skipped_convergence for _, r in all_jobs)),
         max_pressure=float(max(r.max_pressure for _, r in all_jobs)),
+        section_speed=speeds[None] if None in speeds else speeds,
+        worn=extents[None] if None in extents else extents,
         timings={"dynamics_s": t_dyn, "reevaluation_s": t_re,
                  "reevaluation_cpu_s": float(sum(r.seconds for _, r in all_jobs))},
         classes={name: {"share": share, "wear_volume_per_passage": {str(w): float(d.sum() * cell)

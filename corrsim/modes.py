@@ -87,11 +87,23 @@ def coupled_report(study, from_state=None, settle_from: float | None = None, set
     system.mbs.Assemble()
     if from_state is not None:
         t = load_state(system, Path(from_state) / "state.npz", study.state_fingerprint())
+        # the speed its run measured over its record's end (the leading wheelset's, from its histories)
+        try:
+            travel = json.loads((Path(from_state) / "summary.json").read_text())["travel"]
+            measured = float(travel["wheelsets"]["1"]["speed"]["mean"])
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise ConfigError(f"{from_state}: its summary.json records no measured speed ({exc}): simulate it "
+                              "again") from None
     else:
         if not settle_to > settle_from:
             raise ConfigError("the run-in must end beyond its start")
         t = (settle_to - settle_from) / speed
-        solve_explicit(system.mbs, t, step)
+        # the last metre apart, to read the speed the leading wheelset had on it
+        t_before = max(0.0, t - 1.0 / speed)
+        solve_explicit(system.mbs, t_before, step)
+        arc_before = float(system.element.arc[0])
+        solve_explicit(system.mbs, t, step, start_time=t_before)
+        measured = (float(system.element.arc[0]) - arc_before) / (t - t_before)
     position = float(system.element.arc.mean())
     # the low-rail wheel of each of the first two wheelsets (the leading bogie's): wheel index 2 (w - 1) + side
     modes = linearise_by_flow(system.mbs, t, step, system.element, contact=(study.low_side, None),
@@ -106,6 +118,7 @@ def coupled_report(study, from_state=None, settle_from: float | None = None, set
             continue          # conjugates, drift and overdamped (real) modes
         top = list(energy[r].items())[:3]
         rows.append({"frequency": f, "damped_frequency": float(lam.imag / (2 * np.pi)),
+                     "wavelength": measured / f,       # where the mode would show on the rail, m
                      "damping_ratio": float(modes.damping_ratio[r]),
                      "contact_share": float(modes.contact_share[r]),
                      "contact_share_wheelset2": float(modes.contact_shares[1, r]),
@@ -114,14 +127,15 @@ def coupled_report(study, from_state=None, settle_from: float | None = None, set
     flexible = [w + 1 for w, f in enumerate(study.flexible_wheelsets) if f and study.config.study.flexible]
     side = ("left", "right")[study.low_side]
     return {"wheelsets": f"flexible {flexible}" if flexible else "rigid", "position": position, "time": t,
-            "friction": study.config.study.friction, "speed": speed, "step": step,
+            "friction": study.config.study.friction, "speed": speed, "measured_speed": measured, "step": step,
             "contact": f"wheelset 1, low ({side}) rail, all patches", "modes": rows}
 
 
 def format_coupled(rep: dict) -> str:
-    lines = [f"vehicle-track modes in steady curving at {rep['position']:.1f} m ({rep['wheelsets']}); share = part "
-             f"of the normal receptance at {rep['contact']}",
-             f"{'f (Hz)':>8} {'zeta':>6} {'share':>6}  main energy"]
-    lines += [f"{m['frequency']:8.1f} {m['damping_ratio']:6.3f} {m['contact_share']:6.3f}  {m['label']}"
-              for m in rep["modes"]]
+    lines = [f"vehicle-track modes in steady curving at {rep['position']:.1f} m ({rep['wheelsets']}, "
+             f"{rep['measured_speed'] * 3.6:.2f} km/h measured); share = part of the normal receptance at "
+             f"{rep['contact']}; wavelength = measured speed / f",
+             f"{'f (Hz)':>8} {'lambda (cm)':>11} {'zeta':>6} {'share':>6}  main energy"]
+    lines += [f"{m['frequency']:8.1f} {m['wavelength'] * 100:11.2f} {m['damping_ratio']:6.3f} "
+              f"{m['contact_share']:6.3f}  {m['label']}" for m in rep["modes"]]
     return "\n".join(lines)

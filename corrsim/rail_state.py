@@ -11,8 +11,9 @@ The mesh covers the updated section (default 195-205 m) with nodes every ``dx`` 
 
 For the dynamics (:meth:`RailState.surface_grid`) the surface height above the design profile,
 irregularity - wear (- slope * lateral shift), is given from ``transition_length`` (4 m) before the section:
-over that stretch the section's mean worn profile is ramped in linearly from the unworn rail (thesis section 5:
-"the 4 m long linear ramp from the nominal to the worn rail profile"). For the re-evaluation,
+over that stretch the section's first worn profile is ramped in linearly from the unworn rail (thesis section 5:
+"the 4 m long linear ramp from the nominal to the worn rail profile"), and its last one out again over as much
+after it. For the re-evaluation,
 :meth:`RailState.rail_surface` returns a :class:`contact.surface.RailSurface` of one rail.
 """
 
@@ -102,17 +103,21 @@ class RailState:
 
     def surface_grid(self, profile_slope=None):
         """(x0, dx, u0, du, dz) for :meth:`models.wheel_rail.WheelRailElement.set_rail_surface`: dz (2, n, nu)
-        from transition_length before the section to its end, the mean worn profile ramped in before it."""
-        n_before = int(round(self.transition_length / self.dx))
-        dz = np.zeros((2, n_before + self.nx, self.nu))
+        from transition_length before the section to transition_length after it: the section's first rail
+        profile (its worn profile there) ramped in linearly from the design one before it, its last ramped out
+        after it, so the surface has no step at either end. Without the ramp out the leading wheelset hit the
+        step of the irregularity and of the accumulated wear at the section's end (the normal force doubled on
+        the short test section) while the trailing one still wore the section."""
+        n_ramp = int(round(self.transition_length / self.dx))
+        dz = np.zeros((2, 2 * n_ramp + self.nx, self.nu))
         for side in (LEFT, RIGHT):
             h = self.height(side, profile_slope)
-            dz[side, n_before:] = h
-            if n_before:
-                mean_wear = self.wear[side].mean(axis=0)
-                ramp = np.arange(n_before) / n_before
-                dz[side, :n_before] = -ramp[:, None] * mean_wear[None, :]
-        return self.start - n_before * self.dx, self.dx, self.u_min, self.du, dz
+            dz[side, n_ramp:n_ramp + self.nx] = h
+            if n_ramp:
+                ramp = np.arange(n_ramp) / n_ramp
+                dz[side, :n_ramp] = ramp[:, None] * h[0][None, :]
+                dz[side, n_ramp + self.nx:] = ramp[::-1, None] * h[-1][None, :]
+        return self.start - n_ramp * self.dx, self.dx, self.u_min, self.du, dz
 
     def rail_surface(self, side: int, inclined_profile, inclination: float):
         """A :class:`contact.surface.RailSurface` of one rail for the re-evaluation: the inclined profile with

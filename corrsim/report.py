@@ -245,6 +245,8 @@ def make_report(run_dir, study=None) -> dict:
     summary["transfer_function_peaks"] = {}
     curves = []
     passes = config.study.passes_per_iteration
+    # the section speed the car had (a mix of classes has one per class): lambda = V / f at the measured V
+    speed = None if study.traffic else rundir.section_speed(1)
     for k, (w, (band, wl, h)) in enumerate(transfer.items()):
         mag = np.abs(h)
         ok = np.isfinite(mag) & (mag > 0)
@@ -253,11 +255,13 @@ def make_report(run_dir, study=None) -> dict:
         entry = {"wavelength": wl[ok], "magnitude": mag[ok], "phase": np.angle(h[ok]), "peaks": []}
         curves.append((f"wheelset {w} (u = {band * 1e3:.1f} mm)", entry, f"C{k}-"))
         growth, growth_wl = fastest_growth(entry, passes, 0.0, np.inf)      # over every band of the TF
-        summary["transfer_function_peaks"][w] = {"running_band_u": band,
-                                                 "wavelength": float(wl[ok][np.argmax(mag[ok])]),
+        peak_wl = float(wl[ok][np.argmax(mag[ok])])
+        summary["transfer_function_peaks"][w] = {"running_band_u": band, "wavelength": peak_wl,
                                                  "magnitude_per_passage": float(mag[ok].max()),
                                                  "fastest_growing": {"wavelength": growth_wl,
                                                                      "growth_db_per_iteration": growth}}
+        if speed is not None:
+            summary["transfer_function_peaks"][w].update(frequency=speed / peak_wl, section_speed=speed)
     if curves:
         tf_figure(out / "transfer_function.png", curves,
                   "rail roughness -> wear depth per passage, 1/12-octave bands (iteration 1)")
@@ -274,8 +278,11 @@ def make_report(run_dir, study=None) -> dict:
                 if ok.any():
                     ax.loglog(wl[ok] * 100, mag[ok], color=f"C{k}", ls="-" if w == "1" else "--",
                               label=f"{name}, wheelset {w}")
+                    peak_wl = float(wl[ok][np.argmax(mag[ok])])
+                    class_speed = rundir.section_speed(1, name)
                     summary["transfer_function_peaks_by_class"][f"{name}:{w}"] = {
-                        "wavelength": float(wl[ok][np.argmax(mag[ok])]), "magnitude_per_passage": float(mag[ok].max())}
+                        "wavelength": peak_wl, "magnitude_per_passage": float(mag[ok].max()),
+                        "frequency": class_speed / peak_wl, "section_speed": class_speed}
         _save_tf(fig, ax, out / "transfer_function_classes.png", "|H| per passage of the class (-)",
                  "transfer function per traffic class (iteration 1)", 7)
         growth = summary.get("class_spread", {}).get("growth")

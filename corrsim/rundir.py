@@ -179,6 +179,18 @@ class RunDirectory:
         except ConfigError as exc:
             raise ConfigError(f"{self.path}: its config.toml is unreadable ({exc})") from None
 
+    def section_speed(self, k: int = 1, traffic_class: str | None = None) -> float:
+        """The car's mean speed (m/s) over the section in iteration ``k`` (of ``traffic_class`` in a traffic mix),
+        as its passage measured it: what every wavelength-frequency conversion of the run uses (a mechanism at
+        f shows at V / f)."""
+        speed = self.read_json(f"iterations/{k:04d}/summary.json").get("section_speed") or {}
+        if traffic_class is not None:
+            speed = speed.get(traffic_class) or {}
+        if not isinstance(speed.get("mean"), (int, float)) or not speed["mean"] > 0:
+            raise ConfigError(f"{self.path}: iteration {k} records no section speed (made before the car was held "
+                              "at its speed: run it again)")
+        return float(speed["mean"])
+
     def read_json(self, relative: str) -> dict:
         path = self.path / relative
         try:

@@ -92,6 +92,39 @@ def body_positions(system, layout) -> dict:
     return out
 
 
+# m: how far the wheelsets may trail the held car body's schedule at the end of a run (the suspensions' deflection
+# under the curving resistance: about 5 mm on the reference curve); a coasting car falls metres short
+REACH_TOLERANCE = 0.05
+SPEED_WINDOW = 0.1    # m of travel over which a speed is measured (the samples' own spacing is checked apart)
+
+
+def travel_statistics(contacts, start: float = -math.inf, end: float = math.inf) -> dict:
+    """Per wheelset (str), from its recorded samples whose arc length ``s`` lies in [start, end] (m): its
+    ``speed`` (m/s: the mean over that stretch, and the smallest and largest over windows of
+    :data:`SPEED_WINDOW` of travel) and its ``travel_per_sample`` (m: min, median, max of the arc length between
+    successive samples). A wheelset with fewer than two samples there is left out. The speed is the car's as
+    the wheels see it, read from the histories, not the speed it was told to run at."""
+    out = {}
+    for w, g in contacts.groupby("wheelset", sort=True):
+        first = g.drop_duplicates("t").sort_values("t")
+        first = first[(first.s >= start) & (first.s <= end)]
+        t, s = first.t.to_numpy(), first.s.to_numpy()
+        if t.size < 2:
+            continue
+        travel = np.diff(s)
+        every = max(1, int(round(SPEED_WINDOW / max(float(np.median(travel)), 1e-12))))
+        marks = np.arange(0, t.size, every)            # whole windows (a shorter last one would be noise)
+        if marks.size < 2:
+            marks = np.array([0, t.size - 1])
+        window = np.diff(s[marks]) / np.diff(t[marks])
+        out[str(int(w))] = {"speed": {"mean": float((s[-1] - s[0]) / (t[-1] - t[0])), "min": float(window.min()),
+                                      "max": float(window.max())},
+                            "travel_per_sample": {"min": float(travel.min()), "median": float(np.median(travel)),
+                                                  "max": float(travel.max())},
+                            "from": float(s[0]), "to": float(s[-1])}
+    return out
+
+
 def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=None, restart_at: float = 190.0,
              step: float = 2e-4, sample_distance: float = 1e-3, summary_length: float = 0.5,
              record_from: float | None = None, rail_surface=None, record_distance: float | None = None,
@@ -139,8 +172,10 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
     system = study.build_system(speed, start)
     if surface is not None:
         system.element.set_rail_surface(*surface)
-    recorder = ContactRecorder(system.mbs, system.element, speed, every * sample_distance,
-                               start_time=0.0 if record_from is None else (record_from - start) / speed, step=step)
+    centre_offset = float(np.mean(study.wheelset_offsets)) if study.wheelset_offsets else 0.0
+    recorder = ContactRecorder(system.mbs, system.element, speed, every * sample_distance, step=step,
+                               start_position=record_from,
+                               schedule=None if system.hold is None else system.hold.vehicle_centre)
     system.mbs.Assemble()
     t0 = 0.0
     if state_file is not None:
@@ -149,8 +184,10 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"cannot create the run directory {out}: {exc.strerror or exc}") from None
-    position0 = start + speed * t0
-    t_end = (to - start) / speed
+    # the car is held on its schedule (models.speed_hold), so the run ends by position: where the held
+    # vehicle centre reaches `to` (checked from the wheelsets' arc lengths after the run)
+    position0 = system.hold.vehicle_centre(t0) if system.hold is not None else start + speed * t0
+    t_end = t0 + (to - position0) / speed
     bar, update = _progress_bar(position0, to, start, speed)
     if update is not None or on_sample is not None:
         def sampled(t):
@@ -162,7 +199,7 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
     if t_end <= t0:
         raise ConfigError(f"the state is already at {position0:.3f} m, beyond --to {to} m")
     wall = time.perf_counter()
-    t_restart = (restart_at - start) / speed
+    t_restart = t0 + (restart_at - position0) / speed
     # the restart state goes to a staging file and replaces state.npz only when the whole run succeeded, so a
     # failing run leaves an earlier run's outputs in the directory untouched
     staged = out / ".state.partial.npz"
@@ -187,6 +224,10 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
     df = recorder.to_pandas()
     if len(df) == 0 or not np.all(np.isfinite(df.normal_force)):
         raise ConfigError("simulation produced no valid contact samples")
+    reached = float(np.mean(system.element.arc)) - centre_offset
+    if reached < to - REACH_TOLERANCE:
+        raise ConfigError(f"the vehicle reached {reached:.3f} m, short of --to {to:g} m: it was not held at its "
+                          "speed")
     recorder.to_parquet(out / "contacts.parquet")
     os.replace(staged, out / "state.npz")
     tail = df[df.t >= df.t.max() - summary_length / speed]
@@ -203,6 +244,10 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
                            "patches": int(by_time.size().max())}
         summary["wheelsets"].append(entry)
     summary["bodies"] = body_positions(system, layout)
+    sec = config.section
+    summary["travel"] = {"study_speed": speed, "wheelsets": travel_statistics(df)}
+    summary["section"] = {"start": sec.start, "end": sec.start + sec.length,
+                          "wheelsets": travel_statistics(df, sec.start, sec.start + sec.length)}
     steps = int(round((t_end - t0) / step))
     summary.update(start=position0, end=to, speed=speed, friction=friction, wall_time_s=wall, step=step,
                    steps=steps, samples=int(df.t.nunique()), us_per_step=wall / steps * 1e6,

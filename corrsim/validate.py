@@ -342,6 +342,7 @@ def kalker_against_hertz(study, run_in_contacts, position: float, wheelset: int 
     steps = steps or grid_n + 10
     samples = {k: np.repeat(v, steps) for k, v in sample.items()}
     samples["contact_x"] = sample["contact_x"][0] + settings.element_size * np.arange(steps)
+    samples["s"] = sample["s"][0] + settings.element_size * np.arange(steps)
     surface = RailSurface(study.inclined_rail(side))
     kept = {}
 
@@ -555,10 +556,10 @@ def mode_statements(rigid: list, flexible: list) -> list:
     return rows
 
 
-def tf_statements(tfs: dict, ratios: dict, growth: dict, speed: float, passes: int = 2000) -> list:
+def tf_statements(tfs: dict, ratios: dict, growth: dict, passes: int = 2000) -> list:
     """Rows for figs. 4.11-4.15 from the cases' peaks (``tfs[key][wheelset] = {"wavelength", "magnitude",
-    "phase", "peaks"}``), their worn-volume ratios and their first-iteration dominant-band growth (dB);
-    ``passes`` per iteration."""
+    "phase", "peaks", "speed"}``, the speed in m/s that case's car had over the section), their worn-volume
+    ratios and their first-iteration dominant-band growth (dB); ``passes`` per iteration."""
     rows = []
     lead, trail = tfs["flexible_mu0.6"][1], tfs["flexible_mu0.6"][2]
 
@@ -619,8 +620,8 @@ def tf_statements(tfs: dict, ratios: dict, growth: dict, speed: float, passes: i
     rows.append(_row("4.13", "rigid wheelsets, mu 0.6: distinct leading-wheelset peaks at 70 Hz and 185 Hz "
                      "(within 10 %)", "70 Hz (11.9 cm) and 185 Hz (4.5 cm)", "; ".join(texts), all(hits.values())))
     lo_mu = tfs["flexible_mu0.2"][1]
-    vals = {f: (band_value(lo_mu["wavelength"], lo_mu["magnitude"], speed / f),
-                band_value(flex["wavelength"], flex["magnitude"], speed / f)) for f in (50.0, 120.0, 185.0)}
+    vals = {f: (band_value(lo_mu["wavelength"], lo_mu["magnitude"], lo_mu["speed"] / f),
+                band_value(flex["wavelength"], flex["magnitude"], flex["speed"] / f)) for f in (50.0, 120.0, 185.0)}
     rows.append(_row("4.14", "lowering friction reduces the leading wheelset's TF at 50 and 120 Hz, leaves 185 Hz "
                      "about unchanged", "50, 120 Hz reduced; 185 Hz unaffected",
                      "; ".join(f"{f:.0f} Hz: mu 0.2 / mu 0.6 = {a / b:.2f}" for f, (a, b) in vals.items()),
@@ -752,11 +753,11 @@ def run_validation(out, quick: bool = False, workers: int = 2, reference_run=Non
         raise ConfigError(f"{len(failed)} validation run(s) failed, first {failed[0]['key']}: {failed[0]['error']} "
                           f"(finished runs are kept in {out / 'runs'}; run again to resume)")
     call_seconds = {r["key"]: r["seconds"] for r in results}
-    speed = base.study.speed / 3.6
+    from .rundir import RunDirectory
 
     # transfer functions and their modes
     studies = {}
-    modes, tfs, ratios, growth = {}, {}, {}, {}
+    modes, tfs, ratios, growth, speeds = {}, {}, {}, {}, {}
     for case in CASES:
         run = out / "runs" / case.key
         modes[case.key] = json.loads((run / "modes.json").read_text())["modes"]
@@ -765,9 +766,10 @@ def run_validation(out, quick: bool = False, workers: int = 2, reference_run=Non
         levels = summary.get("growth_per_iteration_db") or [float("nan")]
         growth[case.key] = levels[0]
         tfs[case.key] = {}
+        speeds[case.key] = RunDirectory(run).section_speed(1)       # measured: lambda = V / f at this V
         for w, (wl, mag, phase) in transfer_function_of(run).items():
-            tfs[case.key][w] = {"wavelength": wl, "magnitude": mag, "phase": phase,
-                                "peaks": tf_peaks(wl, mag, speed, modes[case.key], w, phase=phase,
+            tfs[case.key][w] = {"wavelength": wl, "magnitude": mag, "phase": phase, "speed": speeds[case.key],
+                                "peaks": tf_peaks(wl, mag, speeds[case.key], modes[case.key], w, phase=phase,
                                                   passes=base.study.passes_per_iteration)}
     transfer = {}
     for key, per_ws in tfs.items():
@@ -795,12 +797,10 @@ def run_validation(out, quick: bool = False, workers: int = 2, reference_run=Non
     kalker = {p: kalker_against_hertz(studies[key02], run_in02, p) for p in KALKER_POSITIONS}
 
     statements = (curving_statements(steady, onset, root_onset) + mode_statements(modes["rigid_mu0.6"], modes["flexible_mu0.6"])
-                  + kalker_statements(kalker) + tf_statements(tfs, ratios, growth, speed,
-                                                                            base.study.passes_per_iteration))
+                  + kalker_statements(kalker) + tf_statements(tfs, ratios, growth, base.study.passes_per_iteration))
     long_term = None
     if reference is not None:
         from .iterate import final_summary, load_results
-        from .rundir import RunDirectory
 
         ref_study = build_study(RunDirectory(reference).load_config())
         ref_summary = final_summary(ref_study, RunDirectory(reference), load_results(RunDirectory(reference)))
@@ -812,8 +812,8 @@ def run_validation(out, quick: bool = False, workers: int = 2, reference_run=Non
     from . import validation_figures as figures
 
     figs = figures.draw_all(out, histories, study_of=studies[Case(True, 0.6).key], modes=modes, kalker=kalker,
-                            tfs=tfs, speed=speed, long_term=long_term, steady=steady)
-    summary = {"quick": quick, "statements": statements, "transfer_functions": transfer,
+                            tfs=tfs, long_term=long_term, steady=steady)
+    summary = {"quick": quick, "statements": statements, "transfer_functions": transfer, "section_speed": speeds,
                "holds": sum(1 for s in statements if s["holds"]), "assessed": sum(1 for s in statements
                                                                                  if s["holds"] is not None),
                "curving": {str(mu): {str(k): v for k, v in s.items()} for mu, s in steady.items()},

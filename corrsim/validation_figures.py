@@ -228,7 +228,7 @@ def long_term_figures(out: Path, long_term: dict) -> dict:
     return paths
 
 
-def draw_all(out: Path, histories: dict, study_of, modes: dict, kalker: dict, tfs: dict, speed: float,
+def draw_all(out: Path, histories: dict, study_of, modes: dict, kalker: dict, tfs: dict,
              long_term: dict | None = None, steady: dict | None = None) -> dict:
     """Every figure of the validation; returns {name: path (str)}."""
     out = Path(out)

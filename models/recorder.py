@@ -1,8 +1,8 @@
 """Per-contact time histories of a running simulation, sampled per distance travelled.
 
-``ContactRecorder`` samples the wheel-rail element at a fixed travelled distance (default 1 mm, the thesis'
-re-evaluation resolution: 8320 Hz at 30 km/h) from Exudyn's pre-step hook and collects one row per wheel and
-contact candidate in contact:
+``ContactRecorder`` samples the wheel-rail element at a fixed travelled distance, by position (default 1 mm,
+the thesis' re-evaluation resolution: 8320 Hz at 30 km/h) from Exudyn's pre-step hook and collects one row per
+wheel and contact candidate in contact:
 
     t (s), s (m, arc length of the wheelset), wheelset, side ("left"/"right"), slot (the wheel's contact patch,
     numbered from the tread towards the flange among the gap's minima: a number, not an identity, with gaps
@@ -20,6 +20,7 @@ contact candidate in contact:
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -73,17 +74,27 @@ def _append_rows(buffer, size, t, arc, pos, axle, rail, contact, normal_column):
 
 
 class ContactRecorder:
-    """Collects contact samples of a :class:`models.wheel_rail.WheelRailElement` every ``sample_distance``
-    (m of travel) into a growing numpy buffer (about 200 bytes per contact sample); ``start_time`` (s) skips the
-    samples before it."""
+    """Collects contact samples of a :class:`models.wheel_rail.WheelRailElement` once per ``sample_distance``
+    (m) of travel, by position on the vehicle's schedule: ``schedule(t)`` (m) is where the vehicle is held at
+    time t (:meth:`models.speed_hold.SpeedHold.vehicle_centre`; default ``speed * t``, for a rig without a held
+    car). A sample is taken at the first step whose scheduled position lies within half a step's travel of the
+    next multiple of ``sample_distance`` after ``start_position`` (m, default the position at the first step).
+    With the car held at its speed and a whole number of steps per sample, the samples are one
+    ``sample_distance`` of travel apart; what the wheelsets actually travelled is recorded (``s``) and checked
+    by the re-evaluation, not assumed. About 200 bytes per contact sample, in a growing numpy buffer."""
 
-    def __init__(self, mbs, element, speed: float, sample_distance: float = 1e-3, start_time: float = 0.0,
-                 step: float = 0.0):
-        if not (speed > 0 and sample_distance > 0):
+    def __init__(self, mbs, element, speed: float, sample_distance: float = 1e-3, step: float = 0.0,
+                 start_position: float | None = None, schedule=None):
+        if not (speed > 0 and sample_distance > 0 and step >= 0):
             raise InputError("recorder needs a positive speed and sample distance")
+        if speed * step > sample_distance * (1.0 + 1e-9):
+            raise InputError(f"a time step of {step:g} s travels {speed * step * 1e3:.3g} mm, more than the sample "
+                             f"distance ({sample_distance * 1e3:g} mm): sampling by travel needs shorter steps")
         self.element = element
-        self.period = sample_distance / speed
-        self._next = float(start_time)
+        self.sample_distance = float(sample_distance)
+        self.schedule = schedule if schedule is not None else (lambda t: speed * t)
+        self._next = None if start_position is None else float(start_position)
+        self._tolerance = 0.5 * speed * step + 1e-9      # m: half a step's travel
         # Exudyn calls the pre-step function with the time the step will reach, t_n + h, and the state at t_n
         self.step = float(step)
         self.on_sample = None           # optional callable(t), e.g. a progress bar
@@ -95,9 +106,14 @@ class ContactRecorder:
         t = t_reached - self.step          # the time of the state the solver holds now
         if abs(t) < 1e-12:
             t = 0.0
-        if t + 1e-12 < self._next:
+        here = float(self.schedule(t))
+        if self._next is None:
+            self._next = here
+        if here < self._next - self._tolerance:
             return True
-        self._next = t + self.period
+        # the next sample's position from the grid, not from here: the samples do not drift off it
+        self._next += self.sample_distance * (math.floor((here - self._next + self._tolerance)
+                                                         / self.sample_distance) + 1.0)
         if self.on_sample is not None:
             self.on_sample(t)
         el = self.element

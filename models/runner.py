@@ -28,6 +28,7 @@ class SimulationSystem:
     vehicle: object
     element: WheelRailElement
     setups: list         # the wheel-rail geometry of each wheelset
+    hold: object = None  # models.speed_hold.SpeedHold: the car body held at the speed along the track
 
 
 def track_frame(layout, s: float):
@@ -44,7 +45,8 @@ def build_system(vehicle_module, layout, speed: float, s0: float, friction: floa
                  track_parameters=None, setup: TrackSetup | None = None, n_modes: int = 7, maxh: float = 0.05,
                  flexible=None, setups=None, material=None, flexible_wheelsets=None,
                  modal_wheels: bool = True) -> SimulationSystem:
-    """Vehicle of ``vehicle_module`` on ``layout`` at ``s0`` (m, vehicle centre) moving at ``speed`` (m/s).
+    """Vehicle of ``vehicle_module`` on ``layout`` at ``s0`` (m, vehicle centre) moving at ``speed`` (m/s), its
+    car body held at that speed along the track (:mod:`models.speed_hold`: arc length s0 + x + speed t).
 
     ``parameters``: the vehicle's parameters (default its PARAMETERS; a dict here replaces individual keys).
     Wheel-rail geometry: ``setups`` one :class:`contact.geometry.TrackSetup` per wheelset, or ``setup`` (default
@@ -135,7 +137,14 @@ def build_system(vehicle_module, layout, speed: float, s0: float, friction: floa
     element = WheelRailElement(mbs, vehicle.wheelsets, setups, speed, friction, track_parameters=track_parameters,
                                layout=layout, modal_wheels=modal_wheels, **element_kwargs)
     element.start_on_track([s0 + w[1] for w in builder.wheelsets])
-    return SimulationSystem(sc, mbs, vehicle, element, setups)
+    hold = None
+    held = builder.held() if layout is not None else None
+    if held is not None:
+        from .speed_hold import SpeedHold
+
+        hold = SpeedHold(mbs, vehicle.bodies[held.name][0], held.mass, layout, speed, s0 + held.position[0],
+                         body_offset=held.position[0])
+    return SimulationSystem(sc, mbs, vehicle, element, setups, hold)
 
 
 def solve_explicit(mbs, end_time: float, step: float, sensor_period: float | None = None,
@@ -170,7 +179,8 @@ def solve_explicit(mbs, end_time: float, step: float, sensor_period: float | Non
         exu.config.printToConsole = previous
 
 
-STATE_VERSION = 2
+# 3: the car body held at the study speed (a version-2 state is that of a coasting car, behind its schedule)
+STATE_VERSION = 3
 
 
 def coordinate_layout(system: SimulationSystem) -> list:
@@ -195,9 +205,12 @@ def save_state(system: SimulationSystem, time: float, path, fingerprint: dict | 
     arrays = {f"state_{k}": np.asarray(v, dtype=float) for k, v in enumerate(state)}
     sizes = np.array([len(v) for v in state])
     stamp = dict(fingerprint or {}, layout=coordinate_layout(system))
+    hold = system.hold
+    # the held schedule (origin m, speed m/s): a continuation holds the car where this run held it
+    schedule = np.array([np.nan, np.nan] if hold is None else [hold.origin, hold.speed])
     atomic_write_npz(path, version=STATE_VERSION, time=float(time), arc=system.element.arc, sizes=sizes,
                      n_wheels=len(system.element.markers), fingerprint=np.array(json.dumps(stamp, sort_keys=True)),
-                     **arrays)
+                     hold=schedule, **arrays)
 
 
 def load_state(system: SimulationSystem, path, fingerprint: dict | None = None) -> float:
@@ -218,7 +231,8 @@ def load_state(system: SimulationSystem, path, fingerprint: dict | None = None) 
             state = [np.asarray(z[f"state_{k}"], dtype=float) for k in range(sizes.size)]
             time, arc, n_wheels = float(z["time"]), np.asarray(z["arc"], dtype=float), int(z["n_wheels"])
             stamp = json.loads(str(z["fingerprint"]))
-        if not (isinstance(stamp, dict) and sizes.ndim == 1
+            schedule = np.asarray(z["hold"], dtype=float)
+        if not (isinstance(stamp, dict) and sizes.ndim == 1 and schedule.shape == (2,)
                 and all(v.shape == (int(n),) for v, n in zip(state, sizes))):
             raise ValueError("inconsistent arrays")
     except InputError:
@@ -235,10 +249,19 @@ def load_state(system: SimulationSystem, path, fingerprint: dict | None = None) 
                              f"({stamp.get(key)!r:.60}, this run: {fingerprint[key]!r:.60})")
     if not (np.isfinite(time) and all(np.all(np.isfinite(v)) for v in state) and np.all(np.isfinite(arc))):
         raise InputError(f"{path}: the state holds non-finite values")
+    hold = system.hold
+    if (hold is None) != bool(np.all(np.isnan(schedule))) or (hold is not None and not np.all(np.isfinite(schedule))):
+        raise InputError(f"{path}: the state was saved " + ("without" if hold is not None else "with")
+                         + " the car held at its speed along a track")
+    if hold is not None and abs(schedule[1] - hold.speed) > 1e-9 * hold.speed:
+        raise InputError(f"{path}: the state was saved at {schedule[1] * 3.6:g} km/h, this run holds "
+                         f"{hold.speed * 3.6:g} km/h")
     import exudyn as exu
 
     # the solver starts from the initial configuration
     system.mbs.systemData.SetSystemState([list(v) for v in state], configuration=exu.ConfigurationType.Initial)
     system.mbs.systemData.SetSystemState([list(v) for v in state], configuration=exu.ConfigurationType.Current)
     system.element.start_on_track(arc)
+    if hold is not None:
+        hold.restart(origin=float(schedule[0]))
     return time

@@ -17,7 +17,8 @@ top-of-rail height, under the vehicle centre) with three calls on the :class:`Ve
                                                   # position (so the vehicle starts in equilibrium)
 
 ``builder.wheel_radius`` (m) is the study's nominal wheel radius: the axle centre's height above the rails, for
-placing axle-box springs. Wheelset bodies are named by their wheelset name; a spring attaches to a wheelset's axle box with
+placing axle-box springs. ``builder.held_body`` names the body whose motion along the track is held at the study
+speed (:mod:`models.speed_hold`, the car body of a constant-speed run; default the heaviest body). Wheelset bodies are named by their wheelset name; a spring attaches to a wheelset's axle box with
 ``point = ("axlebox", side)`` (side "left" or "right"). The framework owns the track, the moving track, the
 wheel-rail contact and the output: a new vehicle needs no contact code.
 """
@@ -61,6 +62,7 @@ class VehicleBuilder:
     wheelsets: list = field(default_factory=list)   # (name, x, flexible)
     springs: list = field(default_factory=list)
     wheel_radius: float = 0.4125    # m, the wheels' nominal rolling radius (the study's): axle height over the rails
+    held_body: str | None = None    # held at the study speed along the track (default: the heaviest body)
 
     def _check_name(self, name):
         names = [b.name for b in self.bodies] + [w[0] for w in self.wheelsets]
@@ -88,6 +90,16 @@ class VehicleBuilder:
     @property
     def total_mass(self) -> float:
         return sum(b.mass for b in self.bodies)
+
+    def held(self):
+        """The body held at the study speed: ``held_body``, else the heaviest (None for a vehicle of wheelsets
+        alone)."""
+        if self.held_body is not None:
+            for b in self.bodies:
+                if b.name == self.held_body:
+                    return b
+            raise InputError(f"held_body {self.held_body!r} is not a body of the vehicle")
+        return max(self.bodies, key=lambda b: b.mass, default=None)
 
 
 @dataclass

@@ -122,6 +122,102 @@ def test_report_writes_figures_and_summary(finished_run):
         assert fastest["wavelength"] == pytest.approx(wl[ok][np.argmax(growth)])
 
 
+def test_the_passage_runs_the_study_speed_one_element_per_sample_and_wears_the_whole_section(finished_run):
+    # read from the run's own outputs: the speed the wheelsets had over the section, the travel between their
+    # samples, and which part of the section their wear covers
+    import pandas as pd
+
+    out, _ = finished_run
+    speed, element, dx = 30 / 3.6, 1e-3, 1e-3
+    start, end = 190.0, 190.3
+    for k in ("0001", "0002"):
+        it = json.loads((out / "iterations" / k / "summary.json").read_text())
+        for key in ("mean", "min", "max"):
+            assert it["section_speed"][key] == pytest.approx(speed, rel=2e-3), (k, key)
+        assert set(it["worn"]) == {"1", "2"}
+        for w, extent in it["worn"].items():
+            assert extent["worn_from"] <= start + dx and extent["worn_to"] >= end - dx, (k, w, extent)
+        dynamics = json.loads((out / "iterations" / k / "dynamics" / "summary.json").read_text())
+        for w in ("1", "2"):
+            travel = dynamics["section"]["wheelsets"][w]["travel_per_sample"]
+            assert travel["min"] == pytest.approx(element, rel=0.01) and travel["max"] == pytest.approx(element,
+                                                                                                       rel=0.01)
+        contacts = pd.read_parquet(out / "iterations" / k / "dynamics" / "contacts.parquet")
+        for w in (1, 2):
+            s = contacts[contacts.wheelset == w].drop_duplicates("t").sort_values("t").s.to_numpy()
+            s = s[(s >= start - 0.05) & (s <= end + 0.05)]
+            np.testing.assert_allclose(np.diff(s), element, rtol=0.01)
+
+
+def test_a_passage_off_its_speed_or_short_of_the_section_is_refused(small_config, finished_run):
+    from corrsim.config import load_config
+    from corrsim.errors import ConfigError
+    from corrsim.iterate import section_speed, worn_extent
+    from corrsim.rail_state import RailState
+    from corrsim.study import build_study
+
+    out, _ = finished_run
+    study = build_study(load_config(small_config))
+    dynamics = json.loads((out / "iterations" / "0001" / "dynamics" / "summary.json").read_text())
+    assert section_speed(study, dynamics, "here")["mean"] == pytest.approx(30 / 3.6, rel=2e-3)
+    slow = json.loads(json.dumps(dynamics))
+    slow["section"]["wheelsets"]["2"]["speed"]["min"] *= 0.99           # one window 1 % slow
+    with pytest.raises(ConfigError, match="not the study's 30 km/h within 0.5%"):
+        section_speed(study, slow, "here")
+    del slow["section"]["wheelsets"]["1"]
+    with pytest.raises(ConfigError, match="wheelset 1 has no samples in the section"):
+        section_speed(study, slow, "here")
+    rail = RailState.load(out / "iterations" / "0000" / "rail.npz")
+    wear = np.load(out / "iterations" / "0001" / "wear.npz")
+    depth = {1: wear["wheelset1"], 2: wear["wheelset2"]}
+    extent = worn_extent(study, rail, depth, "here")
+    assert extent["1"]["worn_from"] <= 190.001 and extent["1"]["worn_to"] >= 190.299
+    short = dict(depth)
+    short[2] = depth[2].copy()
+    short[2][rail.x > 190.25] = 0.0                      # the trailing wheelset stopped 5 cm short of the end
+    with pytest.raises(ConfigError, match="wheelset 2 wore only 190.000-190.250 m of the section 190-190.3 m"):
+        worn_extent(study, rail, short, "here")
+    short[2] = np.zeros_like(depth[2])
+    with pytest.raises(ConfigError, match="wheelset 2 wore nothing"):
+        worn_extent(study, rail, short, "here")
+
+
+def test_frequency_labels_follow_the_measured_speed(finished_run, tmp_path):
+    import shutil
+
+    from corrsim.report import make_report
+    from corrsim.rundir import RunDirectory
+    from corrsim.validate import tf_peaks
+
+    out, _ = finished_run
+    copy = tmp_path / "run"
+    shutil.copytree(out, copy, ignore=shutil.ignore_patterns("report"))
+    measured = RunDirectory(copy).section_speed(1)
+    assert measured == pytest.approx(30 / 3.6, rel=2e-3)
+    summary = make_report(copy)
+    for peak in summary["transfer_function_peaks"].values():
+        assert peak["section_speed"] == measured
+        assert peak["frequency"] == pytest.approx(measured / peak["wavelength"], rel=1e-12)
+    # a car that had run the section at 25 km/h puts the same wavelengths at 5/6 of the frequencies
+    it = copy / "iterations" / "0001" / "summary.json"
+    record = json.loads(it.read_text())
+    record["section_speed"]["mean"] = 25 / 3.6
+    it.write_text(json.dumps(record))
+    slower = make_report(copy)
+    for w, peak in slower["transfer_function_peaks"].items():
+        assert peak["frequency"] == pytest.approx(summary["transfer_function_peaks"][w]["frequency"]
+                                                  * (25 / 3.6) / measured, rel=1e-12)
+    wl = np.geomspace(0.02, 0.2, 40)
+    mag = np.exp(-((np.log(wl / 0.05)) ** 2) / 0.02)
+    assert tf_peaks(wl, mag, 25 / 3.6)[0]["frequency"] == pytest.approx(25 / 3.6 / tf_peaks(wl, mag, 1.0)[0]
+                                                                        ["wavelength"], rel=1e-12)
+    # a run directory without the measured speed (made while the car coasted) is refused with one error line
+    del record["section_speed"]
+    it.write_text(json.dumps(record))
+    res = CliRunner().invoke(main, ["report", str(copy)])
+    assert res.exit_code == 2 and "records no section speed" in res.output
+
+
 @pytest.mark.parametrize("args, message", [
     (["--passes", "3000", "--passes-per-iteration", "2000"], "multiple of passes per iteration"),
     (["--friction", "0"], "friction"),
@@ -262,7 +358,7 @@ def _streamed(study, contacts, rail, side, tamper=False):
     for t in np.unique(contacts.t)[1:]:
         replay.t = t
         stream.on_sample(t, replay)
-    taken = len(stream._running) + len(stream._queue)
+    taken = len(stream._running)            # submitted while the passage ran (what is still queued goes at the end)
     if tamper:
         w, j, job, future = stream._running[0]
         changed = dict(job.samples, xi=job.samples["xi"] * 2.0)

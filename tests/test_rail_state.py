@@ -19,10 +19,19 @@ def test_ramp_transition_and_lateral_shift(tmp_path):
     rail.wear[LEFT] = 2e-6
     slope = np.linspace(-0.05, 0.05, rail.nu)
     x0, dx, u0, du, dz = rail.surface_grid(slope)
-    assert x0 == pytest.approx(194.5) and dx == 1e-3 and u0 == -0.01 and du == 1e-3 and dz.shape == (2, 1501, 21)
-    # before the section the mean worn profile comes in linearly from zero
+    assert x0 == pytest.approx(194.5) and dx == 1e-3 and u0 == -0.01 and du == 1e-3 and dz.shape == (2, 2001, 21)
+    # before the section its first worn profile comes in linearly from the design one, after it its last goes out
+    # the same way: no step at either end (the wear is 2 um; at the start the irregularity and the lateral shift
+    # are ramped in from zero, at the end they stand at their last values)
+    first, last = -2e-6 + 0.0 * slope, z[-1] - 2e-6 - 1e-3 * slope
     np.testing.assert_allclose(dz[LEFT, 0], 0.0)
-    np.testing.assert_allclose(dz[LEFT, 250], -0.5 * 2e-6, rtol=1e-12)
+    np.testing.assert_allclose(dz[LEFT, 250], 0.5 * first, rtol=1e-12)
+    np.testing.assert_allclose(dz[LEFT, 500], first, rtol=1e-12)
+    np.testing.assert_allclose(dz[LEFT, 1500], last, rtol=1e-12)
+    np.testing.assert_allclose(dz[LEFT, 1501], last * 499 / 500, rtol=1e-12)
+    np.testing.assert_allclose(dz[LEFT, 1750], last * 250 / 500, rtol=1e-12)
+    np.testing.assert_allclose(dz[LEFT, -1], 0.0)
+    assert np.abs(np.diff(dz[LEFT], axis=0)).max() < 2 * np.abs(np.diff(z)).max() + 1e-12
     inside = dz[LEFT, 500 + 400]
     np.testing.assert_allclose(inside, z[400] - 2e-6 - 1e-3 * slope, rtol=1e-12)
     np.testing.assert_array_equal(dz[RIGHT], 0.0)

@@ -54,7 +54,8 @@ def _contacts(study) -> pd.DataFrame:
     rows = []
     for side in ("left", "right"):
         for k in range(3):
-            rows.append({"t": k * 1e-4, "side": side, "wheelset": 1, "slot": 0, "contact_x": sec.start + 0.1 + k * 1e-3,
+            rows.append({"t": k * 1e-4, "s": sec.start + 0.1 + k * 1e-3, "side": side, "wheelset": 1, "slot": 0,
+                         "contact_x": sec.start + 0.1 + k * 1e-3,
                          "rail_u": 0.002, "wheel_s": 0.001, "normal_force": 5e4, "xi": 1e-3, "eta": 5e-3,
                          "phi": 0.5, "contact_angle": 0.03, "yaw": -0.01, "roll": 0.004})
     return pd.DataFrame(rows)

@@ -73,25 +73,59 @@ def test_contact_recorder_samples_per_millimetre(tmp_path):
 
     from models.recorder import ContactRecorder
 
-    speed = 8.0
+    speed, step = 8.0, 1.25e-4
     system = build_system(c20, TrackLayout(tangent_length=1000.0), speed, 20.0, 0.6, flexible=False)
-    recorder = ContactRecorder(system.mbs, system.element, speed, sample_distance=1e-3, step=2e-4)
+    with pytest.raises(InputError, match="sampling by travel"):   # a step that travels more than a sample
+        ContactRecorder(system.mbs, system.element, speed, sample_distance=1e-3, step=2e-4)
+    recorder = ContactRecorder(system.mbs, system.element, speed, sample_distance=1e-3, step=step,
+                               schedule=system.hold.vehicle_centre)
     system.mbs.Assemble()
-    solve_explicit(system.mbs, 0.02, 2e-4)
+    solve_explicit(system.mbs, 0.02, step)
     df = recorder.to_pandas()
-    # one sample per 1 mm of travel (0.125 ms at 8 m/s, i.e. every step of 0.2 ms here) of the accepted states
-    # t = 0, 0.2 ms, ...; the wheels are placed just touching the rails (no load at t = 0, so no rows then), from
-    # the next sample on all 8 wheels are in contact
+    # one sample per 1 mm of travel (0.125 ms at 8 m/s: every step here) of the accepted states t = 0, 0.125 ms,
+    # ...; the wheels are placed just touching the rails (no load at t = 0, so no rows then), from the next
+    # sample on all 8 wheels are in contact
     assert set(df.columns) >= {"t", "s", "wheelset", "side", "slot", "normal_force", "xi", "eta", "phi", "fx", "fy"}
-    assert df.t.min() == pytest.approx(2e-4, abs=1e-12)
-    np.testing.assert_allclose(df.t / 2e-4, np.round(df.t / 2e-4), atol=1e-9)   # on the sampling grid from t = 0
+    assert df.t.min() == pytest.approx(step, abs=1e-12)
     per_time = df[df.t > 0].groupby("t")
-    assert per_time.size().min() == 8 and len(per_time) >= 90
-    assert np.allclose(np.diff(sorted(df.t.unique())), 2e-4, rtol=1e-6)
+    assert per_time.size().min() == 8 and len(per_time) >= 150
+    assert np.allclose(np.diff(sorted(df.t.unique())), step, rtol=1e-6)
+    # what the wheelsets travelled between samples, read from their arc lengths: 1 mm each
+    for _, g in df.groupby("wheelset"):
+        np.testing.assert_allclose(np.diff(g.drop_duplicates("t").s), 1e-3, rtol=1e-3)
     last = df[df.t == df.t.max()]
     assert last.normal_force.sum() == pytest.approx(system.vehicle.mass * 9.81, rel=0.02)
     path = recorder.to_parquet(tmp_path / "contacts.parquet")
     assert len(pd.read_parquet(path)) == len(df)
+
+
+def test_the_car_holds_its_speed_on_the_curve():
+    # thesis: the car runs at 30 km/h with no driving torque on its wheelsets. Held as a multibody package holds
+    # it (the car body's motion along the track prescribed, models.speed_hold), the curving resistance cannot
+    # slow it down: without the hold the reference car coasted from 30.0 to 27.3 km/h by the section. Over 20 m
+    # of the reference circle, the leading wheelset (free: rolling on its creep forces) keeps 30 km/h within
+    # 0.2 % in every 0.1 m of travel once it has settled from its placed start (3 m), and on average
+    from corrsim.simulate import travel_statistics
+    from models.recorder import ContactRecorder
+
+    speed = 30 / 3.6
+    system = build_system(c20, TrackLayout(), speed, 155.0, 0.6, flexible=False)
+    step = 1e-3 / speed
+    recorder = ContactRecorder(system.mbs, system.element, speed, 1e-2, step=step,
+                               schedule=system.hold.vehicle_centre)
+    system.mbs.Assemble()
+    solve_explicit(system.mbs, 20.0 / speed, step)
+    df = recorder.to_pandas()
+    start = float(df[df.wheelset == 1].s.min())
+    whole = travel_statistics(df)["1"]
+    settled = travel_statistics(df, start + 3.0)["1"]
+    # samples from the first loaded one (0.01 m) to the last before the end: 19.98 m less the wheelset's lag
+    assert whole["to"] - whole["from"] == pytest.approx(19.98, abs=5e-3)
+    assert whole["speed"]["mean"] == pytest.approx(speed, rel=2e-3)
+    assert settled["speed"]["min"] == pytest.approx(speed, rel=2e-3)
+    assert settled["speed"]["max"] == pytest.approx(speed, rel=2e-3)
+    # the car body is on its schedule to the suspensions' deflection under the curving resistance (mm)
+    assert system.hold.arc == pytest.approx(system.hold.target(20.0 / speed), abs=2e-3)
 
 
 def test_continuation_equals_one_run(tmp_path):
@@ -121,8 +155,9 @@ def test_continuation_equals_one_run(tmp_path):
 
     other = build_system(c20, layout, speed, 175.0, 0.6, flexible=False, parameters={})
     other_builder_state = tmp_path / "bad.npz"
-    np.savez(other_builder_state, version=2, time=0.0, arc=np.zeros(4), sizes=np.array([1, 1, 1, 1]), n_wheels=8,
-             state_0=[0.0], state_1=[0.0], state_2=[0.0], state_3=[0.0], fingerprint=np.array('{"layout": []}'))
+    np.savez(other_builder_state, version=3, time=0.0, arc=np.zeros(4), sizes=np.array([1, 1, 1, 1]), n_wheels=8,
+             state_0=[0.0], state_1=[0.0], state_2=[0.0], state_3=[0.0], fingerprint=np.array('{"layout": []}'),
+             hold=np.array([175.0, speed]))
     other.mbs.Assemble()
     with pytest.raises(InputError, match="different model"):
         load_state(other, other_builder_state)
@@ -140,9 +175,17 @@ def test_continuation_equals_one_run(tmp_path):
         (tmp_path / f"bad{k}.npz").write_bytes(content)
         with pytest.raises(InputError, match="cannot read state file"):
             load_state(fresh(), tmp_path / f"bad{k}.npz")
-    np.savez(tmp_path / "obj.npz", version=2, time=np.array([object()], dtype=object))
+    np.savez(tmp_path / "obj.npz", version=3, time=np.array([object()], dtype=object))
     with pytest.raises(InputError, match="cannot read state file"):
         load_state(fresh(), tmp_path / "obj.npz")
+    # a coasting car's state (version 2) and a state held at another speed are refused
+    np.savez(tmp_path / "old.npz", version=2)
+    with pytest.raises(InputError, match="version 2"):
+        load_state(fresh(), tmp_path / "old.npz")
+    slower = build_system(c20, layout, 25 / 3.6, 175.0, 0.6, flexible=False)
+    slower.mbs.Assemble()
+    with pytest.raises(InputError, match="saved at 30 km/h"):
+        load_state(slower, tmp_path / "state.npz")
 
 
 def test_solve_explicit_follows_exudyns_default_rk44_exactly():
