@@ -30,7 +30,8 @@ from .config import Config, load_config
 from .errors import ConfigError
 from .store import atomic_write_json, atomic_write_text
 
-MANIFEST_VERSION = 2
+# 3: the car held at the study speed (a version-2 directory holds a coasting car's states and results)
+MANIFEST_VERSION = 3
 LOCK_FILE = ".corrsim.lock"
 
 
@@ -219,6 +220,10 @@ class RunDirectory:
             manifest = self.read_json("manifest.json")
             if not isinstance(manifest, dict):
                 raise ConfigError(f"{self.path}: manifest.json is not a JSON object; the run directory is damaged")
+            if manifest.get("version") != MANIFEST_VERSION:
+                raise ConfigError(f"{self.path} was made by an earlier corrsim (manifest version "
+                                  f"{manifest.get('version')!r:.20}, this one writes {MANIFEST_VERSION}: before 3 "
+                                  "the car coasted instead of holding its speed); run it again in a new directory")
             _check_derived(self.path, manifest, positions, study.describe())
             saved = manifest.get("inputs", {})
             changed = [k for k, v in hashes.items() if k in saved and saved[k].get("sha256") != v["sha256"]]

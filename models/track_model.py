@@ -60,10 +60,10 @@ class TrackParameters:
     * rail mass (the rail moving with one wheel), sleeper roll inertia, lateral ballast and the rail-to-ground
       springs (the continuous rail's bending stiffness, undamped as in the thesis): assumptions of this model.
       The lateral ballast decides a result: it sets the coupled mode near 75 Hz (track lateral motion with the
-      wheelset's first symmetric bending and antisymmetric torsion), and the band that the leading
-      wheelset's wear grows fastest in the reference study lies just above that mode's frequency: 10 cm
-      (83 Hz) at 30 and 50 MN/m (modes at 66.9 and 74.4 Hz), 8.9 cm (93 Hz) at 80 MN/m (83.4 Hz), growing by
-      +1.03, +1.29 and +0.78 dB per iteration (``docs/validation.md``, one-iteration parameter study). A
+      wheelset's first symmetric bending and antisymmetric torsion), and the growth of the band that the
+      leading wheelset's wear grows fastest in the reference study (10-10.6 cm, 79-83 Hz at 30 km/h) follows
+      that mode: +0.47, +0.62 and +0.74 dB per iteration at 30, 50 and 80 MN/m (modes at 66.7, 74.2 and
+      83.2 Hz; ``docs/validation.md``, one-iteration parameter study with the car held at 30 km/h). A
       measured lateral receptance below 100 Hz would fix it (:func:`calibrate`).
     * ``rail_height`` 0.155 m: the 50E3 rail's height (``../shared/reference/rail_50E3.md``); the contact
       forces act at the head top. ``sleeper_seat_height`` 0.10 m: assumed, half the depth of a concrete

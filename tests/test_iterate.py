@@ -246,6 +246,16 @@ def test_bad_config_and_other_run_directory(small_config, finished_run, tmp_path
                                     "0.3", "--out", str(out)])
     assert res.exit_code == 2 and "different config" in res.output and "study.friction" in res.output
     assert {p: p.stat().st_mtime_ns for p in out.rglob("*")} == before
+    # a run directory of the coasting car (manifest version 2) is refused on resume, not continued
+    import shutil
+
+    old = tmp_path / "coasting"
+    shutil.copytree(out, old)
+    manifest = json.loads((old / "manifest.json").read_text())
+    (old / "manifest.json").write_text(json.dumps(dict(manifest, version=2)))
+    shutil.rmtree(old / "iterations" / "0002")
+    res = CliRunner().invoke(main, ["iterate", "--config", str(small_config), "--passes", "4000", "--out", str(old)])
+    assert res.exit_code == 2 and "made by an earlier corrsim" in res.output and "coasted" in res.output
 
 
 def test_friction_sweep_on_a_dask_local_cluster(small_config, tmp_path):
