@@ -42,8 +42,8 @@ def _log(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
 
-# relative: a passage whose speed over the section (any studied wheelset's mean, or any 0.1 m window) differs
-# from the study's by more than this is refused
+# relative: a passage whose speed over the section (the slowest or fastest 0.1 m window of any studied wheelset;
+# the means lie between them) differs from the study's by more than this is refused
 SPEED_TOLERANCE = 0.005
 
 

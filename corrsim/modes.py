@@ -87,7 +87,7 @@ def coupled_report(study, from_state=None, settle_from: float | None = None, set
     system.mbs.Assemble()
     if from_state is not None:
         t = load_state(system, Path(from_state) / "state.npz", study.state_fingerprint())
-        # the speed its run measured over its record's end (the leading wheelset's, from its histories)
+        # the speed its run measured (the leading wheelset's mean over its record, from its histories)
         try:
             travel = json.loads((Path(from_state) / "summary.json").read_text())["travel"]
             measured = float(travel["wheelsets"]["1"]["speed"]["mean"])
@@ -98,8 +98,8 @@ def coupled_report(study, from_state=None, settle_from: float | None = None, set
         if not settle_to > settle_from:
             raise ConfigError("the run-in must end beyond its start")
         t = (settle_to - settle_from) / speed
-        # the last metre apart, to read the speed the leading wheelset had on it
-        t_before = max(0.0, t - 1.0 / speed)
+        # the last metre (at most half the settling) apart, to read the speed the leading wheelset had on it
+        t_before = t - min(1.0, 0.5 * (settle_to - settle_from)) / speed
         solve_explicit(system.mbs, t_before, step)
         arc_before = float(system.element.arc[0])
         solve_explicit(system.mbs, t, step, start_time=t_before)

@@ -2,7 +2,9 @@
 
 Outputs in the run directory (written atomically): ``contacts.parquet`` (per-contact time histories, one
 sample per ``sample_distance`` of travel), ``summary.json`` (per wheelset over the last ``summary_length``
-metres: lateral displacement, normal and lateral forces, creepages per wheel, flange contact), ``state.npz``
+metres: lateral displacement, normal and lateral forces, creepages per wheel, flange contact; and ``travel`` and
+``section``: each wheelset's speed and travel per sample, read from its histories, over the whole record and
+over the study's section), ``state.npz``
 (restart state at ``restart_at`` if the run passes it, else at its end) and ``run.json`` (resolved settings and
 versions).
 """
@@ -130,7 +132,9 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
              record_from: float | None = None, rail_surface=None, record_distance: float | None = None,
              on_sample=None) -> dict:
     """Run one passage of the study's vehicle from ``start`` (or from the state in ``from_state``) to ``to``
-    (m, vehicle centre), at the study's speed and friction, on its track; ``step`` (s) is the largest RK44
+    (m, vehicle centre), its car body held at the study's speed (:mod:`models.speed_hold`), at the study's
+    friction, on its track; the run ends where the held vehicle reaches ``to`` (its wheelsets' arc lengths
+    are checked to be there within :data:`REACH_TOLERANCE`); ``step`` (s) is the largest RK44
     step, shortened to a whole number of steps per ``sample_distance`` (m of travel). The histories keep one
     sample per ``record_distance`` (m, a whole multiple of ``sample_distance``; default ``sample_distance``):
     a coarser record of a long run that leaves the time step, and so the motion, unchanged. Returns the
@@ -188,7 +192,7 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
     # vehicle centre reaches `to` (checked from the wheelsets' arc lengths after the run)
     position0 = system.hold.vehicle_centre(t0) if system.hold is not None else start + speed * t0
     t_end = t0 + (to - position0) / speed
-    bar, update = _progress_bar(position0, to, start, speed)
+    bar, update = _progress_bar(position0, to, position0 - speed * t0, speed)
     if update is not None or on_sample is not None:
         def sampled(t):
             if update is not None:

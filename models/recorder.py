@@ -109,11 +109,14 @@ class ContactRecorder:
         here = float(self.schedule(t))
         if self._next is None:
             self._next = here
+        if here > self._next + self._tolerance:
+            # the grid's point is behind this step (a record start before the run's): on to the first ahead
+            self._next += self.sample_distance * math.ceil((here - self._tolerance - self._next)
+                                                           / self.sample_distance)
         if here < self._next - self._tolerance:
             return True
         # the next sample's position from the grid, not from here: the samples do not drift off it
-        self._next += self.sample_distance * (math.floor((here - self._next + self._tolerance)
-                                                         / self.sample_distance) + 1.0)
+        self._next += self.sample_distance
         if self.on_sample is not None:
             self.on_sample(t)
         el = self.element

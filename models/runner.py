@@ -29,6 +29,7 @@ class SimulationSystem:
     element: WheelRailElement
     setups: list         # the wheel-rail geometry of each wheelset
     hold: object = None  # models.speed_hold.SpeedHold: the car body held at the speed along the track
+    start: float = 0.0   # m, where the vehicle centre was built (the nodes' reference positions)
 
 
 def track_frame(layout, s: float):
@@ -144,7 +145,7 @@ def build_system(vehicle_module, layout, speed: float, s0: float, friction: floa
 
         hold = SpeedHold(mbs, vehicle.bodies[held.name][0], held.mass, layout, speed, s0 + held.position[0],
                          body_offset=held.position[0])
-    return SimulationSystem(sc, mbs, vehicle, element, setups, hold)
+    return SimulationSystem(sc, mbs, vehicle, element, setups, hold, float(s0))
 
 
 def solve_explicit(mbs, end_time: float, step: float, sensor_period: float | None = None,
@@ -210,7 +211,7 @@ def save_state(system: SimulationSystem, time: float, path, fingerprint: dict | 
     schedule = np.array([np.nan, np.nan] if hold is None else [hold.origin, hold.speed])
     atomic_write_npz(path, version=STATE_VERSION, time=float(time), arc=system.element.arc, sizes=sizes,
                      n_wheels=len(system.element.markers), fingerprint=np.array(json.dumps(stamp, sort_keys=True)),
-                     hold=schedule, **arrays)
+                     hold=schedule, start=float(system.start), **arrays)
 
 
 def load_state(system: SimulationSystem, path, fingerprint: dict | None = None) -> float:
@@ -232,6 +233,7 @@ def load_state(system: SimulationSystem, path, fingerprint: dict | None = None) 
             time, arc, n_wheels = float(z["time"]), np.asarray(z["arc"], dtype=float), int(z["n_wheels"])
             stamp = json.loads(str(z["fingerprint"]))
             schedule = np.asarray(z["hold"], dtype=float)
+            start = float(z["start"])
         if not (isinstance(stamp, dict) and sizes.ndim == 1 and schedule.shape == (2,)
                 and all(v.shape == (int(n),) for v, n in zip(state, sizes))):
             raise ValueError("inconsistent arrays")
@@ -249,6 +251,11 @@ def load_state(system: SimulationSystem, path, fingerprint: dict | None = None) 
                              f"({stamp.get(key)!r:.60}, this run: {fingerprint[key]!r:.60})")
     if not (np.isfinite(time) and all(np.all(np.isfinite(v)) for v in state) and np.all(np.isfinite(arc))):
         raise InputError(f"{path}: the state holds non-finite values")
+    if abs(start - system.start) > 1e-9:
+        # the coordinates are displacements from the build's reference positions: another build start would
+        # put every body that far along the track
+        raise InputError(f"{path}: the state belongs to a run built at {start:g} m, this one starts at "
+                         f"{system.start:g} m: give the same start (--from {start:g})")
     hold = system.hold
     if (hold is None) != bool(np.all(np.isnan(schedule))) or (hold is not None and not np.all(np.isfinite(schedule))):
         raise InputError(f"{path}: the state was saved " + ("without" if hold is not None else "with")

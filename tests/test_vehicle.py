@@ -99,6 +99,24 @@ def test_contact_recorder_samples_per_millimetre(tmp_path):
     assert len(pd.read_parquet(path)) == len(df)
 
 
+def test_a_record_that_starts_behind_the_run_keeps_its_grid():
+    # five steps per sample and a record start 4999.6 samples behind the run's start: the first sample is the
+    # grid's first point ahead (0.4 mm on), and every sample after it is one sample distance further
+    from models.recorder import ContactRecorder
+
+    speed = 8.0
+    step = 1e-3 / speed / 5
+    system = build_system(c20, TrackLayout(tangent_length=1000.0), speed, 20.0, 0.6, flexible=False)
+    recorder = ContactRecorder(system.mbs, system.element, speed, sample_distance=1e-3, step=step,
+                               start_position=20.0 - 4.9996, schedule=system.hold.vehicle_centre)
+    system.mbs.Assemble()
+    solve_explicit(system.mbs, 0.01, step)
+    times = np.sort(recorder.to_pandas().t.unique())
+    positions = system.hold.vehicle_centre(times)
+    np.testing.assert_allclose(np.diff(positions), 1e-3, rtol=1e-9)
+    np.testing.assert_allclose((positions - 20.0004) / 1e-3, np.round((positions - 20.0004) / 1e-3), atol=1e-6)
+
+
 def test_the_car_holds_its_speed_on_the_curve():
     # thesis: the car runs at 30 km/h with no driving torque on its wheelsets. Held as a multibody package holds
     # it (the car body's motion along the track prescribed, models.speed_hold), the curving resistance cannot
@@ -157,7 +175,7 @@ def test_continuation_equals_one_run(tmp_path):
     other_builder_state = tmp_path / "bad.npz"
     np.savez(other_builder_state, version=3, time=0.0, arc=np.zeros(4), sizes=np.array([1, 1, 1, 1]), n_wheels=8,
              state_0=[0.0], state_1=[0.0], state_2=[0.0], state_3=[0.0], fingerprint=np.array('{"layout": []}'),
-             hold=np.array([175.0, speed]))
+             hold=np.array([175.0, speed]), start=175.0)
     other.mbs.Assemble()
     with pytest.raises(InputError, match="different model"):
         load_state(other, other_builder_state)
@@ -186,6 +204,11 @@ def test_continuation_equals_one_run(tmp_path):
     slower.mbs.Assemble()
     with pytest.raises(InputError, match="saved at 30 km/h"):
         load_state(slower, tmp_path / "state.npz")
+    # the coordinates are displacements from the build's positions: a state of a run built elsewhere is refused
+    elsewhere = build_system(c20, layout, speed, 180.0, 0.6, flexible=False)
+    elsewhere.mbs.Assemble()
+    with pytest.raises(InputError, match="built at 175 m, this one starts at 180 m"):
+        load_state(elsewhere, tmp_path / "state.npz")
 
 
 def test_solve_explicit_follows_exudyns_default_rk44_exactly():
