@@ -171,7 +171,9 @@ def coordinate_groups(system) -> list:
         rigid(ws.node, f"wheelset{w + 1}")
         if ws.kind == "flexible":
             for node in mbs.GetObject(ws.body)["nodeNumbers"]:
-                if node != ws.node:
+                # Exudyn's NodeIndex compares by identity: as ints, or the reference frame's coordinates get the
+                # mode labels too (then every flexible mode showed 0 % rigid-body energy, P2 included)
+                if int(node) != int(ws.node):
                     first = mbs.GetNodeODE2Index(node)
                     for k in range(ws.n_modes):
                         label = ws.mode_labels[k] if k < len(ws.mode_labels) else f"flexible mode {k + 1}"

@@ -56,3 +56,60 @@ def test_coupled_modes_list_p2_and_track_modes(coupled_rigid):
     assert p2_other and max(m["contact_share"] for m in p2) > 1e-3
     assert max(m["contact_share"] for m in p2) > 100 * max(m["contact_share"] for m in p2_other)
     assert sum(m["contact_share"] for m in modes) < 0.5
+
+
+def test_coordinate_groups_name_a_flexible_wheelsets_frame_and_modes_apart():
+    # the FFRF wheelset has a reference-frame node (rigid-body motion: x, y, z, roll, spin/pitch, yaw) and a modal
+    # node (its bending and torsion); each coordinate carries its own name, each mode label once per wheelset
+    from corrsim.study import study_from
+    from models.linearise import coordinate_groups
+
+    study = study_from(None, {})
+    system = study.build_system(30 / 3.6, 185.0)
+    system.mbs.Assemble()
+    groups = coordinate_groups(system)
+    mbs = system.mbs
+    flexible = [(w, ws) for w, ws in enumerate(system.vehicle.wheelsets) if ws.kind == "flexible"]
+    assert len(flexible) == 2
+    for w, ws in flexible:
+        frame = mbs.GetNodeODE2Index(ws.node)
+        assert groups[frame:frame + 6] == [f"wheelset{w + 1} {d}" for d in ("x", "y", "z", "roll", "spin/pitch",
+                                                                            "yaw")]
+        modal = [int(n) for n in mbs.GetObject(ws.body)["nodeNumbers"] if int(n) != int(ws.node)]
+        first = mbs.GetNodeODE2Index(modal[0])
+        assert groups[first:first + ws.n_modes] == [f"wheelset{w + 1} {label}" for label in ws.mode_labels]
+        named = [g for g in groups if g.startswith(f"wheelset{w + 1} ")]
+        assert len(named) == len(set(named)) == 6 + ws.n_modes
+
+
+@pytest.fixture(scope="module")
+def coupled_flexible():
+    from corrsim.modes import coupled_report
+    from corrsim.study import study_from
+
+    return coupled_report(study_from(None, {}), settle_from=175.0, settle_to=179.0, max_frequency=400.0)
+
+
+def test_energy_shares_add_up_and_p2_moves_the_flexible_wheelset_as_a_body(coupled_rigid, coupled_flexible):
+    # every mode's kinetic energy is split over its coordinate groups without loss; with flexible wheelsets P2
+    # (the leading wheelset bouncing on the track near 50 Hz) is still mostly the wheelset's rigid motion: its
+    # rigid-body share was 0 % in every flexible mode while the frame's coordinates carried the mode labels
+    for report in (coupled_rigid, coupled_flexible):
+        for m in report["modes"]:
+            full = sum(m["energy"].values())
+            assert full <= 1.0 + 1e-9 and full > 0.5           # the listing keeps groups of at least 1 %
+    rigid_parts = ("x", "y", "z", "roll", "spin/pitch", "yaw")
+
+    def body(m):
+        return sum(e for g, e in m["energy"].items() if g.startswith("wheelset1 ") and g.split(" ", 1)[1]
+                   in rigid_parts)
+
+    def bending(m):
+        return sum(e for g, e in m["energy"].items() if g.startswith("wheelset1 ") and "bending" in g)
+
+    p2 = [m for m in coupled_flexible["modes"] if 40 <= m["frequency"] <= 60
+          and body(m) + sum(e for g, e in m["energy"].items() if g.startswith("track1 vertical")) > 0.5]
+    assert p2, "no P2 of the flexible leading wheelset"
+    assert max(body(m) for m in p2) > 0.2
+    # and a mode dominated by the first symmetric bending exists (thesis fig. 4.7b: about 125 Hz)
+    assert any(bending(m) > 0.3 for m in coupled_flexible["modes"] if 90 <= m["frequency"] <= 150)
