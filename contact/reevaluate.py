@@ -113,8 +113,9 @@ class SequenceSummary:
 def reevaluate_sequence(samples: dict, rail: RailSurface, wheel: Profile, settings: ReevaluationSettings,
                         on_step, mirror: bool = False, warm_up: int = 0) -> SequenceSummary:
     """Solve the samples of one contact (dict of equal-length arrays named as in :data:`SAMPLE_FIELDS`, time
-    order, one element of travel apart: :func:`check_travel`) on ``rail`` (profile already inclined) and call ``on_step(result, x_centres, u_centres)`` per step
-    with the :class:`contact.kalker.KalkerResult` and the rail coordinates (m) of its element centres.
+    order, one element of travel apart: :func:`check_travel`) on ``rail`` (profile already inclined) and call
+    ``on_step(result, x_centres, u_centres)`` per step with the :class:`contact.kalker.KalkerResult` and the rail
+    coordinates (m) of its element centres.
 
     The first ``warm_up`` samples only build the transient's traction memory: they are solved, but go neither
     to ``on_step`` nor into the summary. A piece of a longer sequence that starts this way equals the whole

@@ -207,7 +207,7 @@ def save_state(system: SimulationSystem, time: float, path, fingerprint: dict | 
     sizes = np.array([len(v) for v in state])
     stamp = dict(fingerprint or {}, layout=coordinate_layout(system))
     hold = system.hold
-    # the held schedule (origin m, speed m/s): a continuation holds the car where this run held it
+    # the held schedule (origin m, speed m/s): a continuation must hold the car on the same one
     schedule = np.array([np.nan, np.nan] if hold is None else [hold.origin, hold.speed])
     atomic_write_npz(path, version=STATE_VERSION, time=float(time), arc=system.element.arc, sizes=sizes,
                      n_wheels=len(system.element.markers), fingerprint=np.array(json.dumps(stamp, sort_keys=True)),
@@ -263,12 +263,15 @@ def load_state(system: SimulationSystem, path, fingerprint: dict | None = None) 
     if hold is not None and abs(schedule[1] - hold.speed) > 1e-9 * hold.speed:
         raise InputError(f"{path}: the state was saved at {schedule[1] * 3.6:g} km/h, this run holds "
                          f"{hold.speed * 3.6:g} km/h")
+    # the schedule follows from the build (its start and the held body's place): the same start gives the same
+    # schedule, unless the file was edited
+    if hold is not None and abs(schedule[0] - hold.origin) > 1e-9:
+        raise InputError(f"{path}: the state's held schedule begins at {schedule[0]:g} m, this run's at "
+                         f"{hold.origin:g} m: the state is damaged")
     import exudyn as exu
 
     # the solver starts from the initial configuration
     system.mbs.systemData.SetSystemState([list(v) for v in state], configuration=exu.ConfigurationType.Initial)
     system.mbs.systemData.SetSystemState([list(v) for v in state], configuration=exu.ConfigurationType.Current)
     system.element.start_on_track(arc)
-    if hold is not None:
-        hold.restart(origin=float(schedule[0]))
     return time

@@ -41,6 +41,9 @@ _TABLE_STEP = 0.02            # m, centre-line table spacing: linear interpolati
 _ROTATION_VECTOR_NODE = "RigidBodyRotVecLG"    # position (global) and rotation-vector coordinates
 
 
+# its own small interpolation and projection rather than models.wheel_rail's: numba caches a kernel per source file
+# and does not see a change in a kernel it inlined from another file (wheel_rail needs _drop_stale_kernel_cache
+# for that); the two are a few lines each
 @njit(cache=True)
 def _lerp(table, start, step, s):
     f = (s - start) / step
@@ -116,10 +119,6 @@ class SpeedHold:
     def vehicle_centre(self, t: float) -> float:
         """Where the vehicle's centre is held at time t (s): arc length (m), the body ``body_offset`` behind."""
         return self.target(t) - self.body_offset
-
-    def restart(self, origin: float) -> None:
-        """After a state was set: hold the schedule that began at ``origin`` (m, the body's arc length at t = 0)."""
-        self.origin = float(origin)
 
     def evaluate(self, t, q, q_t) -> np.ndarray:
         """The force (6,) for time t (s) and the body node's coordinates ``q`` and velocities ``q_t``."""

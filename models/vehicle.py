@@ -18,8 +18,9 @@ top-of-rail height, under the vehicle centre) with three calls on the :class:`Ve
 
 ``builder.wheel_radius`` (m) is the study's nominal wheel radius: the axle centre's height above the rails, for
 placing axle-box springs. ``builder.held_body`` names the body whose motion along the track is held at the study
-speed (:mod:`models.speed_hold`, the car body of a constant-speed run; default the heaviest body). Wheelset bodies are named by their wheelset name; a spring attaches to a wheelset's axle box with
-``point = ("axlebox", side)`` (side "left" or "right"). The framework owns the track, the moving track, the
+speed (:mod:`models.speed_hold`, the car body of a constant-speed run; default the heaviest body). Wheelset
+bodies are named by their wheelset name; a spring attaches to a wheelset's axle box with ``point = ("axlebox",
+side)`` (side "left" or "right"). The framework owns the track, the moving track, the
 wheel-rail contact and the output: a new vehicle needs no contact code.
 """
 
