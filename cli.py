@@ -241,9 +241,12 @@ def track_calibrate(measured, targets, config_file, out):
 @click.option("--record-from", type=float, help="Record contact histories from this position on (m).")
 @click.option("--rail-surface", type=click.Path(dir_okay=False),
               help="Rail surface (.npz: x0, dx, y0, dy, dz[2, nx, ny], m) seen by the wheels.")
+@click.option("--steady-start", is_flag=True,
+              help="Start in steady curving: the study's section.relax_length (m) of relaxation damping at "
+                   "section.relax_rate (1/s), then free (needs constant curvature under the car).")
 @click.option("--out", required=True, type=click.Path(file_okay=False), help="Run directory.")
 def simulate_cmd(config_file, model, friction, speed, start, to, from_state, restart_at, step, rigid, rigid_track,
-                 record_from, rail_surface, out):
+                 record_from, rail_surface, steady_start, out):
     """One passage of the vehicle on the study's curve; writes contacts.parquet, summary.json, state.npz."""
     from corrsim.simulate import simulate
     from corrsim.study import study_from
@@ -251,8 +254,13 @@ def simulate_cmd(config_file, model, friction, speed, start, to, from_state, res
     study = study_from(config_file, {"study": {"model": model, "friction": friction, "speed": speed,
                                                "flexible": False if rigid else None},
                                      "track_model": {"moving": False if rigid_track else None}})
+    relax = {}
+    if steady_start:
+        from corrsim.simulate import steady_start_options
+
+        relax = steady_start_options(study, start)
     res = simulate(study, out, start, to, from_state, restart_at, step, record_from=record_from,
-                   rail_surface=rail_surface)
+                   rail_surface=rail_surface, **relax)
     _json(res)
 
 
@@ -439,12 +447,18 @@ def validate(out, quick, reference_run, workers):
 @click.option("--quick", is_flag=True, help="Fewer repeats; the dynamics run in from 185 m, no full run.")
 @click.option("--skip-dynamics", is_flag=True, help="Only the contact kernels (no vehicle runs).")
 @click.option("--reference-study", is_flag=True,
-              help="Also time the whole reference study (corrsim iterate --passes 40000, about half an hour).")
-def bench(as_json, quick, skip_dynamics, reference_study):
+              help="Also time the whole reference study (corrsim iterate --passes 40000, 10-15 minutes).")
+@click.option("--compare-accurate", is_flag=True,
+              help="With --reference-study: run it also with the careful settings (full run-in, equal pieces) and "
+                   "compare band levels, worn volumes and dominant wavelength.")
+def bench(as_json, quick, skip_dynamics, reference_study, compare_accurate):
     """Benchmarks of the kernels and of the vehicle-track runs on this machine."""
     from corrsim.bench import format_benchmarks, run_benchmarks
 
-    res = run_benchmarks(quick, dynamics=not skip_dynamics, reference_study=reference_study)
+    if compare_accurate and not reference_study:
+        raise click.UsageError("--compare-accurate needs --reference-study")
+    res = run_benchmarks(quick, dynamics=not skip_dynamics, reference_study=reference_study,
+                         compare_accurate=compare_accurate)
     click.echo(json.dumps(res, indent=2) if as_json else format_benchmarks(res))
 
 

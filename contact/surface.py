@@ -164,34 +164,72 @@ def _rotation(yaw: float, roll: float) -> np.ndarray:
     return rz @ rx
 
 
+# Newton's stopping test of the compiled wheel height: the update of the profile coordinate S (m) and of r theta
+# (m) below this. Newton converges quadratically, so the last update is far below the test (about 1e-20 m)
+HEIGHT_TOLERANCE = 1e-12
+HEIGHT_MAX_ITERATIONS = 8
+
+
 @njit(cache=True)
-def _wheel_height_kernel(x, y, c, rot, y0, step, table_h, table_sl, r0, iterations, out):
-    """Per point Newton on (S, theta) as in :func:`wheel_surface_height`, the profile from its dense table."""
+def _turn(st, ct, d):
+    """(sin, cos) of theta + d from those of theta: by the angle-sum formulas, with the series of sin d and cos d
+    to d^7 (error below 1e-20 for |d| < 0.01) and the library's otherwise."""
+    if abs(d) < 0.01:
+        d2 = d * d
+        sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)))
+        cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0))
+    else:
+        sd, cd = math.sin(d), math.cos(d)
+    return st * cd + ct * sd, ct * cd - st * sd
+
+
+@njit(cache=True)
+def _wheel_height_kernel(x, y, c, rot, y0, step, table_h, table_sl, r0, max_iterations, tolerance, out):
+    """Per point Newton on (S, theta) as in :func:`wheel_surface_height`, the profile from its dense table, until
+    both updates (S and r theta) are below ``tolerance`` (m), at most ``max_iterations``. Each point starts from the
+    previous point's solution moved by the rotated offset between them (the neighbour on a grid row: converged in
+    one or two iterations instead of four from the unrotated wheel), the first point and one after a point beyond
+    the profile from the unrotated wheel; sin and cos of theta follow its small updates (:func:`_turn`). A point
+    beyond the profile, or one that did not converge, gets NaN. Returns the largest number of iterations a point
+    took."""
     n_tab = table_h.size
+    have = False
+    S_prev = theta_prev = st_prev = ct_prev = 0.0
+    x_prev = y_prev = 0.0
+    worst = 0
     for k in range(x.size):
         rx, ry = x[k] - c[0], y[k] - c[1]
-        # starting guess from the unrotated wheel: local = R^T (rx, ry, 0)
-        lx = rot[0, 0] * rx + rot[1, 0] * ry
-        S = rot[0, 1] * rx + rot[1, 1] * ry
-        ok = True
+        if have:
+            # the offset from the previous point in wheel axes: dS its axle component, d theta its forward one / r
+            dx, dy = x[k] - x_prev, y[k] - y_prev
+            S = S_prev + rot[0, 1] * dx + rot[1, 1] * dy
+            d = (rot[0, 0] * dx + rot[1, 0] * dy) / r0
+            theta = theta_prev + d
+            st, ct = _turn(st_prev, ct_prev, d)
+        else:
+            # starting guess from the unrotated wheel: local = R^T (rx, ry, 0)
+            S = rot[0, 1] * rx + rot[1, 1] * ry
+            theta = st = ct = 0.0
+        fresh = not have                 # theta from the table's radius below
+        ok = False
         f = 0.0
-        df = 0.0
-        theta = 0.0
-        for it in range(iterations + 1):
+        for it in range(max_iterations + 1):
             fpos = (S - y0) / step
             if not (fpos >= 0.0 and fpos <= n_tab - 1):
-                ok = False
+                ok = False                # beyond the profile's end
                 break
             i = min(int(fpos), n_tab - 2)
             w = fpos - i
             f = table_h[i] + w * (table_h[i + 1] - table_h[i])
             df = table_sl[i] + w * (table_sl[i + 1] - table_sl[i])
             r = r0 + f
-            if it == 0:
+            if fresh:
+                lx = rot[0, 0] * rx + rot[1, 0] * ry
                 theta = math.asin(max(-0.99, min(0.99, lx / r)))
-            if it == iterations:
+                st, ct = math.sin(theta), math.cos(theta)
+                fresh = False
+            if ok or it == max_iterations:
                 break
-            st, ct = math.sin(theta), math.cos(theta)
             p0, p1, p2 = r * st, S, -r * ct
             px = rot[0, 0] * p0 + rot[0, 1] * p1 + rot[0, 2] * p2
             py = rot[1, 0] * p0 + rot[1, 1] * p1 + rot[1, 2] * p2
@@ -203,13 +241,21 @@ def _wheel_height_kernel(x, y, c, rot, y0, step, table_h, table_sl, r0, iteratio
             dtx = rot[0, 0] * t0 + rot[0, 2] * t2
             dty = rot[1, 0] * t0 + rot[1, 2] * t2
             det = dsx * dty - dsy * dtx
-            S -= (ex * dty - ey * dtx) / det
-            theta -= (dsx * ey - dsy * ex) / det
+            d_s = (ex * dty - ey * dtx) / det
+            d_t = (dsx * ey - dsy * ex) / det
+            S -= d_s
+            theta -= d_t
+            st, ct = _turn(st, ct, -d_t)
+            worst = max(worst, it + 1)
+            ok = abs(d_s) < tolerance and abs(d_t) * r < tolerance
         if not ok:
             out[k] = np.nan
+            have = False
             continue
         r = r0 + f
-        out[k] = rot[2, 0] * r * math.sin(theta) + rot[2, 1] * S - rot[2, 2] * r * math.cos(theta) + c[2]
+        out[k] = rot[2, 0] * r * st + rot[2, 1] * S - rot[2, 2] * r * ct + c[2]
+        have, S_prev, theta_prev, st_prev, ct_prev, x_prev, y_prev = True, S, theta, st, ct, x[k], y[k]
+    return worst
 
 
 def wheel_surface_height(wheel: Profile, nominal_radius: float, pose: WheelPose, x, y, iterations: int = 4,
@@ -233,7 +279,8 @@ def wheel_surface_height(wheel: Profile, nominal_radius: float, pose: WheelPose,
         y0, step, table_h, table_sl = wheel._dense
         out = np.empty(x.size)
         _wheel_height_kernel(np.ascontiguousarray(x, dtype=float).ravel(), np.ascontiguousarray(y, dtype=float).ravel(),
-                             c, rot, y0, step, table_h, table_sl, float(nominal_radius), iterations, out)
+                             c, rot, y0, step, table_h, table_sl, float(nominal_radius), HEIGHT_MAX_ITERATIONS,
+                             HEIGHT_TOLERANCE, out)
         return out.reshape(x.shape)
     inv = rot.T
     # starting guess from the unrotated wheel

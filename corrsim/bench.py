@@ -18,6 +18,10 @@ Figures (JSON keys):
   (seconds, peak resident memory of the process); not with ``--quick``;
 * ``reference_study_wall_s`` (with ``--reference-study``): the whole reference study, ``corrsim iterate
   --passes 40000`` on 2 workers, with its results for comparing faster variants;
+* with ``--compare-accurate`` as well: ``accurate_wall_s``, the same study with the careful settings the fast
+  defaults replaced (the full run-in from the tangent, equal 2 m re-evaluation pieces), and the fast run's
+  ``max_band_difference_db`` (final 1/3-octave levels), ``worn_volume_difference`` (relative, per wheelset) and
+  both ``dominant_wavelength`` (:func:`compare_studies`);
 * ``continuation_190_205_wall_s``: ``corrsim simulate`` continuation run 190 -> 205 m at 30 km/h, mu = 0.6,
   default car (leading bogie flexible, moving track), from the restart state of a run-in (``dynamics`` gives
   steps, us per step and the time spent in the wheel-rail element; the rest is Exudyn's own work);
@@ -186,10 +190,8 @@ def bench_dynamics(quick: bool = False) -> dict:
     return out
 
 
-def bench_reference_study() -> dict:
-    """The reference study as ``corrsim iterate --passes 40000`` runs it (2 workers), in a temporary run
-    directory: wall time in all, the run-in, dynamics and re-evaluation times, the dominant wavelength and its
-    growth, and the worn volume per wheelset (to compare the results of faster variants)."""
+def _reference_run(overrides: dict, command: str) -> tuple:
+    """The reference study with ``overrides`` of its config in a temporary run directory: (wall time s, summary)."""
     import tempfile
 
     from .iterate import run_iterate
@@ -197,15 +199,63 @@ def bench_reference_study() -> dict:
 
     with tempfile.TemporaryDirectory(prefix="corrsim-bench-") as tmp:
         t0 = time.perf_counter()
-        summary = run_iterate(study_from(None, {"study": {"passes": 40000}}), tmp, "corrsim bench --reference-study")
-        wall = time.perf_counter() - t0
-    return {"reference_study_wall_s": wall, "timings": summary.get("timings"),
+        summary = run_iterate(study_from(None, {"study": {"passes": 40000}, **overrides}), tmp, command)
+        return time.perf_counter() - t0, summary
+
+
+def _study_figures(wall: float, summary: dict) -> dict:
+    return {"wall_s": wall, "timings": summary.get("timings"),
             "dominant_wavelength": summary.get("dominant_wavelength"),
             "growth_db": (summary.get("growth_per_iteration_db") or [None])[-1],
-            "wear_volume": summary.get("wear_volume")}
+            "wear_volume": summary.get("wear_volume"), "band_levels": summary.get("band_levels")}
 
 
-def run_benchmarks(quick: bool = False, dynamics: bool = True, reference_study: bool = False) -> dict:
+def bench_reference_study() -> dict:
+    """The reference study as ``corrsim iterate --passes 40000`` runs it (2 workers), in a temporary run
+    directory: wall time in all, the run-in, dynamics and re-evaluation times, the dominant wavelength and its
+    growth, and the worn volume per wheelset (to compare the results of faster variants)."""
+    wall, summary = _reference_run({}, "corrsim bench --reference-study")
+    out = _study_figures(wall, summary)
+    out["reference_study_wall_s"] = out.pop("wall_s")
+    return out
+
+
+def compare_studies(fast: dict, accurate: dict) -> dict:
+    """The fast run's results against the careful one's (both :func:`_study_figures`): the largest difference of
+    the final 1/3-octave band levels (dB, over the bands both have), each wheelset's worn volume relative to the
+    careful one's, and both dominant wavelengths (m)."""
+    a = {round(b["wavelength"], 6): b["final_db"] for b in accurate.get("band_levels") or []}
+    f = {round(b["wavelength"], 6): b["final_db"] for b in fast.get("band_levels") or []}
+    common = sorted(set(a) & set(f))
+    worn = {w: fast["wear_volume"][w] / v - 1.0 for w, v in (accurate.get("wear_volume") or {}).items()
+            if v and w in (fast.get("wear_volume") or {})}
+    return {"max_band_difference_db": max((abs(f[w] - a[w]) for w in common), default=None), "bands": len(common),
+            "worn_volume_difference": worn,
+            "dominant_wavelength": {"fast": fast.get("dominant_wavelength"),
+                                    "accurate": accurate.get("dominant_wavelength")}}
+
+
+def bench_compare_accurate() -> dict:
+    """The reference study with the fast defaults and with the careful settings it replaced: the full run-in
+    from the tangent (``section.run_in = "full"``) and the re-evaluation in equal 2 m pieces to the section's end
+    (no short tail pieces). Both run here, one after the other; returns both runs' figures and
+    :func:`compare_studies`."""
+    from . import reevaluation
+
+    fast = _study_figures(*_reference_run({}, "corrsim bench --reference-study"))
+    tail = reevaluation.TAIL_PIECE_LENGTH
+    reevaluation.TAIL_PIECE_LENGTH = reevaluation.PIECE_LENGTH
+    try:
+        accurate = _study_figures(*_reference_run({"section": {"run_in": "full"}},
+                                                  "corrsim bench --reference-study --compare-accurate"))
+    finally:
+        reevaluation.TAIL_PIECE_LENGTH = tail
+    return {"reference_study_wall_s": fast["wall_s"], "accurate_wall_s": accurate["wall_s"],
+            "fast": fast, "accurate": accurate, **compare_studies(fast, accurate)}
+
+
+def run_benchmarks(quick: bool = False, dynamics: bool = True, reference_study: bool = False,
+                   compare_accurate: bool = False) -> dict:
     """Run all benchmarks; ``quick`` uses fewer contacts and repeats and no full vehicle run."""
     n = 20000 if quick else 200000
     out = {
@@ -233,7 +283,11 @@ def run_benchmarks(quick: bool = False, dynamics: bool = True, reference_study: 
         if not quick:
             out["full_run_0_205_wall_s"] = runs["run_in"]["wall_s"]
         out["dynamics"] = runs
-    if reference_study:
+    if compare_accurate:
+        out["reference_study"] = bench_compare_accurate()
+        out["reference_study_wall_s"] = out["reference_study"]["reference_study_wall_s"]
+        out["accurate_wall_s"] = out["reference_study"]["accurate_wall_s"]
+    elif reference_study:
         out["reference_study"] = bench_reference_study()
         out["reference_study_wall_s"] = out["reference_study"]["reference_study_wall_s"]
     return out
@@ -263,8 +317,19 @@ def format_benchmarks(res: dict) -> str:
                      f"elements), peak memory {g['peak_rss_bytes'] / 1e9:.2f} GB")
     if "reference_study" in res:
         r = res["reference_study"]
+        fast = r.get("fast", r)
         lines.append(f"reference study (40,000 passes)  {r['reference_study_wall_s'] / 60:10.1f} min wall on 2 workers "
-                     f"(dominant {r['dominant_wavelength'] * 100:.1f} cm, growth {r['growth_db']:.2f} dB)")
+                     f"(dominant {fast['dominant_wavelength'] * 100:.1f} cm, growth {fast['growth_db']:.2f} dB)")
+        if "accurate" in r:
+            a = r["accurate"]
+            worn = ", ".join(f"wheelset {w} {v:+.2%}" for w, v in sorted(r["worn_volume_difference"].items()))
+            lines.append(f"  careful settings               {r['accurate_wall_s'] / 60:10.1f} min wall (dominant "
+                         f"{a['dominant_wavelength'] * 100:.1f} cm); final bands within "
+                         f"{r['max_band_difference_db']:.3f} dB, worn volume {worn}")
+            for name, run in (("fast", fast), ("careful", a)):
+                t = run.get("timings") or {}
+                lines.append(f"  {name:<8} run-in {t.get('run_in_s', 0):6.1f} s, dynamics {t.get('dynamics_s', 0):6.1f} s, "
+                             f"re-evaluation after it {t.get('reevaluation_s', 0):5.1f} s")
     if "dynamics" in res:
         runs = res["dynamics"]
         for name, d in ((f"run-in {runs['run_in']['start']:g}-205 m", runs["run_in"]),

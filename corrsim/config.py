@@ -4,7 +4,8 @@ A TOML file overrides the defaults (sections as below), command-line flags overr
 configuration is saved with every run (``config.toml``): that file alone describes (and reproduces) the run::
 
     [study]       passes, passes_per_iteration, friction, speed (km/h), model, seed, flexible
-    [section]     start, length (m), run_in_start (m, vehicle centre), margin (m)
+    [section]     start, length (m), run_in_start (m, vehicle centre), margin (m), run_in ("steady" | "full" | ""
+                  for steady where it can be), relax_length (m), relax_rate (1/s), settle_length (m)
     [track]       direction ("left" | "right"), tangent_length, transition_length, radius, cant, rail_distance,
                   gauge, flange_back, gauge_depth (m), inclination (slope, 1:40 -> 0.025)
     [profiles]    rail_left, rail_right, wheel: a built-in name (50E3, 60E1, S1002) or a profile file (.prr,
@@ -73,15 +74,35 @@ class StudyConfig:
 
 @dataclass(frozen=True)
 class SectionConfig:
-    """The studied section (``start``, ``length``, m of track) and the run-in: the vehicle centre starts at
-    ``run_in_start`` (m). Not given, it is :func:`default_run_in_start`: 10 m of straight track before the
-    curve's transition (90 m on the reference curve), or 0 where the tangent is shorter or the section lies near
-    the start."""
+    """The studied section (``start``, ``length``, m of track) and the run-in to the continuation runs' restart
+    position (:func:`corrsim.iterate.run_positions`).
+
+    ``run_in``: "full" starts the vehicle centre at ``run_in_start`` (m; not given, :func:`default_run_in_start`:
+    10 m of straight track before the curve's transition, 90 m on the reference curve, or 0 where the tangent is
+    shorter or the section lies near the start) and runs it through the transition; "steady" starts it
+    ``relax_length + settle_length`` before the restart position in the circle, where the curvature under the whole
+    car is constant, with the relaxation damping of :mod:`models.steady_start` at ``relax_rate`` (1/s) over the
+    first ``relax_length`` (m), then ``settle_length`` (m) on its own; "" (the default) is "steady" where the
+    curvature allows it and it is the shorter run-in, "full" elsewhere (a section in a transition, a
+    ``run_in_start`` given just before the section).
+
+    The defaults (12 m at 4 1/s, 5 m settling; 17 m of track against 94.7 m from the tangent) were measured on the
+    reference car (2026-12-23, docs/validation.md, "The steady-curving start"): at the restart position every
+    wheelset's lateral position is that of the full run-in within 0.021 mm, its yaw within 0.021 mrad, the wheel
+    loads within 0.14 kN (0.2 %), the lateral forces within 0.08 kN and the creepages within 1e-4 (0.5 m means).
+    Over the same lengths, rates of 2, 3 and 5 1/s left 1.35, 0.67 and 0.40 kN (below 4 the car's load transfer
+    still swings when the damping goes, above it creeps to its equilibrium too slowly: the leading wheelset's
+    jump to its flange at the start shifts 8 kN from the inner wheel, which the relaxation must return); started in
+    the circle without relaxation, 24.7 m left 2.2 kN."""
 
     start: float = 195.0
     length: float = 10.0
     run_in_start: float = math.nan          # not given: default_run_in_start (resolved by load_config)
     margin: float = 0.5
+    run_in: str = ""
+    relax_length: float = 12.0
+    relax_rate: float = 4.0
+    settle_length: float = 5.0
 
 
 # m of straight track the run-in starts before the transition curve, and the least distance (m) from its start to
@@ -755,6 +776,12 @@ def validate(c: Config) -> None:
     sec = c.section
     if not (sec.length > 0 and sec.start > 0 and sec.run_in_start >= 0 and sec.margin >= 0):
         raise ConfigError("section needs start > 0, length > 0, run_in_start >= 0 and margin >= 0")
+    if sec.run_in not in ("", "steady", "full"):
+        raise ConfigError(f"section.run_in must be \"steady\", \"full\" or \"\" (steady where it can be), got "
+                          f"{sec.run_in!r}")
+    if not (0 < sec.relax_length <= 100 and 0 < sec.relax_rate <= 100 and 0 <= sec.settle_length <= 100):
+        raise ConfigError("section needs 0 < relax_length <= 100 m, 0 < relax_rate <= 100 1/s and "
+                          "0 <= settle_length <= 100 m")
     r = c.roughness
     if r.kind not in ("iso3095", "harmonic", "file", "none"):
         raise ConfigError(f"roughness.kind must be iso3095, harmonic, file or none, got {r.kind!r}")

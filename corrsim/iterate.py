@@ -29,6 +29,7 @@ from .rundir import RunDirectory
 from .spectra import band_mean, band_u, kept, levels_of, rail_line, spectra
 from .store import atomic_write_json, atomic_write_npz
 from .study import SIDES, Study
+from .track import constant_curvature
 
 
 # m of travel between the run-in's recorded samples: its curving histories (entry, transition, curve; thesis figs
@@ -50,8 +51,10 @@ SPEED_TOLERANCE = 0.005
 
 def run_positions(study: Study) -> dict:
     """Wheelset offsets (m, + forward), the restart position of the continuation runs and their end (m,
-    vehicle centre): the end is where the last studied wheelset has passed the section's end by the
-    re-evaluation grid's half length (its last contacts' wear reaches the end) and the margin."""
+    vehicle centre), and the run-in: how (``run_in``: "steady" or "full", :class:`corrsim.config.SectionConfig`)
+    and where its vehicle centre starts (``run_in_from``, m; the continuations are built there too). The end is
+    where the last studied wheelset has passed the section's end by the re-evaluation grid's half length (its
+    last contacts' wear reaches the end) and the margin."""
     config = study.config
     offsets = list(study.wheelset_offsets)
     xs = [offsets[w - 1] for w in config.contact.wheelsets]
@@ -62,10 +65,29 @@ def run_positions(study: Study) -> dict:
     if end + max(offsets) > study.layout.end:
         raise ConfigError(f"the section ends beyond the track layout ({study.layout.end:.1f} m: tangent, transition "
                           "and one full circle)")
-    if restart <= sec.run_in_start:
-        raise ConfigError(f"the run-in start ({sec.run_in_start} m) must lie before the restart position "
+    steady_from = restart - sec.relax_length - sec.settle_length
+    steady = steady_from + min(offsets) >= 0.0 and constant_curvature(study.layout, steady_from + min(offsets),
+                                                                      restart + max(offsets))
+    # unless the study says, the steady start where it can be and is the shorter run-in
+    mode = sec.run_in or ("steady" if steady and steady_from >= sec.run_in_start else "full")
+    if mode == "steady" and not steady:
+        raise ConfigError(f"the steady-curving start needs the same curvature under the whole car from "
+                          f"{steady_from:.1f} m to the restart position {restart:.1f} m (vehicle centre), and the track "
+                          f"changes curvature there: set section.run_in = \"full\"")
+    start = steady_from if mode == "steady" else sec.run_in_start
+    if restart <= start:
+        raise ConfigError(f"the run-in start ({start} m) must lie before the restart position "
                           f"({restart:.3f} m, vehicle centre)")
-    return {"wheelset_offsets": offsets, "restart": restart, "end": end}
+    return {"wheelset_offsets": offsets, "restart": restart, "end": end, "run_in": mode, "run_in_from": start}
+
+
+def run_in_options(study: Study, positions: dict) -> dict:
+    """The keyword arguments of :func:`corrsim.simulate.simulate` for the run-in of ``positions``: its relaxation
+    for a steady-curving start, nothing for a full one."""
+    sec = study.config.section
+    if positions["run_in"] != "steady":
+        return {}
+    return {"relax_length": sec.relax_length, "relax_rate": sec.relax_rate}
 
 
 def initial_rail(study: Study) -> RailState:
@@ -220,14 +242,15 @@ def run_iterate(study: Study, out, command: str = "corrsim iterate", scheduler: 
         done = run.completed_iterations()
         started = time.perf_counter()
         run_in_s = 0.0
-        for name, _, leg, run_in, _ in traffic_legs(study, run, manifest):
+        for name, _, leg, run_in, _, _ in traffic_legs(study, run, manifest):
             if (run_in / "summary.json").exists():
                 continue
-            restart = manifest["restart"] if name is None else manifest["traffic"][name]["restart"]
-            _log(f"run-in {config.section.run_in_start:g} -> {restart:.3f} m" + ("" if name is None else f" ({name})"))
+            where = manifest if name is None else manifest["traffic"][name]
+            restart, start = where["restart"], where["run_in_from"]
+            _log(f"run-in ({where['run_in']}) {start:g} -> {restart:.3f} m" + ("" if name is None else f" ({name})"))
             t0 = time.perf_counter()
-            simulate(leg, run_in, config.section.run_in_start, restart, restart_at=restart,
-                     record_from=config.section.run_in_start, record_distance=RUN_IN_RECORD_DISTANCE)
+            simulate(leg, run_in, start, restart, restart_at=restart, record_from=start,
+                     record_distance=RUN_IN_RECORD_DISTANCE, **run_in_options(leg, where))
             run_in_s += time.perf_counter() - t0
         if not rail0.exists():
             rail0.parent.mkdir(parents=True, exist_ok=True)
@@ -263,12 +286,13 @@ def run_iterate(study: Study, out, command: str = "corrsim iterate", scheduler: 
 
 
 def traffic_legs(study: Study, run: RunDirectory, manifest: dict) -> list:
-    """The passages of one iteration as (class name or None, share, study, run-in directory, end position (m)):
-    the study alone, or each class of its traffic mix with its own run-in (``traffic/<name>/run_in``)."""
+    """The passages of one iteration as (class name or None, share, study, run-in directory, end position (m),
+    start (m: where its run-in and continuations are built)): the study alone, or each class of its traffic mix with
+    its own run-in (``traffic/<name>/run_in``)."""
     if not study.traffic:
-        return [(None, 1.0, study, run.run_in, manifest["end"])]
-    return [(cls.name, cls.share, s, run.path / "traffic" / cls.name / "run_in", manifest["traffic"][cls.name]["end"])
-            for cls, s in study.traffic]
+        return [(None, 1.0, study, run.run_in, manifest["end"], manifest["run_in_from"])]
+    return [(cls.name, cls.share, s, run.path / "traffic" / cls.name / "run_in", manifest["traffic"][cls.name]["end"],
+             manifest["traffic"][cls.name]["run_in_from"]) for cls, s in study.traffic]
 
 
 def _class_leg(job: dict):
@@ -284,7 +308,7 @@ def _class_leg(job: dict):
     leg = build_study(load_config(None, job["config"]))
     rail = RailState.load(job["rail"])
     t0 = time.perf_counter()
-    simulate(leg, job["out"], leg.config.section.run_in_start, job["end"], from_state=job["run_in"],
+    simulate(leg, job["out"], job["start"], job["end"], from_state=job["run_in"],
              restart_at=job["end"], rail_surface=job["surface"], sample_distance=leg.config.contact.element_size)
     t_dyn = time.perf_counter() - t0
     contacts = pd.read_parquet(Path(job["out"]) / "contacts.parquet")
@@ -321,12 +345,12 @@ def run_iteration(study: Study, run: RunDirectory, manifest: dict, k: int, side:
     if len(legs) > 1 and pool is not None:
         # the classes of a traffic mix in parallel, each in one worker (its dynamics, then its re-evaluation)
         futures = {name: pool.submit(_class_leg, {"config": leg.config.to_dict(), "out": str(work / f"dynamics_{name}"),
-                                                  "run_in": str(run_in), "end": end, "rail": str(run.iteration(k - 1)
+                                                  "run_in": str(run_in), "end": end, "start": start, "rail": str(run.iteration(k - 1)
                                                                                              / "rail.npz"),
                                                   "surface": str(work / "surface.npz"), "side": side})
-                   for name, _, leg, run_in, end in legs}
+                   for name, _, leg, run_in, end, start in legs}
         done = {name: f.result() for name, f in futures.items()}
-    for name, share, leg, run_in, end in legs:
+    for name, share, leg, run_in, end, start in legs:
         out = work / ("dynamics" if name is None else f"dynamics_{name}")
         if name in done:
             jobs, seconds = done[name]
@@ -337,7 +361,7 @@ def run_iteration(study: Study, run: RunDirectory, manifest: dict, k: int, side:
             # the dynamics keeps one core of its own (without, the same pieces are solved here afterwards)
             stream = StreamingReevaluation(leg, rail, side, pool, in_flight=config.contact.workers - 1)
             t0 = time.perf_counter()
-            simulate(leg, out, leg.config.section.run_in_start, end, from_state=run_in, restart_at=end,
+            simulate(leg, out, start, end, from_state=run_in, restart_at=end,
                      rail_surface=work / "surface.npz", sample_distance=config.contact.element_size,  # one per element
                      on_sample=None if pool is None else stream.on_sample)
             t_dyn += time.perf_counter() - t0

@@ -166,9 +166,13 @@ def reevaluate(study, contacts, rail: RailState, side: int, pool=None) -> list:
 
 
 # m of the section per piece when the re-evaluation runs beside the dynamics: about 2000 steps, 2-3 s of a
-# worker, so that the pieces of the first metres are solved while the dynamics still runs and little is left
-# when it ends
+# worker, so that the pieces of the first metres are solved while the dynamics still runs
 PIECE_LENGTH = 2.0
+# m: the section's last PIECE_LENGTH goes in pieces of at most this. The trailing studied wheelset passes it at the
+# end of the dynamics, so its pieces there are what is left to solve afterwards: with 2 m pieces that was one
+# piece of 2.2 s and the 4 s left after each iteration's dynamics (reference study, 2026-12-23); each shorter piece
+# costs its warm-up (WARM_UP_AREAS) more
+TAIL_PIECE_LENGTH = 0.25
 # a piece's solve starts this many lengths of the potential contact area (2 half_length) before its first
 # recorded step, from rest. The transient's traction memory travels with the material, one element per step, and
 # the restart's trace fades as the patch rolls on: on the short test study the largest wear difference to the
@@ -178,14 +182,20 @@ WARM_UP_AREAS = 4
 # leads or trails its wheelset by a few cm at most (yaw, flange lead); after the dynamics every piece is checked
 # against the complete record
 READY_MARGIN = 0.2
+# m before a piece's warm-up where the record's tail taken for it begins (contact points move back by mm at most)
+TAKE_MARGIN = 0.3
 
 
 def piece_bounds(study) -> np.ndarray:
     """Boundaries (m, contact point's arc length) of the section's re-evaluation pieces: the section plus the
-    grid's half length either side, in equal pieces of at most :data:`PIECE_LENGTH`."""
+    grid's half length either side, in equal pieces of at most :data:`PIECE_LENGTH`, the last
+    :data:`PIECE_LENGTH` of it in equal pieces of at most :data:`TAIL_PIECE_LENGTH`."""
     sec, k = study.config.section, study.config.contact
     lo, hi = sec.start - k.half_length, sec.start + sec.length + k.half_length
-    return np.linspace(lo, hi, max(1, math.ceil((hi - lo) / PIECE_LENGTH - 1e-9)) + 1)
+    tail = min(PIECE_LENGTH, hi - lo)
+    body = np.linspace(lo, hi - tail, max(1, math.ceil((hi - tail - lo) / PIECE_LENGTH - 1e-9)) + 1)
+    last = np.linspace(hi - tail, hi, max(1, math.ceil(tail / TAIL_PIECE_LENGTH - 1e-9)) + 1)
+    return np.concatenate([body[:-1], last]) if hi - tail > lo else last
 
 
 def piece(samples: dict, bounds: np.ndarray, j: int, warm: float):
@@ -237,7 +247,11 @@ class StreamingReevaluation:
         due = [w for w, j in self._next.items()
                if j + 1 < self.bounds.size and arcs[w - 1] >= self.bounds[j + 1] + READY_MARGIN]
         if due:
-            per_wheelset = self.maker.samples(recorder.to_pandas())
+            # only the record's tail from a little before the earliest warm-up of the due pieces: converting the
+            # whole record at every piece cost the dynamics seconds per passage (a piece that came out different
+            # from the complete record's is made again by finish())
+            first = min(recorder.first_row(w, self.bounds[self._next[w]] - self.warm - TAKE_MARGIN) for w in due)
+            per_wheelset = self.maker.samples(recorder.to_pandas(first))
             for w in due:
                 j = self._next[w]
                 self._next[w] = j + 1

@@ -5,7 +5,8 @@ Layout (every file written atomically; an iteration is complete when its ``summa
     config.toml          resolved study configuration: alone it describes and reproduces the run
     manifest.json        command, versions, seed, SHA-256 of every input file, what the study resolved
                          (profiles, inclinations, flexible wheelsets), derived run positions
-    run_in/              corrsim simulate from run_in_start to the restart position (state.npz)
+    run_in/              corrsim simulate from the run-in start (manifest: run_in, run_in_from) to the restart
+                         position (state.npz)
     iterations/0000/     rail.npz (initial rail state)
     iterations/0001/     dynamics/ (contacts.parquet, summary.json, ...), wear.npz (wear of one passage per
                          wheelset), rail.npz (after the update), spectra.json, summary.json
@@ -32,7 +33,7 @@ from .store import atomic_write_json, atomic_write_text
 
 # 3: the car held at the study speed (a version-2 directory holds a coasting car's states and results);
 # 4: the rails roll on their pads and the wheel load acts where it touches (other states, another track)
-MANIFEST_VERSION = 4
+MANIFEST_VERSION = 5
 LOCK_FILE = ".corrsim.lock"
 
 
@@ -225,7 +226,8 @@ class RunDirectory:
                 raise ConfigError(f"{self.path} was made by an earlier corrsim (manifest version "
                                   f"{manifest.get('version')!r:.20}, this one writes {MANIFEST_VERSION}: before 3 "
                                   "the car coasted instead of holding its speed, before 4 the rails did not roll "
-                                  "on their pads); run it again in a new directory")
+                                  "on their pads, before 5 the run-in always started on the tangent); run it again "
+                                  "in a new directory")
             _check_derived(self.path, manifest, positions, study.describe())
             saved = manifest.get("inputs", {})
             changed = [k for k, v in hashes.items() if k in saved and saved[k].get("sha256") != v["sha256"]]

@@ -127,10 +127,25 @@ def travel_statistics(contacts, start: float = -math.inf, end: float = math.inf)
     return out
 
 
+def steady_start_options(study, start: float) -> dict:
+    """The relaxation of a steady-curving start at ``start`` (m, vehicle centre) with the study's
+    ``section.relax_length`` and ``relax_rate``, as :func:`simulate`'s keyword arguments; refused where the
+    curvature under the car changes within the relaxation."""
+    from .track import constant_curvature
+
+    sec = study.config.section
+    offsets = list(study.wheelset_offsets) or [0.0]
+    lo, hi = start + min(offsets), start + sec.relax_length + max(offsets)
+    if lo < 0 or not constant_curvature(study.layout, lo, hi):
+        raise ConfigError(f"a steady-curving start needs the same curvature under the whole car from {start:g} m "
+                          f"over the relaxation ({sec.relax_length:g} m): start in the circle or on the tangent")
+    return {"relax_length": sec.relax_length, "relax_rate": sec.relax_rate}
+
+
 def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=None, restart_at: float = 190.0,
              step: float | None = None, sample_distance: float = 1e-3, summary_length: float = 0.5,
              record_from: float | None = None, rail_surface=None, record_distance: float | None = None,
-             on_sample=None) -> dict:
+             on_sample=None, relax_length: float = 0.0, relax_rate: float = 0.0) -> dict:
     """Run one passage of the study's vehicle from ``start`` (or from the state in ``from_state``) to ``to``
     (m, vehicle centre), its car body held at the study's speed (:mod:`models.speed_hold`), at the study's
     friction, on its track; the run ends where the held vehicle reaches ``to`` (its wheelsets' arc lengths
@@ -140,7 +155,9 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
     a coarser record of a long run that leaves the time step, and so the motion, unchanged. Returns the
     summary (also written to ``out/summary.json``). ``on_sample(t, recorder)``, if given, is called at every
     recorded sample before it is recorded (the recorder holds the samples before t), e.g. to start work on the
-    samples while the dynamics runs."""
+    samples while the dynamics runs. ``relax_length`` (m, > 0 only for a run from ``start``): the first that many metres
+    of travel under the relaxation damping of :mod:`models.steady_start` at ``relax_rate`` (1/s), the steady-curving
+    start; the rest of the run is the model alone."""
     import exudyn as exu
 
     from models.recorder import ContactRecorder
@@ -176,6 +193,13 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
                           f"distance ({sample_distance} m)")
     layout = study.layout
     system = study.build_system(speed, start)
+    damper = None
+    if relax_length > 0:
+        if state_file is not None:
+            raise ConfigError("a relaxation belongs to a run from its start, not to a continuation")
+        from models.steady_start import RelaxationDamper
+
+        damper = RelaxationDamper(system, layout, speed, relax_rate)
     if surface is not None:
         system.element.set_rail_surface(*surface)
     centre_offset = float(np.mean(study.wheelset_offsets)) if study.wheelset_offsets else 0.0
@@ -210,12 +234,21 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
     # failing run leaves an earlier run's outputs in the directory untouched
     staged = out / ".state.partial.npz"
     try:
-        if t0 < t_restart < t_end:
-            solve_explicit(system.mbs, t_restart, step, start_time=t0)
+        if damper is not None:
+            # whole steps: the relaxation ends at a step boundary
+            t_relax = min(t_end, t0 + round(relax_length / speed / step) * step)
+            solve_explicit(system.mbs, t_relax, step, start_time=t0)
+            damper.switch_off()
+            t0_run = t_relax
+        else:
+            t0_run = t0
+        if t0_run < t_restart < t_end:
+            solve_explicit(system.mbs, t_restart, step, start_time=t0_run)
             save_state(system, t_restart, staged, study.state_fingerprint())
             solve_explicit(system.mbs, t_end, step, start_time=t_restart)
         else:
-            solve_explicit(system.mbs, t_end, step, start_time=t0)
+            if t_end > t0_run + 0.5 * step:
+                solve_explicit(system.mbs, t_end, step, start_time=t0_run)
             save_state(system, t_end, staged, study.state_fingerprint())
     except InputError:
         staged.unlink(missing_ok=True)

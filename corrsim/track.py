@@ -108,3 +108,11 @@ class TrackLayout:
     def lateral_acceleration_deficiency(self, s, speed: float, g: float = 9.81):
         """Uncompensated lateral acceleration (m/s^2) at speed (m/s): v^2 kappa - g sin(cant angle)."""
         return speed**2 * np.abs(self.curvature(s)) - g * np.sin(self.cant_angle(s))
+
+
+def constant_curvature(layout, lo: float, hi: float) -> bool:
+    """Whether the track's curvature is the same everywhere from ``lo`` to ``hi`` (m of arc length): a circle or
+    a tangent, where steady curving is a relative equilibrium (checked every 0.1 m and at both ends)."""
+    s = np.append(np.arange(lo, hi, 0.1), hi)
+    kappa = np.asarray(layout.curvature(s), dtype=float)
+    return bool(np.ptp(kappa) <= 1e-9 * max(1.0, float(np.max(np.abs(kappa)))))

@@ -87,7 +87,7 @@ def case_config(base: Config, case: Case) -> Config:
     run_in = CURVING_RUN_IN_START if case.full_length else max(base.section.run_in_start, SHORT_RUN_IN_START)
     return replace(base, study=replace(base.study, friction=case.friction, flexible=case.flexible,
                                        passes=base.study.passes_per_iteration),
-                   section=replace(base.section, run_in_start=run_in),
+                   section=replace(base.section, run_in_start=run_in, run_in="full" if case.full_length else base.section.run_in),
                    contact=replace(base.contact, workers=1))
 
 

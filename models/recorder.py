@@ -36,6 +36,7 @@ _LEADING = ("t", "s", "wheelset", "side", "slot", "lateral")
 _PER_WHEEL = ("wheel_y", "wheel_z", "yaw", "roll", "rail_y", "rail_z", "rail_roll")
 COLUMNS = _LEADING + CONTACT_FIELDS + _PER_WHEEL
 _NORMAL_FORCE = CONTACT_FIELDS.index("normal_force")   # in the element's contact record
+_WHEELSET, _CONTACT_X = COLUMNS.index("wheelset"), COLUMNS.index("contact_x")
 assert len(_LEADING) == 6 and len(_PER_WHEEL) == 7         # the column layout _append_rows writes
 
 
@@ -146,10 +147,19 @@ class ContactRecorder:
             return np.full(len(el.arc), -np.inf)
         return 0.5 * (pos[0::2, 0] + pos[1::2, 0])
 
-    def to_pandas(self):
+    def first_row(self, wheelset: int, contact_x: float) -> int:
+        """Index of the first recorded row of ``wheelset`` (1-based) whose contact point lies at or beyond
+        ``contact_x`` (m; the number of rows if none does yet): where a tail of the record that holds everything
+        from there on begins."""
+        rows = self._buffer[:self._size]
+        hit = np.flatnonzero((rows[:, _WHEELSET] == wheelset) & (rows[:, _CONTACT_X] >= contact_x))
+        return int(hit[0]) if hit.size else self._size
+
+    def to_pandas(self, first_row: int = 0):
+        """The samples (from row ``first_row`` on) as a DataFrame of :data:`COLUMNS`."""
         import pandas as pd
 
-        df = pd.DataFrame(self._buffer[:self._size], columns=list(COLUMNS))
+        df = pd.DataFrame(self._buffer[first_row:self._size], columns=list(COLUMNS))
         df["wheelset"] = df["wheelset"].astype(np.int64)
         df["slot"] = df["slot"].astype(np.int64)
         df["side"] = np.asarray(_SIDES, dtype=object)[df["side"].to_numpy(dtype=np.int64)]

@@ -348,8 +348,13 @@ class _Replay:
         self.contacts, self.t = contacts, 0.0
         self.arcs = contacts.groupby(["t", "wheelset"]).s.first().unstack()
 
-    def to_pandas(self):
-        return self.contacts[self.contacts.t < self.t]
+    def first_row(self, wheelset, contact_x):
+        rows = self.contacts[self.contacts.t < self.t].reset_index(drop=True)
+        hit = rows.index[(rows.wheelset == wheelset) & (rows.contact_x >= contact_x)]
+        return int(hit[0]) if len(hit) else len(rows)
+
+    def to_pandas(self, first_row=0):
+        return self.contacts[self.contacts.t < self.t].iloc[first_row:]
 
     def wheelset_arcs(self):
         return self.arcs[self.arcs.index < self.t].iloc[-1].to_numpy()

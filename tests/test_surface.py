@@ -46,6 +46,31 @@ def test_roll_and_yaw_of_a_cone_are_exact():
     assert x[np.argmin(zy)] == pytest.approx(lead, abs=2e-5)
 
 
+def test_the_compiled_height_is_the_spline_newton_whatever_the_order_of_the_points():
+    """The compiled wheel height (the re-evaluation's) starts each point's Newton from its neighbour's solution
+    and stops at 1e-12 m: on a yawed, rolled S1002 over a 24 x 36 mm grid reaching the flange root, it equals the
+    spline version (8 iterations from the unrotated wheel) to the dense table's 0.05 um, the same points in
+    reverse order give the same heights to 1e-12 m, and each point converged in at most 4 iterations."""
+    from contact.kalker import Grid
+    from contact.surface import HEIGHT_MAX_ITERATIONS, HEIGHT_TOLERANCE, _wheel_height_kernel, _rotation
+
+    wheel = wheel_s1002()
+    X, S = Grid.covering(-0.012, 0.012, -0.018, 0.018, 0.001).mesh()
+    pose = WheelPose((0.001, -0.004, R0 + 0.001), yaw=0.012, roll=-0.03)
+    x, y = X + 0.003, S - 0.02
+    fast = wheel_surface_height(wheel, R0, pose, x, y, fast=True)
+    spline = wheel_surface_height(wheel, R0, pose, x, y, iterations=8)
+    assert np.all(np.isfinite(fast))
+    np.testing.assert_allclose(fast, spline, rtol=0, atol=5e-8)
+    y0, step, table_h, table_sl = wheel._dense
+    out = np.empty(x.size)
+    worst = _wheel_height_kernel(x.ravel()[::-1].copy(), y.ravel()[::-1].copy(), np.asarray(pose.centre, float),
+                                 _rotation(pose.yaw, pose.roll), y0, step, table_h, table_sl, R0,
+                                 HEIGHT_MAX_ITERATIONS, HEIGHT_TOLERANCE, out)
+    np.testing.assert_allclose(out[::-1], fast.ravel(), rtol=0, atol=1e-12)
+    assert 1 <= worst <= 4
+
+
 def test_undeformed_distance_on_smooth_rail_is_hertzian():
     rail = RailSurface(rail_50e3())
     wheel = wheel_s1002()

@@ -97,6 +97,15 @@ def test_contact_recorder_samples_per_millimetre(tmp_path):
     assert last.normal_force.sum() == pytest.approx(system.vehicle.mass * 9.81, rel=0.02)
     path = recorder.to_parquet(tmp_path / "contacts.parquet")
     assert len(pd.read_parquet(path)) == len(df)
+    # a tail of the record: from the first row of wheelset 3 at or beyond a contact position on, the same rows
+    ws3 = df[df.wheelset == 3]
+    at = float(ws3.contact_x.iloc[len(ws3) // 2])
+    first = recorder.first_row(3, at)
+    assert df.wheelset.iloc[first] == 3 and df.contact_x.iloc[first] >= at
+    assert (ws3.loc[:first - 1].contact_x < at).all() if first > 0 else True
+    tail = recorder.to_pandas(first)
+    pd.testing.assert_frame_equal(tail.reset_index(drop=True), df.iloc[first:].reset_index(drop=True))
+    assert recorder.first_row(3, 1e9) == len(df)
 
 
 def test_a_record_that_starts_behind_the_run_keeps_its_grid():
