@@ -57,8 +57,9 @@ _LIE_GROUP_NODE = "RigidBodyRotVecLG"
 
 
 def _drop_stale_kernel_cache() -> None:
-    """numba's on-disk cache of this module's kernels is keyed on this file alone, but the kernel compiles in
-    the contact search, FASTSIM and the creep coefficients of :mod:`contact`: when one of those files changed
+    """numba's on-disk cache of this module's kernels is keyed on this file alone, but the kernels compile in
+    the contact search, FASTSIM and the creep coefficients of :mod:`contact` and the wheel kinematics of
+    :mod:`models.modal_wheels`: when one of those files changed
     since the cache was written, remove this module's cache files so the kernel is compiled afresh."""
     import hashlib
     from pathlib import Path
@@ -70,9 +71,9 @@ def _drop_stale_kernel_cache() -> None:
     # the folder of a module actually imported (a stale numba cache folder of an earlier installation can make
     # the package itself a namespace package without __file__)
     sources = Path(contact.search.__file__).parent
-    for name in ("search.py", "fastsim.py", "creep.py"):
+    for path in [sources / name for name in ("search.py", "fastsim.py", "creep.py")] + [here.parent / "modal_wheels.py"]:
         try:
-            digest.update((sources / name).read_bytes())
+            digest.update(path.read_bytes())
         except OSError:
             return
     cache = here.parent / "__pycache__"
@@ -401,6 +402,57 @@ def _lift_watch(contact, lift_since, t, max_lift_time):
     return lost
 
 
+@njit(cache=True)
+def evaluate_kernel(q, q_t, m_frame, m_modal, m_n_modes, m_reference, m_rows, m_centre, m_phi, m_psi, m_body_of,
+                    m_out, r_frame, r_reference, r_rows, r_centre, r_none, r_body_of, r_out, track_first, rail_dofs,
+                    rail, rail_rate, on_layout, arc, t_start, t_step, tx, ty, heading, cant, frames, pos, vel, om,
+                    axle, wheel_arc, offsets, sides, rail_axis, speed, wheel_of, wheels, wheel_meta, rails, rail_meta,
+                    friction, shear_modulus, nu, normal_damping, grid, force, torque, rail_moment, contact,
+                    surface_origin, surface_step, surface_dz, hertz_table, patches, force_track, loads, load_first,
+                    lift_since, t, max_lift_time):
+    """One evaluation of :class:`WheelRailElement` in one compiled call (each of its parts was a call of its own
+    from Python, about a third of an evaluation): the compiled wheels' states from the system coordinates ``q``,
+    ``q_t`` (:func:`models.modal_wheels.modal_wheel_states`, flexible ``m_*`` and rigid ``r_*`` groups; rows of
+    other wheels in ``pos`` ... ``axle`` are given), the rails under them (:func:`_rails_of_state`), the track axes
+    (``on_layout``: :func:`_to_track_axes`, each wheel's arc length into ``wheel_arc``), :func:`contact_forces`,
+    the lift-off watch, the forces back in ground axes and as generalized forces on the wheelsets
+    (:func:`models.modal_wheels.modal_wheel_forces`) and on the tracks (:func:`_track_loads`). Returns
+    (the contact kernel's status, the lift-off watch's wheel or -1)."""
+    if m_rows.size:
+        modal_wheel_states(q, q_t, m_frame, m_modal, m_n_modes, m_reference, m_rows, m_centre, m_phi, m_psi, pos,
+                           vel, om, axle)
+    if r_rows.size:
+        modal_wheel_states(q, q_t, r_frame, r_frame, 0, r_reference, r_rows, r_centre, r_none, r_none, pos, vel,
+                           om, axle)
+    if track_first.size:
+        _rails_of_state(q, q_t, track_first, rail_dofs, rail, rail_rate)
+    if on_layout:
+        _to_track_axes(pos, vel, om, axle, arc, t_start, t_step, tx, ty, heading, cant, frames)
+        for w in range(arc.size):
+            wheel_arc[2 * w] = arc[w]
+            wheel_arc[2 * w + 1] = arc[w]
+    status = contact_forces(pos, vel, om, axle, offsets, sides, rail, rail_rate, rail_axis, speed, wheel_of, wheels,
+                            wheel_meta, rails, rail_meta, friction, shear_modulus, nu, normal_damping, grid, force,
+                            torque, rail_moment, contact, wheel_arc, surface_origin, surface_step, surface_dz,
+                            hertz_table, patches)
+    if status < 0:
+        return status, -1
+    lifted = _lift_watch(contact, lift_since, t, max_lift_time)
+    if on_layout:
+        _to_ground_axes(frames, force, torque, force_track)
+    else:
+        force_track[:, :] = force
+    if m_rows.size:
+        modal_wheel_forces(q, m_frame, m_modal, m_n_modes, m_reference, m_rows, m_centre, m_phi, m_psi, force,
+                           torque, m_body_of, m_out)
+    if r_rows.size:
+        modal_wheel_forces(q, r_frame, r_frame, 0, r_reference, r_rows, r_centre, r_none, r_none, force, torque,
+                           r_body_of, r_out)
+    if track_first.size and loads.size:
+        _track_loads(loads, load_first, rail_dofs, force_track, rail_moment)
+    return status, lifted
+
+
 def rail_axes(setup: TrackSetup, track_parameters=None) -> np.ndarray:
     """Each rail's centroid at rest, (outwards from the track centre, up from the top of rail) in m, for the
     kernel's change of frame (2 sides, 2): the placed, inclined rail profile's crown (the highest point of the
@@ -483,7 +535,7 @@ class WheelRailElement:
         self._arc_ready = False
         self.frames = np.zeros((len(wheelsets), 3, 3))   # columns: track axes in ground coordinates
         self.force_track = np.zeros((n, 3))
-        self._arc_of_wheel, self._no_arc = np.zeros(n), np.zeros(n)
+        self._arc_of_wheel = np.zeros(n)             # each wheel's track arc length (zeros without a layout)
         self.rail = np.zeros((n, 3))               # under each wheel: lateral, vertical (m), roll (rad)
         self.rail_rate = np.zeros((n, 3))
         self.rail_moment = np.zeros(n)             # roll moment of the contact forces on each rail (N m)
@@ -510,6 +562,8 @@ class WheelRailElement:
         self._hold = hold
         self._hold_first = None                   # the held body's first ODE2 index (after Assemble)
         self._loads = self._load_object()
+        self._no_loads = np.zeros(0)
+        self._kernel_args = None                  # evaluate_kernel's arrays, made at the first evaluation
 
     def _modal_wheels(self, wheelsets):
         """The flexible wheelsets' wheel markers as :class:`models.modal_wheels.ModalWheel` matrices, with their
@@ -671,14 +725,6 @@ class WheelRailElement:
         self.failure = message
         raise InputError(message)
 
-    def _wheel_arc(self) -> np.ndarray:
-        """Each wheel's arc length on the track (m; zeros without a layout)."""
-        if self.layout is None:
-            return self._no_arc
-        self._arc_of_wheel[0::2] = self.arc
-        self._arc_of_wheel[1::2] = self.arc
-        return self._arc_of_wheel
-
     def _where(self, wheel: int) -> str:
         return f", track position {self.arc[wheel // 2]:.3f} m" if self.layout is not None else ""
 
@@ -694,36 +740,6 @@ class WheelRailElement:
             return list(self.torque[k])
         return uf
 
-    def _states(self, q, q_t):
-        exu = self.exu
-        ovt = exu.OutputVariableType
-        n = len(self.markers)
-        pos = np.empty((n, 3))
-        vel = np.empty((n, 3))
-        om = np.empty((n, 3))
-        axle = np.empty((n, 3))
-        md = self._modal
-        if md is not None:
-            if md["frame_index"] is None:
-                md["frame_index"] = np.array([self.mbs.GetNodeODE2Index(f) for f, _ in md["nodes"]], dtype=np.int64)
-                md["modal_index"] = np.array([self.mbs.GetNodeODE2Index(m) for _, m in md["nodes"]], dtype=np.int64)
-            modal_wheel_states(q, q_t, md["frame_index"], md["modal_index"], md["n_modes"], md["reference"],
-                               md["rows"], md["centre"], md["phi"], md["psi"], pos, vel, om, axle)
-        rigid = self._rigid
-        if rigid is not None:
-            if rigid["frame_index"] is None:
-                rigid["frame_index"] = np.array([self.mbs.GetNodeODE2Index(nd) for nd in rigid["nodes"]],
-                                                dtype=np.int64)
-            modal_wheel_states(q, q_t, rigid["frame_index"], rigid["frame_index"], 0, rigid["reference"],
-                               rigid["rows"], rigid["centre"], rigid["none"], rigid["none"], pos, vel, om, axle)
-        for k in self._marker_rows:
-            m = self.markers[k]
-            pos[k] = self.mbs.GetMarkerOutput(m, ovt.Position)
-            vel[k] = self.mbs.GetMarkerOutput(m, ovt.Velocity)
-            om[k] = self.mbs.GetMarkerOutput(m, ovt.AngularVelocity)
-            axle[k] = np.asarray(self.mbs.GetMarkerOutput(m, ovt.RotationMatrix)).reshape(3, 3)[:, 1]
-        return pos, vel, om, axle
-
     def _layout_table(self, s_min: float = -100.0, s_max: float = 2000.0, step: float = 0.02):
         """Dense table of the track centre line (x, y, heading, cant angle) for fast look-ups; linear
         interpolation errs by step^2 / (8 R) (0.4 um at R = 120 m)."""
@@ -732,6 +748,80 @@ class WheelRailElement:
         x, y = layout.position(s)
         cant = layout.cant_angle(s) * (-1.0 if layout.left else 1.0)   # raise the outer rail
         self._track_table = (s_min, step, x, y, layout.heading(s), cant)
+
+    def _kernel_arguments(self) -> tuple:
+        """The arrays :func:`evaluate_kernel` reads and writes besides the state and the time (after Exudyn's
+        assembly, once: the nodes' coordinate indices, the layout table, the marker offsets)."""
+        mbs, exu = self.mbs, self.exu
+        if self._track_index is None:
+            self._track_index = np.array([mbs.GetNodeODE2Index(track.node) for track in self.tracks],
+                                         dtype=np.int64)
+        md, rigid = self._modal, self._rigid
+        if md is not None and md["frame_index"] is None:
+            md["frame_index"] = np.array([mbs.GetNodeODE2Index(f) for f, _ in md["nodes"]], dtype=np.int64)
+            md["modal_index"] = np.array([mbs.GetNodeODE2Index(m) for _, m in md["nodes"]], dtype=np.int64)
+        if rigid is not None and rigid["frame_index"] is None:
+            rigid["frame_index"] = np.array([mbs.GetNodeODE2Index(nd) for nd in rigid["nodes"]], dtype=np.int64)
+        if self.offsets is None:
+            # marker offsets along the axle from the wheelset centre: half the distance between the two wheel
+            # markers of a wheelset in the reference configuration, + for the left wheel
+            ref = np.array([mbs.GetMarkerOutput(m, exu.OutputVariableType.Position,
+                                                configuration=exu.ConfigurationType.Reference)
+                            for m in self.markers])
+            half = 0.5 * np.linalg.norm(ref[0::2] - ref[1::2], axis=1)
+            self.offsets = np.column_stack([half, -half]).ravel()
+        if self.layout is not None and not hasattr(self, "_track_table"):
+            self._layout_table()
+        none_i, none_3 = np.zeros(0, dtype=np.int64), np.zeros((0, 3))
+        if md is not None:
+            modal = (md["frame_index"], md["modal_index"], md["n_modes"], md["reference"], md["rows"], md["centre"],
+                     md["phi"], md["psi"], md["body_of"], md["generalized"])
+        else:
+            modal = (none_i, none_i, 0, np.zeros((0, 6)), none_i, none_3, np.zeros((0, 3, 0)), np.zeros((0, 3, 0)),
+                     none_i, np.zeros((0, 6)))
+        if rigid is not None:
+            rigid_args = (rigid["frame_index"], rigid["reference"], rigid["rows"], rigid["centre"], rigid["none"],
+                          rigid["body_of"], rigid["generalized"])
+        else:
+            rigid_args = (none_i, np.zeros((0, 6)), none_i, none_3, np.zeros((0, 3, 0)), none_i, np.zeros((0, 6)))
+        table = self._track_table if self.layout is not None else (0.0, 1.0, np.zeros(2), np.zeros(2), np.zeros(2),
+                                                                      np.zeros(2))
+        n = len(self.markers)
+        self._pos, self._vel, self._om, self._axle = (np.zeros((n, 3)) for _ in range(4))
+        return (*modal, *rigid_args, self._track_index, getattr(self, "_rail_dofs", np.zeros((2, 3), dtype=np.int64)),
+                self.rail, self.rail_rate, self.layout is not None, self.arc, *table, self.frames, self._pos,
+                self._vel, self._om, self._axle, self._arc_of_wheel, self.offsets, self.sides, self._rail_axis,
+                self.speed, self.wheel_of, self._wheels, self._wheel_meta, self._rails, self._rail_meta,
+                self.friction, self.material[0], self.material[1], self.normal_damping, self.grid, self.force,
+                self.torque, self.rail_moment, self.contact)
+
+    def _states(self, q, q_t):
+        """The wheels' positions, velocities, angular velocities and axle directions (n_wheels, 3; ground axes)
+        in the state ``q``, ``q_t`` (the system's; Exudyn's marker outputs for wheels on neither compiled path)."""
+        if self._kernel_args is None:
+            self._kernel_args = self._kernel_arguments()
+        n = len(self.markers)
+        pos, vel, om, axle = (np.zeros((n, 3)) for _ in range(4))
+        self._marker_states(pos, vel, om, axle)
+        self._compiled_states(q, q_t, pos, vel, om, axle)
+        return pos, vel, om, axle
+
+    def _marker_states(self, pos, vel, om, axle):
+        ovt = self.exu.OutputVariableType
+        for k in self._marker_rows:          # wheels on neither compiled path: Exudyn's marker outputs
+            m = self.markers[k]
+            pos[k] = self.mbs.GetMarkerOutput(m, ovt.Position)
+            vel[k] = self.mbs.GetMarkerOutput(m, ovt.Velocity)
+            om[k] = self.mbs.GetMarkerOutput(m, ovt.AngularVelocity)
+            axle[k] = np.asarray(self.mbs.GetMarkerOutput(m, ovt.RotationMatrix)).reshape(3, 3)[:, 1]
+
+    def _compiled_states(self, q, q_t, pos, vel, om, axle):
+        args = self._kernel_args
+        if self._modal is not None:
+            modal_wheel_states(q, q_t, *args[:8], pos, vel, om, axle)
+        if self._rigid is not None:
+            frame, reference, rows, centre, none = args[10:15]
+            modal_wheel_states(q, q_t, frame, frame, 0, reference, rows, centre, none, none, pos, vel, om, axle)
 
     def evaluate(self, t):
         """Compute (or reuse) the forces for the current state at time t."""
@@ -747,60 +837,27 @@ class WheelRailElement:
             return
         started = _clock()
         self.evaluations += 1
-        if self._track_index is None:
-            self._track_index = np.array([self.mbs.GetNodeODE2Index(track.node) for track in self.tracks],
-                                         dtype=np.int64)
-        pos, vel, om, axle = self._states(q, q_t)
-        if self.tracks:
-            _rails_of_state(q, q_t, self._track_index, self._rail_dofs, self.rail, self.rail_rate)
-        if self.layout is not None:
-            if not hasattr(self, "_track_table"):
-                self._layout_table()
-            if not self._arc_ready:
-                self.arc = 0.5 * (pos[0::2, 0] + pos[1::2, 0])     # the track starts along the ground x axis
-                self._arc_ready = True
-            _to_track_axes(pos, vel, om, axle, self.arc, *self._track_table, self.frames)
+        if self._kernel_args is None:
+            self._kernel_args = self._kernel_arguments()
+        pos, vel, om, axle = self._pos, self._vel, self._om, self._axle
+        self._marker_states(pos, vel, om, axle)
+        if self.layout is not None and not self._arc_ready:
+            # the track starts along the ground x axis: the wheelsets' first arc lengths from their wheel states
+            self._compiled_states(q, q_t, pos, vel, om, axle)
+            self.arc[:] = 0.5 * (pos[0::2, 0] + pos[1::2, 0])
+            self._arc_ready = True
+        status, lifted = evaluate_kernel(q, q_t, *self._kernel_args, *self._surface, HERTZ_TABLE, self._patches,
+                                         self.force_track, self._loads if self._loads is not None else self._no_loads,
+                                         self._load_tracks, self._lift_since, t, self.max_lift_time)
         self.wheel_position, self.wheel_axle = pos, axle    # track axes, for the recorder
-        if self.offsets is None:
-            # marker offsets along the axle from the wheelset centre: half the distance between the two wheel
-            # markers of a wheelset in the reference configuration, + for the left wheel
-            ref = np.array([self.mbs.GetMarkerOutput(m, self.exu.OutputVariableType.Position,
-                                                     configuration=self.exu.ConfigurationType.Reference)
-                            for m in self.markers])
-            half = 0.5 * np.linalg.norm(ref[0::2] - ref[1::2], axis=1)
-            self.offsets = np.column_stack([half, -half]).ravel()
-        status = contact_forces(pos, vel, om, axle, self.offsets, self.sides, self.rail, self.rail_rate,
-                                self._rail_axis, self.speed, self.wheel_of, self._wheels, self._wheel_meta,
-                                self._rails, self._rail_meta, self.friction, self.material[0], self.material[1],
-                                self.normal_damping, self.grid, self.force, self.torque, self.rail_moment,
-                                self.contact, self._wheel_arc(),
-                                *self._surface, HERTZ_TABLE, self._patches)
         if status < 0:
             k = -status - 1
             self._fail(f"wheel {k} (wheelset {k // 2 + 1}) derailed at t = {t:.4f} s{self._where(k)} (lateral "
                        f"shift beyond +/- {_MAX_SHIFT * 1e3:.0f} mm, yaw beyond {_MAX_YAW:g} rad, or a non-finite "
                        "state): derailment or solver divergence")
-        k = _lift_watch(self.contact, self._lift_since, t, self.max_lift_time)
-        if k >= 0:
-            self._fail(f"wheel {k} (wheelset {k // 2 + 1}) lost rail contact for more than "
-                             f"{self.max_lift_time:g} s at t = {t:.4f} s{self._where(k)}: derailment or solver "
-                             "divergence")
-        if self.layout is not None:
-            # forces and torques back to ground axes (the rail reactions stay in track axes: the moving track
-            # coordinates are track-fixed)
-            _to_ground_axes(self.frames, self.force, self.torque, self.force_track)
-        else:
-            self.force_track[:] = self.force
-        md, rigid, loads = self._modal, self._rigid, self._loads
-        if md is not None:
-            modal_wheel_forces(q, md["frame_index"], md["modal_index"], md["n_modes"], md["reference"], md["rows"],
-                               md["centre"], md["phi"], md["psi"], self.force, self.torque, md["body_of"],
-                               md["generalized"])
-        if rigid is not None:
-            modal_wheel_forces(q, rigid["frame_index"], rigid["frame_index"], 0, rigid["reference"], rigid["rows"],
-                               rigid["centre"], rigid["none"], rigid["none"], self.force, self.torque,
-                               rigid["body_of"], rigid["generalized"])
-        if self.tracks:
-            _track_loads(loads, self._load_tracks, self._rail_dofs, self.force_track, self.rail_moment)
+        if lifted >= 0:
+            self._fail(f"wheel {lifted} (wheelset {lifted // 2 + 1}) lost rail contact for more than "
+                       f"{self.max_lift_time:g} s at t = {t:.4f} s{self._where(lifted)}: derailment or solver "
+                       "divergence")
         self._key = key
         self.evaluation_time += _clock() - started
