@@ -86,23 +86,26 @@ class SectionConfig:
     curvature allows it and it is the shorter run-in, "full" elsewhere (a section in a transition, a
     ``run_in_start`` given just before the section).
 
-    The defaults (12 m at 4 1/s, 5 m settling; 17 m of track against 94.7 m from the tangent) were measured on the
-    reference car (2026-12-23, docs/validation.md, "The steady-curving start"): at the restart position every
-    wheelset's lateral position is that of the full run-in within 0.021 mm, its yaw within 0.021 mrad, the wheel
-    loads within 0.14 kN (0.2 %), the lateral forces within 0.08 kN and the creepages within 1e-4 (0.5 m means).
-    Over the same lengths, rates of 2, 3 and 5 1/s left 1.35, 0.67 and 0.40 kN (below 4 the car's load transfer
-    still swings when the damping goes, above it creeps to its equilibrium too slowly: the leading wheelset's
-    jump to its flange at the start shifts 8 kN from the inner wheel, which the relaxation must return); started in
-    the circle without relaxation, 24.7 m left 2.2 kN."""
+    The defaults (20 m at 4 1/s, then 3 m settling: 23 m of track against 94.7 m from the tangent) were measured on
+    the reference car (2026-12-23, docs/validation.md, "The steady-curving start"): at the restart position every
+    wheelset's lateral position is that of the full run-in within 0.009 mm, its yaw within 0.004 mrad, the wheel
+    loads within 0.02 kN, the lateral forces within 0.01 kN and the creepages within 1e-5 (0.5 m means), and one
+    iteration's worn volume within 0.07 % per wheelset. A 12 m relaxation with 5 m settling left 0.14 kN at the
+    restart position and a swing of +/- 0.13 kN through the section (the car body's sway), which moved the trailing
+    wheelset's wear by 0.5 % and the 2-4 cm bands of the 40,000-passage study by up to 0.4 dB. Over 12 m, rates of
+    2, 3 and 5 1/s left 1.35, 0.67 and 0.40 kN (below 4 the car's load transfer still swings when the damping
+    goes, above it creeps to its equilibrium too slowly: the leading wheelset's jump to its flange at the start
+    shifts 8 kN from the inner wheel, which the relaxation must return); started in the circle without
+    relaxation, 24.7 m left 2.2 kN."""
 
     start: float = 195.0
     length: float = 10.0
     run_in_start: float = math.nan          # not given: default_run_in_start (resolved by load_config)
     margin: float = 0.5
     run_in: str = ""
-    relax_length: float = 12.0
+    relax_length: float = 20.0
     relax_rate: float = 4.0
-    settle_length: float = 5.0
+    settle_length: float = 3.0
 
 
 # m of straight track the run-in starts before the transition curve, and the least distance (m) from its start to

@@ -94,7 +94,7 @@ def test_constant_curvature_tells_a_circle_from_a_transition():
 
 
 def test_the_reference_study_runs_in_from_a_steady_start():
-    """The reference study starts 17 m before its restart position in the circle, with its relaxation; a section
+    """The reference study starts 23 m before its restart position in the circle, with its relaxation; a section
     in the transition runs in from the tangent, and asking for a steady start there is refused in one line; a
     run-in start given just before the section (the short test studies) keeps the full, shorter run-in."""
     study = build_study(load_config(None))
@@ -103,7 +103,7 @@ def test_the_reference_study_runs_in_from_a_steady_start():
     assert pos["run_in"] == "steady"
     assert pos["run_in_from"] == pytest.approx(pos["restart"] - sec.relax_length - sec.settle_length)
     assert pos["run_in_from"] + min(pos["wheelset_offsets"]) >= study.layout.curve_start
-    assert run_in_options(study, pos) == {"relax_length": 12.0, "relax_rate": 4.0}
+    assert run_in_options(study, pos) == {"relax_length": 20.0, "relax_rate": 4.0}
     transition = build_study(load_config(None, {"section": {"start": 135.0}}))
     pos = run_positions(transition)
     assert pos["run_in"] == "full" and pos["run_in_from"] == transition.config.section.run_in_start
