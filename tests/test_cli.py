@@ -225,6 +225,22 @@ def test_bench_quick_json():
     assert one["steady_forces"][:2] == pytest.approx([9271, -25755], rel=2e-4)
 
 
+def test_the_fast_and_careful_studies_are_compared_band_by_band():
+    """bench --compare-accurate's comparison: the largest final-band difference over the bands both runs have,
+    each wheelset's worn volume relative to the careful run's, both dominant wavelengths."""
+    from corrsim.bench import compare_studies
+
+    careful = {"band_levels": [{"wavelength": 0.1, "final_db": 6.5}, {"wavelength": 0.04, "final_db": -7.9},
+                               {"wavelength": 0.02, "final_db": -20.0}],
+               "wear_volume": {"1": 2.0e-6, "2": 1.0e-6}, "dominant_wavelength": 0.1}
+    fast = {"band_levels": [{"wavelength": 0.1, "final_db": 6.6}, {"wavelength": 0.04, "final_db": -7.6}],
+            "wear_volume": {"1": 2.002e-6, "2": 0.99e-6}, "dominant_wavelength": 0.04}
+    out = compare_studies(fast, careful)
+    assert out["max_band_difference_db"] == pytest.approx(0.3) and out["bands"] == 2
+    assert out["worn_volume_difference"] == pytest.approx({"1": 1e-3, "2": -1e-2})
+    assert out["dominant_wavelength"] == {"fast": 0.04, "accurate": 0.1}
+
+
 def test_console_script_installed():
     exe = shutil.which("corrsim") or str(Path(sys.executable).parent / "corrsim")
     proc = subprocess.run([exe, "--help"], capture_output=True, text=True, timeout=60)

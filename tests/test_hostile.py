@@ -350,3 +350,16 @@ def test_integers_beyond_float_range(tmp_path):
     _fails_cleanly(["iterate", "--passes", huge, "--out", str(tmp_path / "a")], "too large")
     _fails_cleanly(["sweep", "--friction", "0.3", "--passes", huge, "--out", str(tmp_path / "b")], "too large")
     assert not (tmp_path / "a").exists()
+
+
+def test_a_steady_start_where_the_curvature_changes_and_a_comparison_without_its_study(tmp_path):
+    """simulate --steady-start in the transition, and bench --compare-accurate without --reference-study: one
+    line each, nothing run."""
+    _fails_cleanly(["simulate", "--from", "120", "--to", "130", "--steady-start", "--out", str(tmp_path / "s")],
+                   "a steady-curving start needs the same curvature under the whole car")
+    assert not (tmp_path / "s").exists()
+    _fails_cleanly(["bench", "--compare-accurate"], "--compare-accurate needs --reference-study")
+    config = tmp_path / "bad.toml"
+    config.write_text('[section]\nrun_in = "quick"\n')
+    _fails_cleanly(["iterate", "--config", str(config), "--dry-run", "--out", str(tmp_path / "i")],
+                   "section.run_in must be")
