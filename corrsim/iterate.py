@@ -84,10 +84,11 @@ def run_positions(study: Study) -> dict:
 def run_in_options(study: Study, positions: dict) -> dict:
     """The keyword arguments of :func:`corrsim.simulate.simulate` for the run-in of ``positions``: its relaxation
     for a steady-curving start, nothing for a full one."""
-    sec = study.config.section
+    from .simulate import steady_start_options
+
     if positions["run_in"] != "steady":
         return {}
-    return {"relax_length": sec.relax_length, "relax_rate": sec.relax_rate}
+    return steady_start_options(study, positions["run_in_from"])
 
 
 def initial_rail(study: Study) -> RailState:

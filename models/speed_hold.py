@@ -80,6 +80,15 @@ def hold_force(q, q_t, reference, target, speed, stiffness, damping, start, step
     return s, rate
 
 
+def centre_line_table(layout, lo: float, hi: float, step: float = _TABLE_STEP) -> tuple:
+    """The track centre line from ``lo`` to at least ``hi`` (m of arc length) every ``step`` (m) as the tables the
+    compiled kernels read: (lo, step, x, y (m), heading (rad), curvature (1/m))."""
+    s = lo + step * np.arange(int(math.ceil((hi - lo) / step)) + 1)
+    x, y = layout.position(s)
+    return (float(lo), float(step), np.asarray(x, dtype=float), np.asarray(y, dtype=float),
+            np.asarray(layout.heading(s), dtype=float), np.asarray(layout.curvature(s), dtype=float))
+
+
 class SpeedHold:
     """Hold the arc length of ``body`` (an Exudyn rigid body with a rotation-vector node, mass ``mass`` kg, at
     ``body_offset`` m ahead of the vehicle's centre) along ``layout`` at ``origin + speed t`` (m; ``speed`` m/s)
@@ -104,11 +113,7 @@ class SpeedHold:
         self.stiffness, self.damping = mass * omega ** 2, 2.0 * damping_ratio * mass * omega
         self.reference = np.asarray(mbs.GetNode(node)["referenceCoordinates"], dtype=float)[:3]
         # the centre line as tables from 100 m before the body to the layout's end
-        lo = min(0.0, origin - 100.0)
-        s = lo + _TABLE_STEP * np.arange(int(math.ceil((layout.end + 10.0 - lo) / _TABLE_STEP)) + 1)
-        x, y = layout.position(s)
-        self._table = (float(lo), _TABLE_STEP, np.asarray(x, dtype=float), np.asarray(y, dtype=float),
-                       np.asarray(layout.heading(s), dtype=float), np.asarray(layout.curvature(s), dtype=float))
+        self._table = centre_line_table(layout, min(0.0, origin - 100.0), layout.end + 10.0)
         self.arc, self.rate = float(origin), float(speed)
         self.force = np.zeros(6)
 

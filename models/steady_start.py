@@ -33,8 +33,9 @@ from numba import njit
 
 from contact.errors import InputError
 
+from .speed_hold import centre_line_table
+
 _ROTATION_VECTOR_NODE = "RigidBodyRotVecLG"
-_TABLE_STEP = 0.02            # m, centre-line table spacing (linear interpolation errs by step^2 / (8 R))
 
 
 # its own interpolation, as models.speed_hold's: numba caches a kernel per source file and would not see a change
@@ -126,11 +127,7 @@ class RelaxationDamper:
         self.mass, self.inertia = np.array(masses), np.array(inertias)
         self.spin_free = np.array(spin, dtype=np.int64)
         self.speed, self.rate = float(speed), float(rate)
-        lo = max(0.0, system.start - 50.0)
-        s = lo + _TABLE_STEP * np.arange(int(math.ceil((min(layout.end, system.start + 2000.0) - lo) / _TABLE_STEP)) + 1)
-        x, y = layout.position(s)
-        self._table = (float(lo), _TABLE_STEP, np.asarray(x, dtype=float), np.asarray(y, dtype=float),
-                       np.asarray(layout.heading(s), dtype=float), np.asarray(layout.curvature(s), dtype=float))
+        self._table = centre_line_table(layout, max(0.0, system.start - 50.0), min(layout.end, system.start + 2000.0))
         # each node's arc length at t = 0: its reference position projected from the build start
         x0, y0 = (float(v) for v in layout.position(system.start))
         h0 = float(layout.heading(system.start))
