@@ -2,31 +2,82 @@
 
 from __future__ import annotations
 
-import json
+import os
 import sys
 
-import click
 
-from contact.errors import ConvergenceError, InputError
+def _interrupted_hook(kind, value, traceback):
+    """Ctrl-C at any moment, also while the modules load: one line and exit code 130 (128 + SIGINT), no
+    traceback; every other uncaught exception as Python shows it."""
+    if issubclass(kind, KeyboardInterrupt):
+        sys.stderr.write("error: interrupted\n")
+        sys.stderr.flush()
+        os._exit(130)
+    sys.__excepthook__(kind, value, traceback)
+
+
+sys.excepthook = _interrupted_hook
+
+import json  # noqa: E402  (after the hook: an interrupt while these load is one line too)
+import warnings  # noqa: E402
+
+import click  # noqa: E402
+
+from contact.errors import ConvergenceError, InputError  # noqa: E402
+
+
+def _error_line(message: str, caught: list) -> str:
+    """The one ``error:`` line of a failed command; a numerical warning raised on the way becomes part of it
+    (it often says why: an overflow of a value out of range)."""
+    line = " ".join(f"error: {message}".split("\n"))
+    if caught:
+        line += f" (after a warning: {' '.join(str(caught[0].message).split())})"
+    return line
 
 
 class _Group(click.Group):
     """Turns every input error raised below into one line on stderr and exit code 2."""
 
     def invoke(self, ctx):
-        try:
-            return super().invoke(ctx)
-        except InputError as exc:
-            click.echo(f"error: {exc}", err=True)
-            sys.exit(2)
-        except ConvergenceError as exc:          # not the user's input: a solver gave up
-            click.echo(f"error: {exc} (a solver did not converge)", err=True)
-            sys.exit(1)
+        # warnings (numpy's RuntimeWarnings on the way to an error) never print lines of their own
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                return super().invoke(ctx)
+            except InputError as exc:
+                click.echo(_error_line(str(exc), caught), err=True)
+                sys.exit(2)
+            except ConvergenceError as exc:          # not the user's input: a solver gave up
+                click.echo(_error_line(f"{exc} (a solver did not converge)", caught), err=True)
+                sys.exit(1)
+            except OSError as exc:      # a path the system refuses (a name too long, a file as a folder): input
+                where = f" {exc.filename!r:.120}" if exc.filename is not None else ""
+                click.echo(_error_line(f"cannot use{where}: {exc.strerror or exc}", caught), err=True)
+                sys.exit(2)
+            except ValueError as exc:
+                if "null byte" not in str(exc):
+                    raise
+                click.echo(_error_line("a path holds a NUL character", caught), err=True)
+                sys.exit(2)
 
     def main(self, *args, **kwargs):
+        """The program (``args`` from the command line): once its outcome is printed, a Ctrl-C while the
+        interpreter shuts down is ignored, so the exit code is the command's."""
+        try:
+            return self._main(*args, **kwargs)
+        finally:
+            if not args and "args" not in kwargs:          # run as the program, not from a test's runner
+                import signal
+
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    def _main(self, *args, **kwargs):
         # click's own usage errors (bad option values, missing arguments) as one line too
         try:
             return super().main(*args, standalone_mode=False, **kwargs)
+        except KeyboardInterrupt:
+            click.echo("error: interrupted", err=True)
+            sys.exit(130)
         except click.UsageError as exc:
             if type(exc).__name__ == "NoArgsIsHelpError":  # bare `corrsim`: show the help
                 click.echo(exc.ctx.get_help())
@@ -34,7 +85,10 @@ class _Group(click.Group):
             where = f" ({exc.ctx.command_path})" if exc.ctx else ""
             click.echo(f"error: {exc.format_message()}{where}", err=True)
             sys.exit(2)
-        except click.exceptions.Abort:
+        except click.exceptions.Abort as exc:
+            if isinstance(exc.__cause__, KeyboardInterrupt):
+                click.echo("error: interrupted", err=True)
+                sys.exit(130)
             click.echo("error: aborted", err=True)
             sys.exit(1)
 
@@ -155,6 +209,11 @@ def modes_wheelset(n_modes, axle_box_mass, as_json):
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 def modes_coupled(config_file, rigid, from_state, model, friction, speed, max_frequency, as_json):
     """Eigenfrequencies, damping and contact shares of the vehicle-track system linearised in steady curving."""
+    import math
+
+    if not (math.isfinite(max_frequency) and max_frequency > 1.0):      # modes are listed from 1 Hz up
+        raise click.BadParameter(f"must be a finite frequency above 1 Hz (the lowest mode listed), got "
+                                 f"{max_frequency}", param_hint="'--max-frequency'")
     from corrsim.modes import coupled_report, format_coupled
     from corrsim.study import study_from
 
@@ -211,6 +270,10 @@ def track_calibrate(measured, targets, config_file, out):
     linearised in steady curving)."""
     if (measured is None) == (targets is None):
         raise click.UsageError("give a measured receptance file or --targets, one of them")
+    if out is not None:                      # the output before the fit: a bad --out costs no minutes
+        from corrsim.receptance import writable_file
+
+        writable_file(out)
     if targets is not None:
         from corrsim.study import study_from
         from corrsim.track_calibration import THESIS_TARGETS, targets_report
@@ -344,7 +407,7 @@ def iterate_cmd(passes, passes_per_iteration, friction, speed, model, config_fil
               "model": model, "seed": seed, "flexible": False if rigid else None}
     study = study_from(config_file, {"study": values})
     if dry_run:
-        _json(plan_iterate(study))
+        _json(plan_iterate(study, out))
         return
     _json(run_iterate(study, out, " ".join(["corrsim"] + sys.argv[1:]), scheduler=scheduler))
 
@@ -358,7 +421,8 @@ def iterate_cmd(passes, passes_per_iteration, friction, speed, model, config_fil
 @click.option("--set", "settings", multiple=True, metavar="SECTION.KEY=V1,V2",
               help="Any value of the study config, e.g. track_model.pad_stiffness_lateral=60e6,90e6 (repeatable).")
 @click.option("--config", "config_file", type=click.Path(dir_okay=False), help="Base study configuration (TOML).")
-@click.option("--workers", type=int, default=2, show_default=True, help="Parallel runs on this machine.")
+@click.option("--workers", type=click.IntRange(1, 64), default=2, show_default=True,
+              help="Parallel runs on this machine (1-64, as contact.workers).")
 @click.option("--scheduler", help="Dask scheduler address (tcp://host:8786), or 'local' for a LocalCluster.")
 @click.option("--out", default="corrsim-sweep", show_default=True, type=click.Path(file_okay=False),
               help="Directory of the run directories.")
@@ -367,8 +431,6 @@ def sweep_cmd(friction, speed, passes, passes_per_iteration, seed, settings, con
     from corrsim.config import load_config
     from corrsim.sweep import parse_list, parse_settings, run_sweep
 
-    if workers < 1:
-        raise click.BadParameter("--workers must be at least 1")
     values = {"friction": parse_list(friction, float, "friction"), "speed": parse_list(speed, float, "speed"),
               "passes": parse_list(passes, int, "passes"),
               "passes_per_iteration": parse_list(passes_per_iteration, int, "passes-per-iteration"),
@@ -381,7 +443,15 @@ def sweep_cmd(friction, speed, passes, passes_per_iteration, seed, settings, con
 @main.command("report")
 @click.argument("run_dir", type=click.Path(file_okay=False))
 def report_cmd(run_dir):
-    """Figures (PNG) and summary.json of a corrsim iterate run directory, in RUN_DIR/report."""
+    """Figures (PNG) and summary.json of a corrsim iterate run directory, in RUN_DIR/report; of a sweep
+    directory, sweep_summary.json (each run's fastest-growing band) and, with two swept parameters, map.png."""
+    from pathlib import Path
+
+    if (Path(run_dir) / "sweep.json").is_file():
+        from corrsim.sweep import sweep_report
+
+        _json(sweep_report(run_dir))
+        return
     from corrsim.report import make_report
 
     _json(make_report(run_dir))
@@ -412,7 +482,8 @@ def plan_cmd(run_dir, limit, bands, fit_last, passages_per_day):
 @click.option("--objective", default="growth", show_default=True, help="growth or passages-to-limit.")
 @click.option("--limit", help="For passages-to-limit: a corrsim plan criterion (iso3095+DB, level:DB, depth:M).")
 @click.option("--budget", type=int, default=20, show_default=True, help="Evaluations (runs) in total.")
-@click.option("--workers", type=int, default=2, show_default=True, help="Evaluations in parallel (design phase).")
+@click.option("--workers", type=click.IntRange(1, 64), default=2, show_default=True,
+              help="Evaluations in parallel (design phase; 1-64, as contact.workers).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the Latin-hypercube design.")
 @click.option("--scheduler", help="Dask scheduler address, or 'local' for a local Dask cluster.")
 @click.option("--out", required=True, type=click.Path(file_okay=False), help="Optimisation directory (resumable).")
@@ -433,7 +504,8 @@ def optimise_cmd(config_file, vary, objective, limit, budget, workers, seed, sch
 @click.option("--quick", is_flag=True, help="Leave out the 40,000-passage reference run (fig. 4.16).")
 @click.option("--reference-run", type=click.Path(exists=True, file_okay=False),
               help="A complete corrsim iterate run of the reference study to use for fig. 4.16 instead of a new one.")
-@click.option("--workers", type=int, default=2, show_default=True, help="Runs in parallel (processes).")
+@click.option("--workers", type=click.IntRange(1, 64), default=2, show_default=True,
+              help="Runs in parallel (processes; 1-64, as contact.workers).")
 def validate(out, quick, reference_run, workers):
     """Re-run the thesis' chapter 4 (figs. 4.2-4.16) and compare, statement by statement."""
     from corrsim.validate import run_validation
@@ -457,6 +529,9 @@ def bench(as_json, quick, skip_dynamics, reference_study, compare_accurate):
 
     if compare_accurate and not reference_study:
         raise click.UsageError("--compare-accurate needs --reference-study")
+    if quick and reference_study:
+        raise click.UsageError("--reference-study is the whole 40,000-passage study (10-15 minutes; with "
+                               "--compare-accurate about 30): it has no quick form, leave out --quick")
     res = run_benchmarks(quick, dynamics=not skip_dynamics, reference_study=reference_study,
                          compare_accurate=compare_accurate)
     click.echo(json.dumps(res, indent=2) if as_json else format_benchmarks(res))

@@ -110,20 +110,55 @@ class TrackSetup:
         return self.rail, self.inclination
 
 
+# A rail head and a wheel told apart by their shape: the part of the profile within CAP_DEPTH below its top (the
+# highest point towards the partner body) is a rail's crown, 60-65 mm wide (50E3 61 mm, 60E1 63 mm, the
+# Manchester UIC60 62 mm; heads are 65-75 mm wide, EN 13674-1), or a wheel's flange tip, about 20 mm wide (S1002
+# 20 mm, EN 13715: a flange 22-33 mm thick 10 mm above the tread); MIN_CROWN_WIDTH lies between the two, with
+# room for a worn (side-worn) head and a worn (thicker or thinner) flange
+CAP_DEPTH = 5.0e-3          # m
+MIN_CROWN_WIDTH = 0.035     # m
+
+
+def _cap_width(lateral, height) -> float:
+    """Width (m) of the connected part of a sampled profile within :data:`CAP_DEPTH` below its top."""
+    top = int(np.argmax(height))
+    inside = height > height[top] - CAP_DEPTH
+    lo = top
+    while lo > 0 and inside[lo - 1]:
+        lo -= 1
+    hi = top
+    while hi < lateral.size - 1 and inside[hi + 1]:
+        hi += 1
+    return float(lateral[hi] - lateral[lo])
+
+
 def check_profile_orientation(setup: TrackSetup) -> None:
     """Refuse profiles that cannot be a flanged wheel and a rail head in this module's orientation
-    (a mirrored file, or a rail file given as the wheel); raises :class:`InputError`."""
+    (a mirrored file, a rail file given as the wheel, a wheel file given as the rail); raises :class:`InputError`.
+    A wheel has its flange, its highest point, on its negative (inner) side, and the flange's tip is narrow; a
+    rail has its highest point, the crown, inside and the crown is wide (:data:`MIN_CROWN_WIDTH`)."""
     s = np.linspace(setup.wheel.lateral_min, setup.wheel.lateral_max, 2001)
     f = setup.wheel.height(s)
     tip = int(np.argmax(f))
     if s[tip] > -0.02 or f[0] > f[tip] - 1e-3:
         raise InputError(f"wheel profile {setup.wheel.name!r} has no flange on its negative (inner) side: "
                          "is it mirrored, or a rail profile?")
+    width = _cap_width(s, f)
+    if width >= MIN_CROWN_WIDTH:
+        raise InputError(f"wheel profile {setup.wheel.name!r} has no flange: its top is {width * 1e3:.0f} mm wide "
+                         f"{CAP_DEPTH * 1e3:g} mm below it, a rail head's crown (a flange tip is about 20 mm): is it "
+                         "a rail profile?")
     for rail in {id(setup.side(s)[0]): setup.side(s)[0] for s in SIDES}.values():
         u = np.linspace(rail.lateral_min, rail.lateral_max, 2001)
-        top = u[np.argmax(rail.height(u))]
+        v = rail.height(u)
+        top = u[np.argmax(v)]
         if not (rail.lateral_min + 0.01 < top < rail.lateral_max - 0.01):
             raise InputError(f"rail profile {rail.name!r} has its highest point at an edge: "
+                             "is it a wheel profile?")
+        width = _cap_width(u, v)
+        if width < MIN_CROWN_WIDTH:
+            raise InputError(f"rail profile {rail.name!r} has a top only {width * 1e3:.0f} mm wide "
+                             f"{CAP_DEPTH * 1e3:g} mm below it, a flange tip, not a rail head's crown (about 60 mm): "
                              "is it a wheel profile?")
 
 

@@ -48,6 +48,15 @@ _MIN_LATERAL_STEP = 1.0e-7
 _RUNNING_DEPTH = 0.015
 # hidden points closer than this below the profile's top (m) mean disordered data, not an overhanging flank
 _MIN_OVERHANG_DEPTH = 1.0e-3
+# every profile point lies within this distance (m) of the profile's origin, in both coordinates: a rail head is
+# about 70 mm wide, a wheel profile about 140 mm, and their origins (head centre line, taping line; a file's own
+# origin, e.g. on the track's centre line 0.75 m away) lie well within 1 m of their points; a point farther out is
+# a wrong unit factor or a damaged file
+MAX_COORDINATE = 1.0
+# largest spline smoothing (lam of make_smoothing_spline, m^3): it smooths over about (lam h)^(1/4), h the point
+# spacing; at 1e-4 m^3 that is 1-2 cm for points every 0.1-0.3 mm, which erases the gauge corner (R13) and the
+# flange root: beyond, the spline is no longer the profile
+MAX_SMOOTHING = 1.0e-4
 
 
 def _visible_part(y, z, label: str, kind: str = "rail"):
@@ -140,8 +149,15 @@ class Profile:
             raise ProfileError(f"profile {label}: needs at least 4 points, got {y.size}")
         if not (np.all(np.isfinite(y)) and np.all(np.isfinite(z))):
             raise ProfileError(f"profile {label}: contains NaN or infinite coordinates")
-        if smoothing < 0 or not math.isfinite(smoothing):
-            raise ProfileError(f"profile {label}: smoothing must be >= 0, got {smoothing}")
+        far = np.flatnonzero((np.abs(y) > MAX_COORDINATE) | (np.abs(z) > MAX_COORDINATE))
+        if far.size:
+            k = int(far[0])
+            raise ProfileError(f"profile {label}: point {k + 1} at ({y[k]:.3g} m, {z[k]:.3g} m) lies beyond 1 m from "
+                               "the profile's origin; a wheel or rail profile is well below 1 m across (are the "
+                               "file's units mm?)")
+        if not (math.isfinite(smoothing) and 0.0 <= smoothing <= MAX_SMOOTHING):
+            raise ProfileError(f"profile {label}: smoothing must lie between 0 and {MAX_SMOOTHING:g} m^3 (beyond, "
+                               f"the spline smooths over centimetres and erases the gauge corner), got {smoothing:g}")
         if y[-1] < y[0]:
             y, z = y[::-1].copy(), z[::-1].copy()
         self.hidden_points = 0
@@ -448,10 +464,9 @@ _NUMBER_ROW = re.compile(rf"^[\s\"']*({_FLOAT})[\s,;]+({_FLOAT})(?:[\s,;]|$)")
 
 
 def _read_text(path: Path) -> str:
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise ProfileError(f"cannot read profile file {path}: {exc.strerror or exc}") from None
+    from .files import read_input_bytes
+
+    data = read_input_bytes(path, "profile file", "profile", ProfileError)
     if b"\x00" in data:
         raise ProfileError(f"{path.name}: not a text file")
     return data.decode("utf-8", errors="replace")  # comments may hold other encodings
@@ -508,7 +523,13 @@ def _simpack(path: Path):
 
 
 def _apply_simpack_settings(y, z, st):
-    """SIMPACK's preprocessing order: shift, rotate, bounds, mirror; then convert lengths to metres."""
+    """SIMPACK's preprocessing order: shift, rotate, bounds, mirror; then convert lengths to metres. Absurd
+    points or factors may overflow here: :class:`Profile` refuses the non-finite or far points that result."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _simpack_transform(y, z, st)
+
+
+def _simpack_transform(y, z, st):
     y = y + st.get("shift.y", 0.0)
     z = z + st.get("shift.z", 0.0)
     if st.get("units.ang.f", 1.0) <= 0:
@@ -593,7 +614,7 @@ def read_profile(path, kind: str | None = None, mirror: bool = False, smoothing:
       header line, ``#`` comments, separated by commas, semicolons or blanks.
 
     ``mirror=True`` flips the lateral coordinate after reading (profiles of the other side of the track).
-    A SIMPACK rail whose comment says it is "already canted" gets ``canted = True``.
+    A SIMPACK rail whose comment says it is "already canted" gets ``canted = True`` (:func:`says_canted`).
     """
     path = Path(path)
     if not path.is_file():
@@ -621,9 +642,29 @@ def read_profile(path, kind: str | None = None, mirror: bool = False, smoothing:
         lateral = -lateral
     profile = Profile(lateral, height, kind, path.stem, smoothing)
     if suffix in (".prr", ".prw") and kind == "rail":
-        profile.canted = bool(_CANTED.search(str(st.get("comment", ""))))
+        profile.canted = says_canted(str(st.get("comment", "")))
     return profile
 
 
-# a SIMPACK comment such as 'UIC60 rail profile ... - already canted' (the Manchester benchmark's rail)
-_CANTED = re.compile(r"(?<!not )(?<!n't )\b(already|pre-?)\s*(canted|inclined)\b", re.IGNORECASE)
+# The canted marker of a SIMPACK comment such as 'UIC60 rail profile ... - already canted' (the Manchester
+# benchmark's rail): "already canted", "already inclined", "pre-canted", "pre canted", "precanted", "pre-inclined"
+_CANTED = re.compile(r"\b(?:already[\s-]+(?:canted|inclined)|pre[\s-]?(?:canted|inclined))\b", re.IGNORECASE)
+# a marker's clause ends at , ; : . ( ) [ ] or a dash between blanks
+_CLAUSE = re.compile(r"[,;:.()\[\]]|\s[-\u2013\u2014]\s")
+_NEGATIONS = {"not", "no", "never", "neither", "nor", "without", "none", "nothing", "non", "un"}
+# an answer after the marker: 'already canted: no', 'pre-canted = false'
+_NEGATIVE_ANSWER = re.compile(r"\s*[:=]\s*[\"']?(?:no|false|n|0)\b", re.IGNORECASE)
+
+
+def says_canted(comment: str) -> bool:
+    """True if a profile file's comment says its rail is given canted: the marker (:data:`_CANTED`) counts
+    unless one of the three words before it in its clause is a negation (not, no, never, neither, nor, without,
+    a word ending in n't: 'not already canted', 'is not  already canted', 'neither already canted nor inclined',
+    'not-already canted') or a negative answer follows it ('already canted: no')."""
+    for m in _CANTED.finditer(comment):
+        start = max((b.end() for b in _CLAUSE.finditer(comment, 0, m.start())), default=0)
+        before = re.findall(r"[a-z']+", comment[start: m.start()].lower())[-3:]
+        if any(w in _NEGATIONS or w.endswith("n't") for w in before) or _NEGATIVE_ANSWER.match(comment, m.end()):
+            continue
+        return True
+    return False

@@ -197,10 +197,19 @@ def _reference_run(overrides: dict, command: str) -> tuple:
     from .iterate import run_iterate
     from .study import study_from
 
-    with tempfile.TemporaryDirectory(prefix="corrsim-bench-") as tmp:
-        t0 = time.perf_counter()
-        summary = run_iterate(study_from(None, {"study": {"passes": 40000}, **overrides}), tmp, command)
-        return time.perf_counter() - t0, summary
+    import signal
+
+    def stopped(signum, frame):                  # SIGTERM as Ctrl-C: the temporary run directory is removed
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, stopped)
+    try:
+        with tempfile.TemporaryDirectory(prefix="corrsim-bench-", ignore_cleanup_errors=True) as tmp:
+            t0 = time.perf_counter()
+            summary = run_iterate(study_from(None, {"study": {"passes": 40000}, **overrides}), tmp, command)
+            return time.perf_counter() - t0, summary
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _study_figures(wall: float, summary: dict) -> dict:

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 import tomllib
+import unicodedata
 from dataclasses import asdict, dataclass, field, fields, make_dataclass, replace
 from pathlib import Path
 
@@ -40,6 +41,7 @@ from contact.errors import InputError
 from contact.geometry import TrackSetup
 from contact.hertz import STEEL_POISSON_RATIO, STEEL_SHEAR_MODULUS
 from contact.kalker import SPIN_OFFSET
+from contact.profiles import MAX_SMOOTHING
 from models.rail_section import BUILTIN_SECTIONS
 from models.track_model import RAIL_SECTION_FIELDS, TrackParameters, parameter_problem, section_parameters
 
@@ -47,9 +49,61 @@ from .errors import ConfigError
 from .track import TrackLayout
 
 
-def _list_of(kind):
-    """A list-valued field whose items are ``kind`` (int, float or str)."""
-    return field(default=(), metadata={"item": kind})
+def _number_text(value) -> str:
+    """A number as an error line shows it: short (``%g``) where that is exact, else its repr."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        return str(value)
+    text = f"{value:g}"
+    return text if float(text) == value else repr(value)
+
+
+def _bound_text(value: float) -> str:
+    return str(int(value)) if float(value).is_integer() and abs(value) < 1e7 else f"{value:g}"
+
+
+@dataclass(frozen=True)
+class Range:
+    """The physical range of a value (SI units): ``low`` <= value <= ``high`` (None: no bound on that side, the
+    value's own check holds it), ``unit`` (per item for a list of mixed quantities) and ``basis``, the physics
+    that bounds it, in words. A list's items are checked one by one.
+
+    A range bounds what a study can mean physically, well outside any real value, so that a mistyped exponent
+    (1e308 for 1e8) or a sign is refused when the study is built rather than computed into nonsense or a
+    failed run; the strict checks (positive, a multiple, ...) remain those of :func:`validate`."""
+
+    low: float | None
+    high: float | None
+    unit: object = ""
+    basis: str = ""
+
+    def problem(self, value) -> str | None:
+        """What is wrong with ``value``, as the end of an error line after its key (``"[1] = 1e+308 N/m is
+        outside 0-1e+10 N/m (basis)"``), or None."""
+        items = list(enumerate(value)) if isinstance(value, (list, tuple)) else [(None, value)]
+        for k, v in items:
+            unit = self.unit[k or 0] if isinstance(self.unit, (list, tuple)) else self.unit
+            unit = f" {unit}" if unit else ""
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                return f"{'' if k is None else f'[{k}]'} = {v!r} is not a number"
+            if math.isnan(v) or (self.low is not None and v < self.low) or (self.high is not None and v > self.high):
+                if self.low is None:
+                    span = f"is above {_bound_text(self.high)}{unit}"
+                elif self.high is None:
+                    span = f"is below {_bound_text(self.low)}{unit}"
+                else:
+                    span = f"is outside {_bound_text(self.low)}-{_bound_text(self.high)}{unit}"
+                return f"{'' if k is None else f'[{k}]'} = {_number_text(v)}{unit} {span} ({self.basis})"
+        return None
+
+
+def _ranged(default, low, high, unit, basis):
+    """A numeric field with its physical :class:`Range` (checked by :func:`validate`)."""
+    return field(default=default, metadata={"range": Range(low, high, unit, basis)})
+
+
+def _list_of(kind, value_range: Range | None = None):
+    """A list-valued field whose items are ``kind`` (int, float or str), optionally each in ``value_range``."""
+    return field(default=(), metadata={"item": kind, **({"range": value_range} if value_range else {})})
 
 
 @dataclass(frozen=True)
@@ -62,8 +116,10 @@ class StudyConfig:
     h |lambda| below 2.79. A wheelset loaded with 100 kN on the moving track at 8 m/s oscillated at 8e-5 s and
     above and was steady at 6e-5 s (its lateral creepage 6e-6 against 0.03)."""
 
-    passes: int = 40000
-    passes_per_iteration: int = 2000
+    # a busy metro or main line carries 100-500 trains a day on one track, 4e4-2e5 a year, and a rail is
+    # replaced after some 1e6-1e7 passages: 1e8 passages are centuries of traffic
+    passes: int = _ranged(40000, 1, 1e8, "passages", "1e8 passages are centuries of traffic on one track")
+    passes_per_iteration: int = _ranged(2000, 1, 1e8, "passages", "at most the study's passages, 1e8")
     friction: float = 0.6
     speed: float = 30.0
     model: str = "c20"
@@ -133,14 +189,22 @@ class TrackConfig:
     (:class:`contact.geometry.TrackSetup`); defaults are theirs (the reference curve)."""
 
     direction: str = "left"
-    tangent_length: float = TrackLayout.tangent_length
-    transition_length: float = TrackLayout.transition_length
-    radius: float = TrackLayout.radius
+    tangent_length: float = _ranged(TrackLayout.tangent_length, 0.0, 1e4, "m",
+                                    "the straight track before the transition: 10 km, where a car's start "
+                                    "transient dies out within metres")
+    transition_length: float = _ranged(TrackLayout.transition_length, 0.0, 1e3, "m",
+                                       "a transition curve (clothoid): 20-300 m, up to about 600 m on high-speed "
+                                       "lines")
+    radius: float = _ranged(TrackLayout.radius, 10.0, 1e5, "m",
+                            "a curve's radius: 10 m (tram depots) to 100 km, a straight track in effect (the "
+                            "largest design radii are 10-20 km)")
     cant: float = TrackLayout.cant
     rail_distance: float = TrackLayout.rail_distance
     gauge: float = TrackSetup.gauge
     flange_back: float = TrackSetup.flange_back
-    gauge_depth: float = TrackSetup.gauge_depth
+    gauge_depth: float = _ranged(TrackSetup.gauge_depth, 1e-3, 0.05, "m",
+                                 "the gauge is measured 14 mm below the running surface (EN 13848-1; other "
+                                 "standards 10-16 mm), within the rail head (50E3's is 49 mm deep)")
     inclination: float = TrackSetup.inclination
 
 
@@ -157,7 +221,10 @@ class ProfilesConfig:
     mirror_rail_left: bool = False
     mirror_rail_right: bool = False
     mirror_wheel: bool = False
-    smoothing: float = 0.0
+    # lam of make_smoothing_spline (m^3), at most contact.profiles.MAX_SMOOTHING (its basis there): checked here
+    # too, since the built-in profiles ignore it
+    smoothing: float = _ranged(0.0, 0.0, MAX_SMOOTHING, "m^3",
+                               "a spline smoothing over 1-2 cm of a profile erases its gauge corner")
 
 
 @dataclass(frozen=True)
@@ -166,12 +233,50 @@ class MaterialConfig:
     poisson_ratio: float = STEEL_POISSON_RATIO
 
 
-# every parameter of the moving track, with TrackParameters' defaults (one source of truth), plus a parameter
-# file and the switch to rigid rails
+# The physical ranges of the moving track's parameters (:class:`models.track_model.TrackParameters`, whose own
+# check asks for positive values, or at least 0 for its lever lengths). Every spring: at 1e5 N/m a 50 kN wheel
+# load would sink it 0.5 m (no track), at 1e10 N/m 5 um, less than the wheel-rail contact's own Hertzian approach
+# (about 0.1 mm): a rigid support. Every damper: at most 1e7 N s/m, beyond the critical damping of any of its
+# masses on the stiffest spring (2 sqrt(1e10 N/m x 60 kg) = 1.5e6 N s/m).
+_TRACK_SPRING = (1e5, 1e10, "N/m", "a track spring: 1e5 N/m sinks 0.5 m under a 50 kN wheel, 1e10 N/m is rigid")
+_TRACK_DAMPER = (0.0, 1e7, "N s/m", "a track damper: 1e7 N s/m overdamps any of the track's masses")
+TRACK_MODEL_RANGES = {
+    "rail_mass": Range(1.0, 1e3, "kg", "the rail moving with one wheel: 50-60 kg/m over 0.5-5 m of rail"),
+    "sleeper_mass": Range(10.0, 5e3, "kg", "a sleeper: timber 70-100 kg, concrete monoblock 250-320 kg, a slab "
+                                           "segment a few t"),
+    "sleeper_roll_inertia": Range(1.0, 5e3, "kg m^2", "a sleeper about the track axis: 2.6 m and 300 kg give "
+                                                      "170 kg m^2 (m L^2 / 12)"),
+    "pad_stiffness_vertical": Range(*_TRACK_SPRING),
+    "pad_damping_vertical": Range(*_TRACK_DAMPER),
+    "pad_stiffness_lateral": Range(*_TRACK_SPRING),
+    "pad_damping_lateral": Range(*_TRACK_DAMPER),
+    "ballast_stiffness_vertical": Range(*_TRACK_SPRING),
+    "ballast_damping_vertical": Range(*_TRACK_DAMPER),
+    "ballast_stiffness_lateral": Range(*_TRACK_SPRING),
+    "ballast_damping_lateral": Range(*_TRACK_DAMPER),
+    "rail_ground_stiffness_vertical": Range(*_TRACK_SPRING),
+    "rail_ground_stiffness_lateral": Range(*_TRACK_SPRING),
+    "rail_ground_stiffness_roll": Range(1e3, 1e9, "N m/rad", "the rail's roll restraint: its torsion alone gives "
+                                                             "1.9e5 N m/rad, 1e9 N m/rad clamps it rigid"),
+    "rail_half_distance": Range(0.2, 1.5, "m", "half the rails' distance on gauges of 0.5-2 m (0.75 m on 1435 mm)"),
+    "ballast_half_width": Range(0.1, 2.0, "m", "the ballast's supports under the sleeper: within half its "
+                                               "length (1.3 m for a 2.6 m sleeper)"),
+    "rail_height": Range(0.0, 0.3, "m", "a rail's head top above its seat: 0 (no lever) or 0.1-0.2 m"),
+    "rail_centroid_height": Range(0.0, 0.3, "m", "a rail's centroid above its seat: 0 (no lever) or 0.05-0.1 m"),
+    "rail_seat_width": Range(0.03, 0.3, "m", "a rail's foot: 125-150 mm"),
+    "rail_area": Range(1e-3, 3e-2, "m^2", "a rail's section: 10-300 cm^2 (50E3 64 cm^2, 60E1 77 cm^2)"),
+    "rail_polar_moment": Range(1e-7, 1e-3, "m^4", "a rail's polar moment: 50E3 2409 cm^4, 60E1 about 3550 cm^4"),
+    "sleeper_seat_height": Range(0.0, 0.5, "m", "the rail seat above the sleeper's roll axis: half a sleeper's "
+                                                "depth (about 0.1 m)"),
+}
+
+# every parameter of the moving track, with TrackParameters' defaults (one source of truth) and its range, plus a
+# parameter file and the switch to rigid rails
 TrackModelConfig = make_dataclass(
     "TrackModelConfig",
     [("moving", bool, field(default=True)), ("file", str, field(default="")), ("rail_section", str, field(default=""))]
-    + [(f.name, float, field(default=math.nan if f.name in RAIL_SECTION_FIELDS else f.default))
+    + [(f.name, float, field(default=math.nan if f.name in RAIL_SECTION_FIELDS else f.default,
+                             metadata={"range": TRACK_MODEL_RANGES[f.name]} if f.name in TRACK_MODEL_RANGES else {}))
        for f in fields(TrackParameters)],
     frozen=True)
 TrackModelConfig.__doc__ = ("The moving track model under each wheelset: ``moving = false`` for rigid rails; "
@@ -197,21 +302,29 @@ class VehicleConfig:
 
 @dataclass(frozen=True)
 class RoughnessConfig:
+    """The rail's initial irregularity and the wavelength band (``shortest``-``longest``, m) its spectra cover."""
+
     kind: str = "iso3095"
-    wavelengths: tuple = _list_of(float)
-    amplitudes: tuple = _list_of(float)
+    # rail roughness as EN 15610 / ISO 3095 measure it: 1/3-octave bands from 3 mm to 1 m of wavelength
+    wavelengths: tuple = _list_of(float, Range(1e-3, 10.0, "m", "rail roughness: 3 mm-1 m wavelengths (EN 15610), "
+                                                               "longer ones are track geometry"))
+    amplitudes: tuple = _list_of(float, Range(0.0, 1e-3, "m", "severe corrugation is 0.1-0.3 mm deep; at 1 mm the "
+                                                             "wheel leaves the rail in every trough"))
     file: str = ""
-    shortest: float = 0.02
-    longest: float = 0.64
-    lateral_amplitude: float = 0.0
+    shortest: float = _ranged(0.02, 1e-3, 10.0, "m", "a band of rail roughness: 3 mm-1 m (EN 15610)")
+    longest: float = _ranged(0.64, 1e-3, 10.0, "m", "a band of rail roughness: 3 mm-1 m (EN 15610)")
+    lateral_amplitude: float = _ranged(0.0, 0.0, 0.01, "m", "a lateral shift of the rail: alignment limits are a few "
+                                                            "mm (EN 13848-5), 10 mm is half the rail head")
     both_rails: bool = True
 
 
 @dataclass(frozen=True)
 class ContactConfig:
-    element_size: float = 1e-3
-    half_length: float = 12e-3
-    half_width: float = 18e-3
+    # a wheel-rail contact patch's semi-axes are 3-15 mm (up to about 30 mm in conformal contact)
+    element_size: float = _ranged(1e-3, 1e-5, 0.01, "m", "an element of the contact grid must resolve a patch of "
+                                                         "3-15 mm semi-axes")
+    half_length: float = _ranged(12e-3, 0.0, 0.1, "m", "the grid around a contact patch of 3-30 mm semi-axes")
+    half_width: float = _ranged(18e-3, 0.0, 0.1, "m", "the grid around a contact patch of 3-30 mm semi-axes")
     tolerance: float = 1e-6
     spin_offset: float = SPIN_OFFSET        # the spin term's lateral offset in the rolling step (CONTACT's FACPHI)
     wheelsets: tuple = field(default=(1, 2), metadata={"item": int})
@@ -221,25 +334,40 @@ class ContactConfig:
 
 @dataclass(frozen=True)
 class WearConfig:
-    coefficient: float = 1e-4
-    hardness: float = 3.4e9
+    """Archard's wear law: worn volume = ``coefficient`` x normal force x sliding distance / ``hardness`` (Pa)."""
+
+    # dimensionless: 1e-6-1e-4 in mild, 1e-3 in severe and about 1e-2 in catastrophic wear of rail steels
+    # (Lewis & Olofsson, Wear 257, 2004)
+    coefficient: float = _ranged(1e-4, 0.0, 0.1, "", "Archard's coefficient of rail steel: 1e-6-1e-4 mild, about "
+                                                     "1e-2 catastrophic wear")
+    hardness: float = _ranged(3.4e9, 1e9, 1e10, "Pa", "a steel's hardness: 1.2 GPa annealed mild steel, 2.6-4 GPa "
+                                                      "rail grades (260-400 HB), 8 GPa hardened bearing steel")
 
 
 @dataclass(frozen=True)
 class MeshConfig:
-    dx: float = 1e-3
-    du: float = 1e-3
+    """The rail mesh of the section: ``dx`` along the rail, ``nu`` nodes every ``du`` across the head from
+    ``u_min`` (m); the irregularity ramped in over ``ramp_length``, the worn profile over ``transition_length``
+    (m) before the section (:class:`corrsim.rail_state.RailState`)."""
+
+    dx: float = _ranged(1e-3, 1e-5, 0.01, "m", "the rail mesh's spacing: above 10 mm it resolves neither the 2-4 cm "
+                                               "bands nor a contact patch")
+    du: float = _ranged(1e-3, 1e-5, 0.01, "m", "the rail mesh's spacing across the head: above 10 mm it resolves no "
+                                               "contact patch (6-30 mm wide)")
     u_min: float = -0.035
     nu: int = 71
-    ramp_length: float = 0.3
-    transition_length: float = 4.0
+    ramp_length: float = _ranged(0.3, 0.0, 10.0, "m", "the irregularity's ramp-in at the section start: 0.3 m in "
+                                                      "the seed thesis, a section is metres long")
+    transition_length: float = _ranged(4.0, 0.0, 100.0, "m", "the worn profile ramped in before the section (4 m); "
+                                                             "beyond 100 m it reaches back past any run-in")
 
 
 @dataclass(frozen=True)
 class TrafficClass:
     """One class of the traffic mix (a ``[[traffic]]`` table): its ``share`` of the passages and what differs
     from the study (None: the study's): vehicle ``model``, ``[traffic.vehicle]`` overrides, ``speed`` (km/h),
-    ``friction`` and ``wheel`` profile."""
+    ``friction`` and ``wheel`` profile; ``[traffic.vehicle] flexible_wheelsets`` as ``[vehicle]``'s, for this
+    class's vehicle (None: the study's; empty: its model's choice)."""
 
     name: str
     share: float
@@ -248,12 +376,15 @@ class TrafficClass:
     friction: float | None = None
     wheel: str | None = None
     vehicle: tuple = ()              # ((key, value), ...) overrides of the model's PARAMETERS
+    flexible_wheelsets: tuple | None = None
 
     def to_dict(self) -> dict:
         out = {"name": self.name, "share": self.share}
         out.update({k: getattr(self, k) for k in ("model", "speed", "friction", "wheel") if getattr(self, k) is not None})
-        if self.vehicle:
-            out["vehicle"] = dict(self.vehicle)
+        vehicle = {} if self.flexible_wheelsets is None else {"flexible_wheelsets": list(self.flexible_wheelsets)}
+        vehicle.update(dict(self.vehicle))
+        if vehicle:
+            out["vehicle"] = vehicle
         return out
 
 
@@ -316,6 +447,31 @@ def _toml_key(key: str) -> str:
     return _toml_value(key)
 
 
+_TOML_ESCAPES = {"\\": "\\\\", '"': '\\"', "\n": "\\n", "\r": "\\r", "\b": "\\b", "\f": "\\f"}
+
+
+def _toml_control(c: str) -> bool:
+    """A character TOML forbids raw in a string or a comment: U+0000-U+001F but tab, and U+007F (TOML 1.0)."""
+    return (c < " " and c != "\t") or c == "\x7f"
+
+
+def _encodable(text: str) -> str:
+    """``text`` if UTF-8 can hold it (a path of undecodable bytes holds lone surrogates, which no TOML file can)."""
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        raise ConfigError(f"{text.encode('utf-8', 'backslashreplace').decode()[:80]!r} is not valid UTF-8 text (a "
+                          "file name of undecodable bytes?); rename it") from None
+    return text
+
+
+def toml_comment(text: str) -> list:
+    """``text`` as TOML comment lines: one per line of it, every character TOML forbids in a comment escaped as
+    \\uXXXX, so a user's string (a path, a name) can never end the comment or make the file unreadable."""
+    return ["# " + "".join(f"\\u{ord(c):04X}" if _toml_control(c) else c for c in _encodable(line))
+            for line in text.split("\n")]
+
+
 def _toml_value(value) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
@@ -324,7 +480,8 @@ def _toml_value(value) -> str:
             raise ConfigError(f"config value {value} is not finite")
         return repr(value)
     if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        return '"' + "".join(_TOML_ESCAPES.get(c) or (f"\\u{ord(c):04X}" if _toml_control(c) else c)
+                             for c in _encodable(value)) + '"'
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     raise ConfigError(f"config value {value!r} cannot be written to TOML")
@@ -402,9 +559,14 @@ def _distributed(table: dict, k: int) -> list:
     parameter = _scalar(str, dist.get("parameter", ""), f"{where}.parameter")
     if parameter not in ("speed", "friction") and not parameter.startswith("vehicle."):
         raise ConfigError(f"{where}.parameter must be speed, friction or vehicle.<key>, got {parameter!r}")
+    if parameter == "vehicle.flexible_wheelsets":
+        raise ConfigError(f"{where}.parameter: vehicle.flexible_wheelsets lists wheelset numbers, not a quantity "
+                          "to distribute; give the class's flexible wheelsets in its [traffic.vehicle] table")
     points = distribution_points(dist, where)
     base = {key: v for key, v in table.items() if key != "distribution"}
-    name = base.get("name", f"class{k}")
+    if not isinstance(base.get("vehicle", {}), dict):
+        raise ConfigError(f"traffic[{k}].vehicle must be a table of the model's parameters")
+    name = _scalar(str, base.get("name", f"class{k}"), f"traffic[{k}].name")
     share = _scalar(float, base["share"], f"traffic[{k}].share") if "share" in base else None
     out = []
     for i, (value, weight) in enumerate(points, start=1):
@@ -432,6 +594,9 @@ def _one_class(table: dict, k: int) -> TrafficClass:
     name = _scalar(str, table.get("name", f"class{k}"), f"{where}.name")
     if not name or not name.replace("_", "").replace("-", "").isalnum():
         raise ConfigError(f"{where}.name must be letters, digits, - or _, got {name!r}")
+    problem = directory_name_problem(name, TRAFFIC_DIRECTORY_PREFIX)
+    if problem:
+        raise ConfigError(f"{where}.name {problem} (a class's name names its directories in the run directory)")
     values = {}
     for key, kind in (("model", str), ("speed", float), ("friction", float), ("wheel", str)):
         if key in table:
@@ -439,8 +604,41 @@ def _one_class(table: dict, k: int) -> TrafficClass:
     vehicle = table.get("vehicle", {})
     if not isinstance(vehicle, dict):
         raise ConfigError(f"{where}.vehicle must be a table of the model's parameters")
-    overrides = _vehicle({key: v for key, v in vehicle.items() if key != "flexible_wheelsets"}).parameters
-    return TrafficClass(name, share, vehicle=overrides, **values)
+    # its flexible wheelsets as [vehicle]'s, for this class's vehicle (which may be another model)
+    parsed = _vehicle(vehicle, f"{where}.vehicle")
+    flexible = parsed.flexible_wheelsets if "flexible_wheelsets" in vehicle else None
+    if flexible and any(w < 1 for w in flexible):
+        raise ConfigError(f"{where}.vehicle.flexible_wheelsets must list wheelset numbers from 1")
+    return TrafficClass(name, share, vehicle=parsed.parameters, flexible_wheelsets=flexible, **values)
+
+
+# A name that becomes a directory name: a traffic class's (``traffic/<name>`` and, during an iteration,
+# ``dynamics_<name>`` in the run directory, :mod:`corrsim.iterate`) and a sweep's run (``OUT/<label>``,
+# :mod:`corrsim.sweep`). ext4, XFS, btrfs, ZFS and APFS allow 255 bytes in one name (NTFS 255 UTF-16 units,
+# which 255 bytes of UTF-8 never exceed), and no "/" (nor "\\" on Windows), NUL or control characters.
+NAME_MAX = 255
+TRAFFIC_DIRECTORY_PREFIX = "dynamics_"
+
+
+def directory_name_problem(name: str, prefix: str = "") -> str | None:
+    """Why ``name`` (with ``prefix`` before it) cannot be one directory's name on common file systems, as the end
+    of an error line after the name's key, or None."""
+    shown = repr(name if len(name) <= 40 else name[:40] + "...")
+    if name in ("", ".", ".."):
+        return f"{shown} cannot name a directory"
+    bad = [c for c in name if c in "/\\" or unicodedata.category(c) == "Cc"]
+    if bad:
+        return f"{shown} holds {bad[0]!r}: a directory's name holds no path separator, NUL or control character"
+    try:
+        size = len(name.encode("utf-8"))
+    except UnicodeEncodeError:
+        return f"{shown} is not valid UTF-8 text"
+    total = size + len(prefix.encode("utf-8"))
+    if total > NAME_MAX:
+        within = f" ({prefix}<name> {total} bytes)" if prefix else ""
+        return (f"{shown} is {size} bytes of UTF-8{within}, more than {NAME_MAX}, the longest name a file system "
+                "allows")
+    return None
 
 
 def _traffic(values) -> tuple:
@@ -463,6 +661,12 @@ def _traffic(values) -> tuple:
     names = [c.name for c in classes]
     if len(set(names)) < len(names):
         raise ConfigError(f"traffic class names must differ, got {names}")
+    folded = {}
+    for n in names:
+        if n.casefold() in folded:
+            raise ConfigError(f"traffic class names {folded[n.casefold()]!r} and {n!r} differ only in case: on a "
+                              "case-insensitive file system (macOS, Windows) their directories would be one")
+        folded[n.casefold()] = n
     return tuple(classes)
 
 
@@ -486,13 +690,29 @@ def finite_number(value, name: str) -> float:
 
 def read_toml(path, what: str = "config") -> dict:
     """A TOML file's tables, or one ConfigError line saying why it cannot be read."""
+    from contact.files import read_input_bytes
+
     path = Path(path)
+    data = read_input_bytes(path, what, "config", ConfigError)
     try:
-        return tomllib.loads(path.read_text())
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot read {what} {path}: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
+        return parse_toml(data.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"cannot read {what} {path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    except ConfigError as exc:
         raise ConfigError(f"{what} {path} is not valid TOML: {exc}") from None
+
+
+def parse_toml(text: str) -> dict:
+    """TOML text's tables, or a ConfigError: besides its syntax errors, Python's parser fails on an integer of
+    thousands of digits (ValueError) and on arrays nested thousands deep (RecursionError)."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(str(exc)) from None
+    except ValueError as exc:               # int("1" * 5000): beyond Python's digit limit
+        raise ConfigError((str(exc).splitlines() or ["a value cannot be read"])[0]) from None
+    except RecursionError:
+        raise ConfigError("values nested too deep") from None
 
 
 def _scalar(kind, value, name: str):
@@ -505,7 +725,9 @@ def _scalar(kind, value, name: str):
     if kind is str:
         if not isinstance(value, str):
             raise bad
-        return value
+        if "\0" in value:            # no file name, model or label holds one; open() would fail on it later
+            raise ConfigError(f"{name}: holds a NUL character")
+        return _encodable(value)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise bad
     number = finite_number(value, name)
@@ -534,15 +756,15 @@ def _coerce(cls, section: str, values: dict):
     return replace(defaults, **out)
 
 
-def _vehicle(values: dict) -> VehicleConfig:
+def _vehicle(values: dict, where: str = "vehicle") -> VehicleConfig:
     flexible = values.get("flexible_wheelsets", [])
-    flexible = tuple(_scalar(int, v, f"vehicle.flexible_wheelsets[{k}]")
+    flexible = tuple(_scalar(int, v, f"{where}.flexible_wheelsets[{k}]")
                      for k, v in enumerate(flexible if isinstance(flexible, (list, tuple)) else [flexible]))
     params = []
     for key, value in values.items():
         if key == "flexible_wheelsets":
             continue
-        name = f"vehicle.{key}"
+        name = f"{where}.{key}"
         if isinstance(value, dict):
             raise ConfigError(f"{name}: a table is not a vehicle parameter value")
         if isinstance(value, (list, tuple)):
@@ -560,8 +782,13 @@ def is_builtin_profile(name: str) -> bool:
 def _resolve_paths(data: dict, base: Path) -> None:
     """Make the file names in a config's data absolute, relative to ``base`` (in place)."""
     def absolute(value):
+        if isinstance(value, str) and "\0" in value:
+            raise ConfigError(f"the file name {value!r:.80} holds a NUL character")
         if isinstance(value, str) and value and not Path(value).is_absolute():
-            return str((base / value).resolve())
+            try:
+                return str((base / value).resolve())
+            except OSError as exc:         # a name too long, a loop of links
+                raise ConfigError(f"the file name {value!r:.80}: {exc.strerror or exc}") from None
         return value
 
     profiles = data.get("profiles")
@@ -608,14 +835,14 @@ def read_track_model_file(path) -> dict:
 
 def track_model_toml(parameters: dict, comment: str = "") -> str:
     """A ``[track_model]`` TOML file of moving-track parameters (SI units), readable as ``[track_model] file``."""
-    lines = [f"# {line}" for line in comment.splitlines()] + ["[track_model]"]
+    lines = (toml_comment(comment) if comment else []) + ["[track_model]"]
     lines += [f"{k} = {_toml_value(float(v))}" for k, v in parameters.items()]
     return "\n".join(lines) + "\n"
 
 
 def class_config(config: Config, cls: TrafficClass) -> Config:
     """The study of one traffic class: ``config`` with the class's model, speed, friction, wheel and vehicle
-    overrides, and no traffic mix of its own."""
+    overrides (its flexible wheelsets too, where it gives them), and no traffic mix of its own."""
     study = replace(config.study, **{k: getattr(cls, k) for k in ("model", "speed", "friction")
                                      if getattr(cls, k) is not None})
     profiles = config.profiles if cls.wheel is None else replace(config.profiles, wheel=cls.wheel, wheels=())
@@ -624,6 +851,8 @@ def class_config(config: Config, cls: TrafficClass) -> Config:
         merged = dict(vehicle.parameters)
         merged.update(dict(cls.vehicle))
         vehicle = replace(vehicle, parameters=tuple(sorted(merged.items())))
+    if cls.flexible_wheelsets is not None:
+        vehicle = replace(vehicle, flexible_wheelsets=cls.flexible_wheelsets)
     variant = replace(config, study=study, profiles=profiles, vehicle=vehicle, traffic=())
     validate(variant)
     return variant
@@ -795,12 +1024,17 @@ def validate(c: Config) -> None:
     k = c.contact
     if not (k.element_size > 0 and k.half_length > k.element_size and k.half_width > k.element_size):
         raise ConfigError("contact grid needs element_size > 0 and half sizes larger than one element")
+    check_ranges(c, ("contact",))           # before the grid's size is counted (1e308 overflows it)
     cells = math.ceil(2 * k.half_length / k.element_size - 1e-9) * math.ceil(2 * k.half_width / k.element_size - 1e-9)
     if cells > 200_000:
         raise ConfigError(f"the re-evaluation grid would have {cells} elements (more than 200000): use a larger "
                           "contact.element_size or smaller half sizes")
     if not k.wheelsets or any(w < 1 for w in k.wheelsets):
         raise ConfigError("contact.wheelsets must list wheelset numbers from 1")
+    twice = sorted({w for w in k.wheelsets if k.wheelsets.count(w) > 1})
+    if twice:
+        raise ConfigError(f"contact.wheelsets lists wheelset {twice[0]} twice: each wheelset's contacts are "
+                          "re-evaluated and wear the rail once per passage")
     if k.rail not in ("low", "high"):
         raise ConfigError(f"contact.rail must be low or high, got {k.rail!r}")
     if not (0 < k.tolerance < 1):
@@ -815,6 +1049,7 @@ def validate(c: Config) -> None:
     m = c.mesh
     if not (m.dx > 0 and m.du > 0 and m.nu >= 2):
         raise ConfigError("mesh needs dx, du > 0 and nu >= 2")
+    check_ranges(c, ("mesh",))              # before the mesh's size is counted
     nodes = (sec.length / m.dx + 1) * m.nu
     if nodes > 5e7:
         raise ConfigError(f"the rail mesh would have {nodes:.3g} nodes per rail (section length / dx x nu): "
@@ -825,3 +1060,35 @@ def validate(c: Config) -> None:
                           "other ratios leave a mesh-scale ripple in the mapped wear")
     if not all(math.isfinite(v) for v in (m.dx, m.du, m.u_min, m.ramp_length, m.transition_length)):
         raise ConfigError("mesh values must be finite")
+    check_ranges(c)
+    # the rail mesh must hold a contact patch: the re-evaluation grid (2 half_length x 2 half_width, the patch and
+    # its surroundings) maps its wear onto it
+    if sec.length < 2 * k.half_length:
+        raise ConfigError(f"section.length = {_number_text(sec.length)} m is shorter than the re-evaluation grid "
+                          f"(2 x contact.half_length = {_number_text(2 * k.half_length)} m): the section's rail must "
+                          "hold at least one contact patch (corrugation sections are 0.1-10 m)")
+    width = (m.nu - 1) * m.du
+    if width < 2 * k.half_width - 1e-12:
+        raise ConfigError(f"mesh.nu = {m.nu} nodes every mesh.du = {_number_text(m.du)} m span {width * 1e3:.3g} mm "
+                          f"across the rail head, narrower than the re-evaluation grid (2 x contact.half_width = "
+                          f"{2e3 * k.half_width:.3g} mm): a contact patch's wear would fall off the rail mesh")
+    if not r.shortest < r.longest:
+        raise ConfigError(f"roughness.shortest ({_number_text(r.shortest)} m) must be below roughness.longest "
+                          f"({_number_text(r.longest)} m): the band of wavelengths the spectra cover")
+
+
+def check_ranges(c: Config, sections=None) -> None:
+    """Every value of the config's ``sections`` (default: all) inside its field's physical :class:`Range`, or a
+    ConfigError naming the key, the range and its basis. (The vehicle model's parameters are checked against the
+    model's own ``PARAMETER_RANGES`` when the study is built: :func:`corrsim.study.merge_vehicle_parameters`.)"""
+    for section in sections or _SECTION_CLASSES:
+        values = getattr(c, section)
+        for f in fields(values):
+            value_range = f.metadata.get("range")
+            value = getattr(values, f.name)
+            if value_range is None or (isinstance(value, float) and math.isnan(value)
+                                       and section == "track_model" and f.name in RAIL_SECTION_FIELDS):
+                continue                    # the rails' section, resolved from the rails (with_rail_section)
+            problem = value_range.problem(value)
+            if problem:
+                raise ConfigError(f"{section}.{f.name}{problem}")

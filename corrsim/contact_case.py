@@ -21,14 +21,16 @@ Kalker's variational method (``method = "kalker"``):
     [kinematics] creepages, speed (m/s; frictional power and slip velocity), steps (transient, default
                  three patch lengths)
 
-Unknown sections or keys, missing sections and non-physical values raise :class:`ConfigError`.
+Unknown sections or keys, missing sections and non-physical values raise :class:`ConfigError`: a shear modulus
+outside 1-1000 GPa, a Poisson ratio outside [0, 0.5), a normal force outside 1 N - 10 MN, curvatures outside
+0.01-1e4 1/m, and semi-axes (given, or of the Hertz ellipse the curvatures give) outside 1 um - 0.5 m or with a
+ratio above 1000 (the bases are given where the ranges are defined).
 """
 
 from __future__ import annotations
 
 import math
 import os
-import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -42,6 +44,22 @@ from .errors import ConfigError
 from .config import finite_number
 
 METHODS = ("hertz", "linear", "fastsim", "kalker")
+# Physical ranges of a case (SI units):
+# a shear modulus within 1 GPa - 1000 GPa: from engineering polymers (about 1 GPa) through aluminium (26 GPa) and
+# wheel and rail steels (79-82 GPa) to diamond (about 0.5 TPa), the stiffest solid; outside, no body of a rolling
+# contact (and beyond it the elastic formulas overflow)
+SHEAR_MODULUS_RANGE = (1.0e9, 1.0e12)          # Pa
+# a wheel-rail normal force within 1 N - 10 MN: static wheel loads are 20-175 kN (metro to 35 t axles) and dynamic
+# peaks (a wheel flat, a rail joint) a few times that; 10 MN is some 50 times the largest, 1 N a laboratory
+# rig's lightest load
+NORMAL_FORCE_RANGE = (1.0, 1.0e7)               # N
+# curvatures A, B of h = A x^2 + B y^2 within 0.01 - 1e4 1/m: half the relative curvature of two bodies, from a
+# near-conformal worn contact (relative radius 50 m) to an edge of 0.05 mm radius; a wheel on a rail has A of
+# 0.8-1.7 1/m (rolling radii 0.3-0.6 m) and B of 1-100 1/m (crown R300 to gauge corner R13 and flange root)
+CURVATURE_RANGE = (1.0e-2, 1.0e4)               # 1/m
+# Hertz semi-axes (given or following from the curvatures) within 1 um - 0.5 m, their ratio at most 1000
+SEMI_AXIS_RANGE = (1.0e-6, 0.5)                 # m
+MAX_SEMI_AXIS_RATIO = 1.0e3
 KALKER_MODES = ("normal", "shift", "steady", "transient")
 MAX_GRID = 2000
 
@@ -91,6 +109,12 @@ def _vector(value, n: int, where: str) -> tuple:
     if not isinstance(value, list) or len(value) != n:
         raise ConfigError(f"{where} must be a list of {n} numbers, got {value!r}")
     return tuple(_number(v, f"{where}[{i}]") for i, v in enumerate(value))
+
+
+def _semi_axes_in_range(semi) -> bool:
+    """Semi-axes (m) within :data:`SEMI_AXIS_RANGE` and their ratio at most :data:`MAX_SEMI_AXIS_RATIO`."""
+    return (all(SEMI_AXIS_RANGE[0] <= v <= SEMI_AXIS_RANGE[1] for v in semi)
+            and max(semi) / min(semi) <= MAX_SEMI_AXIS_RATIO)
 
 
 def parse_case(data: dict, source: str = "case") -> ContactCase:
@@ -159,6 +183,9 @@ def _parse_case(data: dict, source: str = "case") -> ContactCase:
     nu = _number(mat["poisson_ratio"], "material.poisson_ratio")
     if g <= 0:
         raise ConfigError(f"{source}: material.shear_modulus must be positive, got {g}")
+    if not SHEAR_MODULUS_RANGE[0] <= g <= SHEAR_MODULUS_RANGE[1]:
+        raise ConfigError(f"{source}: material.shear_modulus must lie between 1 GPa and 1000 GPa (engineering "
+                          f"polymers to diamond; steel 82 GPa), got {g:g} Pa")
     if not 0.0 <= nu < 0.5:
         raise ConfigError(f"{source}: material.poisson_ratio must satisfy 0 <= nu < 0.5, got {nu}")
     if "normal_force" not in load:
@@ -166,6 +193,9 @@ def _parse_case(data: dict, source: str = "case") -> ContactCase:
     n = _number(load["normal_force"], "load.normal_force")
     if n <= 0:
         raise ConfigError(f"{source}: load.normal_force must be positive, got {n} N")
+    if not NORMAL_FORCE_RANGE[0] <= n <= NORMAL_FORCE_RANGE[1]:
+        raise ConfigError(f"{source}: load.normal_force must lie between 1 N and 10 MN (wheel loads are 20-175 kN), "
+                          f"got {n:g} N")
     method = solver.get("method")
     if method not in METHODS:
         raise ConfigError(f"{source}: solver.method must be one of {', '.join(METHODS)}, got {method!r}")
@@ -182,14 +212,23 @@ def _parse_case(data: dict, source: str = "case") -> ContactCase:
             raise ConfigError(f"{source}: geometry.undeformed_distance must be a file name")
     elif "semi_axes" in geo:
         semi = _vector(geo["semi_axes"], 2, "geometry.semi_axes")
-        if not all(1e-6 <= v <= 0.5 for v in semi) or max(semi) / min(semi) > 1e3:
+        if not _semi_axes_in_range(semi):
             raise ConfigError(f"{source}: geometry.semi_axes must lie between 1e-6 and 0.5 m with a ratio "
                               f"below 1000, got {list(semi)} m")
     else:
         curv = _vector(geo["curvatures"], 2, "geometry.curvatures")
-        if not all(1e-3 <= v <= 1e7 for v in curv):
-            raise ConfigError(f"{source}: geometry.curvatures must lie between 1e-3 and 1e7 1/m, "
-                              f"got {list(curv)} 1/m")
+        if not all(CURVATURE_RANGE[0] <= v <= CURVATURE_RANGE[1] for v in curv):
+            raise ConfigError(f"{source}: geometry.curvatures must lie between 0.01 and 10000 1/m (a near-conformal "
+                              f"contact to a 0.05 mm edge), got {list(curv)} 1/m")
+        # after everything: the ellipse these curvatures give under this load and material
+        try:
+            ellipse = hertz_from_curvatures(*curv, n, g, nu).semi_axes
+        except InputError as exc:
+            raise ConfigError(f"{source}: {exc}") from None
+        if not _semi_axes_in_range(ellipse):
+            raise ConfigError(f"{source}: the Hertz semi-axes of geometry.curvatures {list(curv)} 1/m under "
+                              f"{n:g} N are {[float(f'{v:.3g}') for v in ellipse]} m: they must lie between 1e-6 and "
+                              "0.5 m with a ratio below 1000")
     grid = (40, 40)
     if "grid" in solver:
         grid_v = _vector(solver["grid"], 2, "solver.grid")
@@ -278,16 +317,19 @@ def _parse_case(data: dict, source: str = "case") -> ContactCase:
 
 def load_case(path) -> ContactCase:
     """Read and validate a CASE.toml file."""
+    from contact.files import read_input_bytes
+
+    from .config import parse_toml
+
     path = Path(path)
+    data = read_input_bytes(path, "contact case", "config", ConfigError)
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"cannot read {path}: {exc.strerror or exc}") from None
+        text = data.decode("utf-8")
     except UnicodeDecodeError:
         raise ConfigError(f"{path.name}: not a UTF-8 text file") from None
     try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
+        data = parse_toml(text)
+    except ConfigError as exc:
         raise ConfigError(f"{path.name}: malformed TOML: {exc}") from None
     geometry = data.get("geometry")
     if isinstance(geometry, dict):

@@ -199,9 +199,12 @@ def worn_extent(study: Study, rail: RailState, depth: dict, what: str) -> dict:
     return out
 
 
-def plan_iterate(study: Study) -> dict:
-    """What ``corrsim iterate`` would do with ``study``, every input checked (the initial rail built), nothing
-    run or written: iterations, passages, run positions, the rail mesh's size, what the study resolved."""
+def plan_iterate(study: Study, out=None) -> dict:
+    """What ``corrsim iterate`` would do with ``study`` (in the run directory ``out``, whose path is checked),
+    every input checked (the initial rail built), nothing run or written: iterations, passages, run positions,
+    the rail mesh's size, what the study resolved."""
+    if out is not None:
+        RunDirectory(out).check_path()
     config = study.config
     positions = run_positions(study)
     rail = initial_rail(study)
@@ -241,6 +244,7 @@ def run_iterate(study: Study, out, command: str = "corrsim iterate", scheduler: 
         n_iter = config.iterations
         side = study.studied_side
         done = run.completed_iterations()
+        run.check_iterations(done + 1, n_iter)
         started = time.perf_counter()
         run_in_s = 0.0
         for name, _, leg, run_in, _, _ in traffic_legs(study, run, manifest):

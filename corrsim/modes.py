@@ -55,10 +55,12 @@ def steady_linearisation(study, from_state=None, settle_from: float | None = Non
 
     if from_state is not None:
         run_dir = Path(from_state)
+        from .rundir import read_checked_json
+
+        run = read_checked_json(run_dir / "run.json", ("start",), dict, "", f"{run_dir}/run.json")
         try:
-            run = json.loads((run_dir / "run.json").read_text())
             settle_from = float(run["start"])
-        except (OSError, ValueError, KeyError, TypeError) as exc:
+        except (ValueError, TypeError) as exc:
             raise ConfigError(f"{run_dir}: not a corrsim simulate run directory ({exc})") from None
         saved = run.get("config")
         if not isinstance(saved, dict):
@@ -85,10 +87,11 @@ def steady_linearisation(study, from_state=None, settle_from: float | None = Non
     if from_state is not None:
         t = load_state(system, Path(from_state) / "state.npz", study.state_fingerprint())
         # the speed its run measured (the leading wheelset's mean over its record, from its histories)
+        summary = read_checked_json(Path(from_state) / "summary.json", ("travel",), dict, "",
+                                    f"{from_state}/summary.json")
         try:
-            travel = json.loads((Path(from_state) / "summary.json").read_text())["travel"]
-            measured = float(travel["wheelsets"]["1"]["speed"]["mean"])
-        except (OSError, ValueError, KeyError, TypeError) as exc:
+            measured = float(summary["travel"]["wheelsets"]["1"]["speed"]["mean"])
+        except (ValueError, KeyError, TypeError) as exc:
             raise ConfigError(f"{from_state}: its summary.json records no measured speed ({exc}): simulate it "
                               "again") from None
     else:

@@ -139,10 +139,14 @@ def optimise(base: Config, vary: list, objective: str, budget: int, out, limit: 
     cache_file = out / "optimise.json"
     done = {}
     if cache_file.exists():
+        from .rundir import read_checked_json
+
+        previous = read_checked_json(cache_file, ("evaluations",), dict, "", str(cache_file))
         try:
-            previous = json.loads(cache_file.read_text())
-            done = {e["key"]: e for e in previous.get("evaluations", []) if e.get("ok")}
-        except (OSError, ValueError, KeyError, TypeError):
+            done = {e["key"]: e for e in previous["evaluations"] if e.get("ok")}
+            if not all(isinstance(k, str) for k in done):
+                raise TypeError("a key is not a string")
+        except (AttributeError, KeyError, TypeError):
             raise ConfigError(f"{cache_file} is damaged; remove it to start the optimisation again") from None
     order = []
 

@@ -21,7 +21,6 @@ For a sweep directory (``sweep.json``) every run is planned and one row per run 
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -110,9 +109,8 @@ def _measures(run: Path, criterion: Criterion):
     n = rundir.completed_iterations()
     if n < 2:
         raise ConfigError(f"{run}: {n} completed iteration(s); planning needs at least 2")
-    spectra = rundir.read_json("iterations/0001/spectra.json")
+    band_u = float(rundir.spectra(1)["band_u"])
     try:
-        band_u = float(spectra["band_u"])
         side = SIDES.index(rundir.read_json("iterations/0001/summary.json")["side"])
     except (KeyError, TypeError, ValueError):
         raise ConfigError(f"{run}: iteration 1's spectra.json or summary.json is incomplete") from None
@@ -257,22 +255,33 @@ def plan_run(run, criterion: Criterion, fit_last: int = 5, passages_per_day: flo
 
 def plan(path, criterion: Criterion, fit_last: int = 5, passages_per_day: float | None = None) -> dict:
     """Plan a run directory, or each run of a sweep directory (``sweep.json``); writes ``plan.json`` and
-    ``plan.png`` into ``path`` and returns the JSON content."""
-    from .store import atomic_write_json
+    ``plan.png`` into ``path`` and returns the JSON content. Holds the directory's lock while it writes."""
+    from .rundir import RunDirectory
 
     path = Path(path)
+    with RunDirectory(path).locked():
+        return _plan(path, criterion, fit_last, passages_per_day)
+
+
+def _plan(path: Path, criterion: Criterion, fit_last: int, passages_per_day: float | None) -> dict:
+    from .store import atomic_write_json
+
     if (path / "sweep.json").is_file():
+        from .rundir import read_checked_json
+
+        sweep = read_checked_json(path / "sweep.json", ("runs",), dict, "", "sweep.json")
         try:
-            sweep = json.loads((path / "sweep.json").read_text())
             runs = [(r["out"], {k: v for k, v in r.items() if k in ("friction", "speed", "passes",
                                                                    "passes_per_iteration", "seed")
                                 or "." in k})                  # and every value swept with --set
                     for r in sweep["runs"] if r.get("ok")]
-        except (OSError, ValueError, KeyError, TypeError) as exc:
+            if not all(isinstance(out, str) and out for out, _ in runs):
+                raise TypeError("a run's out is not a folder name")
+        except (AttributeError, KeyError, TypeError) as exc:
             raise ConfigError(f"{path}/sweep.json is unreadable ({exc})") from None
         rows = []
         for out, values in runs:
-            run = Path(out) if Path(out).is_absolute() else path / Path(out).name
+            run = path / Path(out).name              # a sweep's runs lie in its folder: nothing outside is read
             rows.append({**values, **plan_run(run, criterion, fit_last, passages_per_day).to_dict()})
         result = {"sweep": str(path), "criterion": criterion.describe(), "rows": rows}
     else:

@@ -21,7 +21,7 @@ def _watch_parent(parent: int) -> None:
 
 
 def _die_with_parent(parent: int) -> None:
-    """Worker initializer: end this process when ``parent`` (the pool's owner) dies."""
+    """Worker initializer: end this process when ``parent`` (the pool's owner) dies, and quietly on SIGINT."""
     try:
         import ctypes
         import signal
@@ -32,6 +32,10 @@ def _die_with_parent(parent: int) -> None:
         pass
     if os.getppid() != parent:                           # the parent died before the prctl took effect
         os._exit(1)
+    import signal
+
+    # Ctrl-C reaches the whole process group: the parent reports it in one line; a worker ends without a word
+    signal.signal(signal.SIGINT, lambda *_: os._exit(130))
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
 
 

@@ -55,8 +55,14 @@ def calibration_report(path, out=None, start: TrackParameters | None = None) -> 
     from .config import track_model_toml
     from .store import atomic_write_text
 
+    from models.track_model import fitted_names
+
+    from .track_calibration import check_fitted_ranges
+
     f, vert, lat = read_receptance_csv(path)
     fitted, res = calibrate(f, vert, lat, start)
+    # an unbounded fit can run off to no track at all: refused, not reported as a fit
+    check_fitted_ranges(fitted, fitted_names(vert is not None, lat is not None))
     rms = float(np.sqrt(np.mean(res.fun ** 2)))
     report = {"parameters": fitted.to_dict(), "rms_log_error": rms, "evaluations": int(res.nfev),
               "frequencies": [float(f.min()), float(f.max())]}
@@ -79,6 +85,7 @@ def writable_file(path):
         path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError(f"cannot write {path}: {exc.strerror or exc}") from None
-    if path.is_dir():
-        raise InputError(f"cannot write {path}: it is a directory")
+    from contact.files import check_write_target
+
+    check_write_target(path)                 # a regular file or a new path: never a device, a FIFO, a folder
     return path

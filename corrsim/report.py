@@ -9,7 +9,6 @@ volume per wheelset and the mean wear depth across the rail head) and ``summary.
 
 from __future__ import annotations
 
-import json
 import warnings
 from pathlib import Path
 
@@ -177,29 +176,33 @@ def _class_growth_figure(growth: dict, path: Path) -> None:
 
 def make_report(run_dir, study=None) -> dict:
     """Figures (PNG) and ``summary.json`` of a run directory in ``RUN_DIR/report``; ``study`` defaults to the
-    one its ``config.toml`` describes."""
+    one its ``config.toml`` describes, read as data (:meth:`RunDirectory.study`: no model code runs). Holds the
+    run directory's lock while it writes."""
+    run = Path(run_dir)
+    if not (run / "config.toml").is_file():
+        raise ConfigError(f"{run} is not a corrsim iterate run directory (no config.toml)")
+    with RunDirectory(run).locked():
+        return _make_report(run, study)
+
+
+def _make_report(run: Path, study) -> dict:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .study import build_study
 
-    run = Path(run_dir)
-    if not (run / "config.toml").is_file():
-        raise ConfigError(f"{run} is not a corrsim iterate run directory (no config.toml)")
     rundir = RunDirectory(run)
     if study is None:
-        study = build_study(rundir.load_config())
+        study = rundir.study()
     config = study.config
     results = load_results(rundir)
     n = len(results)
     if n == 0:
         raise ConfigError(f"{run}: no completed iteration yet")
-    out = run / "report"
-    out.mkdir(exist_ok=True)
+    out = rundir.folder("report")
     side = study.studied_side
-    specs = [json.loads((run / "iterations" / f"{k:04d}" / "spectra.json").read_text()) for k in range(1, n + 1)]
+    specs = [rundir.spectra(k) for k in range(1, n + 1)]
     band_u = specs[0]["band_u"]
     shown = sorted({0, n // 4, n // 2, (3 * n) // 4, n})
     rails = {k: RailState.load(run / "iterations" / f"{k:04d}" / "rail.npz") for k in shown}

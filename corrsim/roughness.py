@@ -96,6 +96,19 @@ class Irregularity:
         return atomic_write_text(Path(path), header + "\n" + body + "\n")
 
 
+# Largest irregularity (m) a signal may hold: track geometry irregularities of tens of metres' wavelength reach
+# tens of millimetres, rail roughness and corrugation micrometres to a few tenths of a millimetre (EN 13848,
+# ISO 3095). Anything larger is not a rail and would overflow the spectra.
+MAX_IRREGULARITY = 0.05
+
+
+def _check_irregularity(values, what: str) -> None:
+    values = np.asarray(values, dtype=float)
+    if values.size and not np.max(np.abs(values)) <= MAX_IRREGULARITY:
+        raise ConfigError(f"{what} reaches {np.max(np.abs(values)):.3g} m, beyond the {MAX_IRREGULARITY} m a rail "
+                          "irregularity may have (track geometry: tens of mm; roughness: um to tenths of a mm)")
+
+
 def _grid(length: float, dx: float) -> np.ndarray:
     if not (length > 0 and dx > 0 and length / dx >= 4):
         raise ConfigError(f"length ({length} m) and dx ({dx} m) must be positive with at least 4 samples")
@@ -145,6 +158,7 @@ def harmonic_irregularity(wavelengths, amplitudes, length: float = 10.0, dx: flo
         raise ConfigError("give as many amplitudes as wavelengths (at least one)")
     if not (np.all(wavelengths > 2 * dx) and np.all(np.isfinite(amplitudes)) and np.all(amplitudes >= 0)):
         raise ConfigError(f"wavelengths must exceed 2 dx = {2 * dx} m and amplitudes be finite and >= 0")
+    _check_irregularity(amplitudes.sum(), "the sum of the amplitudes")
     x = _grid(length, dx)
     phases = np.random.default_rng(seed).uniform(0, 2 * np.pi, wavelengths.size) if random_phase \
         else np.zeros(wavelengths.size)
@@ -156,12 +170,15 @@ def harmonic_irregularity(wavelengths, amplitudes, length: float = 10.0, dx: flo
 def read_irregularity(path, dx: float | None = None, length: float | None = None) -> Irregularity:
     """A measured irregularity from a CSV with header ``x,z`` (m), resampled linearly to ``dx`` (default: the
     file's mean spacing) from its first x, over ``length`` (default: the whole file)."""
+    from contact.files import read_input_bytes
+
     path = Path(path)
+    data = read_input_bytes(path, "roughness file", "table", ConfigError)
     try:
-        with open(path, newline="") as fh:
-            reader = csv.DictReader(ln for ln in fh if not ln.startswith("#"))
-            rows = [(float(r["x"]), float(r["z"])) for r in reader]
-    except (OSError, UnicodeDecodeError) as exc:
+        lines = data.decode("utf-8").splitlines()
+        reader = csv.DictReader(ln for ln in lines if not ln.startswith("#"))
+        rows = [(float(r["x"]), float(r["z"])) for r in reader]
+    except UnicodeDecodeError as exc:
         raise ConfigError(f"cannot read roughness file {path}: {exc}") from None
     except (KeyError, TypeError, ValueError) as exc:
         raise ConfigError(f"roughness file {path}: needs numeric columns x,z ({exc})") from None
@@ -172,6 +189,7 @@ def read_irregularity(path, dx: float | None = None, length: float | None = None
         raise ConfigError(f"roughness file {path}: NaN or infinite values")
     if np.any(np.diff(x) <= 0):
         raise ConfigError(f"roughness file {path}: x must increase strictly")
+    _check_irregularity(z, f"roughness file {path}: z")
     dx = float(dx) if dx else float(np.mean(np.diff(x)))
     span = x[-1] - x[0] if length is None else float(length)
     if span > x[-1] - x[0] + 1e-9:
@@ -185,6 +203,7 @@ def lateral_irregularity(x, amplitude: float = 1e-3, wavelengths=(3.0, 5.0, 8.0)
     phases, scaled so the largest |shift| equals ``amplitude``."""
     if not (amplitude >= 0 and all(w > 0 for w in wavelengths)):
         raise ConfigError("lateral irregularity needs amplitude >= 0 and positive wavelengths")
+    _check_irregularity(amplitude, "the lateral irregularity")
     rng = np.random.default_rng(seed)
     x = np.asarray(x, dtype=float)
     y = sum(np.sin(2 * np.pi * x / w + rng.uniform(0, 2 * np.pi)) for w in wavelengths)

@@ -35,6 +35,7 @@ from .store import atomic_write_json, atomic_write_text
 # 4: the rails roll on their pads and the wheel load acts where it touches (other states, another track)
 MANIFEST_VERSION = 5
 LOCK_FILE = ".corrsim.lock"
+_HELD: set = set()        # run directories this process holds (absolute paths): a nested hold is the same one
 
 
 def versions() -> dict:
@@ -97,6 +98,28 @@ def _check_derived(path, manifest: dict, positions: dict, described: dict) -> No
                               f"gives ({value!r:.60}): the run directory was edited or damaged; use another --out")
 
 
+def read_checked_json(path, keys: tuple = (), kind: type = dict, where: str = "", name: str | None = None):
+    """The one reader of a run directory's JSON files: ``path`` as JSON of type ``kind`` holding ``keys``, or
+    one ConfigError line naming the file (truncated, of another type, a FIFO, too large: damaged)."""
+    from contact.files import read_input_bytes
+
+    name = name or str(path)
+    damaged = "; the run directory is damaged"
+    try:
+        data = json.loads(read_input_bytes(path, name, "table", ConfigError).decode("utf-8"))
+    except ConfigError as exc:
+        raise ConfigError(f"{where}{exc}{damaged}") from None
+    except (ValueError, RecursionError) as exc:
+        reason = (str(exc).splitlines() or ["not JSON"])[0]
+        raise ConfigError(f"{where}cannot read {name} ({reason}){damaged}") from None
+    if not isinstance(data, kind):
+        raise ConfigError(f"{where}cannot read {name} (a JSON {type(data).__name__}, not {kind.__name__}){damaged}")
+    missing = [k for k in keys if k not in data]
+    if missing:
+        raise ConfigError(f"{where}cannot read {name} (no {missing[0]!r}){damaged}")
+    return data
+
+
 class RunDirectory:
     """Paths and state of one iterate run directory."""
 
@@ -130,15 +153,49 @@ class RunDirectory:
     def is_initialised(self) -> bool:
         return self.config_file.exists()
 
+    def check_path(self) -> None:
+        """The directory and the files it will hold can be made: no part of its path longer than a file name may
+        be (255 bytes), nor the whole path with the deepest file of the layout (about 60 bytes) than 4095."""
+        import os
+
+        text = os.fsencode(os.path.abspath(self.path))
+        longest = max(text.split(b"/"), key=len)
+        if len(longest) > 255:
+            raise ConfigError(f"--out {str(self.path)[:60]}...: a part of the path has {len(longest)} bytes, more "
+                              "than the 255 a file name may have")
+        if len(text) + 64 > 4095:
+            raise ConfigError(f"--out {str(self.path)[:60]}...: the path has {len(text)} bytes; the run's files "
+                              "would exceed the 4095 a path may have")
+
+    def is_run_directory(self) -> bool:
+        """Whether this is a ``corrsim iterate`` run directory (its config and manifest exist)."""
+        return self.config_file.is_file() and self.manifest_file.is_file()
+
+    def folder(self, relative: str) -> Path:
+        """The folder ``relative`` inside this directory, made if missing; a file, a symbolic link or anything
+        else in its place is refused (a write never leaves the run directory)."""
+        path = self.path / relative
+        if path.is_symlink() or (path.exists() and not path.is_dir()):
+            raise ConfigError(f"{path} exists and is not a folder; move it away")
+        try:
+            path.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ConfigError(f"cannot create {path}: {exc.strerror or exc}") from None
+        return path
+
     @contextmanager
     def locked(self):
-        """Hold this directory for one process: a second ``corrsim iterate`` on it is refused at once, naming
-        the holder. The lock (``flock`` on the empty file ``.corrsim.lock``) ends with its process, however that
+        """Hold this directory for one process: a second run, report, plan, validation or simulation writing
+        into it is refused at once, naming the holder (every command that writes into a run directory holds it). The lock (``flock`` on the empty file ``.corrsim.lock``) ends with its process, however that
         ends, so a killed run never blocks the next; taking it writes nothing into a directory."""
         import fcntl
 
         import os
 
+        key = os.path.abspath(self.path)
+        if key in _HELD:                # this process holds it already (iterate writing its report): one owner
+            yield self
+            return
         created = not self.path.exists()
         lock = self.path / LOCK_FILE
         mine = False
@@ -164,9 +221,11 @@ class RunDirectory:
             fh.close()
         if not mine:
             raise ConfigError(f"cannot lock {lock}: it keeps being replaced")
+        _HELD.add(key)
         try:
             yield self
         finally:
+            _HELD.discard(key)
             if mine and not self.config_file.exists():     # nothing was made here: leave no trace
                 lock.unlink(missing_ok=True)
                 if created:
@@ -182,6 +241,17 @@ class RunDirectory:
         except ConfigError as exc:
             raise ConfigError(f"{self.path}: its config.toml is unreadable ({exc})") from None
 
+    def study(self):
+        """The study of this run directory as data (:func:`corrsim.study.build_study` with the wheelsets its
+        manifest recorded): the vehicle model its config names is never imported, so a run directory from
+        someone else runs no code when it is read (``report``, ``validate --reference-run``)."""
+        from .study import build_study
+
+        config = self.load_config()
+        manifest = self.read_json("manifest.json")
+        recorded = manifest.get("study") if isinstance(manifest, dict) else None
+        return build_study(config, recorded if recorded is not None else {}, str(self.path))
+
     def section_speed(self, k: int = 1, traffic_class: str | None = None) -> float:
         """The car's mean speed (m/s) over the section in iteration ``k`` (of ``traffic_class`` in a traffic mix),
         as its passage measured it: what every wavelength-frequency conversion of the run uses (a mechanism at
@@ -194,17 +264,35 @@ class RunDirectory:
                               "at its speed: run it again)")
         return float(speed["mean"])
 
-    def read_json(self, relative: str) -> dict:
-        path = self.path / relative
-        try:
-            return json.loads(path.read_text())
-        except (OSError, ValueError) as exc:
-            raise ConfigError(f"{self.path}: cannot read {relative} ({exc}); the run directory is damaged") from None
+    def read_json(self, relative: str, keys: tuple = (), kind: type = dict):
+        """A JSON file of this directory, checked: a regular file below its size limit, of JSON type ``kind``
+        (an object by default) holding ``keys``; anything else is one line naming the file (damaged)."""
+        return read_checked_json(self.path / relative, keys, kind, f"{self.path}: ", relative)
+
+    def spectra(self, k: int) -> dict:
+        """Iteration ``k``'s ``spectra.json``, its running band ``band_u`` checked: a finite position on the rail
+        head (within 0.1 m of the profile origin), as the run wrote it."""
+        data = self.read_json(f"iterations/{k:04d}/spectra.json", keys=("band_u",))
+        band = data["band_u"]
+        if isinstance(band, bool) or not isinstance(band, (int, float)) or not abs(band) < 0.1:
+            raise ConfigError(f"{self.path}: iterations/{k:04d}/spectra.json's band_u ({band!r:.30}) is not a "
+                              "position on the rail head; the run directory is damaged")
+        return data
+
+    def check_iterations(self, first: int, last: int) -> None:
+        """The iteration folders ``first``..``last`` that a run will make: nothing but a folder (or nothing) may
+        be in their place, nor in that of their hidden work folders."""
+        for k in range(first, last + 1):
+            for path in (self.iteration(k), self.partial(k)):
+                if path.is_symlink() or (path.exists() and not path.is_dir()):
+                    raise ConfigError(f"{self.path}: {path.relative_to(self.path)} is not a folder; the run "
+                                      "directory is damaged (move it away to run on)")
 
     def prepare(self, study, command: str, positions: dict) -> dict:
         """Create or check the directory for ``study``; returns the manifest. A directory of another config,
         or whose input files changed, is refused before anything in it is touched."""
         config = study.config
+        self.check_path()
         hashes = study.input_hashes()
         if self.is_initialised():
             previous = self.load_config()

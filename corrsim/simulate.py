@@ -142,6 +142,31 @@ def steady_start_options(study, start: float) -> dict:
     return {"relax_length": sec.relax_length, "relax_rate": sec.relax_rate}
 
 
+def _holding_its_folder(function):
+    """``function(study, out, ...)`` run while this process holds ``out`` (:meth:`RunDirectory.locked`) and,
+    when ``out`` lies in a ``corrsim iterate`` run directory (its run-in), that directory too: a simulation
+    never writes beside another process's run. An iterate run directory itself is not a simulation's folder
+    (its ``summary.json`` is the run's)."""
+    import functools
+    from contextlib import ExitStack
+
+    from .rundir import RunDirectory
+
+    @functools.wraps(function)
+    def held(study, out, *args, **kwargs):
+        out = Path(out)
+        if RunDirectory(out).is_run_directory():
+            raise ConfigError(f"{out} is a corrsim iterate run directory; give corrsim simulate a folder of its own")
+        with ExitStack() as stack:
+            if RunDirectory(out.parent).is_run_directory():
+                stack.enter_context(RunDirectory(out.parent).locked())
+            stack.enter_context(RunDirectory(out).locked())
+            return function(study, out, *args, **kwargs)
+
+    return held
+
+
+@_holding_its_folder
 def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=None, restart_at: float = 190.0,
              step: float | None = None, sample_distance: float = 1e-3, summary_length: float = 0.5,
              record_from: float | None = None, rail_surface=None, record_distance: float | None = None,

@@ -9,7 +9,8 @@ take it, so the re-evaluation sees exactly the rail, wheel, inclination and mate
 
 Input files (profiles, a track-model file, a model file, a roughness file) are named in the configuration;
 :meth:`Study.input_hashes` gives their SHA-256 for the run manifest. A vehicle model file is Python code that
-runs: only name files you trust.
+runs: only name files you trust. A study read back from a run directory (``build_study(config, recorded)``,
+:meth:`corrsim.rundir.RunDirectory.study`) takes its wheelsets from the manifest and loads no model at all.
 """
 
 from __future__ import annotations
@@ -50,6 +51,8 @@ def load_vehicle_module(spec: str):
         path = Path(spec)
         if not path.is_file():
             raise ConfigError(f"vehicle model file not found: {spec}")
+        if path.suffix != ".py":
+            raise ConfigError(f"vehicle model file {spec}: a model file is Python source ending in .py")
         mod_spec = importlib.util.spec_from_file_location(path.stem, path)
         module = importlib.util.module_from_spec(mod_spec)
         try:
@@ -79,15 +82,86 @@ def load_vehicle_module(spec: str):
     return module
 
 
+class RecordedVehicle:
+    """The vehicle of a study read from a run directory, as its manifest recorded it: plain data, never code.
+
+    ``corrsim report``, ``plan`` and ``validate --reference-run`` read run directories that may come from someone
+    else. They need the wheelsets (their number, offsets and which were flexible), not the model, so the model the
+    directory's ``config.toml`` names is never imported: a model file or module name planted there cannot run.
+    Building dynamics from it is refused."""
+
+    PARAMETERS: dict = {}
+
+    def __init__(self, spec: str):
+        self.__name__ = spec
+
+    def build(self, builder, parameters):
+        raise ConfigError(f"the vehicle model {self.__name__!r} of a study read from a run directory is not run "
+                          "(reading a run directory never runs code); give the model with --model or --config")
+
+
+def _recorded_wheelsets(recorded, where: str):
+    """(offsets, flexible flags) from a manifest's ``study`` entry, each checked: a damaged one is refused."""
+    offsets = recorded.get("wheelset_offsets") if isinstance(recorded, dict) else None
+    flexible = recorded.get("flexible_wheelsets") if isinstance(recorded, dict) else None
+    if (not isinstance(offsets, list) or not 1 <= len(offsets) <= 64
+            or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in offsets)
+            or not isinstance(flexible, list)
+            or not all(isinstance(w, int) and not isinstance(w, bool) and 1 <= w <= len(offsets) for w in flexible)):
+        raise ConfigError(f"{where}: its manifest.json does not record the vehicle's wheelsets (wheelset_offsets, "
+                          "flexible_wheelsets); the run directory is damaged")
+    return tuple(float(x) for x in offsets), tuple(w + 1 in flexible for w in range(len(offsets)))
+
+
 def _first_line(exc: BaseException) -> str:
     text = str(exc).strip()
     return text.splitlines()[0] if text else type(exc).__name__
 
 
+def _parameter_ranges(module, params: dict, spec: str) -> dict:
+    """The model's optional ``PARAMETER_RANGES`` as {name: :class:`corrsim.config.Range`}, each checked: a
+    parameter of the model whose default is a number or a list of numbers, and (low, high, unit, basis) or
+    (low, high, text) with finite bounds (None: open on that side), low below high."""
+    from .config import Range
+
+    declared = getattr(module, "PARAMETER_RANGES", None)
+    if declared is None:
+        return {}
+    where = f"vehicle model {spec or module.__name__!r}: PARAMETER_RANGES"
+    if not isinstance(declared, dict):
+        raise ConfigError(f"{where} must be a dict {{name: (low, high, unit, basis)}}")
+    out = {}
+    for key, entry in declared.items():
+        if key not in params:
+            raise ConfigError(f"{where} names {key!r}, which is none of its PARAMETERS")
+        default = params[key]
+        items = default if isinstance(default, (list, tuple)) else [default]
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in items):
+            raise ConfigError(f"{where}[{key!r}]: its default {default!r} is not a number or a list of numbers")
+        if not isinstance(entry, (list, tuple)) or len(entry) not in (3, 4):
+            raise ConfigError(f"{where}[{key!r}] must be (low, high, unit, basis) or (low, high, text)")
+        low, high = entry[0], entry[1]
+        bounds = [b for b in (low, high) if b is not None]
+        if not bounds or not all(isinstance(b, (int, float)) and not isinstance(b, bool) and math.isfinite(b)
+                                 for b in bounds) or (len(bounds) == 2 and not low < high):
+            raise ConfigError(f"{where}[{key!r}]: bounds {low!r}, {high!r} must be finite numbers (or None), low "
+                              "below high")
+        out[key] = Range(low, high, *(("", entry[2]) if len(entry) == 3 else entry[2:]))
+    return out
+
+
 def merge_vehicle_parameters(module, overrides: dict, spec: str = "") -> dict:
     """The model's PARAMETERS with the ``[vehicle]`` overrides, each checked against the model's keys and the
-    type (number, list of the same length, bool, string) of its default."""
+    type (number, list of the same length, bool, string) of its default, and, where the model declares
+    ``PARAMETER_RANGES = {name: (low, high, unit, basis)}`` (or ``(low, high, text)``; None for an open side),
+    every value of those parameters, its defaults too, against its physical range. A traffic class's
+    overrides pass here too (each class is a study of its own), so a dry run refuses what its run would."""
     params = dict(module.PARAMETERS)
+    ranges = _parameter_ranges(module, params, spec)
+    for key, value_range in ranges.items():
+        problem = value_range.problem(params[key])
+        if problem:
+            raise ConfigError(f"vehicle model {spec or module.__name__!r}: its default {key}{problem}")
     unknown = [k for k in overrides if k not in params]
     if unknown:
         raise ConfigError(f"vehicle.{unknown[0]}: the model {spec or module.__name__!r} has no such parameter "
@@ -107,6 +181,10 @@ def merge_vehicle_parameters(module, overrides: dict, spec: str = "") -> dict:
         if not ok:
             raise ConfigError(f"vehicle.{key} = {value!r} does not match the model's default {default!r}")
         params[key] = value
+        if key in ranges:
+            problem = ranges[key].problem(value)
+            if problem:
+                raise ConfigError(f"vehicle.{key}{problem}")
     return params
 
 
@@ -338,7 +416,8 @@ class Study:
                 "rails_canted": [bool(r.canted) for r in self.rails], "wheels": [w.name for w in self.wheels],
                 "flexible_wheelsets": [w + 1 for w, f in enumerate(self.flexible_wheelsets) if f],
                 "wheelset_offsets": list(self.wheelset_offsets), "curve": "left" if self.layout.left else "right",
-                "moving_track": self.track_parameters is not None}
+                "moving_track": self.track_parameters is not None,
+                **({"traffic": {cls.name: s.describe() for cls, s in self.traffic}} if self.traffic else {})}
 
 
 def sha256_file(path, what: str = "input file") -> str:
@@ -352,10 +431,14 @@ def sha256_file(path, what: str = "input file") -> str:
     return digest.hexdigest()
 
 
-def build_study(config: Config) -> Study:
+def build_study(config: Config, recorded: dict | None = None, where: str = "") -> Study:
     """Resolve a configuration into a :class:`Study`: read the profiles, load the vehicle model and check its
     parameters, build the layout and the track parameters. Every input error is a :class:`ConfigError`
-    raised before any work is done (contact tables are built on first use)."""
+    raised before any work is done (contact tables are built on first use).
+
+    ``recorded`` (a run manifest's ``study`` entry, read from the run directory ``where``) takes the wheelsets
+    from it instead: the vehicle model is not loaded (:class:`RecordedVehicle`), so reading a run directory never
+    runs code."""
     t, p = config.track, config.profiles
     try:
         layout = TrackLayout(tangent_length=t.tangent_length, transition_length=t.transition_length,
@@ -368,10 +451,16 @@ def build_study(config: Config) -> Study:
     if p.rail_right == p.rail_left and p.mirror_rail_right == p.mirror_rail_left:
         rails = (rails[0], rails[0])            # one profile object: the contact geometry shares its placement
     inclinations = tuple(0.0 if r.canted else t.inclination for r in rails)
-    module = load_vehicle_module(config.study.model)
-    parameters = merge_vehicle_parameters(module, config.vehicle.overrides, config.study.model)
-    builder = describe_vehicle(module, parameters, config.study.model, p.nominal_radius)
-    n = len(builder.wheelsets)
+    if recorded is None:
+        module = load_vehicle_module(config.study.model)
+        parameters = merge_vehicle_parameters(module, config.vehicle.overrides, config.study.model)
+        builder = describe_vehicle(module, parameters, config.study.model, p.nominal_radius)
+        wheelsets = tuple((x, bool(f)) for _, x, f in builder.wheelsets)
+    else:
+        module, parameters = RecordedVehicle(config.study.model), dict(config.vehicle.overrides)
+        offsets, flags = _recorded_wheelsets(recorded, where)
+        wheelsets = tuple(zip(offsets, flags))
+    n = len(wheelsets)
     if p.wheels and len(p.wheels) != n:
         raise ConfigError(f"profiles.wheels lists {len(p.wheels)} wheels; the vehicle has {n} wheelsets")
     wheel_specs = list(p.wheels) if p.wheels else [p.wheel] * n
@@ -382,13 +471,15 @@ def build_study(config: Config) -> Study:
             loaded[spec] = load_profile(spec, "wheel", p.mirror_wheel, p.smoothing,
                                         f"wheels[{w}]" if p.wheels else "wheel")
         wheels.append(loaded[spec])
-    if config.vehicle.flexible_wheelsets:
+    if recorded is not None:
+        flexible = tuple(f for _, f in wheelsets)
+    elif config.vehicle.flexible_wheelsets:
         bad = [w for w in config.vehicle.flexible_wheelsets if w > n]
         if bad:
             raise ConfigError(f"vehicle.flexible_wheelsets: wheelset {bad[0]} does not exist (the vehicle has {n})")
         flexible = tuple(w + 1 in config.vehicle.flexible_wheelsets for w in range(n))
     else:
-        flexible = tuple(bool(f) for _, _, f in builder.wheelsets)
+        flexible = tuple(f for _, f in wheelsets)
     if not config.study.flexible:
         flexible = tuple(False for _ in flexible)
     if any(flexible):
@@ -407,7 +498,7 @@ def build_study(config: Config) -> Study:
     track_parameters = track_parameters_of(config)
     material = (config.material.shear_modulus, config.material.poisson_ratio)
     study = Study(config, layout, rails, inclinations, tuple(wheels), material, track_parameters, module,
-                  parameters, flexible, tuple(float(x) for _, x, _ in builder.wheelsets))
+                  parameters, flexible, tuple(float(x) for x, _ in wheelsets))
     m = config.mesh
     u_max = m.u_min + m.du * (m.nu - 1)
     for name, rail in zip(("rail_left", "rail_right"), rails):
@@ -442,7 +533,13 @@ def build_study(config: Config) -> Study:
         from .config import class_config
 
         try:
-            classes.append((cls, build_study(class_config(config, cls))))
+            if recorded is None:
+                classes.append((cls, build_study(class_config(config, cls))))
+            else:
+                of_class = (recorded.get("traffic") or {}).get(cls.name)
+                if of_class is None and cls.model is None:      # the study's own vehicle
+                    of_class = recorded
+                classes.append((cls, build_study(class_config(config, cls), of_class, where)))
         except ConfigError as exc:
             raise ConfigError(f"traffic class {cls.name!r}: {exc}") from None
     study._cache["traffic"] = tuple(classes)

@@ -20,10 +20,13 @@ from __future__ import annotations
 
 import copy
 import itertools
+import json
 from dataclasses import replace
 from pathlib import Path
 
-from .config import Config, default_run_in_start, load_config
+import numpy as np
+
+from .config import Config, default_run_in_start, directory_name_problem, load_config
 from .errors import ConfigError
 from .store import atomic_write_json
 from .study import build_study
@@ -134,6 +137,9 @@ def plan(base: Config, values: dict, out) -> list:
             del data["section"]["run_in_start"]
         build_study(load_config(None, data))          # validate every combination before any run starts
         label = ",".join(f"{k}={_label_value(v)}" for k, v in chosen.items())
+        problem = directory_name_problem(label)
+        if problem:
+            raise ConfigError(f"the sweep's run directory name {problem}: sweep fewer parameters at once")
         cmd = "corrsim sweep (" + label + ")"
         jobs.append({"config": data, "out": str(Path(out) / label), "values": chosen, "command": cmd})
     outs = [j["out"] for j in jobs]
@@ -207,3 +213,69 @@ def parse_list(text: str | None, kind=float, name: str = "") -> list | None:
 
 
 __all__ = ["plan", "run_sweep", "parse_list", "parse_settings"]
+
+
+# the values a sweep row holds besides its swept ones (run_sweep's table)
+_RESULT_KEYS = ("out", "ok", "error", "dominant_wavelength", "leading_trailing_wear_ratio", "max_wear_depth",
+                "dominant_growth_db", "wear_volume")
+_OPTION_KEYS = ("friction", "speed", "passes", "passes_per_iteration", "seed")
+
+
+def summarise_sweep(path) -> dict:
+    """Per run of a sweep directory (``sweep.json``): its swept values, the leading wheelset's fastest-growing band
+    after its first iteration (the band of the transfer function where 20 log10|1 - N H| is largest, as
+    ``corrsim report`` finds it: :func:`corrsim.spectra.fastest_growth` over every band) and that band's growth
+    in dB, and the run's dominant wavelength; and which parameters vary (more than one value). Each run is read
+    as data (:meth:`RunDirectory.study`: no model code runs)."""
+    from .report import transfer_functions
+    from .rundir import RunDirectory, read_checked_json
+    from .spectra import fastest_growth
+
+    path = Path(path)
+    sweep = read_checked_json(path / "sweep.json", ("runs",), dict, "", "sweep.json")
+    if not isinstance(sweep["runs"], list) or not all(isinstance(r, dict) and isinstance(r.get("out"), str)
+                                                      for r in sweep["runs"]):
+        raise ConfigError(f"{path}/sweep.json is unreadable (its runs are not a list of runs)")
+    rows = []
+    for r in sweep["runs"]:
+        values = {k: v for k, v in r.items() if k in _OPTION_KEYS or ("." in k and k not in _RESULT_KEYS)}
+        row = {"run": Path(r["out"]).name, **values, "ok": bool(r.get("ok"))}
+        if row["ok"]:
+            run = RunDirectory(path / row["run"])        # a sweep's runs lie in its folder: nothing else is read
+            study = run.study()
+            leading = min(study.config.contact.wheelsets)
+            tfs = transfer_functions(study.config, run.path, study.studied_side)
+            band, wl, h = tfs.get(str(leading), (None, None, None))
+            if h is None:
+                raise ConfigError(f"{run.path}: the leading wheelset {leading} wore nothing in iteration 1")
+            ok = np.isfinite(h)
+            entry = {"wavelength": wl[ok], "magnitude": np.abs(h[ok]), "phase": np.angle(h[ok])}
+            growth, wavelength = fastest_growth(entry, study.config.study.passes_per_iteration, 0.0, np.inf)
+            summary = run.read_json("summary.json")
+            row.update({"wheelset": leading, "running_band_u": band, "fastest_band_wavelength": wavelength,
+                        "fastest_band_growth_db": growth,
+                        "dominant_wavelength": summary.get("dominant_wavelength")})
+        rows.append(row)
+    names = sorted({k for row in rows for k in row if k in _OPTION_KEYS or "." in k})
+    varied = [k for k in names if len({json.dumps(row.get(k)) for row in rows}) > 1]
+    return {"sweep": str(path), "parameters": varied, "runs": rows}
+
+
+def sweep_report(path) -> dict:
+    """``corrsim report SWEEP_DIR``: :func:`summarise_sweep` written to ``sweep_summary.json``, and with two
+    varied parameters the map of the fastest-growing band over their plane (``map.png``). Holds the directory's
+    lock while it writes."""
+    from .rundir import RunDirectory
+    from .store import atomic_write_json
+
+    path = Path(path)
+    with RunDirectory(path).locked():
+        summary = summarise_sweep(path)
+        summary["map"] = None
+        if len(summary["parameters"]) == 2 and any(r["ok"] for r in summary["runs"]):
+            from .sweep_figure import draw_sweep_map
+
+            summary["map"] = str(draw_sweep_map(summary, path / "map.png"))
+        atomic_write_json(path / "sweep_summary.json", summary)
+    return summary
+

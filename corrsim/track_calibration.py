@@ -39,6 +39,22 @@ from .errors import ConfigError
 KINDS = ("receptance_peak", "coupled_mode")
 THESIS_TARGETS = Path(__file__).parent / "data" / "thesis_targets.toml"
 
+def check_fitted_ranges(params: TrackParameters, names) -> None:
+    """Raise :class:`InputError` if a fitted parameter (of ``names``) lies outside its physical range, the one
+    a study config holds it to (:data:`corrsim.config.TRACK_MODEL_RANGES`): a fit that ends there has found no
+    track (an unbounded receptance fit to a file of wrong units or nonsense runs off by tens of decades) and is
+    refused, not reported; parameters without a range are not checked."""
+    from .config import TRACK_MODEL_RANGES
+
+    for name in names:
+        if name not in TRACK_MODEL_RANGES:
+            continue
+        problem = TRACK_MODEL_RANGES[name].problem(getattr(params, name))
+        if problem:
+            raise InputError(f"the fitted {name}{problem.replace(' is outside ', ' is outside its physical range ', 1)}: "
+                             "the measurements or targets describe no track this model represents (receptance "
+                             "magnitudes in m/N, phases in degrees?)")
+
 
 @dataclass(frozen=True)
 class EnergyRequirement:
@@ -301,6 +317,7 @@ def targets_report(targets_path, study, out=None, settle_from=None, settle_to=No
         where[k] = {"position": lin["position"], "measured_speed": lin["measured_speed"]}
     result = fit(Evaluator(spec.targets, sources), start, spec.parameters, starts=starts,
                  seed=study.config.study.seed)
+    check_fitted_ranges(result["parameters"], spec.parameters)
 
     def table(results):
         return [{"name": t.name, "kind": t.kind, "target": t.frequency, "tolerance": t.tolerance,

@@ -20,7 +20,6 @@ so most verdicts are on trends and ranges, each stated with its criterion.
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 import time
@@ -202,9 +201,8 @@ def transfer_function_of(run: Path) -> dict:
     the leading one), as ``corrsim report`` draws it."""
     from .report import transfer_functions
     from .rundir import RunDirectory
-    from .study import build_study
 
-    study = build_study(RunDirectory(run).load_config())
+    study = RunDirectory(run).study()
     out = {}
     for w, (_, wl, h) in transfer_functions(study.config, run, study.studied_side).items():
         ok = np.isfinite(h)
@@ -401,9 +399,10 @@ def translation_per_iteration(run: Path, study, wavelength: float) -> list:
     """Shift (m, + in the travelling direction) of the rail roughness's component at ``wavelength`` from each
     iteration to the next: from the change of its phase, wrapped to half a wavelength."""
     from .rail_state import RailState
+    from .rundir import RunDirectory
     from .spectra import kept, rail_line
 
-    specs = json.loads((run / "iterations" / "0001" / "spectra.json").read_text())
+    specs = RunDirectory(run).spectra(1)
     band = specs["band_u"]
     out, previous = [], None
     k = 0
@@ -723,10 +722,8 @@ def _prepare_out(out) -> Path:
 
 def run_validation(out, quick: bool = False, workers: int = 2, reference_run=None) -> dict:
     """Run (or resume) the validation study in ``out``: ``out/report.md``, the figures and ``out/summary.json``
-    (statements, transfer-function peaks, modes, timings). Returns the summary."""
-    import pandas as pd
-
-    from .study import build_study
+    (statements, transfer-function peaks, modes, timings). Returns the summary. Holds ``out``'s lock."""
+    from .rundir import RunDirectory
 
     started = time.perf_counter()
     base = reference_config()
@@ -736,6 +733,15 @@ def run_validation(out, quick: bool = False, workers: int = 2, reference_run=Non
     if not 1 <= workers <= 64:
         raise ConfigError(f"--workers must lie between 1 and 64, got {workers}")
     out = _prepare_out(out)
+    with RunDirectory(out).locked():
+        return _run_validation(out, quick, workers, reference, base, started)
+
+
+def _run_validation(out: Path, quick: bool, workers: int, reference, base: Config, started: float) -> dict:
+    import pandas as pd
+
+    from .study import build_study
+
     jobs = []
     if not quick and reference is None:
         reference = out / "runs" / "reference"
@@ -753,15 +759,15 @@ def run_validation(out, quick: bool = False, workers: int = 2, reference_run=Non
         raise ConfigError(f"{len(failed)} validation run(s) failed, first {failed[0]['key']}: {failed[0]['error']} "
                           f"(finished runs are kept in {out / 'runs'}; run again to resume)")
     call_seconds = {r["key"]: r["seconds"] for r in results}
-    from .rundir import RunDirectory
+    from .rundir import RunDirectory, read_checked_json
 
     # transfer functions and their modes
     studies = {}
     modes, tfs, ratios, growth, speeds = {}, {}, {}, {}, {}
     for case in CASES:
         run = out / "runs" / case.key
-        modes[case.key] = json.loads((run / "modes.json").read_text())["modes"]
-        summary = json.loads((run / "summary.json").read_text())
+        modes[case.key] = read_checked_json(run / "modes.json", ("modes",))["modes"]
+        summary = read_checked_json(run / "summary.json")
         ratios[case.key] = summary.get("leading_trailing_wear_ratio")
         levels = summary.get("growth_per_iteration_db") or [float("nan")]
         growth[case.key] = levels[0]
@@ -786,7 +792,7 @@ def run_validation(out, quick: bool = False, workers: int = 2, reference_run=Non
         study = studies.setdefault(key, build_study(load_config(None, case_config(base, Case(True, mu)).to_dict())))
         history = curving_history(run)
         histories[mu] = history
-        bodies = json.loads((run / "run_in" / "summary.json").read_text()).get("bodies", {})
+        bodies = read_checked_json(run / "run_in" / "summary.json").get("bodies", {})
         steady[mu] = steady_values(history, study, bodies)
         onset[mu] = flange_onset(history, study)
         root_onset[mu] = flange_onset(history, study, angle=ROOT_ANGLE)
@@ -802,7 +808,7 @@ def run_validation(out, quick: bool = False, workers: int = 2, reference_run=Non
     if reference is not None:
         from .iterate import final_summary, load_results
 
-        ref_study = build_study(RunDirectory(reference).load_config())
+        ref_study = RunDirectory(reference).study()
         ref_summary = final_summary(ref_study, RunDirectory(reference), load_results(RunDirectory(reference)))
         dom = ref_summary.get("dominant_wavelength") or 0.04
         shifts = translation_per_iteration(reference, ref_study, dom)
@@ -830,8 +836,8 @@ def run_validation(out, quick: bool = False, workers: int = 2, reference_run=Non
                    "leading_trailing_wear_ratio": long_term["summary"].get("leading_trailing_wear_ratio"),
                    "shift_per_iteration": long_term["shifts"]},
                "figures": figs, "call_seconds": call_seconds,
-               "run_seconds": {k: sum(json.loads((out / "runs" / k / "summary.json").read_text())
-                                      .get("timings", {}).values()) for k in [c.key for c in CASES]},
+               "run_seconds": {k: sum(read_checked_json(out / "runs" / k / "summary.json").get("timings", {}).values())
+                               for k in [c.key for c in CASES]},
                "wall_time_s": time.perf_counter() - started}
     atomic_write_json(out / "summary.json", summary)
     atomic_write_text(out / "report.md", report_markdown(summary))

@@ -40,7 +40,7 @@ import math
 import numpy as np
 
 from contact.errors import ContactGeometryError, ContactGridError, InputError
-from contact.geometry import TrackSetup, wheelset_contact
+from contact.geometry import TrackSetup, check_profile_orientation, wheelset_contact
 from contact.hertz import hertz_from_curvatures
 from contact.kalker import SPIN_OFFSET, Grid, KalkerSolver
 from contact.reevaluate import inclined_lateral
@@ -88,6 +88,7 @@ def parse_wheel_rail(data: dict, source: str) -> dict:
                            taping_line_offset=_float(geo, "taping_line_offset", source + ": geometry",
                                                      defaults.taping_line_offset),
                            gauge_depth=_float(geo, "gauge_depth", source + ": geometry", defaults.gauge_depth))
+        check_profile_orientation(setup)          # a wheel file given as the rail, a rail as the wheel, mirrored
     except InputError as exc:
         raise ConfigError(f"{source}: {exc}") from None
     shift = _float(geo, "lateral_shift", source + ": geometry", 0.0)

@@ -10,6 +10,8 @@ from models import c20
 
 PARAMETERS = dict(c20.PARAMETERS, half_wheelbase=1.10, primary_stiffness=(40e6, 8e6, 1.2e6, 0.0, 0.0, 0.0),
                   flexible_leading_bogie=False)
+# the same car, the same physical ranges of its parameters (checked when a study is built)
+PARAMETER_RANGES = c20.PARAMETER_RANGES
 
 
 def build(builder, parameters):

@@ -225,7 +225,9 @@ def load_state(system: SimulationSystem, path, fingerprint: dict | None = None) 
     import json
 
     from contact.errors import InputError
+    from contact.files import check_input_file
 
+    check_input_file(path, "restart state", "array")
     try:
         with np.load(path, allow_pickle=False) as z:
             version = int(z["version"])

@@ -375,6 +375,12 @@ CALIBRATED = ("rail_mass", "sleeper_mass", "pad_stiffness_vertical", "pad_dampin
               "ballast_damping_lateral", "rail_ground_stiffness_lateral", "rail_ground_stiffness_roll")
 
 
+def fitted_names(vertical: bool, lateral: bool, names=CALIBRATED) -> list:
+    """The parameters of ``names`` a receptance fit moves with a vertical and/or a lateral measurement: those of
+    the directions measured (a parameter named for the other direction is kept)."""
+    return [n for n in names if (vertical or "vertical" not in n) and (lateral or "lateral" not in n)]
+
+
 def calibrate(frequencies, vertical=None, lateral=None, start: TrackParameters | None = None,
               names=CALIBRATED):
     """Fit track parameters to measured direct receptances (complex m/N at ``frequencies`` Hz).
@@ -388,8 +394,15 @@ def calibrate(frequencies, vertical=None, lateral=None, start: TrackParameters |
     f = np.asarray(frequencies, dtype=float)
     if vertical is None and lateral is None:
         raise InputError("calibration needs a vertical or a lateral receptance")
-    used = [n for n in names if (vertical is not None or "vertical" not in n)
-            and (lateral is not None or "lateral" not in n)]
+    used = fitted_names(vertical is not None, lateral is not None, names)
+    # each frequency gives two values per measured direction (log magnitude and phase): a fit needs at least as
+    # many values as parameters (fewer leave a parameter undetermined; the least-squares method refuses them)
+    directions = (vertical is not None) + (lateral is not None)
+    needed = math.ceil(len(used) / (2 * directions))
+    if np.unique(f).size < needed:
+        raise InputError(f"a receptance fit of {len(used)} track parameters needs at least {needed} frequencies "
+                         f"(each gives a magnitude and a phase per direction, at least as many values as "
+                         f"parameters), got {np.unique(f).size}")
     x0 = np.log([getattr(start, n) for n in used])
 
     def params(x):
@@ -415,6 +428,9 @@ def read_receptance_csv(path):
     lateral_phase``. Returns (frequencies, vertical or None, lateral or None) with complex receptances."""
     import pandas as pd
 
+    from contact.files import check_input_file
+
+    check_input_file(path, "receptance file", "table")
     try:
         df = pd.read_csv(path, comment="#")
     except (OSError, ValueError, UnicodeDecodeError) as exc:
@@ -424,6 +440,11 @@ def read_receptance_csv(path):
         raise InputError(f"{path}: needs a 'frequency' column (Hz)")
 
     def numbers(column):
+        # real numbers only: pandas reads True/False as booleans, which would pass as 1 and 0
+        values = df[column]
+        if values.dtype.kind == "b" or (values.dtype.kind == "O" and any(isinstance(v, (bool, np.bool_))
+                                                                          for v in values)):
+            raise InputError(f"{path}: column {column!r} holds values that are not numbers (True/False)")
         try:
             return df[column].to_numpy(float)
         except (TypeError, ValueError):

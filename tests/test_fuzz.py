@@ -11,6 +11,7 @@ from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from cli import main
+from test_hostile import _finished_iteration, _prepared_run
 
 SETTINGS = settings(max_examples=150, deadline=None, derandomize=True, database=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
@@ -146,3 +147,44 @@ def test_generated_roughness_options(option, value, tmp_path_factory):
     args = ["roughness", "generate", option, value, "--out", str(out)]
     args += ["--amplitudes", "1e-6"] if option == "--wavelengths" else ["--iso3095"]
     _clean(CliRunner().invoke(main, args))
+
+
+# damaged run-directory files: what a crash, a disk or a hostile sender could leave in place of each file
+RUN_FILES = ["manifest.json", "config.toml", "iterations/0001/summary.json", "iterations/0001/spectra.json",
+             "iterations/0001/rail.npz", "iterations/0001/wear.npz", "iterations/0000/rail.npz"]
+JSON_VALUES = st.recursive(st.one_of(st.none(), st.booleans(), NUMBERS, st.text(max_size=6)),
+                           lambda inner: st.one_of(st.lists(inner, max_size=3),
+                                                   st.dictionaries(st.sampled_from(["band_u", "runs", "study", "x"]),
+                                                                   inner, max_size=3)), max_leaves=6)
+
+
+_PRISTINE = {}
+
+
+@settings(max_examples=80, deadline=None, derandomize=True, database=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@given(name=st.sampled_from(RUN_FILES), kind=st.sampled_from(["bytes", "json", "truncated"]),
+       data=st.binary(max_size=64), value=JSON_VALUES, cut=st.floats(0.0, 1.0))
+def test_damaged_run_directory_files_under_report_and_plan(name, kind, data, value, cut, tmp_path_factory):
+    """One file of a finished two-iteration run replaced by random bytes, a random JSON value or a truncation of
+    itself: report and plan either work or give one error line."""
+    import json
+    import shutil
+
+    if "run" not in _PRISTINE:                 # one finished run, copied for every example
+        out, _ = _prepared_run(tmp_path_factory.mktemp("pristine"))
+        it = _finished_iteration(out)
+        shutil.copytree(it, out / "iterations" / "0002")
+        _PRISTINE["run"] = out
+    run = tmp_path_factory.mktemp("damaged") / "run"
+    shutil.copytree(_PRISTINE["run"], run)
+    target = run / name
+    original = target.read_bytes()
+    if kind == "bytes":
+        target.write_bytes(data)
+    elif kind == "json":
+        target.write_text(json.dumps(value, allow_nan=True))
+    else:
+        target.write_bytes(original[: int(cut * len(original))])
+    _clean(CliRunner().invoke(main, ["report", str(run)]))
+    _clean(CliRunner().invoke(main, ["plan", str(run), "--limit", "level:-10"]))

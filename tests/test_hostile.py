@@ -68,7 +68,9 @@ def test_a_contact_case_with_an_absurd_modulus_is_refused_not_written_as_infinit
     case = (ROOT / "examples" / "contact_case.toml").read_text().replace("shear_modulus = 8.2e10",
                                                                           "shear_modulus = 1e-300")
     (tmp_path / "c.toml").write_text(case)
-    _fails_cleanly(["contact", "solve", str(tmp_path / "c.toml"), "--json"], "non-finite result")
+    # refused by the physical range of the modulus (1-1000 GPa) before anything is solved
+    _fails_cleanly(["contact", "solve", str(tmp_path / "c.toml"), "--json"],
+                   "material.shear_modulus must lie between 1 GPa and 1000 GPa")
 
 
 @pytest.mark.skipif(not PROFILES.is_dir(), reason="reference profiles not present")
@@ -156,15 +158,15 @@ def test_damaged_files_of_a_finished_run(tmp_path):
     _fails_cleanly(["report", str(out)], "cannot read iterations/0001/summary.json")
 
 
-def test_a_damaged_wear_file_under_report(tmp_path):
-    """A complete-looking iteration whose wear.npz is truncated: corrsim report gives an error line."""
+def _finished_iteration(out: Path):
+    """A complete-looking first iteration in the prepared run ``out`` (no dynamics): the rail, spectra, summary
+    (with the section speed) and wear files as ``corrsim iterate`` writes them; returns its folder."""
     from corrsim.config import load_config
     from corrsim.iterate import IterationResult
     from corrsim.rail_state import RailState
     from corrsim.spectra import spectra
     from corrsim.store import atomic_write_json
 
-    out, _ = _prepared_run(tmp_path)
     config = load_config(out / "config.toml")
     rail = RailState.load(out / "iterations" / "0000" / "rail.npz")
     it = out / "iterations" / "0001"
@@ -173,8 +175,15 @@ def test_a_damaged_wear_file_under_report(tmp_path):
     atomic_write_json(it / "spectra.json", spectra(rail, 0, 0.0, config.roughness.shortest, config.roughness.longest))
     result = IterationResult(1, 2000, "left", {"1": 1e-10}, 1e-10, 1e-6, 0.0, 10, 0, 0, 0, 1e9,
                              {"dynamics_s": 1.0, "reevaluation_s": 1.0})
-    atomic_write_json(it / "summary.json", result.to_dict())
+    atomic_write_json(it / "summary.json", dict(result.to_dict(), section_speed={"mean": 30 / 3.6}))
     np.savez(it / "wear.npz", wheelset1=np.zeros((rail.x.size, rail.u.size)), u=rail.u, x=rail.x)
+    return it
+
+
+def test_a_damaged_wear_file_under_report(tmp_path):
+    """A complete-looking iteration whose wear.npz is truncated: corrsim report gives an error line."""
+    out, _ = _prepared_run(tmp_path)
+    it = _finished_iteration(out)
     data = (it / "wear.npz").read_bytes()
     (it / "wear.npz").write_bytes(data[: len(data) // 2])
     _fails_cleanly(["report", str(out)], "cannot read wear file")

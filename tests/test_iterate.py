@@ -1,6 +1,7 @@
 """corrsim iterate end to end on a short section: outputs, resume after a kill, bad input, report."""
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -427,3 +428,31 @@ def test_reevaluation_beside_the_dynamics_equals_the_whole_sequence(small_config
     monkeypatch.setattr(reevaluation, "WARM_UP_AREAS", 0)
     cold = worn(_streamed(study, contacts, rail, side)[0])
     assert max(np.abs(cold[w] - r.depth).max() / np.abs(r.depth).max() for w, r in whole.items()) > 1e-3
+
+
+def test_a_two_by_two_sweep_report_gives_each_runs_fastest_band_and_the_map(small_config, tmp_path):
+    """corrsim sweep over two track parameters (2 x 2, one iteration each), then corrsim report on the sweep
+    directory: sweep_summary.json holds each run's swept values, its leading wheelset's fastest-growing band and
+    growth, the same as corrsim report on that run finds; map.png is drawn."""
+    out = tmp_path / "sweep"
+    res = CliRunner().invoke(main, ["sweep", "--config", str(small_config), "--passes", "2000", "--workers", "2",
+                                    "--set", "track_model.ballast_stiffness_lateral=70e6,139e6",
+                                    "--set", "track_model.rail_ground_stiffness_roll=4e5,1.17e6", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    res = CliRunner().invoke(main, ["report", str(out)])
+    assert res.exit_code == 0, res.output
+    summary = json.loads((out / "sweep_summary.json").read_text())
+    assert summary["parameters"] == ["track_model.ballast_stiffness_lateral", "track_model.rail_ground_stiffness_roll"]
+    assert len(summary["runs"]) == 4
+    pairs = {(r["track_model.ballast_stiffness_lateral"], r["track_model.rail_ground_stiffness_roll"])
+             for r in summary["runs"]}
+    assert pairs == {(a, b) for a in (70e6, 139e6) for b in (4e5, 1.17e6)}
+    run = summary["runs"][0]
+    assert 0.02 <= run["fastest_band_wavelength"] <= 0.64 and math.isfinite(run["fastest_band_growth_db"])
+    res = CliRunner().invoke(main, ["report", str(out / run["run"])])      # the run's own report agrees
+    assert res.exit_code == 0, res.output
+    own = json.loads((out / run["run"] / "report" / "summary.json").read_text())["transfer_function_peaks"]["1"]
+    assert own["fastest_growing"]["wavelength"] == pytest.approx(run["fastest_band_wavelength"], rel=1e-12)
+    assert own["fastest_growing"]["growth_db_per_iteration"] == pytest.approx(run["fastest_band_growth_db"],
+                                                                              rel=1e-12)
+    assert (out / "map.png").stat().st_size > 10_000
