@@ -49,6 +49,10 @@ CROWN_HALF_WIDTH = 0.010                 # m: the rail crown, |u| below this (50
 TIE_TOLERANCE = 0.05                     # frequency x wavelength = speed within 5 % (the issue's criterion)
 MIN_OWN_ENERGY = 0.3                     # a mode of a wheelset's subsystem: this much energy in it and its track
 PEAK_PROMINENCE = math.log(1.25)         # a distinct TF peak rises 25 % above the valleys beside it
+ABOUT = 0.10                             # the thesis' "about" a number: within +/-10 % of it (issue 25)
+ABOUT_POSITION = 10.0                    # m: "at about 110 m" along the track: within +/-10 m
+STEADY_TOLERANCE = 0.05                  # steady curving: yaw and creepages within 5 % of their steady values
+SATURATION_SPAN = 5                      # iterations compared at the start and the end of the long run
 
 
 @dataclass(frozen=True)
@@ -160,12 +164,18 @@ def tie_mode(frequency: float, modes: list, wheelset: int = 1, tolerance: float 
     return best
 
 
-def tf_peaks(wavelength, magnitude, speed: float, modes=None, wheelset: int = 1, n: int = 6, phase=None,
-             passes: int | None = None) -> list:
-    """Distinct peaks of a TF magnitude over 1/12-octave bands (wavelength in m, any order): local maxima whose
-    prominence on a log scale is at least :data:`PEAK_PROMINENCE` (scipy.signal.find_peaks), largest first, at
-    most ``n``; each {wavelength (m), frequency (Hz) = speed / wavelength, magnitude, coupled_mode (Hz or
-    None)}. Given the TF's ``phase`` (rad) and the ``passes`` of an iteration, each peak also holds its phase
+def about(value, target: float, window: float = ABOUT) -> bool:
+    """Whether ``value`` is "about" ``target`` in the thesis' words: within +/- ``window`` (relative)."""
+    return value is not None and abs(value / target - 1.0) <= window
+
+
+def tf_peaks(wavelength, magnitude, speed: float, modes=None, wheelset: int = 1, n: int | None = None,
+             phase=None, passes: int | None = None, prominence: float = PEAK_PROMINENCE) -> list:
+    """Peaks of a TF magnitude over 1/12-octave bands (wavelength in m, any order): local maxima whose
+    prominence on a log scale is at least ``prominence`` (default :data:`PEAK_PROMINENCE`, a distinct peak; 0:
+    every local maximum; scipy.signal.find_peaks), largest first, all of them unless ``n`` is given; each
+    {wavelength (m), frequency (Hz) = speed / wavelength, magnitude, prominence_db (its height above the higher
+    of the valleys beside it, 20 log10), coupled_mode (Hz or None)}. Given the TF's ``phase`` (rad) and the ``passes`` of an iteration, each peak also holds its phase
     (rad) and ``growth_db``: what this wheelset's wear alone does to the band in one iteration,
     20 log10 |1 - passes H| (dB). The rail loses passes H R, so a band grows where cos(phase) < passes |H| / 2:
     for passes |H| << 1, only a phase beyond about +/-90 degrees (wear in the troughs) makes a peak grow, and a
@@ -181,12 +191,14 @@ def tf_peaks(wavelength, magnitude, speed: float, modes=None, wheelset: int = 1,
     wl, mag, ph = wl[order], mag[order], ph[order]
     if mag.size < 3:
         return []
-    idx, _ = find_peaks(np.log(mag), prominence=PEAK_PROMINENCE)
+    idx, props = find_peaks(np.log(mag), prominence=prominence if prominence > 0 else (None, None))
+    prominent = dict(zip(idx, props["prominences"]))
     idx = sorted(idx, key=lambda i: -mag[i])[:n]
     out = []
     for i in idx:
         f = speed / wl[i]
         peak = {"wavelength": float(wl[i]), "frequency": float(f), "magnitude": float(mag[i]),
+                "prominence_db": float(20.0 / math.log(10.0) * prominent[i]),
                 "coupled_mode": tie_mode(f, modes or [], wheelset)}
         if phase is not None and passes:
             peak["phase"] = float(ph[i])
@@ -295,6 +307,29 @@ def steady_values(history, study, body_yaws: dict | None = None, span=STEADY_RAN
     if body_yaws:
         out["bogie1_under_steering_yaw"] = float(-turn * body_yaws.get("bogie1", {}).get("yaw", np.nan))
     return out
+
+
+def steady_onset(history, study, wheelset: int = 1, tolerance: float = STEADY_TOLERANCE, span=STEADY_RANGE,
+                 bin_length: float = 0.5, after: float = 100.0) -> float | None:
+    """Track position (m) from which the wheelset curves steadily: the first 0.5 m bin (beyond ``after``) from
+    which every later bin's yaw and low-rail creepages xi and eta lie within ``tolerance`` (relative) of their
+    means over ``span`` (the steady values); None if the steady span holds no samples."""
+    low = ("left", "right")[study.low_side]
+    h = history[(history.wheelset == wheelset) & (history.side == low) & (history.s >= after)]
+    if len(h) == 0:
+        return None
+    ss = h[(h.s >= span[0]) & (h.s <= span[1])]
+    if len(ss) == 0:
+        return None
+    bins = np.floor(h.s.to_numpy() / bin_length)
+    means = h.assign(bin=bins).groupby("bin")[["yaw", "xi", "eta"]].mean().sort_index()
+    off = np.zeros(len(means), dtype=bool)
+    for q in ("yaw", "xi", "eta"):
+        target = float(ss[q].mean())
+        off |= np.abs(means[q].to_numpy() - target) > tolerance * abs(target)
+    last_off = np.flatnonzero(off[means.index.to_numpy() * bin_length < span[1]])
+    start = 0 if last_off.size == 0 else int(last_off[-1]) + 1
+    return float(means.index[start] * bin_length) if start < len(means) else None
 
 
 def flange_onset(history, study, wheelset: int = 1, angle: float = FLANGE_ANGLE) -> float | None:
@@ -419,14 +454,19 @@ def translation_per_iteration(run: Path, study, wavelength: float) -> list:
 
 
 # ---------------------------------------------------------------------------------------------------- statements
-def _row(figure, statement, thesis, corrsim, holds):
+def _row(figure, statement, thesis, corrsim, holds, criterion: str, added_after_runs: bool = False):
+    """One statement: the thesis' figure and words, what corrsim found, the ``criterion`` that decides it (set
+    before the runs it is judged on, unless ``added_after_runs``) and whether it holds (None: not assessed)."""
     return {"figure": figure, "statement": statement, "thesis": thesis, "corrsim": corrsim,
+            "criterion": criterion, "added_after_runs": bool(added_after_runs),
             "holds": None if holds is None else bool(holds)}
 
 
-def curving_statements(steady: dict, onset: dict, root_onset: dict | None = None) -> list:
-    """Rows for figs. 4.2-4.5 from :func:`steady_values` per friction ({0.2: ..., 0.6: ...}) and the flange
-    onset (and gauge-corner onset) of the leading wheelset per friction."""
+def curving_statements(steady: dict, onset: dict, root_onset: dict | None = None,
+                       steady_from: dict | None = None) -> list:
+    """Rows for figs. 4.2-4.5 from :func:`steady_values` per friction ({0.2: ..., 0.6: ...}), the flange
+    onset (and gauge-corner onset) of the leading wheelset per friction and, given, where it curves steadily
+    (:func:`steady_onset`) per friction."""
     lo, hi = steady[0.2], steady[0.6]
     rows = []
     on = onset.get(0.6)
@@ -435,71 +475,109 @@ def curving_statements(steady: dict, onset: dict, root_onset: dict | None = None
     def at(v):
         return f"{v:.1f} m" if v is not None else "nowhere"
 
-    rows.append(_row("4.2", "the leading wheelset develops a flange contact on the high rail in the transition "
-                     "curve (100-150 m)", "at about 110 m",
+    if steady_from is not None:
+        pos = {mu: steady_from.get(mu) for mu in (0.2, 0.6)}
+        rows.append(_row("4.2", "steady-state curving is reached in the circular curve at about 170 m",
+                         '"until steady-state curving is achieved in the circular curve at approximate '
+                         'longitudinal coordinate 170 m"',
+                         f"leading wheelset steady from {at(pos[0.6])} (mu 0.6), {at(pos[0.2])} (mu 0.2)",
+                         all(p is not None and abs(p - 170.0) <= ABOUT_POSITION for p in pos.values()),
+                         f"from that position on, the leading wheelset's yaw and low-rail xi and eta (0.5 m means) "
+                         f"stay within {100 * STEADY_TOLERANCE:.0f} % of their steady values ({STEADY_RANGE[0]:g}-"
+                         f"{STEADY_RANGE[1]:g} m); the position lies within 170 +/- {ABOUT_POSITION:g} m at both "
+                         "frictions"))
+    rows.append(_row("4.2", "the leading wheelset develops a flange contact on the high rail at about 110 m",
+                     '"At approximate longitudinal track coordinate 110 m a flange contact is developed for the '
+                     'leading wheelset"',
                      f"flange patch (> {FLANGE_ANGLE} rad) from {at(on)} (mu 0.6), {at(onset.get(0.2))} (mu 0.2); "
                      f"gauge corner / flange root (> {ROOT_ANGLE} rad) from {at(root.get(0.6))}, {at(root.get(0.2))}",
-                     on is not None and 100.0 <= on <= 150.0))
+                     on is not None and abs(on - 110.0) <= ABOUT_POSITION,
+                     f"the high-rail wheel's patch steeper than {FLANGE_ANGLE} rad, kept over the next 5 m, starts "
+                     f"within 110 +/- {ABOUT_POSITION:g} m at mu 0.6 (was: anywhere in the transition, 100-150 m)"))
     rows.append(_row("4.2", "higher friction displaces the leading wheelset further towards the high rail "
-                     "(severer flange contact)", "further at mu 0.6",
+                     "(severer flange contact)", '"the flange contact is much more severe if friction is increased, '
+                     'corresponding to a further displacement of the leading wheelset towards the high rail"',
                      f"{hi[1]['lateral_to_high'] * 1e3:.2f} mm (mu 0.6) vs {lo[1]['lateral_to_high'] * 1e3:.2f} mm "
                      f"towards the high rail; largest high-rail contact angle {hi[1]['high']['max_angle']:.2f} vs "
                      f"{lo[1]['high']['max_angle']:.2f} rad",
-                     hi[1]["lateral_to_high"] > lo[1]["lateral_to_high"]))
+                     hi[1]["lateral_to_high"] > lo[1]["lateral_to_high"],
+                     "the leading wheelset's steady lateral position towards the high rail is larger at mu 0.6 "
+                     "than at mu 0.2"))
     worst = max(abs(steady[mu][1][r]["normal_force"] / steady[mu][2][r]["normal_force"] - 1)
                 for mu in (0.2, 0.6) for r in ("low", "high"))
-    rows.append(_row("4.2", "the normal forces are relatively similar for the two axles", "similar",
+    rows.append(_row("4.2", "the normal forces are relatively similar for the two axles",
+                     '"the magnitudes of the forces are relatively similar for the two axles"',
                      f"leading/trailing differ by at most {100 * worst:.0f} % (low and high rail, both mu)",
-                     worst <= 0.25))
+                     worst <= 0.25, "steady normal forces of the leading and trailing wheelsets differ by at most "
+                     "25 % on each rail at both frictions"))
     worst_mu = max(abs(hi[w][r]["normal_force"] / lo[w][r]["normal_force"] - 1) for w in (1, 2)
                    for r in ("low", "high"))
-    rows.append(_row("4.2", "the influence of friction on the normal forces is small", "small",
+    rows.append(_row("4.2", "the influence of friction on the normal forces is small",
+                     '"the influence of friction coefficient on normal forces is small"',
                      f"mu 0.6 against 0.2: at most {100 * worst_mu:.0f} % (both axles, both rails)",
-                     worst_mu <= 0.10))
+                     worst_mu <= 0.10, "steady normal forces at mu 0.6 and 0.2 differ by at most 10 % (both "
+                     "wheelsets, both rails)"))
 
     def size(entry):
         return math.hypot(entry["low"]["xi"], entry["low"]["eta"])
 
-    rows.append(_row("4.3", "the leading wheelset's low-rail creepages exceed the trailing's", "larger for leading",
+    rows.append(_row("4.3", "the leading wheelset's low-rail creepages exceed the trailing's",
+                     '"the creepages for the leading wheelset on the low rail exceeds those obtained for the '
+                     'trailing wheelset"',
                      "; ".join(f"mu {mu}: |(xi, eta)| {size(steady[mu][1]):.4f} vs {size(steady[mu][2]):.4f}"
                                for mu in (0.2, 0.6)),
-                     all(size(steady[mu][1]) > size(steady[mu][2]) for mu in (0.2, 0.6))))
+                     all(size(steady[mu][1]) > size(steady[mu][2]) for mu in (0.2, 0.6)),
+                     "|(xi, eta)| of the steady low-rail contact larger for the leading wheelset at both frictions"))
     rows.append(_row("4.3", "higher friction reduces the leading wheelset's low-rail longitudinal creepage",
-                     "xi lower at mu 0.6",
+                     '"an increased friction will reduce longitudinal creepage"',
                      f"xi {hi[1]['low']['xi']:.4f} (mu 0.6) vs {lo[1]['low']['xi']:.4f} (mu 0.2)",
-                     hi[1]["low"]["xi"] < lo[1]["low"]["xi"]))
+                     hi[1]["low"]["xi"] < lo[1]["low"]["xi"], "steady low-rail xi (thesis signs) lower at mu 0.6"))
     rows.append(_row("4.3", "higher friction increases the leading wheelset's low-rail lateral creepage",
-                     "eta higher at mu 0.6",
+                     '"and increase lateral creepage"',
                      f"eta {hi[1]['low']['eta']:.4f} (mu 0.6) vs {lo[1]['low']['eta']:.4f} (mu 0.2)",
-                     hi[1]["low"]["eta"] > lo[1]["low"]["eta"]))
+                     hi[1]["low"]["eta"] > lo[1]["low"]["eta"], "steady low-rail eta (thesis signs) higher at mu 0.6"))
     rows.append(_row("4.4", "the leading wheelset's low-rail contact lies on the rail crown at both frictions",
-                     "on the crown", f"u = {hi[1]['low']['u'] * 1e3:+.1f} mm (mu 0.6), {lo[1]['low']['u'] * 1e3:+.1f} mm "
-                     f"(mu 0.2); crown |u| < {CROWN_HALF_WIDTH * 1e3:.0f} mm",
-                     all(abs(steady[mu][1]["low"]["u"]) < CROWN_HALF_WIDTH for mu in (0.2, 0.6))))
+                     '"For both levels of friction the contact position on the low rail for the leading wheelset is '
+                     'seen to occur on the rail crown"',
+                     f"u = {hi[1]['low']['u'] * 1e3:+.1f} mm (mu 0.6), {lo[1]['low']['u'] * 1e3:+.1f} mm (mu 0.2)",
+                     all(abs(steady[mu][1]["low"]["u"]) < CROWN_HALF_WIDTH for mu in (0.2, 0.6)),
+                     f"the steady contact position |u| < {CROWN_HALF_WIDTH * 1e3:.0f} mm at both frictions"))
     rows.append(_row("4.4", "at mu 0.2 the trailing wheelset is displaced towards the low rail, its low-rail "
-                     "contact towards the gauge face", "towards the gauge face",
+                     "contact towards the gauge face", '"For friction coefficient 0.2 the trailing wheelset is '
+                     'displaced towards the low rail (not shown here) corresponding to a lateral contact position '
+                     'towards the rail gauge face"',
                      f"lateral {-lo[2]['lateral_to_high'] * 1e3:+.2f} mm towards the low rail, u = "
                      f"{lo[2]['low']['u'] * 1e3:+.1f} mm (mu 0.6: {hi[2]['low']['u'] * 1e3:+.1f} mm)",
-                     lo[2]["lateral_to_high"] < 0 and lo[2]["low"]["u"] < -CROWN_HALF_WIDTH))
-    rows.append(_row("4.5", "the leading wheelset has a large under-steering yaw angle", "large under-steering",
+                     lo[2]["lateral_to_high"] < 0 and lo[2]["low"]["u"] < -CROWN_HALF_WIDTH,
+                     f"at mu 0.2 the trailing wheelset's steady lateral position is towards the low rail and its "
+                     f"contact lies beyond the crown towards the gauge face (u < -{CROWN_HALF_WIDTH * 1e3:.0f} mm)"))
+    rows.append(_row("4.5", "the leading wheelset has a large under-steering yaw angle",
+                     '"The leading wheelset has a large under-steering yaw angle"',
                      f"{hi[1]['under_steering_yaw'] * 1e3:.1f} mrad (mu 0.6), {lo[1]['under_steering_yaw'] * 1e3:.1f} "
-                     "mrad (mu 0.2)", hi[1]["under_steering_yaw"] > 0.005 and lo[1]["under_steering_yaw"] > 0.005))
+                     "mrad (mu 0.2)", hi[1]["under_steering_yaw"] > 0.005 and lo[1]["under_steering_yaw"] > 0.005,
+                     "steady under-steering yaw above 5 mrad at both frictions"))
     ratio = max(abs(steady[mu][2]["under_steering_yaw"] / steady[mu][1]["under_steering_yaw"]) for mu in (0.2, 0.6))
-    rows.append(_row("4.5", "the trailing wheelset steers almost radially", "almost radial",
+    rows.append(_row("4.5", "the trailing wheelset steers almost radially",
+                     '"the trailing wheelset has an almost radial steering position"',
                      f"{hi[2]['under_steering_yaw'] * 1e3:+.1f} mrad (mu 0.6), {lo[2]['under_steering_yaw'] * 1e3:+.1f} "
-                     f"mrad (mu 0.2): at most {100 * ratio:.0f} % of the leading's", ratio < 0.3))
+                     f"mrad (mu 0.2): at most {100 * ratio:.0f} % of the leading's", ratio < 0.3,
+                     "the trailing wheelset's steady yaw at most 30 % of the leading's at both frictions"))
     if "bogie1_under_steering_yaw" in hi:
         half = [steady[mu]["bogie1_under_steering_yaw"] / steady[mu][1]["under_steering_yaw"] for mu in (0.2, 0.6)]
         rows.append(_row("4.5", "the bogie frame has about half the leading wheelset's under-steering",
-                         "about half", f"{half[1]:.2f} (mu 0.6), {half[0]:.2f} (mu 0.2) of the leading wheelset's",
-                         all(0.35 <= h <= 0.65 for h in half)))
+                         '"The bogie has about half as much under-steering as the leading wheelset"',
+                         f"{half[1]:.2f} (mu 0.6), {half[0]:.2f} (mu 0.2) of the leading wheelset's",
+                         all(about(h, 0.5) for h in half),
+                         f"the bogie frame's steady under-steering is 0.5 +/- {100 * ABOUT:.0f} % of the leading "
+                         "wheelset's at both frictions (was: 0.35-0.65)"))
         rows.append(_row("4.5", "lower friction increases the yaw of the leading wheelset and of the bogie frame",
-                         "larger at mu 0.2",
+                         '"Lowering the friction increases the yaw angle of the leading wheelset and the bogie frame"',
                          f"wheelset {lo[1]['under_steering_yaw'] * 1e3:.1f} vs {hi[1]['under_steering_yaw'] * 1e3:.1f} "
                          f"mrad, frame {lo['bogie1_under_steering_yaw'] * 1e3:.1f} vs "
                          f"{hi['bogie1_under_steering_yaw'] * 1e3:.1f} mrad",
                          lo[1]["under_steering_yaw"] > hi[1]["under_steering_yaw"]
-                         and lo["bogie1_under_steering_yaw"] > hi["bogie1_under_steering_yaw"]))
+                         and lo["bogie1_under_steering_yaw"] > hi["bogie1_under_steering_yaw"],
+                         "steady under-steering of the leading wheelset and of the bogie frame larger at mu 0.2"))
     return rows
 
 
@@ -512,10 +590,33 @@ def _find_mode(modes: list, low: float, high: float, score) -> dict | None:
     return max(cands, key=score) if cands else None
 
 
+# the mode groups the thesis names (figs. 4.6-4.7, section 4.3.2), by their energy shares in the leading wheelset
+# and its track (``corrsim modes coupled`` rows); a TF peak is "tied" to a mode of its group only
+MODE_GROUPS = {
+    "P2": ("wheelset, rails and sleeper on the ballast: track1 vertical + wheelset1 z >= 30 %",
+           lambda m: _energy(m, "track1 vertical") + _energy(m, "wheelset1 z") >= 0.3),
+    "first symmetric bending": ("the first symmetric bending >= 30 %",
+                                lambda m: _energy(m, "wheelset1", "first symmetric bending") >= 0.3),
+    "track lateral with the first antisymmetric bending": (
+        "track1 lateral >= 20 % and the first antisymmetric bending >= 10 %",
+        lambda m: _energy(m, "track1 lateral") >= 0.2 and _energy(m, "wheelset1", "first antisymmetric bending") >= 0.1),
+    "rigid 185 Hz track modes": ("track1 lateral + vertical >= 30 %", lambda m: _energy(m, "track1") >= 0.3),
+}
+
+
+def tie_group(frequency: float, modes: list, group: str, tolerance: float = TIE_TOLERANCE):
+    """The mode of ``group`` (:data:`MODE_GROUPS`) nearest to ``frequency`` (Hz) within ``tolerance``
+    (relative), or None: the mode group the thesis names for a peak, not the nearest mode of any kind."""
+    test = MODE_GROUPS[group][1]
+    cands = [m for m in modes if test(m) and abs(m["frequency"] / frequency - 1.0) <= tolerance]
+    return min(cands, key=lambda m: abs(m["frequency"] - frequency)) if cands else None
+
+
 def mode_statements(rigid: list, flexible: list) -> list:
     """Rows for figs. 4.6-4.7 from the coupled modes (``corrsim modes coupled`` rows) of the rigid and
-    flexible mu 0.6 cases."""
+    flexible mu 0.6 cases. Each named frequency is "about" the thesis' number: within +/- :data:`ABOUT`."""
     rows = []
+    pct = f"+/- {100 * ABOUT:.0f} %"
 
     def desc(m, *parts):
         if m is None:
@@ -523,181 +624,328 @@ def mode_statements(rigid: list, flexible: list) -> list:
         shares = ", ".join(f"{p} {100 * _energy(m, *p.split('|')):.0f} %" for p in parts)
         return f"{m['frequency']:.1f} Hz, zeta {m['damping_ratio']:.3f}, share {m['contact_share']:.3f}; {shares}"
 
-    p2 = _find_mode(rigid, 35.0, 70.0, lambda m: _energy(m, "track1 vertical") + _energy(m, "wheelset1 z"))
+    def window(f):
+        return f * (1 - ABOUT), f * (1 + ABOUT)
+
+    p2 = _find_mode(rigid, *window(50.0), lambda m: _energy(m, "track1 vertical") + _energy(m, "wheelset1 z"))
     rows.append(_row("4.6", "rigid wheelsets: P2 (wheelset, rails and sleeper in phase on the ballast)",
-                     "about 50 Hz", desc(p2, "track1 vertical", "wheelset1 z"),
-                     p2 is not None and 45.0 <= p2["frequency"] <= 55.0))
+                     '"The so called P2 resonance ... occurs at about 50 Hz"', desc(p2, "track1 vertical", "wheelset1 z"),
+                     p2 is not None and MODE_GROUPS["P2"][1](p2),
+                     f"a rigid mode within 50 Hz {pct} with {MODE_GROUPS['P2'][0]} (the phase is not checked)"))
     lat = _find_mode(rigid, 40.0, 150.0, lambda m: min(_energy(m, "wheelset1 y"), _energy(m, "track1 lateral")))
     rows.append(_row("4.6a", "rigid: a mode of lateral wheelset and track vibration (their phase is not checked)",
-                     "below the 185 Hz modes (frequency not given)", desc(lat, "wheelset1 y", "track1 lateral"),
-                     lat is not None and min(_energy(lat, "wheelset1 y"), _energy(lat, "track1 lateral")) > 0.1))
-    pad = _find_mode(rigid, 160.0, 220.0, lambda m: _energy(m, "track1 lateral") * m["contact_share"])
+                     '"an eigenmode including a lateral vibration in opposite directions of the wheelset and sleeper"',
+                     desc(lat, "wheelset1 y", "track1 lateral"),
+                     lat is not None and min(_energy(lat, "wheelset1 y"), _energy(lat, "track1 lateral")) > 0.1,
+                     "a rigid mode of 40-150 Hz (below the 185 Hz modes; the thesis gives no frequency) with more "
+                     "than 10 % each in wheelset1 y and track1 lateral"))
+    pad = _find_mode(rigid, *window(185.0), lambda m: _energy(m, "track1 lateral") * m["contact_share"])
     rows.append(_row("4.6b-d", "rigid: modes with rail-pad deformation and lateral, vertical and rotational "
-                     "sleeper vibration near 185 Hz", "near 185 Hz", desc(pad, "track1 lateral", "track1 vertical"),
-                     pad is not None and _energy(pad, "track1") > 0.3))
-    a = _find_mode(flexible, 40.0, 70.0, lambda m: _energy(m, "track1 vertical") + _energy(m, "wheelset1", "first symmetric bending"))
-    rows.append(_row("4.7a", "flexible: P2 coupled with the first symmetric bending", "about 55 Hz",
+                     "sleeper vibration near 185 Hz", '"Eigenmodes in Figure 4.6b to 4.6d include a significant '
+                     'deformation of the rail pad and lateral, vertical and rotational vibration of the sleeper"',
+                     desc(pad, "track1 lateral", "track1 vertical"),
+                     pad is not None and MODE_GROUPS["rigid 185 Hz track modes"][1](pad),
+                     f"a rigid mode within 185 Hz {pct} (was: 160-220 Hz) with "
+                     f"{MODE_GROUPS['rigid 185 Hz track modes'][0]}"))
+    a = _find_mode(flexible, *window(55.0),
+                   lambda m: _energy(m, "track1 vertical") + _energy(m, "wheelset1", "first symmetric bending"))
+    rows.append(_row("4.7a", "flexible: P2 coupled with the first symmetric bending", '"For an eigenfrequency of about '
+                     '55 Hz, Figure 4.7a shows a coupled vibration corresponding to the P2 resonance in combination '
+                     'with the first symmetric bending"',
                      desc(a, "track1 vertical", "wheelset1|first symmetric bending"),
-                     a is not None and 45.0 <= a["frequency"] <= 65.0
-                     and _energy(a, "wheelset1", "first symmetric bending") > 0.02))
-    b = _find_mode(flexible, 100.0, 150.0, lambda m: _energy(m, "wheelset1", "first symmetric bending"))
+                     a is not None and _energy(a, "wheelset1", "first symmetric bending") > 0.02,
+                     f"a flexible mode within 55 Hz {pct} (was: 45-65 Hz) with more than 2 % first symmetric "
+                     "bending"))
+    b = _find_mode(flexible, *window(125.0), lambda m: _energy(m, "wheelset1", "first symmetric bending"))
     rows.append(_row("4.7b", "flexible: a mode dominated by the first symmetric bending", "about 125 Hz",
                      desc(b, "wheelset1|first symmetric bending", "track1 lateral"),
-                     b is not None and 110.0 <= b["frequency"] <= 140.0
-                     and _energy(b, "wheelset1", "first symmetric bending") >= 0.3))
-    c = _find_mode(flexible, 160.0, 240.0, lambda m: min(_energy(m, "track1 lateral"),
-                                                         _energy(m, "wheelset1", "antisymmetric bending")))
+                     b is not None and MODE_GROUPS["first symmetric bending"][1](b),
+                     f"a flexible mode within 125 Hz {pct} (was: 110-140 Hz) with "
+                     f"{MODE_GROUPS['first symmetric bending'][0]}"))
+    c = _find_mode(flexible, *window(185.0), lambda m: min(_energy(m, "track1 lateral"),
+                                                           _energy(m, "wheelset1", "antisymmetric bending")))
+    group = "track lateral with the first antisymmetric bending"
     rows.append(_row("4.7c-e", "flexible: the rigid case's 185 Hz track modes, with the first antisymmetric "
-                     "bending", "about 185 Hz (the 4.5 cm peak)",
+                     "bending", '"For the flexible wheelset this also involves a significant vibration of the '
+                     'wheelset in its first antisymmetric bending eigenmode"',
                      desc(c, "track1 lateral", "wheelset1|first antisymmetric bending"),
-                     c is not None and _energy(c, "wheelset1", "antisymmetric bending") > 0.1
-                     and _energy(c, "track1 lateral") > 0.2))
+                     c is not None and MODE_GROUPS[group][1](c),
+                     f"a flexible mode within 185 Hz {pct} (was: 160-240 Hz) with {MODE_GROUPS[group][0]}"))
     return rows
 
 
-def tf_statements(tfs: dict, ratios: dict, growth: dict, passes: int = 2000) -> list:
+def nonlinear_friction_effect(entries: dict, bands: list) -> tuple:
+    """How far the TF magnitude at each of ``bands`` (m) departs from a straight line in friction between the
+    lowest and the highest friction of ``entries`` ({mu: TF entry}): (the largest departure of an intermediate
+    friction's |H| from that line, relative to the line; the largest change |H(mu max) / H(mu min) - 1|)."""
+    mus = sorted(entries)
+    lo, hi = mus[0], mus[-1]
+    departure, change = 0.0, 0.0
+    for band in bands:
+        h = {mu: band_value(entries[mu]["wavelength"], entries[mu]["magnitude"], band) for mu in mus}
+        if not all(np.isfinite(v) and v > 0 for v in h.values()):
+            continue
+        change = max(change, abs(h[hi] / h[lo] - 1.0))
+        for mu in mus[1:-1]:
+            line = h[lo] + (h[hi] - h[lo]) * (mu - lo) / (hi - lo)
+            departure = max(departure, abs(h[mu] - line) / line)
+    return departure, change
+
+
+NONLINEAR_DEPARTURE = 0.2     # an intermediate friction's |H| 20 % off the straight line between mu 0.2 and 0.6
+SIGNIFICANT_CHANGE = 0.3      # |H| changes by 30 % or more between mu 0.2 and 0.6
+
+
+def tf_statements(tfs: dict, ratios: dict, growth: dict, passes: int = 2000, modes: dict | None = None) -> list:
     """Rows for figs. 4.11-4.15 from the cases' peaks (``tfs[key][wheelset] = {"wavelength", "magnitude",
     "phase", "peaks", "speed"}``, the speed in m/s that case's car had over the section), their worn-volume
-    ratios and their first-iteration dominant-band growth (dB); ``passes`` per iteration."""
+    ratios, their first-iteration dominant-band growth (dB) and their coupled modes (``modes[key]``, rows of
+    ``corrsim modes coupled``); ``passes`` per iteration. A peak "at about" a wavelength lies within +/-
+    :data:`ABOUT` of it; a peak is tied to the mode group the thesis names (:func:`tie_group`)."""
     rows = []
+    modes = modes or {}
     lead, trail = tfs["flexible_mu0.6"][1], tfs["flexible_mu0.6"][2]
+    pct = f"+/- {100 * ABOUT:.0f} %"
 
-    def peak_in(entry, low, high):
-        hits = [p for p in entry["peaks"] if in_band(p["wavelength"], low, high)]
+    def peak_at(entry, wavelength):
+        hits = [p for p in entry["peaks"] if about(p["wavelength"], wavelength)]
         return max(hits, key=lambda p: p["magnitude"]) if hits else None
 
-    def fmt(p):
+    def fmt(p, tied=None):
         if p is None:
             return "no distinct peak"
-        tied = f"tied to the {p['coupled_mode']:.1f} Hz mode" if p["coupled_mode"] else "tied to no coupled mode"
-        return f"{p['wavelength'] * 100:.1f} cm ({p['frequency']:.0f} Hz), |H| {p['magnitude']:.2e}, {tied}"
+        mode = f"tied to the {tied['frequency']:.1f} Hz mode" if tied else "tied to no mode of its group"
+        return (f"{p['wavelength'] * 100:.1f} cm ({p['frequency']:.0f} Hz), |H| {p['magnitude']:.2e}, "
+                f"prominence {p['prominence_db']:.1f} dB, {mode}")
 
-    p45 = peak_in(lead, 0.04, 0.05)
-    rows.append(_row("4.11", "flexible, mu 0.6: the leading wheelset's TF has a distinct peak within 4-5 cm, "
-                     "tied to a coupled mode", "4.5 cm (185 Hz)", fmt(p45),
-                     p45 is not None and p45["coupled_mode"] is not None))
-    p7 = peak_in(lead, 0.06, 0.08)
-    rows.append(_row("4.11", "flexible, mu 0.6: a distinct peak within 6-8 cm, tied to a coupled mode",
-                     "7 cm (120 Hz)", fmt(p7), p7 is not None and p7["coupled_mode"] is not None))
-    p17 = peak_in(lead, 0.14, 0.20)
-    rows.append(_row("4.11", "flexible, mu 0.6: raised |H| near 17 cm from P2", "about 17 cm (50 Hz)", fmt(p17),
-                     p17 is not None))
+    flex_modes = modes.get("flexible_mu0.6", [])
+    for wavelength, group, figure, words in (
+            (0.045, "track lateral with the first antisymmetric bending", "4.7c-e",
+             '"distinct peaks at approximate wavelengths 4.5 cm and 7 cm ... For the wavelength of 4.5 cm, the '
+             'eigenmodes at the corresponding eigenfrequency are presented in Figure 4.7c to 4.7e"'),
+            (0.07, "first symmetric bending", "4.7b",
+             '"For the current vehicle speed and the wavelength of 7 cm, the eigenmode at the corresponding '
+             'eigenfrequency is presented in Figure 4.7b"'),
+            (0.17, "P2", "4.7a", '"The increased magnitude of the transfer function noted at the wavelength about '
+                                 '17 cm coincides with the P2 resonance, see Figure 4.7a"')):
+        p = peak_at(lead, wavelength)
+        tied = tie_group(p["frequency"], flex_modes, group) if p else None
+        rows.append(_row("4.11", f"flexible, mu 0.6: the leading wheelset's TF has a distinct peak at about "
+                         f"{wavelength * 100:g} cm, from the modes of fig. {figure}", words, fmt(p, tied),
+                         p is not None and tied is not None,
+                         f"a distinct peak (prominence >= {20 * math.log10(math.exp(PEAK_PROMINENCE)):.1f} dB) within "
+                         f"{wavelength * 100:g} cm {pct}, and a mode of the group '{group}' "
+                         f"({MODE_GROUPS[group][0]}) within {100 * TIE_TOLERANCE:.0f} % of its frequency (was: "
+                         "the nearest mode of any kind with 30 % own energy)"))
     main = lead["peaks"][0] if lead["peaks"] else None
     if main is not None:
         other = band_value(trail["wavelength"], trail["magnitude"], main["wavelength"])
         rows.append(_row("4.11", "at the leading wheelset's main peak its TF is at least 5x the trailing's",
-                         "about 10x in wear", f"{main['wavelength'] * 100:.1f} cm: {main['magnitude']:.2e} vs "
-                         f"{other:.2e}, ratio {main['magnitude'] / other:.1f}", main["magnitude"] >= 5 * other))
+                         '"The amount of wear generated by the leading wheelset exceeds that of the trailing '
+                         'wheelset by approximately ten times"', f"{main['wavelength'] * 100:.1f} cm: "
+                         f"{main['magnitude']:.2e} vs {other:.2e}, ratio {main['magnitude'] / other:.1f}",
+                         main["magnitude"] >= 5 * other,
+                         "|H| of the leading wheelset at its largest distinct peak at least 5 times the trailing's "
+                         "in the same band"))
     r = ratios.get("flexible_mu0.6")
-    rows.append(_row("4.11", "the leading wheelset wears about ten times as much as the trailing", "about 10x",
+    rows.append(_row("4.11", "the leading wheelset wears about ten times as much as the trailing",
+                     '"exceeds that of the trailing wheelset by approximately ten times"',
                      f"{r:.1f}x in worn volume (one iteration)" if r else "n/a",
-                     None if r is None else 7.0 <= r <= 14.0))
+                     None if r is None else about(r, 10.0),
+                     f"worn volume leading / trailing in one iteration within 10 {pct} (was: 7-14)"))
     flex, rig = tfs["flexible_mu0.6"][1], tfs["rigid_mu0.6"][1]
 
     def top(entry):
         sel = [(w, m) for w, m in zip(entry["wavelength"], entry["magnitude"]) if 0.03 <= w <= 0.2]
         return max(m for _, m in sel) if sel else float("nan")
 
+    def sharpness(entry):
+        sel = [p["prominence_db"] for p in entry["peaks"] if 0.03 <= p["wavelength"] <= 0.2]
+        return (float(np.mean(sel)) if sel else 0.0), len(sel)
+
     ratio = top(flex) / top(rig)
-    nf = sum(1 for p in flex["peaks"] if 0.03 <= p["wavelength"] <= 0.2)
-    nr = sum(1 for p in rig["peaks"] if 0.03 <= p["wavelength"] <= 0.2)
+    (sf, nf), (sr, nr) = sharpness(flex), sharpness(rig)
     rows.append(_row("4.12", "wheelset flexibility changes the TF magnitudes significantly and gives more "
-                     "distinct peaks (3-20 cm, leading wheelset)", "significant, more distinct",
-                     f"largest |H| flexible/rigid {ratio:.2f}; distinct peaks {nf} flexible, {nr} rigid",
-                     abs(math.log(ratio)) > math.log(1.3) and nf > nr))
+                     "distinct peaks (3-20 cm, leading wheelset)", '"The wheelset structural flexibility is seen to '
+                     'have a significant influence on the magnitudes of the transfer function. It also leads to more '
+                     'distinct peaks in the transfer functions."',
+                     f"largest |H| flexible/rigid {ratio:.2f}; distinct peaks: mean prominence {sf:.1f} dB ({nf} "
+                     f"peaks) flexible, {sr:.1f} dB ({nr}) rigid",
+                     abs(math.log(ratio)) > math.log(1.3) and sf > sr,
+                     "the largest |H| over 3-20 cm differs by more than 30 % and the mean prominence (dB) of the "
+                     "distinct peaks over 3-20 cm is larger with flexible wheelsets (was: their count, capped at 6)"))
+    every = tf_peaks(rig["wavelength"], rig["magnitude"], rig["speed"], prominence=0.0)
     hits, texts = {}, []
     for f in (70.0, 185.0):
-        cand = [p for p in rig["peaks"] if abs(p["frequency"] / f - 1) <= 0.10]
-        hits[f] = max(cand, key=lambda p: p["magnitude"]) if cand else None
-        if hits[f] is not None:
-            texts.append(f"{f:.0f} Hz: {fmt(hits[f])}")
-        elif rig["peaks"]:
-            near = min(rig["peaks"], key=lambda p: abs(math.log(p["frequency"] / f)))
-            texts.append(f"{f:.0f} Hz: none within 10 %; nearest {fmt(near)}")
+        cand = [p for p in every if about(p["frequency"], f)]
+        best = max(cand, key=lambda p: p["prominence_db"]) if cand else None
+        hits[f] = best is not None and best["prominence_db"] >= 20 * math.log10(math.exp(PEAK_PROMINENCE))
+        if best is not None:
+            texts.append(f"{f:.0f} Hz: {fmt(best)}")
         else:
-            texts.append(f"{f:.0f} Hz: no distinct peak")
-    rows.append(_row("4.13", "rigid wheelsets, mu 0.6: distinct leading-wheelset peaks at 70 Hz and 185 Hz "
-                     "(within 10 %)", "70 Hz (11.9 cm) and 185 Hz (4.5 cm)", "; ".join(texts), all(hits.values())))
+            near = min(every, key=lambda p: abs(math.log(p["frequency"] / f))) if every else None
+            texts.append(f"{f:.0f} Hz: no local maximum within 10 %" + (f"; nearest {fmt(near)}" if near else ""))
+    rows.append(_row("4.13", "rigid wheelsets, mu 0.6: distinct leading-wheelset peaks at 70 Hz and 185 Hz",
+                     '"growth of corrugation at distinct wavelengths is also predicted for the case of the leading '
+                     'wheelset modelled as rigid. Here the wavelengths correspond to frequencies 70 Hz and 185 Hz."',
+                     "; ".join(texts), all(hits.values()),
+                     f"among every local maximum of the rigid leading TF, one within 70 Hz {pct} and one within "
+                     f"185 Hz {pct}, each distinct (prominence >= "
+                     f"{20 * math.log10(math.exp(PEAK_PROMINENCE)):.1f} dB; was: among the 6 largest peaks only)"))
     lo_mu = tfs["flexible_mu0.2"][1]
     vals = {f: (band_value(lo_mu["wavelength"], lo_mu["magnitude"], lo_mu["speed"] / f),
                 band_value(flex["wavelength"], flex["magnitude"], flex["speed"] / f)) for f in (50.0, 120.0, 185.0)}
     rows.append(_row("4.14", "lowering friction reduces the leading wheelset's TF at 50 and 120 Hz, leaves 185 Hz "
-                     "about unchanged", "50, 120 Hz reduced; 185 Hz unaffected",
-                     "; ".join(f"{f:.0f} Hz: mu 0.2 / mu 0.6 = {a / b:.2f}" for f, (a, b) in vals.items()),
+                     "about unchanged", '"By reducing the friction coefficient the peaks in transfer function '
+                     'magnitudes at 50 Hz and 120 Hz are reduced whereas the one at 185 Hz seems more or less '
+                     'unaffected"', "; ".join(f"{f:.0f} Hz: mu 0.2 / mu 0.6 = {a / b:.2f}" for f, (a, b) in vals.items()),
                      vals[50.0][0] < 0.8 * vals[50.0][1] and vals[120.0][0] < 0.8 * vals[120.0][1]
-                     and 0.7 <= vals[185.0][0] / vals[185.0][1] <= 1.3))
+                     and 0.7 <= vals[185.0][0] / vals[185.0][1] <= 1.3,
+                     "|H| at mu 0.2 below 0.8 of mu 0.6's at 50 and 120 Hz, and 0.7-1.3 of it at 185 Hz"))
+    for w, figure, name in ((1, "4.14", "leading"), (2, "4.15", "trailing")):
+        entries = {mu: tfs[f"flexible_mu{mu:g}"][w] for mu in FRICTIONS}
+        bands = [p["wavelength"] for p in tfs["flexible_mu0.6"][w]["peaks"] if 0.03 <= p["wavelength"] <= 0.2]
+        departure, change = nonlinear_friction_effect(entries, bands)
+        rows.append(_row(figure, f"friction has a significant non-linear effect on the {name} wheelset's TF",
+                         '"The level of friction is seen to have a significant non-linear effect on the transfer '
+                         'function magnitudes"',
+                         f"at its mu 0.6 peaks (3-20 cm): |H| changes by up to {100 * change:.0f} % from mu 0.2 to "
+                         f"0.6; mu 0.3 and 0.4 depart up to {100 * departure:.0f} % from the straight line between",
+                         bool(bands) and change >= SIGNIFICANT_CHANGE and departure >= NONLINEAR_DEPARTURE,
+                         f"at the {name} wheelset's distinct mu 0.6 peaks over 3-20 cm, |H| changes by at least "
+                         f"{100 * SIGNIFICANT_CHANGE:.0f} % between mu 0.2 and 0.6 (significant) and |H| at mu 0.3 or "
+                         f"0.4 departs by at least {100 * NONLINEAR_DEPARTURE:.0f} % from the straight line in mu "
+                         "between them (non-linear)"))
     low_peaks = {mu: top(tfs[f"flexible_mu{mu:g}"][1]) for mu in (0.2, 0.3)}
     g6 = growth.get("flexible_mu0.6")
     rows.append(_row("4.14", "mu <= 0.3: the leading wheelset's TF peaks at most half those at mu 0.6 "
                      "(predecessor model; field tests with a friction modifier)", "almost no growth below 0.3",
                      "largest |H| (3-20 cm) " + ", ".join(f"mu {mu}: {v / top(flex):.2f}" for mu, v in low_peaks.items())
-                     + " of mu 0.6", all(v <= 0.5 * top(flex) for v in low_peaks.values())))
+                     + " of mu 0.6", all(v <= 0.5 * top(flex) for v in low_peaks.values()),
+                     "the largest |H| over 3-20 cm at mu 0.2 and 0.3 at most half of mu 0.6's"))
     fast = {mu: fastest_growth(tfs[f"flexible_mu{mu:g}"][1], passes) for mu in (0.2, 0.3, 0.6)}
     rows.append(_row("4.14", "mu <= 0.3: the leading wheelset's fastest-growing TF band (3-20 cm, phase included: "
                      "20 log10|1 - N H|) grows at most half as fast as at mu 0.6", "almost no growth below 0.3",
                      ", ".join(f"mu {mu}: {g:+.2f} dB ({w * 100:.1f} cm)" for mu, (g, w) in fast.items())
                      + f" per {passes} passages", fast[0.6][0] > 0
-                     and all(fast[mu][0] <= 0.5 * fast[0.6][0] for mu in (0.2, 0.3))))
+                     and all(fast[mu][0] <= 0.5 * fast[0.6][0] for mu in (0.2, 0.3)),
+                     "the fastest-growing band's growth per iteration at mu 0.2 and 0.3 at most half of mu 0.6's "
+                     "(positive)", added_after_runs=True))
     rows.append(_row("4.14", "mu <= 0.3: the dominant band grows at most half as fast as at mu 0.6 (first "
                      "iteration)", "almost no growth below 0.3",
                      ", ".join(f"mu {mu}: {growth.get(f'flexible_mu{mu:g}', float('nan')):+.2f} dB"
                                for mu in (0.2, 0.3, 0.6)) + " per 2000 passages",
                      g6 is not None and g6 > 0
-                     and all(growth.get(f"flexible_mu{mu:g}", 0) <= 0.5 * g6 for mu in (0.2, 0.3))))
+                     and all(growth.get(f"flexible_mu{mu:g}", 0) <= 0.5 * g6 for mu in (0.2, 0.3)),
+                     "the dominant band's growth in the first iteration at mu 0.2 and 0.3 at most half of mu "
+                     "0.6's (positive)"))
     worst = max(top(tfs[f"flexible_mu{mu:g}"][2]) / top(tfs[f"flexible_mu{mu:g}"][1]) for mu in FRICTIONS)
     rows.append(_row("4.15", "the trailing wheelset's largest TF (3-20 cm) stays below the leading's at every "
-                     "friction",
-                     "leading dominates", f"largest |H| trailing/leading at most {worst:.2f}", worst < 1.0))
+                     "friction", "leading dominates", f"largest |H| trailing/leading at most {worst:.2f}", worst < 1.0,
+                     "the trailing wheelset's largest |H| over 3-20 cm below the leading's at mu 0.2, 0.3, 0.4 "
+                     "and 0.6"))
     return rows
+
+
+def loaded_width(u, q, fraction: float = 0.01) -> float:
+    """Width (m) across the rail head of the part of a longitudinally integrated pressure ``q(u)`` above
+    ``fraction`` of its largest value."""
+    u, q = np.asarray(u, dtype=float), np.asarray(q, dtype=float)
+    loaded = u[q > fraction * np.max(q)] if q.size and np.max(q) > 0 else u[:0]
+    return float(loaded.max() - loaded.min()) if loaded.size else 0.0
+
+
+CONFORMAL_WIDTH_RATIO = 1.5   # Kalker's loaded width at least 1.5 times Hertz's: the gap is flatter than Hertz's
+SIMILAR_PRESSURE = 0.15       # integrated pressures within 15 % (L1) are similar, 15 % or more apart differ
 
 
 def kalker_statements(results: dict) -> list:
     """Rows for figs. 4.8-4.10 from :func:`kalker_against_hertz` at 80, 125 and 180 m."""
     r80, r125, r180 = (results[p] for p in KALKER_POSITIONS)
     most = max(r125["wear_volume_per_length"], r180["wear_volume_per_length"])
-    rows = [_row("4.8", "tangent track (80 m): vanishing creepages, negligible wear", "negligible",
+    rows = [_row("4.8", "tangent track (80 m): vanishing creepages, negligible wear",
+                 '"Due to the vanishing creepages on the tangent track ... the generated wear is negligible"',
                  f"wear {r80['wear_volume_per_length']:.2e} m^2 per passage, "
-                 f"{100 * r80['wear_volume_per_length'] / most:.1f} % of the largest", r80["wear_volume_per_length"]
-                 < 0.05 * most)]
+                 f"{100 * r80['wear_volume_per_length'] / most:.1f} % of the largest",
+                 r80["wear_volume_per_length"] < 0.05 * most,
+                 "the wear per passage at 80 m below 5 % of the larger of 125 m's and 180 m's")]
     for fig, r in (("4.9", r125), ("4.10", r180)):
         rows.append(_row(fig, f"{r['position']:.0f} m: the wear lies in the slip area at the trailing edge",
-                         "concentrated at the trailing edge",
+                         '"the wear calculated for the other cases is concentrated in the slip region in the '
+                         'trailing edge of the contact patch"',
                          f"{100 * r['slip_wear_share']:.0f} % in slip elements, {100 * r['trailing_wear_share']:.0f} % "
-                         "behind the patch centre", r["slip_wear_share"] > 0.7 and r["trailing_wear_share"] > 0.6))
+                         "behind the patch centre", r["slip_wear_share"] > 0.7 and r["trailing_wear_share"] > 0.6,
+                         "more than 70 % of the wear in slip elements and more than 60 % behind the patch centre"))
     for fig, r in (("4.8", r80), ("4.9", r125)):
         rows.append(_row(fig, f"{r['position']:.0f} m, non-conformal: Kalker and Hertz give similar, near-parabolic "
-                         "pressure", "similar", f"integrated pressure differs by {100 * r['pressure_difference']:.0f} % "
-                         f"(L1); max pressure {r['max_pressure'] / 1e6:.0f} vs {r['hertz_max_pressure'] / 1e6:.0f} MPa",
-                         r["pressure_difference"] < 0.15))
-    rows.append(_row("4.10", "180 m, close to conformal: Kalker and Hertz differ significantly", "significant",
+                         "pressure", '"For the non-conformal contacts in Figure 4.8a and 4.9a Simpack and Matlab yield '
+                         'similar contact pressure distributions"',
+                         f"integrated pressure differs by {100 * r['pressure_difference']:.0f} % (L1); max pressure "
+                         f"{r['max_pressure'] / 1e6:.0f} vs {r['hertz_max_pressure'] / 1e6:.0f} MPa",
+                         r["pressure_difference"] < SIMILAR_PRESSURE,
+                         f"the longitudinally integrated pressures across the head differ by less than "
+                         f"{100 * SIMILAR_PRESSURE:.0f} % (L1, relative to Hertz's); one threshold for 'similar' and "
+                         "'significantly different' (under review, issue 25)"))
+    rows.append(_row("4.10", "180 m, close to conformal: Kalker and Hertz differ significantly",
+                     '"For this non-Hertzian contact condition the difference between the models is significant"',
                      f"integrated pressure differs by {100 * r180['pressure_difference']:.0f} % (L1); max pressure "
                      f"{r180['max_pressure'] / 1e6:.0f} vs {r180['hertz_max_pressure'] / 1e6:.0f} MPa; "
                      f"{r180['patches']} Hertz patch(es), u = {r180['rail_u'] * 1e3:+.1f} mm",
-                     r180["pressure_difference"] >= 0.15))
+                     r180["pressure_difference"] >= SIMILAR_PRESSURE,
+                     f"the integrated pressures differ by {100 * SIMILAR_PRESSURE:.0f} % or more (L1)"))
+    widths = {p: (loaded_width(r["u"], r["q_kalker"]), loaded_width(r["u"], r["q_hertz"]))
+              for p, r in results.items() if "q_kalker" in r}
+    if 180.0 in widths:
+        k, h = widths[180.0]
+        rows.append(_row("4.10", "180 m: the trailing wheelset's low-rail contact is close to conformal",
+                         '"In the circular curve the low rail contact of the trailing wheelset becomes close to '
+                         'conformal"', "loaded width across the head, Kalker / Hertz: " + ", ".join(
+                             f"{p:.0f} m {a * 1e3:.1f} / {b * 1e3:.1f} mm" for p, (a, b) in sorted(widths.items())),
+                         h > 0 and k >= CONFORMAL_WIDTH_RATIO * h,
+                         f"at 180 m Kalker's loaded width across the head (integrated pressure above 1 % of its "
+                         f"largest) at least {CONFORMAL_WIDTH_RATIO:g} times the Hertz ellipse's: the gap across the "
+                         "patch is flatter than the quadratic Hertz assumes"))
     return rows
 
 
 def long_term_statements(summary: dict, shifts: list, wavelength: float) -> list:
     """Rows for fig. 4.16 from the reference run's final summary and the shifts of its dominant band."""
     dom = summary.get("dominant_wavelength")
-    growth = (summary.get("growth_per_iteration_db") or [float("nan")])[-1]
+    history = summary.get("growth_per_iteration_db") or [float("nan")]
+    growth = history[-1]
     passes = summary.get("passes", 40000)
     rows = [_row("4.16", f"after {passes:,} passages the dominant corrugation wavelength is about 4 cm",
-                 "4 cm (field: 4.5-5 cm and 8-10 cm)",
+                 '"the final rail irregularity includes a dominant wavelength of approximately 4 cm"',
                  f"{dom * 100:.1f} cm, {growth:+.1f} dB over the initial level" if dom else "none",
-                 dom is not None and in_band(dom, 0.036, 0.045))]
+                 dom is not None and in_band(dom, 0.036, 0.045),
+                 "the 1/3-octave band of the largest growth over the initial level lies within 3.6-4.5 cm")]
     # the field campaigns on the same curve (thesis section 4.1): largest levels at about 5 and 10 cm (2015),
     # 4.5 and 8 cm (2008); the dominant wavelength is a 1/3-octave band centre (the thesis' 4 cm row above keeps
     # the 1/12-octave width it was set with)
     rows.append(_row("4.1/4.16", f"after {passes:,} passages the dominant corrugation lies at a wavelength the "
                      "field measurements on this curve show (section 4.1)", "field: 4.5-5 cm and 8-10 cm",
                      f"{dom * 100:.1f} cm" if dom else "none",
-                     dom is not None and (in_band(dom, 0.045, 0.05, 3) or in_band(dom, 0.08, 0.10, 3))))
+                     dom is not None and (in_band(dom, 0.045, 0.05, 3) or in_band(dom, 0.08, 0.10, 3)),
+                     "the dominant 1/3-octave band reaches into 4.5-5 cm or 8-10 cm", added_after_runs=True))
     mean = float(np.mean(shifts)) if shifts else float("nan")
     rows.append(_row("4.16", "the growing corrugation translates backwards against the travelling direction",
-                     "backwards", f"{wavelength * 100:.1f} cm band: mean shift {mean * 1e3:+.2f} mm per iteration "
+                     '"the corrugation formation at this wavelengths is also noticed to translate backwards with '
+                     'respect to the travelling direction of the vehicle"',
+                     f"{wavelength * 100:.1f} cm band: mean shift {mean * 1e3:+.2f} mm per iteration "
                      f"({sum(1 for s in shifts if s < 0)} of {len(shifts)} iterations backwards)",
-                     bool(shifts) and mean < 0))
+                     bool(shifts) and mean < 0, "the dominant band's phase moves backwards on average per iteration"))
+    steps = np.diff(np.concatenate([[0.0], np.asarray(history, dtype=float)]))
+    n = SATURATION_SPAN
+    early, late = (float(np.mean(steps[:n])), float(np.mean(steps[-n:]))) if steps.size >= 2 * n else (None, None)
+    rows.append(_row("4.1/2.1", "the corrugation amplitude develops towards a constant value (saturation)",
+                     '"the corrugation amplitude at the corresponding wavelengths approach a constant value after less '
+                     'than one year after rail grinding" (section 4.1); "the corrugation develops towards a constant '
+                     'amplitude" (section 1.2, Torstensson)',
+                     f"growth of the largest band per iteration: {early:+.2f} dB over the first {n}, {late:+.2f} dB "
+                     f"over the last {n} iterations" if early is not None else "too few iterations",
+                     None if early is None else late < early,
+                     f"the mean growth per iteration of the largest-growing band over the last {n} iterations is "
+                     f"below that over the first {n}"))
     return rows
 
 
@@ -785,7 +1033,7 @@ def _run_validation(out: Path, quick: bool, workers: int, reference, base: Confi
             transfer[name] = {"peaks": entry["peaks"], "coupled_mode": main["coupled_mode"] if main else None}
 
     # curving
-    histories, steady, onset, root_onset = {}, {}, {}, {}
+    histories, steady, onset, root_onset, steady_from = {}, {}, {}, {}, {}
     for mu in CURVING_FRICTIONS:
         key = Case(True, mu).key
         run = out / "runs" / key
@@ -796,14 +1044,16 @@ def _run_validation(out: Path, quick: bool, workers: int, reference, base: Confi
         steady[mu] = steady_values(history, study, bodies)
         onset[mu] = flange_onset(history, study)
         root_onset[mu] = flange_onset(history, study, angle=ROOT_ANGLE)
+        steady_from[mu] = steady_onset(history, study)
 
     # Kalker against Hertz
     key02 = Case(True, 0.2).key
     run_in02 = pd.read_parquet(out / "runs" / key02 / "run_in" / "contacts.parquet")
     kalker = {p: kalker_against_hertz(studies[key02], run_in02, p) for p in KALKER_POSITIONS}
 
-    statements = (curving_statements(steady, onset, root_onset) + mode_statements(modes["rigid_mu0.6"], modes["flexible_mu0.6"])
-                  + kalker_statements(kalker) + tf_statements(tfs, ratios, growth, base.study.passes_per_iteration))
+    statements = (curving_statements(steady, onset, root_onset, steady_from)
+                  + mode_statements(modes["rigid_mu0.6"], modes["flexible_mu0.6"]) + kalker_statements(kalker)
+                  + tf_statements(tfs, ratios, growth, base.study.passes_per_iteration, modes))
     long_term = None
     if reference is not None:
         from .iterate import final_summary, load_results
@@ -855,9 +1105,13 @@ def report_markdown(summary: dict) -> str:
              f"{'Quick validation (without the 40,000-passage run)' if summary['quick'] else 'Full validation'}: "
              f"{summary['holds']} of {summary['assessed']} assessed statements hold. Wall time of this call "
              f"{summary['wall_time_s'] / 60:.1f} min.", "",
-             "| fig. | statement | thesis | corrsim | holds |", "|---|---|---|---|---|"]
+             "Each row's criterion was set before the runs it is judged on, except where the last column says "
+             "*added after the runs*.", "",
+             "| fig. | statement | thesis | corrsim | criterion | holds | set |", "|---|---|---|---|---|---|---|"]
     lines += [f"| {_cell(s['figure'])} | {_cell(s['statement'])} | {_cell(s['thesis'])} | {_cell(s['corrsim'])} | "
-              f"{mark[s['holds']]} |" for s in summary["statements"]]
+              f"{_cell(s.get('criterion', ''))} | {mark[s['holds']]} | "
+              f"{'*added after the runs*' if s.get('added_after_runs') else 'before the runs'} |"
+              for s in summary["statements"]]
     lines += ["", "## Transfer-function peaks (1/12-octave bands, largest first)", "",
               "Each peak: wavelength (frequency), |H|, the phase of H, the growth of that band in one iteration "
               "from this wheelset's wear alone (20 log10 \\|1 - N H\\|, N passages per iteration: it grows where "
@@ -882,4 +1136,5 @@ def report_markdown(summary: dict) -> str:
 __all__ = ["CASES", "Case", "case_config", "run_validation", "tf_peaks", "tie_mode", "own_energy", "band_phase",
            "translation_per_iteration", "kalker_against_hertz", "steady_values", "per_wheel", "curving_history",
            "flange_onset", "curving_statements", "mode_statements", "tf_statements", "kalker_statements",
-           "long_term_statements", "report_markdown"]
+           "long_term_statements", "report_markdown", "about", "tie_group", "MODE_GROUPS", "steady_onset",
+           "nonlinear_friction_effect", "loaded_width"]

@@ -73,7 +73,7 @@ def test_tf_peak_growth_follows_the_phase_of_the_wear():
         expected = {0.0: 20 * math.log10(0.8), 180.0: 20 * math.log10(1.2), -90.0: 10 * math.log10(1.04)}
         assert measured == pytest.approx(expected[phase_deg], abs=0.02)
     assert tf_peaks(wl12[ok], np.abs(h[ok]), SPEED)[0].keys() == {"wavelength", "frequency", "magnitude",
-                                                                  "coupled_mode"}
+                                                                  "prominence_db", "coupled_mode"}
 
 
 def test_fastest_growth_takes_the_phase_not_the_largest_magnitude():
@@ -258,11 +258,19 @@ def test_mode_verdicts_read_the_energy_groups_by_shape_name():
                 dict(mode(125.0, 0.01), energy={sym: 0.5, "track1 lateral": 0.3}),
                 # an antisymmetric mode must not count as symmetric bending
                 dict(mode(130.0, 0.02), energy={anti: 0.9}),
-                dict(mode(209.0, 0.1), energy={"track1 lateral": 0.5, anti: 0.3})]
+                dict(mode(192.0, 0.1), energy={"track1 lateral": 0.5, anti: 0.3})]
     rows = {r["figure"]: r["holds"] for r in mode_statements(rigid, flexible)}
     assert rows == {"4.6": True, "4.6a": True, "4.6b-d": True, "4.7a": True, "4.7b": True, "4.7c-e": True}
+    assert all(r["criterion"] and r["added_after_runs"] is False for r in mode_statements(rigid, flexible))
     flexible[1]["energy"] = {anti: 0.9}
     assert {r["figure"]: r["holds"] for r in mode_statements(rigid, flexible)}["4.7b"] is False
+    # "about 185 Hz" is 185 +/- 10 %: 209 Hz (the mode the calibration could not lower) no longer passes, nor
+    # does a mode 11 % above 125 Hz or 11 % below 55 Hz
+    flexible[3]["frequency"] = 209.0
+    flexible[1] = dict(mode(139.0, 0.01), energy={sym: 0.5})
+    flexible[0]["frequency"] = 48.9
+    rows = {r["figure"]: r["holds"] for r in mode_statements(rigid, flexible)}
+    assert (rows["4.7c-e"], rows["4.7b"], rows["4.7a"]) == (False, False, False)
 
 
 def test_long_term_rows_compare_the_dominant_band_with_the_thesis_and_the_field():
@@ -299,3 +307,144 @@ def test_tf_figure_draws_the_phase_panel_when_every_curve_has_a_phase(tmp_path):
     both = tf_figure(tmp_path / "both.png", [("a", entry, "C0-")], "t", annotate=True)
     one = tf_figure(tmp_path / "one.png", [("a", entry, "C0-"), ("b", plain, "C1-")], "t")
     assert height(both) > 1.3 * height(one)        # 6.5 against 4.5 inches: the phase panel is there
+
+
+def test_steady_onset_is_where_yaw_and_creepages_stay_within_five_percent():
+    from corrsim.validate import steady_onset
+
+    study = _StudyStub()
+    s = np.arange(100.0, 190.0, 0.05)
+    approach = np.exp(-(s - 150.0).clip(0) / 6.0)          # 5 % left 6 ln 20 = 18 m into the circle
+    rows = []
+    for si, a in zip(s, approach):
+        for side in ("left", "right"):
+            rows.append(dict(s=si, wheelset=1, side=side, yaw=-0.014 * (1 - 0.5 * a), xi=-0.009 * (1 + a),
+                             eta=0.013 * (1 - 0.8 * a), normal_force=40e3))
+    onset = steady_onset(pd.DataFrame(rows), study)
+    # xi (100 % of the approach) is the slowest: within 5 % of its steady value (the mean approach over
+    # 175-186 m is a_ss) where a <= a_ss + 0.05 (1 + a_ss); the onset is that position's 0.5 m bin
+    a_ss = float(approach[(s >= 175.0) & (s <= 186.0)].mean())
+    expected = 150.0 + 6.0 * math.log(1.0 / (a_ss + 0.05 * (1 + a_ss)))
+    assert expected - 0.5 <= onset <= expected, (onset, expected)
+    # a car still creeping at 186 m has no steady onset before its steady span ends
+    assert steady_onset(pd.DataFrame(rows), study, tolerance=1e-4) is None or \
+        steady_onset(pd.DataFrame(rows), study, tolerance=1e-4) > 175.0
+
+
+def _tf_entry(wl, mag, speed=SPEED):
+    return {"wavelength": wl, "magnitude": mag, "phase": np.full(wl.size, math.pi), "speed": speed,
+            "peaks": tf_peaks(wl, mag, speed, phase=np.full(wl.size, math.pi), passes=2000)}
+
+
+def _tfs(rigid_mag, flexible_mag, friction_scale=lambda mu: 1.0):
+    wl = _bands()
+    out = {}
+    for mu in (0.2, 0.3, 0.4, 0.6):
+        out[f"flexible_mu{mu:g}"] = {1: _tf_entry(wl, flexible_mag * friction_scale(mu)),
+                                     2: _tf_entry(wl, 0.1 * flexible_mag * friction_scale(mu))}
+    out["rigid_mu0.6"] = {1: _tf_entry(wl, rigid_mag), 2: _tf_entry(wl, 0.1 * rigid_mag)}
+    return out
+
+
+def _peaked(wl, centres, heights, width=0.03):
+    mag = np.full(wl.size, 1e-7)
+    for c, h in zip(centres, heights):
+        mag += h / (1 + (np.log(wl / c) / width) ** 2)
+    return mag
+
+
+def test_the_70_hz_search_sees_every_local_maximum_and_peaks_are_not_capped():
+    from corrsim.validate import tf_statements
+
+    wl = _bands()
+    # seven larger peaks elsewhere, a small one at 66 Hz (12.6 cm) and one at 185 Hz
+    centres = [0.022, 0.028, 0.033, 0.06, 0.09, 0.18, 0.25]
+    rigid = _peaked(wl, centres + [SPEED / 66.0, SPEED / 185.0], [5e-5] * 7 + [1e-5, 2e-5])
+    flexible = _peaked(wl, [0.045, 0.07], [5e-5, 3e-5], width=0.02)
+    assert len(tf_peaks(wl, rigid, SPEED)) == 9                     # every distinct peak, no cap of 6
+    rows = tf_statements(_tfs(rigid, flexible), {"flexible_mu0.6": 10.0}, {"flexible_mu0.6": 1.0})
+    (row,) = [r for r in rows if r["figure"] == "4.13"]
+    assert row["holds"] is True and "66 Hz" not in row["criterion"]
+    assert all("criterion" in r and r["criterion"] for r in rows)
+    # without the 66 Hz maximum the row fails: the nearest local maximum (59 Hz) lies beyond 10 %
+    rigid = _peaked(wl, centres + [SPEED / 59.0, SPEED / 185.0], [5e-5] * 7 + [1e-5, 2e-5])
+    (row,) = [r for r in tf_statements(_tfs(rigid, flexible), {"flexible_mu0.6": 10.0}, {"flexible_mu0.6": 1.0})
+              if r["figure"] == "4.13"]
+    assert row["holds"] is False
+
+
+def test_more_distinct_peaks_means_sharper_not_more():
+    from corrsim.validate import tf_statements
+
+    wl = _bands()
+    flexible = _peaked(wl, [0.045, 0.07], [8e-5, 5e-5], width=0.02)      # two sharp peaks
+    broad = _peaked(wl, [0.035, 0.05, 0.08, 0.12], [2e-5] * 4, width=0.12)  # four broad, low ones
+    rows = tf_statements(_tfs(broad, flexible), {"flexible_mu0.6": 10.0}, {"flexible_mu0.6": 1.0})
+    (row,) = [r for r in rows if r["figure"] == "4.12"]
+    assert row["holds"] is True
+    rows = tf_statements(_tfs(flexible * 3, broad), {"flexible_mu0.6": 10.0}, {"flexible_mu0.6": 1.0})
+    (row,) = [r for r in rows if r["figure"] == "4.12"]
+    assert row["holds"] is False
+
+
+def test_a_non_linear_friction_effect_is_told_from_a_linear_one():
+    from corrsim.validate import nonlinear_friction_effect, tf_statements
+
+    wl = _bands()
+    mag = _peaked(wl, [0.045, 0.07], [5e-5, 3e-5], width=0.02)
+    linear = {mu: _tf_entry(wl, mag * (0.2 + mu)) for mu in (0.2, 0.3, 0.4, 0.6)}
+    departure, change = nonlinear_friction_effect(linear, [0.045, 0.07])
+    assert departure == pytest.approx(0.0, abs=1e-9) and change == pytest.approx(0.8 / 0.4 - 1, rel=1e-9)
+    saturating = {mu: _tf_entry(wl, mag * min(mu, 0.3)) for mu in (0.2, 0.3, 0.4, 0.6)}
+    departure, _ = nonlinear_friction_effect(saturating, [0.045, 0.07])
+    # the line from 0.2 to 0.3 (x 1.5) at mu 0.3 is 0.2 + 0.1 * 0.25 = 0.225: 0.3 lies 33 % above it
+    assert departure == pytest.approx(0.3 / 0.225 - 1, rel=1e-6)
+    for scale, holds in ((lambda mu: 0.2 + mu, False), (lambda mu: min(mu, 0.3), True)):
+        rows = tf_statements(_tfs(mag, mag, scale), {"flexible_mu0.6": 10.0}, {"flexible_mu0.6": 1.0})
+        verdicts = [r["holds"] for r in rows if r["statement"].startswith("friction has a significant non-linear")]
+        assert verdicts == [holds, holds]
+
+
+def test_saturation_row_compares_the_growth_per_iteration_at_the_start_and_the_end():
+    history = list(np.cumsum([1.0] * 10 + [0.3] * 10))
+    (row,) = [r for r in long_term_statements({"dominant_wavelength": 0.1, "growth_per_iteration_db": history},
+                                              [-1e-4], 0.1) if "saturation" in r["statement"]]
+    assert row["holds"] is True
+    history = list(np.cumsum([0.3] * 10 + [1.0] * 10))
+    (row,) = [r for r in long_term_statements({"dominant_wavelength": 0.1, "growth_per_iteration_db": history},
+                                              [-1e-4], 0.1) if "saturation" in r["statement"]]
+    assert row["holds"] is False
+    rows = long_term_statements({"dominant_wavelength": 0.1, "growth_per_iteration_db": history}, [-1e-4], 0.1)
+    assert [r["added_after_runs"] for r in rows] == [False, True, False, False]
+
+
+def test_loaded_width_and_the_conformal_row():
+    from corrsim.validate import loaded_width
+
+    u = np.linspace(-0.03, 0.03, 601)
+    hertz = np.clip(1 - (u / 0.006) ** 2, 0, None) ** 0.5
+    flat = np.clip(1 - (u / 0.012) ** 4, 0, None)
+    assert loaded_width(u, hertz) == pytest.approx(0.012, abs=3e-4)        # two grid steps of 0.1 mm
+    assert loaded_width(u, flat) == pytest.approx(0.024, abs=3e-4)
+
+
+def test_kalker_rows_carry_their_criteria_and_the_conformal_row_reads_the_widths():
+    from corrsim.validate import kalker_statements
+
+    u = np.linspace(-0.03, 0.03, 601)
+
+    def result(position, kalker_half_width, difference):
+        q_hertz = np.clip(1 - (u / 0.006) ** 2, 0, None) ** 0.5
+        q_kalker = np.clip(1 - (u / kalker_half_width) ** 4, 0, None)
+        return {"position": position, "u": u, "q_kalker": q_kalker, "q_hertz": q_hertz,
+                "wear_volume_per_length": 1e-12 if position == 80.0 else 1e-10, "slip_wear_share": 0.9,
+                "trailing_wear_share": 0.8, "pressure_difference": difference, "max_pressure": 1e9,
+                "hertz_max_pressure": 1.1e9, "patches": 1, "rail_u": 0.0}
+
+    conformal = {80.0: result(80.0, 0.006, 0.05), 125.0: result(125.0, 0.006, 0.05), 180.0: result(180.0, 0.012, 0.3)}
+    rows = kalker_statements(conformal)
+    (row,) = [r for r in rows if r["statement"].startswith("180 m: the trailing")]
+    assert row["holds"] is True and all(r["criterion"] for r in rows)
+    conformal[180.0] = result(180.0, 0.0065, 0.3)            # about Hertz's width: not conformal
+    (row,) = [r for r in kalker_statements(conformal) if r["statement"].startswith("180 m: the trailing")]
+    assert row["holds"] is False
