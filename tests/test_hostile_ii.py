@@ -370,14 +370,18 @@ def test_a_roughness_amplitude_beyond_any_rail_is_refused_not_written_as_nan(tmp
 
 # ------------------------------------------------------------------------------- 8. one line means one line
 def test_ctrl_c_while_the_command_starts_is_one_line_and_exit_130(tmp_path):
-    # from half a second on: before that the interpreter itself is still starting (its site module)
+    # from half a second on; a signal that still finds the interpreter importing its own site module (a loaded
+    # machine), before any corrsim code runs, is outside the command's reach: that try is repeated later
     for delay in (0.5, 1.0, 2.0, 4.0):
-        proc = subprocess.Popen([sys.executable, "-c", "import cli; cli.main()", "iterate", "--dry-run", "--out",
-                                 str(tmp_path / "x")], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                text=True)
-        time.sleep(delay)
-        proc.send_signal(signal.SIGINT)
-        stdout, stderr = proc.communicate(timeout=120)
+        for retry in range(4):
+            proc = subprocess.Popen([sys.executable, "-c", "import cli; cli.main()", "iterate", "--dry-run", "--out",
+                                     str(tmp_path / "x")], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                    text=True)
+            time.sleep(delay + 0.5 * retry)
+            proc.send_signal(signal.SIGINT)
+            stdout, stderr = proc.communicate(timeout=120)
+            if "init_import_site" not in stderr:
+                break
         if proc.returncode == 0:          # it finished before the signal came
             continue
         lines = [line for line in (stdout + stderr).splitlines() if line.strip()]
