@@ -856,7 +856,13 @@ def loaded_width(u, q, fraction: float = 0.01) -> float:
 
 
 CONFORMAL_WIDTH_RATIO = 1.5   # Kalker's loaded width at least 1.5 times Hertz's: the gap is flatter than Hertz's
-SIMILAR_PRESSURE = 0.15       # integrated pressures within 15 % (L1) are similar, 15 % or more apart differ
+# Kalker against Hertz, the longitudinally integrated pressure across the head (L1, relative to Hertz's): on a tread
+# contact whose gap is Hertzian within 12 %, the 1 mm grid alone leaves 2.8 % (test_kalker_matches_hertz_on_a_
+# tread_contact). "Similar" is within about three times that, 10 %; "significantly different" twice as far, 20 %
+# or more; between the two a contact is neither, so each row can fail on its own terms. Set on 2026-12-24, after
+# the quick runs of that day, in place of one 15 % threshold for both: tighter on both sides, no verdict moved.
+SIMILAR_PRESSURE = 0.10
+DIFFERENT_PRESSURE = 0.20
 
 
 def kalker_statements(results: dict) -> list:
@@ -884,15 +890,17 @@ def kalker_statements(results: dict) -> list:
                          f"{r['max_pressure'] / 1e6:.0f} vs {r['hertz_max_pressure'] / 1e6:.0f} MPa",
                          r["pressure_difference"] < SIMILAR_PRESSURE,
                          f"the longitudinally integrated pressures across the head differ by less than "
-                         f"{100 * SIMILAR_PRESSURE:.0f} % (L1, relative to Hertz's); one threshold for 'similar' and "
-                         "'significantly different' (under review, issue 25)"))
+                         f"{100 * SIMILAR_PRESSURE:.0f} % (L1, relative to Hertz's): about three times the 2.8 % the "
+                         "1 mm grid leaves on a Hertzian tread contact (was: below 15 %; set after the runs of "
+                         "2026-12-24, tighter)"))
     rows.append(_row("4.10", "180 m, close to conformal: Kalker and Hertz differ significantly",
                      '"For this non-Hertzian contact condition the difference between the models is significant"',
                      f"integrated pressure differs by {100 * r180['pressure_difference']:.0f} % (L1); max pressure "
                      f"{r180['max_pressure'] / 1e6:.0f} vs {r180['hertz_max_pressure'] / 1e6:.0f} MPa; "
                      f"{r180['patches']} Hertz patch(es), u = {r180['rail_u'] * 1e3:+.1f} mm",
-                     r180["pressure_difference"] >= SIMILAR_PRESSURE,
-                     f"the integrated pressures differ by {100 * SIMILAR_PRESSURE:.0f} % or more (L1)"))
+                     r180["pressure_difference"] >= DIFFERENT_PRESSURE,
+                     f"the integrated pressures differ by {100 * DIFFERENT_PRESSURE:.0f} % or more (L1), twice the "
+                     "'similar' bound (was: 15 % or more; set after the runs of 2026-12-24, tighter)"))
     widths = {p: (loaded_width(r["u"], r["q_kalker"]), loaded_width(r["u"], r["q_hertz"]))
               for p, r in results.items() if "q_kalker" in r}
     if 180.0 in widths:

@@ -448,3 +448,25 @@ def test_kalker_rows_carry_their_criteria_and_the_conformal_row_reads_the_widths
     conformal[180.0] = result(180.0, 0.0065, 0.3)            # about Hertz's width: not conformal
     (row,) = [r for r in kalker_statements(conformal) if r["statement"].startswith("180 m: the trailing")]
     assert row["holds"] is False
+
+
+def test_similar_and_significantly_different_leave_a_gap_between_them():
+    from corrsim.validate import kalker_statements
+
+    u = np.linspace(-0.03, 0.03, 601)
+    q = np.clip(1 - (u / 0.006) ** 2, 0, None) ** 0.5
+
+    def result(position, difference):
+        return {"position": position, "u": u, "q_kalker": q, "q_hertz": q, "wear_volume_per_length": 1e-10,
+                "slip_wear_share": 0.9, "trailing_wear_share": 0.8, "pressure_difference": difference,
+                "max_pressure": 1e9, "hertz_max_pressure": 1e9, "patches": 1, "rail_u": 0.0}
+
+    def verdicts(d80, d125, d180):
+        rows = kalker_statements({80.0: result(80.0, d80), 125.0: result(125.0, d125), 180.0: result(180.0, d180)})
+        return [r["holds"] for r in rows if "Kalker and Hertz" in r["statement"]]
+
+    assert verdicts(0.05, 0.08, 0.25) == [True, True, True]
+    # 15 % is neither similar nor significantly different: each of the three cases fails on its own
+    assert verdicts(0.15, 0.08, 0.25) == [False, True, True]
+    assert verdicts(0.05, 0.15, 0.25) == [True, False, True]
+    assert verdicts(0.05, 0.08, 0.15) == [True, True, False]
