@@ -65,6 +65,15 @@ def transfer_functions(config, run: Path, side: int, iteration: int = 1, prefix:
     return out
 
 
+def tf_entry(wavelength, h) -> dict:
+    """A transfer function H over its bands as ``corrsim report`` reads it: the bands where |H| is finite and
+    positive, {"wavelength" (m), "magnitude", "phase" (rad)}; the form :func:`corrsim.spectra.fastest_growth`
+    takes."""
+    mag = np.abs(h)
+    ok = np.isfinite(mag) & (mag > 0)
+    return {"wavelength": np.asarray(wavelength)[ok], "magnitude": mag[ok], "phase": np.angle(h[ok])}
+
+
 def _wavelength_axis(ax) -> None:
     """Readable cm ticks on a log wavelength axis, long wavelengths on the left (as in the thesis)."""
     from matplotlib.ticker import NullFormatter
@@ -251,16 +260,14 @@ def _make_report(run: Path, study) -> dict:
     # the section speed the car had (a mix of classes has one per class): lambda = V / f at the measured V
     speed = None if study.traffic else rundir.section_speed(1)
     for k, (w, (band, wl, h)) in enumerate(transfer.items()):
-        mag = np.abs(h)
-        ok = np.isfinite(mag) & (mag > 0)
-        if not ok.any():
+        entry = dict(tf_entry(wl, h), peaks=[])
+        if not entry["magnitude"].size:
             continue
-        entry = {"wavelength": wl[ok], "magnitude": mag[ok], "phase": np.angle(h[ok]), "peaks": []}
         curves.append((f"wheelset {w} (u = {band * 1e3:.1f} mm)", entry, f"C{k}-"))
         growth, growth_wl = fastest_growth(entry, passes, 0.0, np.inf)      # over every band of the TF
-        peak_wl = float(wl[ok][np.argmax(mag[ok])])
+        peak_wl = float(entry["wavelength"][np.argmax(entry["magnitude"])])
         summary["transfer_function_peaks"][w] = {"running_band_u": band, "wavelength": peak_wl,
-                                                 "magnitude_per_passage": float(mag[ok].max()),
+                                                 "magnitude_per_passage": float(entry["magnitude"].max()),
                                                  "fastest_growing": {"wavelength": growth_wl,
                                                                      "growth_db_per_iteration": growth}}
         if speed is not None:

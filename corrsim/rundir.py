@@ -307,9 +307,7 @@ class RunDirectory:
                          if k not in mine.get(s, {})]
                 raise ConfigError(f"{self.path} was made with a different config ({', '.join(diff)} differ); use "
                                   "another --out or the same options")
-            manifest = self.read_json("manifest.json")
-            if not isinstance(manifest, dict):
-                raise ConfigError(f"{self.path}: manifest.json is not a JSON object; the run directory is damaged")
+            manifest = self.read_json("manifest.json")          # a JSON object, or one line naming it
             if manifest.get("version") != MANIFEST_VERSION:
                 raise ConfigError(f"{self.path} was made by an earlier corrsim (manifest version "
                                   f"{manifest.get('version')!r:.20}, this one writes {MANIFEST_VERSION}: before 3 "

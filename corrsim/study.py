@@ -536,7 +536,8 @@ def build_study(config: Config, recorded: dict | None = None, where: str = "") -
             if recorded is None:
                 classes.append((cls, build_study(class_config(config, cls))))
             else:
-                of_class = (recorded.get("traffic") or {}).get(cls.name)
+                recorded_classes = recorded.get("traffic")
+                of_class = recorded_classes.get(cls.name) if isinstance(recorded_classes, dict) else None
                 if of_class is None and cls.model is None:      # the study's own vehicle
                     of_class = recorded
                 classes.append((cls, build_study(class_config(config, cls), of_class, where)))

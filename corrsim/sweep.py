@@ -227,7 +227,7 @@ def summarise_sweep(path) -> dict:
     ``corrsim report`` finds it: :func:`corrsim.spectra.fastest_growth` over every band) and that band's growth
     in dB, and the run's dominant wavelength; and which parameters vary (more than one value). Each run is read
     as data (:meth:`RunDirectory.study`: no model code runs)."""
-    from .report import transfer_functions
+    from .report import tf_entry, transfer_functions
     from .rundir import RunDirectory, read_checked_json
     from .spectra import fastest_growth
 
@@ -248,9 +248,7 @@ def summarise_sweep(path) -> dict:
             band, wl, h = tfs.get(str(leading), (None, None, None))
             if h is None:
                 raise ConfigError(f"{run.path}: the leading wheelset {leading} wore nothing in iteration 1")
-            ok = np.isfinite(h)
-            entry = {"wavelength": wl[ok], "magnitude": np.abs(h[ok]), "phase": np.angle(h[ok])}
-            growth, wavelength = fastest_growth(entry, study.config.study.passes_per_iteration, 0.0, np.inf)
+            growth, wavelength = fastest_growth(tf_entry(wl, h), study.config.study.passes_per_iteration, 0.0, np.inf)
             summary = run.read_json("summary.json")
             row.update({"wheelset": leading, "running_band_u": band, "fastest_band_wavelength": wavelength,
                         "fastest_band_growth_db": growth,

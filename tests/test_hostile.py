@@ -189,13 +189,19 @@ def test_a_damaged_wear_file_under_report(tmp_path):
     _fails_cleanly(["report", str(out)], "cannot read wear file")
 
 
+def _holding(path: Path):
+    """A process of its own that holds the run-directory lock of ``path`` (for 120 s, or until killed)."""
+    code = ("import sys, time\nsys.path.insert(0, %r)\nfrom corrsim.rundir import RunDirectory\n"
+            "with RunDirectory(%r).locked():\n    print('held', flush=True)\n    time.sleep(120)\n") % (str(ROOT), str(path))
+    holder = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    assert holder.stdout.readline().strip() == "held"
+    return holder
+
+
 def test_a_second_run_on_one_directory_is_refused_and_a_dead_holder_does_not_block(tmp_path):
     out, args = _prepared_run(tmp_path)
-    code = ("import sys, time\nsys.path.insert(0, %r)\nfrom corrsim.rundir import RunDirectory\n"
-            "with RunDirectory(%r).locked():\n    print('held', flush=True)\n    time.sleep(120)\n") % (str(ROOT), str(out))
-    holder = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    holder = _holding(out)
     try:
-        assert holder.stdout.readline().strip() == "held"
         line = _fails_cleanly(args, "is in use by")
         assert f"process {holder.pid}" in line
     finally:

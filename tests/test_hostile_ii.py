@@ -20,7 +20,7 @@ from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from cli import main
-from test_hostile import ROOT, _fails_cleanly, _finished_iteration, _prepared_run
+from test_hostile import ROOT, _fails_cleanly, _finished_iteration, _holding, _prepared_run
 from studies import SMALL
 
 PROFILES = ROOT.parent / "shared" / "reference" / "profiles"
@@ -215,14 +215,6 @@ def test_a_file_name_of_undecodable_bytes_is_refused_in_one_line():
 
 
 # ------------------------------------------------------------------------------- 4. one lock for every writer
-def _holding(path: Path):
-    code = ("import sys, time\nsys.path.insert(0, %r)\nfrom corrsim.rundir import RunDirectory\n"
-            "with RunDirectory(%r).locked():\n    print('held', flush=True)\n    time.sleep(120)\n") % (str(ROOT), str(path))
-    holder = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
-    assert holder.stdout.readline().strip() == "held"
-    return holder
-
-
 def test_simulate_report_plan_and_validate_respect_the_run_directory_lock(tmp_path):
     out, _ = _prepared_run(tmp_path)
     _finished_iteration(out)
