@@ -115,12 +115,15 @@ def steady_linearisation(study, from_state=None, settle_from: float | None = Non
 def mode_rows(study, lin: dict, modes=None, max_frequency: float = 1000.0) -> list:
     """The oscillating modes (1 Hz to ``max_frequency``) of a linearisation (``modes``: another set of the same
     system's modes, e.g. with a varied track), sorted by frequency: frequency, damping, wavelength at the measured
-    speed, contact shares and the kinetic energy per coordinate group."""
-    from models.linearise import coordinate_groups, modal_energy
+    speed, contact shares, the kinetic energy per coordinate group and the leading wheelset's and its track's
+    displacements in the shape (:func:`models.linearise.mode_shapes`)."""
+    from models.linearise import coordinate_groups, modal_energy, mode_shapes
 
     modes = lin["modes"] if modes is None else modes
     groups = coordinate_groups(lin["system"])
-    energy = modal_energy(modes, modes.mass, groups, float(study.layout.heading(lin["position"])))
+    heading = float(study.layout.heading(lin["position"]))
+    energy = modal_energy(modes, modes.mass, groups, heading)
+    shapes = mode_shapes(modes, groups, heading)
     rows = []
     for r in np.argsort(modes.frequency):
         lam = modes.eigenvalues[r]
@@ -134,7 +137,9 @@ def mode_rows(study, lin: dict, modes=None, max_frequency: float = 1000.0) -> li
                      "contact_share": float(modes.contact_share[r]),
                      "contact_share_wheelset2": float(modes.contact_shares[1, r]),
                      "label": ", ".join(f"{g} {100 * e:.0f} %" for g, e in top if e >= 0.05),
-                     "energy": {g: float(e) for g, e in energy[r].items() if e >= 0.01}})
+                     "energy": {g: float(e) for g, e in energy[r].items() if e >= 0.01},
+                     # the leading wheelset's and its track's displacements: (relative amplitude, phase deg)
+                     "shape": {k: [a, p] for k, (a, p) in shapes[r].items()}})
     return rows
 
 

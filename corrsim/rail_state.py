@@ -9,12 +9,21 @@ The mesh covers the updated section (default 195-205 m) with nodes every ``dx`` 
 * optionally ``lateral`` (2, nx): a lateral shift of the rail profile (m), entering the surface height as
   -dz/du * shift.
 
+The wheels roll on the *rolled* wear (:meth:`RailState.rolled_wear`): the section's mean worn profile plus the
+wear's departure from it, the departure ramped in over the first ``ramp_length`` and out over the last, as the
+irregularity is ramped in (thesis section 5: "introduced by successively increasing the roughness magnitude over
+a total distance of 30 cm"). The accumulated wear itself is kept whole (its volume is the wear's). Without the
+ramps the section's end nodes, which only part of a contact patch passes, were worn less than their neighbours:
+after 20 iterations 30 um against 85 um at the first node and 5 um against 85 um at the last, a step of 50-80 um
+within 1-12 mm that every later passage hit. Spectra and transfer functions use the nodes between the ramps
+(:func:`corrsim.spectra.kept`).
+
 For the dynamics (:meth:`RailState.surface_grid`) the surface height above the design profile,
-irregularity - wear (- slope * lateral shift), is given from ``transition_length`` (4 m) before the section:
-over that stretch the section's first worn profile is ramped in linearly from the unworn rail (thesis section 5:
-"the 4 m long linear ramp from the nominal to the worn rail profile"), and its last one out again over as much
-after it. For the re-evaluation,
-:meth:`RailState.rail_surface` returns a :class:`contact.surface.RailSurface` of one rail.
+irregularity - rolled wear (- slope * lateral shift), is given from ``transition_length`` (4 m) before the
+section: over that stretch the section's first profile (the mean worn one) is ramped in linearly from the unworn
+rail (thesis section 5: "the 4 m long linear ramp from the nominal to the worn rail profile"), and its last one
+out again over as much after it. For the re-evaluation, :meth:`RailState.rail_surface` returns a
+:class:`contact.surface.RailSurface` of one rail with the same rolled wear.
 """
 
 from __future__ import annotations
@@ -79,6 +88,26 @@ class RailState:
             return np.ones(self.nx)
         return np.clip((self.x - self.start) / self.ramp_length, 0.0, 1.0)
 
+    def wear_ramp(self) -> np.ndarray:
+        """Factor (0 ... 1) on the wear's departure from the section's mean worn profile: linear over the first
+        ramp_length and over the last, 1 between them."""
+        if self.ramp_length == 0:
+            return np.ones(self.nx)
+        end = self.start + (self.nx - 1) * self.dx
+        return np.clip(np.minimum(self.x - self.start, end - self.x) / self.ramp_length, 0.0, 1.0)
+
+    def interior(self) -> np.ndarray:
+        """Mask of the x nodes between the ramps (where :meth:`wear_ramp` is 1): what spectra are taken over."""
+        inside = self.wear_ramp() >= 1.0 - 1e-9
+        return inside if inside.any() else np.ones(self.nx, dtype=bool)
+
+    def rolled_wear(self, side: int) -> np.ndarray:
+        """Wear depth (nx, nu) (m) the wheels roll on: the mean worn profile of the nodes between the ramps, plus
+        the departure from it times :meth:`wear_ramp`, so that neither end of the section has a step."""
+        wear = self.wear[side]
+        mean = wear[self.interior()].mean(axis=0)
+        return mean[None, :] + self.wear_ramp()[:, None] * (wear - mean[None, :])
+
     def set_irregularity(self, side: int, z, lateral=None) -> None:
         """Initial irregularity of one rail from samples z (m) at spacing dx from the section start (ramped)."""
         z = np.asarray(z, dtype=float)
@@ -91,10 +120,10 @@ class RailState:
             self.lateral[side] = np.asarray(lateral, dtype=float)[: self.nx] * self.ramp()
 
     def height(self, side: int, profile_slope=None) -> np.ndarray:
-        """Surface height above the design profile (nx, nu) (m) of one rail: irregularity - wear (- slope *
+        """Surface height above the design profile (nx, nu) (m) of one rail: irregularity - rolled wear (- slope *
         lateral shift when the rail has a lateral irregularity and ``profile_slope`` is given: (nu,) for both
         rails or (2, nu) per rail, the slope dz/du of the inclined profile at the mesh's u nodes)."""
-        h = self.irregularity[side][:, None] - self.wear[side]
+        h = self.irregularity[side][:, None] - self.rolled_wear(side)
         if self.lateral is not None and profile_slope is not None:
             slope = np.asarray(profile_slope, dtype=float)
             slope = slope[side] if slope.ndim == 2 else slope
@@ -121,12 +150,12 @@ class RailState:
 
     def rail_surface(self, side: int, inclined_profile, inclination: float):
         """A :class:`contact.surface.RailSurface` of one rail for the re-evaluation: the inclined profile with
-        this rail's irregularity along x and its wear on the mesh (u converted to the inclined frame)."""
+        this rail's irregularity along x and its rolled wear on the mesh (u converted to the inclined frame)."""
         from contact.reevaluate import inclined_lateral
         from contact.surface import RailSurface
 
         y = inclined_lateral(inclined_profile, self.u, math.atan(inclination))
-        return RailSurface(inclined_profile, self.x, self.irregularity[side], self.wear[side], y)
+        return RailSurface(inclined_profile, self.x, self.irregularity[side], self.rolled_wear(side), y)
 
     def copy(self) -> "RailState":
         return RailState(self.start, self.length, self.dx, self.u_min, self.du, self.nu, self.ramp_length,

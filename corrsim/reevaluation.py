@@ -118,7 +118,7 @@ class _JobMaker:
         beta = math.atan(study.inclinations[side])
         self.wear_y = inclined_lateral(inclined, rail.u, beta)
         # a lateral shift of the profile lowers the surface by slope * shift: carried as extra "wear" on the mesh
-        removed = rail.wear[side]
+        removed = rail.rolled_wear(side)      # what the dynamics rolled on (no step at the ends)
         if rail.lateral is not None:
             removed = removed + rail.lateral[side][:, None] * inclined.height_slope(self.wear_y)[1][None, :]
         self.removed = removed

@@ -217,14 +217,18 @@ def _make_report(run: Path, study) -> dict:
     rails = {k: RailState.load(run / "iterations" / f"{k:04d}" / "rail.npz") for k in shown}
 
     fig, ax = plt.subplots(figsize=(9, 5))
-    spread = max(np.ptp(rail_line(r, side, band_u)) for r in rails.values())
+    spread = max(np.ptp(rail_line(r, side, band_u, rolled=True)) for r in rails.values())
     for j, (k, r) in enumerate(rails.items()):
-        line = rail_line(r, side, band_u)
+        line = rail_line(r, side, band_u, rolled=True)
         ax.plot(r.x, (line - line.mean()) * 1e6 + j * spread * 1e6, lw=0.6,
                 label=f"{k} iterations ({k * config.study.passes_per_iteration} passes)")
+    first = next(iter(rails.values()))
+    for x0, x1 in ((first.x[0], first.x[0] + first.ramp_length), (first.x[-1] - first.ramp_length, first.x[-1])):
+        ax.axvspan(x0, x1, color="0.9", zorder=0)      # the ramps: left out of the spectra
     ax.set_xlabel("track position (m)")
-    ax.set_ylabel("rail roughness, offset per curve (um)")
-    ax.set_title(f"{('left', 'right')[side]} ({config.contact.rail}) rail, running band u = {band_u * 1e3:.1f} mm")
+    ax.set_ylabel("rail roughness the wheels roll on, offset per curve (um)")
+    ax.set_title(f"{('left', 'right')[side]} ({config.contact.rail}) rail, running band u = {band_u * 1e3:.1f} mm "
+                 f"(grey: ramps, not in the spectra)")
     ax.legend(fontsize=7, loc="upper right")
     fig.tight_layout()
     _save(fig, out / "rail_surface.png")

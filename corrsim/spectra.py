@@ -2,7 +2,7 @@
 
 The rail roughness of one rail along its running band is the irregularity minus the wear averaged over the
 mesh nodes within ``half_band`` (3 mm) of the band's rail coordinate u. Levels and transfer functions leave
-out the irregularity's ramp-in at the section start (:mod:`corrsim.roughness` computes them).
+out the ramps at both ends of the section (:mod:`corrsim.roughness` computes them).
 """
 
 from __future__ import annotations
@@ -27,9 +27,12 @@ def band_mean(rail: RailState, depth: np.ndarray, band_u: float, half_band: floa
     return depth[:, band_nodes(rail, band_u, half_band)].mean(axis=1)
 
 
-def rail_line(rail: RailState, side: int, band_u: float, half_band: float = HALF_BAND) -> np.ndarray:
-    """Longitudinal rail roughness (m) of one rail along its running band: irregularity minus band-mean wear."""
-    return rail.irregularity[side] - band_mean(rail, rail.wear[side], band_u, half_band)
+def rail_line(rail: RailState, side: int, band_u: float, half_band: float = HALF_BAND,
+              rolled: bool = False) -> np.ndarray:
+    """Longitudinal rail roughness (m) of one rail along its running band: irregularity minus band-mean wear (the
+    accumulated wear, or with ``rolled`` the wear the wheels roll on, ramped at the ends: :meth:`RailState.rolled_wear`)."""
+    wear = rail.rolled_wear(side) if rolled else rail.wear[side]
+    return rail.irregularity[side] - band_mean(rail, wear, band_u, half_band)
 
 
 def band_u(contacts, side_name: str, wheelset: int, start: float, end: float) -> float:
@@ -43,8 +46,9 @@ def band_u(contacts, side_name: str, wheelset: int, start: float, end: float) ->
 
 
 def kept(rail: RailState) -> np.ndarray:
-    """Mask of the mesh's x nodes beyond the irregularity's ramp-in."""
-    return rail.x >= rail.start + rail.ramp_length
+    """Mask of the mesh's x nodes between the ramps: beyond the irregularity's and the wear's ramp-in at the
+    section start and before the wear's ramp-out at its end (:meth:`RailState.wear_ramp`)."""
+    return rail.interior()
 
 
 def spectra(rail: RailState, side: int, band: float, shortest: float, longest: float, previous_line=None,

@@ -222,6 +222,36 @@ def transfer_function_of(run: Path) -> dict:
     return out
 
 
+def phase_split_of(run: Path, wheelset: int = 1, iteration: int = 1) -> dict:
+    """The split of one wheelset's H in a run's ``iteration`` into the dynamics' and the contact's parts
+    (:mod:`corrsim.transfer_split`), along the wheelset's own running band (as :func:`transfer_function_of`),
+    over the nodes between the ramps: {"band_u" (m), "semi_axis_a" (m), "bands": rows of
+    :func:`corrsim.transfer_split.split_table` for 3-20 cm}."""
+    import pandas as pd
+
+    from .rail_state import RailState
+    from .report import _wear_file
+    from .rundir import RunDirectory
+    from .spectra import band_mean, kept, rail_line
+    from .transfer_split import contact_lines, split, split_table
+
+    rundir = RunDirectory(run)
+    study = rundir.study()
+    side = study.studied_side
+    rail = RailState.load(rundir.iteration(iteration - 1) / "rail.npz")
+    depth = _wear_file(rundir.iteration(iteration) / "wear.npz")[f"wheelset{wheelset}"]
+    band = float(rail.u[int(np.argmax(depth.mean(axis=0)))])
+    keep = kept(rail)
+    contacts = pd.read_parquet(rundir.iteration(iteration) / "dynamics" / "contacts.parquet",
+                               columns=["t", "wheelset", "side", "contact_x", "normal_force", "xi", "eta", "fx",
+                                        "fy", "semi_axis_a"])
+    lines = contact_lines(contacts, wheelset, ("left", "right")[side], rail.x[keep])
+    roughness = study.config.roughness
+    parts = split(rail_line(rail, side, band)[keep], band_mean(rail, depth, band)[keep], lines, rail.dx,
+                  roughness.shortest, roughness.longest)
+    return {"band_u": band, "semi_axis_a": lines["semi_axis_a"], "bands": split_table(parts, 0.03, 0.2)}
+
+
 def band_value(wavelength, magnitude, at: float) -> float:
     """|H| of the band whose centre is nearest to the wavelength ``at`` (m)."""
     wl = np.asarray(wavelength)
@@ -604,6 +634,30 @@ MODE_GROUPS = {
 }
 
 
+IN_PHASE = 45.0     # deg: "in phase" is nearer in phase than in quadrature (a damped mode's parts are complex)
+
+
+def shape_phase(mode: dict, part: str, reference: str) -> float | None:
+    """Phase (deg, -180 ... 180) of ``part`` of a mode's shape against ``reference`` (names of
+    :data:`models.linearise.SHAPE_POINTS`), or None where the row has no shape (older modes.json)."""
+    from models.linearise import phase_difference
+
+    shape = mode.get("shape") or {}
+    if part not in shape or reference not in shape:
+        return None
+    return phase_difference(float(shape[part][1]), float(shape[reference][1]))
+
+
+def vertical_in_phase(mode: dict) -> tuple:
+    """(largest |phase| of the rails' and the sleeper's vertical displacement against the wheelset's (deg) or
+    None, whether it is below :data:`IN_PHASE`)."""
+    phases = [shape_phase(mode, part, "wheelset z") for part in ("rail left z", "rail right z", "sleeper z")]
+    if any(ph is None for ph in phases):
+        return None, False
+    worst = max(abs(ph) for ph in phases)
+    return worst, worst < IN_PHASE
+
+
 def tie_group(frequency: float, modes: list, group: str, tolerance: float = TIE_TOLERANCE):
     """The mode of ``group`` (:data:`MODE_GROUPS`) nearest to ``frequency`` (Hz) within ``tolerance``
     (relative), or None: the mode group the thesis names for a peak, not the nearest mode of any kind."""
@@ -627,18 +681,34 @@ def mode_statements(rigid: list, flexible: list) -> list:
     def window(f):
         return f * (1 - ABOUT), f * (1 + ABOUT)
 
+    def phase_text(m, worst, what):
+        return "" if m is None else ("; no mode shape recorded" if worst is None
+                                     else f"; {what} {worst:+.0f} deg")
+
     p2 = _find_mode(rigid, *window(50.0), lambda m: _energy(m, "track1 vertical") + _energy(m, "wheelset1 z"))
+    worst, in_phase = vertical_in_phase(p2) if p2 is not None else (None, False)
     rows.append(_row("4.6", "rigid wheelsets: P2 (wheelset, rails and sleeper in phase on the ballast)",
-                     '"The so called P2 resonance ... occurs at about 50 Hz"', desc(p2, "track1 vertical", "wheelset1 z"),
-                     p2 is not None and MODE_GROUPS["P2"][1](p2),
-                     f"a rigid mode within 50 Hz {pct} with {MODE_GROUPS['P2'][0]} (the phase is not checked)"))
+                     '"The so called P2 resonance, where the wheelset, rails and sleeper vibrate in phase on the '
+                     'stiffness of the ballast occurs at about 50 Hz"',
+                     desc(p2, "track1 vertical", "wheelset1 z")
+                     + phase_text(p2, worst, "rails and sleeper against the wheelset, vertical, at most"),
+                     p2 is not None and MODE_GROUPS["P2"][1](p2) and in_phase,
+                     f"a rigid mode within 50 Hz {pct} with {MODE_GROUPS['P2'][0]}, and both rails' and the "
+                     f"sleeper's vertical displacement within {IN_PHASE:.0f} deg of the wheelset's (the phase "
+                     "criterion set after a linearisation about 179 m showed 32-34 deg)", added_after_runs=True))
     lat = _find_mode(rigid, 40.0, 150.0, lambda m: min(_energy(m, "wheelset1 y"), _energy(m, "track1 lateral")))
-    rows.append(_row("4.6a", "rigid: a mode of lateral wheelset and track vibration (their phase is not checked)",
+    apart = shape_phase(lat, "sleeper y", "wheelset y") if lat is not None else None
+    opposite = apart is not None and abs(apart) > 180.0 - IN_PHASE
+    rows.append(_row("4.6a", "rigid: a mode of lateral wheelset and sleeper vibration in opposite directions",
                      '"an eigenmode including a lateral vibration in opposite directions of the wheelset and sleeper"',
-                     desc(lat, "wheelset1 y", "track1 lateral"),
-                     lat is not None and min(_energy(lat, "wheelset1 y"), _energy(lat, "track1 lateral")) > 0.1,
+                     desc(lat, "wheelset1 y", "track1 lateral")
+                     + phase_text(lat, apart, "sleeper against the wheelset, lateral"),
+                     lat is not None and min(_energy(lat, "wheelset1 y"), _energy(lat, "track1 lateral")) > 0.1
+                     and opposite,
                      "a rigid mode of 40-150 Hz (below the 185 Hz modes; the thesis gives no frequency) with more "
-                     "than 10 % each in wheelset1 y and track1 lateral"))
+                     "than 10 % each in wheelset1 y and track1 lateral, the sleeper's lateral displacement within "
+                     f"{IN_PHASE:.0f} deg of opposite to the wheelset's (set with the P2 row's)",
+                     added_after_runs=True))
     pad = _find_mode(rigid, *window(185.0), lambda m: _energy(m, "track1 lateral") * m["contact_share"])
     rows.append(_row("4.6b-d", "rigid: modes with rail-pad deformation and lateral, vertical and rotational "
                      "sleeper vibration near 185 Hz", '"Eigenmodes in Figure 4.6b to 4.6d include a significant '
@@ -1068,6 +1138,9 @@ def _run_validation(out: Path, quick: bool, workers: int, reference, base: Confi
     run_in02 = pd.read_parquet(out / "runs" / key02 / "run_in" / "contacts.parquet")
     kalker = {p: kalker_against_hertz(studies[key02], run_in02, p) for p in KALKER_POSITIONS}
 
+    # the leading wheelset's H at mu 0.6 split into the dynamics' and the contact's parts
+    phase_split = {str(w): phase_split_of(out / "runs" / Case(True, 0.6).key, w) for w in (1, 2)}
+
     statements = (curving_statements(steady, onset, root_onset, steady_from)
                   + mode_statements(modes["rigid_mu0.6"], modes["flexible_mu0.6"]) + kalker_statements(kalker)
                   + tf_statements(tfs, ratios, growth, base.study.passes_per_iteration, modes))
@@ -1085,14 +1158,14 @@ def _run_validation(out: Path, quick: bool, workers: int, reference, base: Confi
     from . import validation_figures as figures
 
     figs = figures.draw_all(out, histories, study_of=studies[Case(True, 0.6).key], modes=modes, kalker=kalker,
-                            tfs=tfs, long_term=long_term, steady=steady)
+                            tfs=tfs, long_term=long_term, steady=steady, phase_split=phase_split)
     summary = {"quick": quick, "statements": statements, "transfer_functions": transfer, "section_speed": speeds,
                "holds": sum(1 for s in statements if s["holds"]), "assessed": sum(1 for s in statements
                                                                                  if s["holds"] is not None),
                "curving": {str(mu): {str(k): v for k, v in s.items()} for mu, s in steady.items()},
                "flange_onset": {str(mu): v for mu, v in onset.items()},
                "gauge_corner_onset": {str(mu): v for mu, v in root_onset.items()},
-               "wear_ratio": ratios, "first_iteration_growth_db": growth,
+               "wear_ratio": ratios, "first_iteration_growth_db": growth, "phase_split": phase_split,
                "kalker": {str(p): {k: v for k, v in r.items() if not isinstance(v, np.ndarray)}
                           for p, r in kalker.items()},
                "modes": {k: [m for m in v if 30.0 <= m["frequency"] <= 400.0 and own_energy(m, 1) >= MIN_OWN_ENERGY]
@@ -1109,6 +1182,29 @@ def _run_validation(out: Path, quick: bool, workers: int, reference, base: Confi
     atomic_write_json(out / "summary.json", summary)
     atomic_write_text(out / "report.md", report_markdown(summary))
     return summary
+
+
+def phase_split_markdown(phase_split: dict) -> list:
+    """Report lines: per wheelset the table of :func:`phase_split_of` (flexible, mu 0.6, first iteration)."""
+    lines = ["", "## The phase of H split into the dynamics' and the contact's parts (flexible, mu 0.6)", "",
+             "Per 1/12-octave band: H = dZ / R; the normal force's and the creepages' response to R; H of a "
+             "steady contact (Archard on the creep forces' frictional work per unit travel, put at the contact "
+             "point, scaled to the same mean wear); and what the Kalker re-evaluation adds, H / H_steady, with "
+             "its phase as a shift of the wear behind the contact point (mm; + towards the trailing edge).", ""]
+    for w, entry in sorted(phase_split.items()):
+        lines += [f"Wheelset {w}: running band u = {1e3 * entry['band_u']:.1f} mm, mean semi-axis a = "
+                  f"{1e3 * entry['semi_axis_a']:.1f} mm.", "",
+                  "| wavelength (cm) | \\|H\\| | phase H | \\|N/R\\| (MN/m) | phase N | phase xi | phase eta | "
+                  "phase H_steady | \\|H/H_steady\\| | phase H/H_steady | shift (mm) |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|"]
+        for b in entry["bands"]:
+            lines.append(f"| {100 * b['wavelength']:.1f} | {b['h']['magnitude']:.2e} | {b['h']['phase_deg']:+.0f} | "
+                         f"{b['normal_force']['magnitude'] / 1e6:.2f} | {b['normal_force']['phase_deg']:+.0f} | "
+                         f"{b['xi']['phase_deg']:+.0f} | {b['eta']['phase_deg']:+.0f} | "
+                         f"{b['steady']['phase_deg']:+.0f} | {b['contact']['magnitude']:.2f} | "
+                         f"{b['contact']['phase_deg']:+.0f} | {b['contact_shift_mm']:+.1f} |")
+        lines.append("")
+    return lines
 
 
 def _cell(text) -> str:
@@ -1144,6 +1240,8 @@ def report_markdown(summary: dict) -> str:
                           + growth(p) + (f" -> {p['coupled_mode']:.1f} Hz" if p["coupled_mode"] else "")
                           for p in entry["peaks"])
         lines.append(f"| {key} | {peaks or 'none'} |")
+    if summary.get("phase_split"):
+        lines += phase_split_markdown(summary["phase_split"])
     lines += ["", "## Figures", ""]
     for name, path in summary["figures"].items():
         lines += [f"### {name}", "", f"![{name}]({Path(path).name})", ""]

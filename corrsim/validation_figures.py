@@ -228,8 +228,33 @@ def long_term_figures(out: Path, long_term: dict) -> dict:
     return paths
 
 
+def phase_split_figure(path: Path, phase_split: dict) -> Path:
+    """The phase of H of each wheelset (flexible, mu 0.6) beside its parts: the normal force's response to R,
+    a steady contact's H, and what the Kalker re-evaluation adds (:func:`corrsim.validate.phase_split_of`)."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, len(phase_split), figsize=(5.5 * len(phase_split), 4), squeeze=False)
+    for ax, (w, entry) in zip(axes[0], sorted(phase_split.items())):
+        wl = np.array([b["wavelength"] for b in entry["bands"]]) * 100
+        for key, label, style in (("h", "H = dZ / R", "k-o"), ("normal_force", "N / R (dynamics)", "C0-"),
+                                  ("steady", "H of a steady contact", "C1--"),
+                                  ("contact", "H / H_steady (contact)", "C3-")):
+            ax.semilogx(wl, [b[key]["phase_deg"] for b in entry["bands"]], style, ms=3, lw=1, label=label)
+        ax.axhline(90.0, color="0.6", lw=0.6)
+        ax.axhline(-90.0, color="0.6", lw=0.6)
+        ax.set_xlabel("wavelength (cm)")
+        ax.set_ylabel("phase (deg)")
+        ax.set_ylim(-180, 180)
+        ax.invert_xaxis()
+        ax.set_title(f"wheelset {w}: phase of H and its parts", fontsize=9)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+    return path
+
+
 def draw_all(out: Path, histories: dict, study_of, modes: dict, kalker: dict, tfs: dict,
-             long_term: dict | None = None, steady: dict | None = None) -> dict:
+             long_term: dict | None = None, steady: dict | None = None, phase_split: dict | None = None) -> dict:
     """Every figure of the validation; returns {name: path (str)}."""
     out = Path(out)
     paths = curving_figures(out, histories, study_of, steady)
@@ -260,6 +285,8 @@ def draw_all(out: Path, histories: dict, study_of, modes: dict, kalker: dict, tf
         paths[f"fig{figure}_tf_friction_{word}"] = tf_figure(out / f"fig{figure}_tf_friction_{word}.png", curves,
                                                              f"fig. {figure.replace('_', '.')}: TF of the {word} "
                                                              "wheelset against friction, flexible")
+    if phase_split:
+        paths["phase_split"] = phase_split_figure(out / "phase_split.png", phase_split)
     if long_term is not None:
         paths.update(long_term_figures(out, long_term))
     return {k: str(v) for k, v in paths.items()}

@@ -260,6 +260,51 @@ def coordinate_groups(system) -> list:
     return names
 
 
+# the leading wheelset's and its track's displacements a mode shape is read at: (name, group of the coordinate,
+# offset within the track node (None: the wheelset's own group), lateral)
+SHAPE_POINTS = (("wheelset z", "wheelset1 z", None, False), ("rail left z", "track1", 0, False),
+                ("rail right z", "track1", 1, False), ("sleeper z", "track1", 2, False),
+                ("wheelset y", "wheelset1 y", None, True), ("rail left y", "track1", 4, True),
+                ("rail right y", "track1", 5, True), ("sleeper y", "track1", 6, True))
+
+
+def mode_shapes(modes: LinearModes, groups: list, heading: float) -> list:
+    """Per mode, the leading wheelset's and its track's (track1) vertical and lateral displacements in the mode
+    shape (:data:`SHAPE_POINTS`): {name: (amplitude, phase in degrees)}, the amplitudes relative to the largest
+    of them and the phases relative to it. Vertical is up for both (the static deflection under load is negative
+    for wheelset and rails alike); the wheelset's ground-axis translations are turned to the track's lateral at
+    ``heading`` (rad), + to the left as the track's y. Empty where the system has no wheelset1 or track1."""
+    if "wheelset1 z" not in groups or not any(g.startswith("track1 ") for g in groups):
+        return [{} for _ in range(modes.eigenvalues.size)]
+    wz = groups.index("wheelset1 z")
+    wx, wy = groups.index("wheelset1 x"), groups.index("wheelset1 y")
+    track = next(i for i, g in enumerate(groups) if g.startswith("track1 "))
+    c, s = np.cos(heading), np.sin(heading)
+    out = []
+    for r in range(modes.eigenvalues.size):
+        q = modes.eigenvectors[: modes.n_ode2, r]
+        values = {}
+        for name, group, offset, _ in SHAPE_POINTS:
+            if offset is not None:
+                values[name] = q[track + offset]
+            elif group.endswith(" z"):
+                values[name] = q[wz]
+            else:
+                values[name] = -s * q[wx] + c * q[wy]
+        ref = max(values.values(), key=abs)
+        if abs(ref) == 0:
+            out.append({})
+            continue
+        out.append({name: (float(abs(v / ref)), float(np.degrees(np.angle(v / ref)))) for name, v in values.items()})
+    return out
+
+
+def phase_difference(a: float, b: float) -> float:
+    """a - b (degrees) wrapped to (-180, 180]."""
+    d = (a - b + 180.0) % 360.0 - 180.0
+    return 180.0 if d == -180.0 else d
+
+
 def modal_energy(modes: LinearModes, mass: np.ndarray, groups: list, heading: float) -> list:
     """Per mode, the share of kinetic energy (M_ii |v_i|^2, normalised) in each coordinate group, with
     ground-axis translations turned into track axes at ``heading`` (rad)."""

@@ -105,8 +105,11 @@ def test_report_writes_figures_and_summary(finished_run):
     for key in ("wear_volume", "dominant_wavelength", "band_levels", "growth_per_iteration_db", "max_wear_depth"):
         assert summary[key] == run_summary[key], key
     assert set(summary["transfer_function_peaks"]) == {"1", "2"}
+    from corrsim.roughness import band_centres
+
+    centres = band_centres(0.02, 0.64, 12)      # the 1/12-octave bands of 2-64 cm (the first centre is 1.995 cm)
     for peak in summary["transfer_function_peaks"].values():
-        assert 0.02 <= peak["wavelength"] <= 0.64 and peak["magnitude_per_passage"] > 0
+        assert np.min(np.abs(centres - peak["wavelength"])) < 1e-12 and peak["magnitude_per_passage"] > 0
         assert -0.035 <= peak["running_band_u"] <= 0.035
     # the band each wheelset's wear grows fastest: the largest 20 log10|1 - N H| over the TF's bands
     from corrsim.config import load_config

@@ -113,3 +113,43 @@ def test_energy_shares_add_up_and_p2_moves_the_flexible_wheelset_as_a_body(coupl
     assert max(body(m) for m in p2) > 0.2
     # and a mode dominated by the first symmetric bending exists (thesis fig. 4.7b: about 125 Hz)
     assert any(bending(m) > 0.3 for m in coupled_flexible["modes"] if 90 <= m["frequency"] <= 150)
+
+
+def test_mode_shapes_give_the_parts_phase_and_amplitude_against_the_largest():
+    from models.linearise import LinearModes, mode_shapes, phase_difference
+
+    groups = ["wheelset1 x", "wheelset1 y", "wheelset1 z"] + [f"track1 {k}" for k in
+                                                              ("vertical", "vertical", "vertical", "vertical",
+                                                               "lateral", "lateral", "lateral", "rail roll",
+                                                               "rail roll")]
+    n = len(groups)
+    q = np.zeros(n, complex)
+    heading = np.radians(30.0)
+    lateral = 0.5 * np.exp(1j * np.radians(170.0))      # the wheelset's lateral motion, track axes
+    q[0], q[1] = -np.sin(heading) * lateral, np.cos(heading) * lateral
+    q[2] = 2.0 * np.exp(1j * np.radians(40.0))          # the largest part: the reference
+    q[3], q[4], q[5] = 1.0 * np.exp(1j * np.radians(10.0)), 0.4, -1.0   # rails and sleeper vertical
+    q[9] = 0.2j                                         # sleeper lateral
+    vectors = np.concatenate([q, 1j * q])[:, None]
+    modes = LinearModes(np.array([-1.0 + 300j]), vectors, np.zeros(1), n, np.eye(n))
+    shape = mode_shapes(modes, groups, heading)[0]
+    assert shape["wheelset z"] == pytest.approx((1.0, 0.0))
+    assert shape["rail left z"] == pytest.approx((0.5, -30.0))
+    assert shape["rail right z"] == pytest.approx((0.2, -40.0))
+    assert shape["sleeper z"] == pytest.approx((0.5, 140.0))
+    assert shape["wheelset y"] == pytest.approx((0.25, 130.0))
+    assert shape["sleeper y"] == pytest.approx((0.1, 50.0))
+    assert phase_difference(170.0, -170.0) == pytest.approx(-20.0) and phase_difference(-90.0, 90.0) == 180.0
+
+
+def test_p2_moves_wheelset_rails_and_sleeper_in_phase(coupled_rigid):
+    """At P2 (about 50 Hz, far below the rail-on-pad resonance near 160-220 Hz) rails and sleeper ride on the
+    ballast with the wheelset: their vertical displacements are within 45 deg of the wheelset's (a damped mode's
+    parts are complex); the rail-on-pad mode above it moves the sleeper most."""
+    from corrsim.validate import vertical_in_phase
+
+    p2 = max((m for m in coupled_rigid["modes"] if 45.0 <= m["frequency"] <= 55.0),
+             key=lambda m: m["energy"].get("wheelset1 z", 0.0) + m["energy"].get("track1 vertical", 0.0))
+    worst, in_phase = vertical_in_phase(p2)
+    assert in_phase, (p2["frequency"], p2["shape"])
+    assert p2["shape"]["wheelset z"][0] > 0.5 and p2["shape"]["sleeper z"][0] > 0.2

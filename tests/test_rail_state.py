@@ -45,3 +45,35 @@ def test_ramp_transition_and_lateral_shift(tmp_path):
     (tmp_path / "bad.npz").write_bytes(b"not a file")
     with pytest.raises(ConfigError, match="cannot read rail state"):
         RailState.load(tmp_path / "bad.npz")
+
+
+def test_rolled_wear_has_no_step_at_the_section_ends():
+    """The end nodes of the section, which only part of a contact patch passes, wear less than their neighbours
+    (the reference study after 20 iterations: 30 against 85 um at the first node, 5 against 85 um at the last).
+    The wheels roll on the mean worn profile plus the wear's departure from it ramped in and out over
+    ramp_length, so the surface has no step there; the accumulated wear itself is kept whole, and spectra are
+    taken between the ramps."""
+    rail = RailState(start=195.0, length=2.0, dx=1e-3, u_min=-0.01, du=1e-3, nu=21, ramp_length=0.3,
+                     transition_length=0.5)
+    x = rail.x - rail.start
+    wear = 85e-6 + 10e-6 * np.sin(2 * np.pi * x / 0.05)
+    wear[0] = 30e-6                                   # the first node: a third of a patch passed it
+    wear[-12:] *= np.linspace(1.0, 0.06, 12)          # the last 12 mm: the patch's trailing part missing
+    rail.wear[LEFT] = wear[:, None] * np.ones(rail.nu)[None, :]
+    stored = rail.wear.copy()
+    rolled = rail.rolled_wear(LEFT)
+    inside = rail.interior()
+    assert inside.sum() == rail.nx - 600 and not inside[:300].any() and not inside[-300:].any()
+    np.testing.assert_array_equal(rolled[inside], stored[LEFT][inside])
+    mean = stored[LEFT][inside].mean(axis=0)
+    np.testing.assert_allclose(rolled[0], mean, rtol=1e-12)
+    np.testing.assert_allclose(rolled[-1], mean, rtol=1e-12)
+    np.testing.assert_array_equal(rail.wear, stored)                 # the accumulated wear is untouched
+    # the stored wear has a 55 um step at the first node and a 80 um drop over the last 12 mm; the rolled
+    # surface changes per 1 mm node by no more than the sine's own slope (1.26 um) plus the ramp's share
+    assert np.abs(np.diff(stored[LEFT][:, 0])).max() > 50e-6
+    _, _, _, _, dz = rail.surface_grid()
+    assert np.abs(np.diff(dz[LEFT, :, 0])).max() < 1.6e-6
+    assert np.abs(np.diff(rolled[:, 0])).max() < 1.6e-6
+    from corrsim.spectra import kept
+    np.testing.assert_array_equal(kept(rail), inside)

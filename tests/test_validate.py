@@ -249,8 +249,13 @@ def test_mode_verdicts_read_the_energy_groups_by_shape_name():
         return {"frequency": f, "damping_ratio": 0.05, "contact_share": share,
                 "energy": {k.replace("__", " ").replace("_", " "): v for k, v in energy.items()}}
 
-    rigid = [mode(50.8, 0.2, track1__vertical=0.6, wheelset1__z=0.3),
-             mode(70.0, 0.05, wheelset1__y=0.4, track1__lateral=0.3),
+    def shape(**phases):
+        return {k.replace("_", " "): [1.0, v] for k, v in phases.items()}
+
+    in_phase = shape(wheelset_z=20.0, rail_left_z=0.0, rail_right_z=50.0, sleeper_z=-10.0)
+    rigid = [dict(mode(50.8, 0.2, track1__vertical=0.6, wheelset1__z=0.3), shape=in_phase),
+             dict(mode(70.0, 0.05, wheelset1__y=0.4, track1__lateral=0.3),
+                  shape=shape(wheelset_y=0.0, sleeper_y=-150.0)),
              mode(184.8, 0.1, track1__lateral=0.7)]
     sym = "wheelset1 first symmetric bending (vertical)"
     anti = "wheelset1 first antisymmetric bending (vertical)"
@@ -261,7 +266,19 @@ def test_mode_verdicts_read_the_energy_groups_by_shape_name():
                 dict(mode(192.0, 0.1), energy={"track1 lateral": 0.5, anti: 0.3})]
     rows = {r["figure"]: r["holds"] for r in mode_statements(rigid, flexible)}
     assert rows == {"4.6": True, "4.6a": True, "4.6b-d": True, "4.7a": True, "4.7b": True, "4.7c-e": True}
-    assert all(r["criterion"] and r["added_after_runs"] is False for r in mode_statements(rigid, flexible))
+    assert all(r["criterion"] and r["added_after_runs"] is (r["figure"] in ("4.6", "4.6a"))
+               for r in mode_statements(rigid, flexible))
+    # P2 "in phase": every vertical part within 45 deg of the wheelset's (a rail at 66 deg from it fails, and so
+    # does a shape not recorded); 4.6a "in opposite directions": the sleeper within 45 deg of opposite
+    rigid[0]["shape"] = shape(wheelset_z=20.0, rail_left_z=0.0, rail_right_z=86.0, sleeper_z=-10.0)
+    rigid[1]["shape"] = shape(wheelset_y=0.0, sleeper_y=-120.0)
+    rows = {r["figure"]: r["holds"] for r in mode_statements(rigid, flexible)}
+    assert (rows["4.6"], rows["4.6a"]) == (False, False)
+    rigid[0].pop("shape")
+    rigid[1]["shape"] = shape(wheelset_y=170.0, sleeper_y=-40.0)        # 150 deg apart across the wrap
+    rows = {r["figure"]: r["holds"] for r in mode_statements(rigid, flexible)}
+    assert (rows["4.6"], rows["4.6a"]) == (False, True)
+    rigid[0]["shape"] = in_phase
     flexible[1]["energy"] = {anti: 0.9}
     assert {r["figure"]: r["holds"] for r in mode_statements(rigid, flexible)}["4.7b"] is False
     # "about 185 Hz" is 185 +/- 10 %: 209 Hz (the mode the calibration could not lower) no longer passes, nor
