@@ -21,8 +21,10 @@ A minimum less than ``prominence`` below the hump to a deeper one is noise. Up t
 a gap below ``max_gap`` are returned, ordered from the tread to the flange (S decreasing), each with its
 saddle (the gap at the hump to the nearest deeper minimum) and the vertical penetration it carries. Where the
 hump itself penetrates, the two minima are one connected contact region: the part of the penetration above
-the hump is counted once and shared in proportion to the minima's depths below it, so that a patch born or
-dying at a merging minimum and hump carries no force, and two equally deep minima share alike.
+the hump is counted once and shared in proportion to the minima's depths below it beyond ``prominence`` (the
+depth a minimum needs to be kept), so that a patch born or dying at a merging minimum and hump carries no force,
+also in a conformal band where its partner is itself barely below the hump, and two equally deep minima share
+alike.
 """
 
 from __future__ import annotations
@@ -239,8 +241,10 @@ def wheel_patches(wheel, s0, ds, taping_y, rail, y0, dy, shift, vertical, roll, 
         h = saddle[j]
         if q < 0 or not (h < 0.0):
             continue
-        p_j = max(h - found_g[j], 0.0)
-        p_q = max(h - found_g[q], 0.0)
+        # depths below the hump beyond the prominence a minimum needs to be kept: a patch is born (and dropped)
+        # at zero share even where its partner is itself barely below the hump (a conformal band)
+        p_j = max(h - found_g[j] - prominence, 0.0)
+        p_q = max(h - found_g[q] - prominence, 0.0)
         if p_j + p_q <= 0.0:
             continue
         w_j = p_j / (p_j + p_q)

@@ -127,3 +127,50 @@ def test_patches_appear_and_vanish_without_force_jumps(reference, lo, hi):
     forces = np.array([_wheel_force(tables["right"], geo, s)[0] for s in np.arange(lo, hi, 2e-6)])
     assert np.max(np.abs(np.diff(forces))) < 0.05 * forces.mean()
     assert forces.min() > 0.5 * forces.mean()
+
+
+def _band_wheel(p1: float, p2: float, hump: float, sigma: float = 1e-3):
+    """A wheel over a flat rail whose gap has a flat conformal band pressed ``hump`` (m) into the rail and two
+    minima in it, ``p1`` and ``p2`` (m) below the band, 4 mm apart; the gap rises outside |S| > 3 mm."""
+    ds, R = 5e-5, 0.45
+    s = np.arange(-0.008, 0.008 + ds / 2, ds)
+    outside = np.maximum(np.abs(s) - 3e-3, 0.0)
+    a = -1e3 * outside ** 2 + p1 * np.exp(-((s + 2e-3) / sigma) ** 2) + p2 * np.exp(-((s - 2e-3) / sigma) ** 2)
+    wheel = np.column_stack([R + a, np.gradient(a, ds), np.gradient(np.gradient(a, ds), ds)])
+    y = np.arange(-0.02, 0.02, 1e-5)
+    rail = np.column_stack([np.zeros_like(y), np.zeros_like(y), np.zeros_like(y), y])
+    out = np.zeros((MAX_PATCHES, len(PATCH_FIELDS)))
+    n = wheel_patches(np.ascontiguousarray(wheel), float(s[0]), ds, 0.0, np.ascontiguousarray(rail), float(y[0]),
+                      1e-5, 0.0, R - hump, 0.0, 0.0, 20, 1e-7, 1e-2, out)
+    return out[:n]
+
+
+def test_a_patch_born_in_a_conformal_band_carries_nothing():
+    """In a conformal band (the flange-root arc of S1002 on the gauge corner of 50E3: both R13) the band's
+    penetration above the hump is shared by the minima's depths below it, which are tiny. A minimum is kept only
+    once it lies ``prominence`` (0.1 um) below the hump, so the shares count the depth beyond that: a second
+    minimum born while the first is itself barely below the hump takes no share at birth. Counted from the hump,
+    a minimum born at 0.1 um beside one 0.3 um deep took a quarter of the band's 50 um at once, and the
+    leading wheelset's high-rail contact at 123.4-125.4 m of the reference curve (mu 0.6) cycled between one
+    patch of 44-160 kN and two of 17-84 kN in total every 1.32 ms."""
+    hump, p1, prominence = 50e-6, 0.3e-6, 1e-7
+
+    def force(p2):
+        found = _band_wheel(p1, p2, hump)
+        loaded = found[found[:, P_PEN] > 0]
+        return float(np.sum(loaded[:, P_PEN] ** 1.5)), len(loaded)
+
+    # where the second minimum is born (its depth below the sampled hump reaches the prominence): bisection
+    lo, hi = 0.5 * prominence, 2.0 * prominence
+    assert (force(lo)[1], force(hi)[1]) == (1, 2)
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if force(mid)[1] == 1 else (lo, mid)
+    assert abs(lo - prominence) < 0.1 * prominence
+    (before, _), (after, _) = force(lo), force(hi)
+    # at birth the force proxy sum(pen^1.5) moves by a share of 0.1 nm / 0.2 um of the band's 50 um: < 0.1 %
+    # (counted from the hump, before the fix, it moved by 20 %)
+    assert after == pytest.approx(before, rel=1e-3)
+    # and two equally deep minima share alike
+    found = _band_wheel(0.5e-6, 0.5e-6, hump)
+    assert found[0, P_PEN] == pytest.approx(found[1, P_PEN], rel=1e-3)
