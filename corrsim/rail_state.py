@@ -148,6 +148,30 @@ class RailState:
                 dz[side, n_ramp + self.nx:] = ramp[::-1, None] * h[-1][None, :]
         return self.start - n_ramp * self.dx, self.dx, self.u_min, self.du, dz
 
+    def outside_factor(self, nodes: int) -> np.ndarray:
+        """Factor (nodes,) on the section's first (last) profile at 1 ... ``nodes`` mesh spacings before (after)
+        the section, as :meth:`surface_grid` ramps it in (out) over ``transition_length``: 0 where the ramp
+        has ended (and everywhere without a ramp)."""
+        n_ramp = int(round(self.transition_length / self.dx))
+        if n_ramp == 0:
+            return np.zeros(nodes)
+        return np.clip((n_ramp - np.arange(1, nodes + 1)) / n_ramp, 0.0, 1.0)
+
+    def extended(self, values: np.ndarray, nodes: int) -> np.ndarray:
+        """``values`` along the section ((nx,) or (nx, nu)) extended by ``nodes`` mesh spacings on each side with
+        the dynamics' ramps (:meth:`outside_factor`): the re-evaluation's patches near the section's ends see
+        the surface the dynamics rolled on, not a step to the design profile."""
+        values = np.asarray(values, dtype=float)
+        f = self.outside_factor(nodes)
+        shape = (slice(None),) + (None,) * (values.ndim - 1)
+        before = f[::-1][shape] * values[0][None, ...]
+        after = f[shape] * values[-1][None, ...]
+        return np.concatenate([before, values, after], axis=0)
+
+    def extended_x(self, nodes: int) -> np.ndarray:
+        """The mesh's x nodes extended by ``nodes`` spacings on each side (m)."""
+        return self.start + self.dx * np.arange(-nodes, self.nx + nodes)
+
     def rail_surface(self, side: int, inclined_profile, inclination: float):
         """A :class:`contact.surface.RailSurface` of one rail for the re-evaluation: the inclined profile with
         this rail's irregularity along x and its rolled wear on the mesh (u converted to the inclined frame)."""

@@ -30,14 +30,15 @@ class ReevaluationJob:
     settings: object             # contact.reevaluate.ReevaluationSettings
     rail: ProfileData            # the rail, upright (inclined by settings.inclination in the worker)
     wheel: ProfileData           # this wheelset's wheel
-    x: np.ndarray                # rail mesh along the track (m)
+    x: np.ndarray                # rail surface along the track (m): the mesh, ``margin`` nodes more on each side
     u: np.ndarray                # rail mesh across the head (m, rail profile coordinate)
-    irregularity: np.ndarray     # (nx,) m
-    removed: np.ndarray          # (nx, nu) m: wear (+ the lateral shift's height change)
+    irregularity: np.ndarray     # (nx,) m, on x
+    removed: np.ndarray          # (nx, nu) m, on x: wear (+ the lateral shift's height change)
     wear_y: np.ndarray           # (nu,) lateral coordinate of the u nodes in the inclined rail frame (m)
     wear_coefficient: float      # Archard k (-)
     hardness: float              # Pa
     warm_up: int = 0             # leading samples solved only for the transient's traction memory (no wear)
+    margin: int = 0              # surface nodes beyond each end of the wear mesh (the dynamics' ramps)
 
     @property
     def size(self) -> int:
@@ -70,7 +71,8 @@ def run_job(job: ReevaluationJob) -> JobResult:
     s = job.settings
     inclined = job.rail.profile().transformed(angle=math.atan(s.inclination))
     rail = RailSurface(inclined, job.x, job.irregularity, job.removed, job.wear_y)
-    mesh = WearMesh(job.x[0], job.x[1] - job.x[0], job.x.size, job.u[0], job.u[1] - job.u[0], job.u.size)
+    m = job.margin
+    mesh = WearMesh(job.x[m], job.x[1] - job.x[0], job.x.size - 2 * m, job.u[0], job.u[1] - job.u[0], job.u.size)
     area = s.element_size ** 2
 
     def on_step(res, x_centres, u_centres):
@@ -121,7 +123,11 @@ class _JobMaker:
         removed = rail.rolled_wear(side)      # what the dynamics rolled on (no step at the ends)
         if rail.lateral is not None:
             removed = removed + rail.lateral[side][:, None] * inclined.height_slope(self.wear_y)[1][None, :]
-        self.removed = removed
+        # the surface a little beyond both ends, as the dynamics ramps it: patches there see no step
+        self.margin = int(math.ceil(3.0 * config.contact.half_length / rail.dx))
+        self.removed = rail.extended(removed, self.margin)
+        self.irregularity = rail.extended(rail.irregularity[side], self.margin)
+        self.x = rail.extended_x(self.margin)
         self.rail_data = ProfileData.of(study.rails[side])
         self.wheels = {}
         self.wear = (config.wear.coefficient, config.wear.hardness)
@@ -145,8 +151,8 @@ class _JobMaker:
             self.wheels[id(wheel)] = ProfileData.of(wheel)
         rail = self.rail
         return ReevaluationJob(wheelset, self.side == RIGHT, samples, self.settings, self.rail_data,
-                               self.wheels[id(wheel)], rail.x, rail.u, rail.irregularity[self.side], self.removed,
-                               self.wear_y, *self.wear, warm_up=warm_up)
+                               self.wheels[id(wheel)], self.x, rail.u, self.irregularity, self.removed,
+                               self.wear_y, *self.wear, warm_up=warm_up, margin=self.margin)
 
 
 def make_jobs(study, contacts, rail: RailState, side: int) -> list:

@@ -77,3 +77,29 @@ def test_rolled_wear_has_no_step_at_the_section_ends():
     assert np.abs(np.diff(rolled[:, 0])).max() < 1.6e-6
     from corrsim.spectra import kept
     np.testing.assert_array_equal(kept(rail), inside)
+
+
+def test_the_reevaluation_sees_the_surface_the_dynamics_rolled_on_beyond_the_ends():
+    """Outside the mesh the re-evaluation's surface was the design profile: a step of the whole worn depth at
+    each end of the section (after 6 iterations the reference study's leading wheelset left the last two nodes
+    unworn). Extended by the dynamics' ramps it equals the dynamics' surface node for node."""
+    rail = RailState(start=195.0, length=1.0, dx=1e-3, u_min=-0.01, du=1e-3, nu=21, ramp_length=0.3,
+                     transition_length=0.5)
+    rng = np.random.default_rng(1)
+    rail.set_irregularity(LEFT, 1e-5 * rng.standard_normal(rail.nx))
+    rail.wear[LEFT] = 30e-6 + 2e-6 * rng.standard_normal((rail.nx, rail.nu))
+    nodes = 36
+    x = rail.extended_x(nodes)
+    surface = rail.extended(rail.irregularity[LEFT], nodes)[:, None] - rail.extended(rail.rolled_wear(LEFT), nodes)
+    assert x.size == rail.nx + 2 * nodes and x[nodes] == rail.start
+    x0, dx, _, _, dz = rail.surface_grid()
+    first = int(round((x[0] - x0) / dx))
+    np.testing.assert_allclose(surface, dz[LEFT, first:first + x.size], rtol=0, atol=1e-15)
+    # no step at either end: across the joins and outside, the surface changes per node by less than inside
+    steps = np.abs(np.diff(surface, axis=0))
+    inside = steps[nodes + 1:nodes + rail.nx - 2].max()
+    assert steps[:nodes + 1].max() < inside and steps[nodes + rail.nx - 2:].max() < inside
+    # without a transition the outside is the design profile
+    bare = RailState(start=195.0, length=1.0, dx=1e-3, nu=21, u_min=-0.01, transition_length=0.0)
+    bare.wear[LEFT] = 1e-5
+    np.testing.assert_array_equal(bare.extended(bare.wear[LEFT], 3)[:3], 0.0)
