@@ -347,7 +347,8 @@ class WearConfig:
 @dataclass(frozen=True)
 class MeshConfig:
     """The rail mesh of the section: ``dx`` along the rail, ``nu`` nodes every ``du`` across the head from
-    ``u_min`` (m); the irregularity ramped in over ``ramp_length``, the worn profile over ``transition_length``
+    ``u_min`` (m); the irregularity ramped in over ``ramp_length`` (and the wear's departure from the section's
+    mean worn profile in and out over it), the mean worn profile over ``transition_length``
     (m) before the section (:class:`corrsim.rail_state.RailState`)."""
 
     dx: float = _ranged(1e-3, 1e-5, 0.01, "m", "the rail mesh's spacing: above 10 mm it resolves neither the 2-4 cm "
@@ -356,8 +357,9 @@ class MeshConfig:
                                                "contact patch (6-30 mm wide)")
     u_min: float = -0.035
     nu: int = 71
-    ramp_length: float = _ranged(0.3, 0.0, 10.0, "m", "the irregularity's ramp-in at the section start: 0.3 m in "
-                                                      "the seed thesis, a section is metres long")
+    ramp_length: float = _ranged(0.3, 0.0, 10.0, "m", "the irregularity's ramp-in at the section start (and the "
+                                                      "wear's in and out at both ends): 0.3 m in the seed thesis, "
+                                                      "a section is metres long")
     transition_length: float = _ranged(4.0, 0.0, 100.0, "m", "the worn profile ramped in before the section (4 m); "
                                                              "beyond 100 m it reaches back past any run-in")
 
@@ -1067,6 +1069,10 @@ def validate(c: Config) -> None:
         raise ConfigError(f"section.length = {_number_text(sec.length)} m is shorter than the re-evaluation grid "
                           f"(2 x contact.half_length = {_number_text(2 * k.half_length)} m): the section's rail must "
                           "hold at least one contact patch (corrugation sections are 0.1-10 m)")
+    if sec.length - 2 * m.ramp_length < 4 * m.dx:
+        raise ConfigError(f"section.length = {_number_text(sec.length)} m leaves no rail between its two ramps, "
+                          "where spectra and transfer functions are taken (2 x mesh.ramp_length = "
+                          f"{_number_text(2 * m.ramp_length)} m)")
     width = (m.nu - 1) * m.du
     if width < 2 * k.half_width - 1e-12:
         raise ConfigError(f"mesh.nu = {m.nu} nodes every mesh.du = {_number_text(m.du)} m span {width * 1e3:.3g} mm "

@@ -99,7 +99,10 @@ class RailState:
     def interior(self) -> np.ndarray:
         """Mask of the x nodes between the ramps (where :meth:`wear_ramp` is 1): what spectra are taken over."""
         inside = self.wear_ramp() >= 1.0 - 1e-9
-        return inside if inside.any() else np.ones(self.nx, dtype=bool)
+        if inside.sum() < 2:
+            raise ConfigError(f"the rail section of {self.length:g} m leaves no rail between its two ramps of "
+                              f"{self.ramp_length:g} m")
+        return inside
 
     def rolled_wear(self, side: int) -> np.ndarray:
         """Wear depth (nx, nu) (m) the wheels roll on: the mean worn profile of the nodes between the ramps, plus

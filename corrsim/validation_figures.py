@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .report import _save, tf_figure
+from .report import _save, _wavelength_axis, tf_figure
 
 _STYLE = {0.2: "-", 0.3: "-.", 0.4: ":", 0.6: "--"}
 
@@ -236,15 +236,17 @@ def phase_split_figure(path: Path, phase_split: dict) -> Path:
     for ax, (w, entry) in zip(axes[0], sorted(phase_split.items())):
         wl = np.array([b["wavelength"] for b in entry["bands"]]) * 100
         for key, label, style in (("h", "H = dZ / R", "k-o"), ("normal_force", "N / R (dynamics)", "C0-"),
+                                  ("eta", "eta / R (dynamics)", "C2:"),
                                   ("steady", "H of a steady contact", "C1--"),
                                   ("contact", "H / H_steady (contact)", "C3-")):
             ax.semilogx(wl, [b[key]["phase_deg"] for b in entry["bands"]], style, ms=3, lw=1, label=label)
         ax.axhline(90.0, color="0.6", lw=0.6)
         ax.axhline(-90.0, color="0.6", lw=0.6)
         ax.set_xlabel("wavelength (cm)")
-        ax.set_ylabel("phase (deg)")
+        ax.set_ylabel("phase (deg); beyond +/-90 the band grows")
         ax.set_ylim(-180, 180)
-        ax.invert_xaxis()
+        _wavelength_axis(ax)
+        ax.set_xlim(21, 3)
         ax.set_title(f"wheelset {w}: phase of H and its parts", fontsize=9)
         ax.legend(fontsize=7)
     fig.tight_layout()

@@ -425,7 +425,9 @@ def test_simulate_short_passage_and_continuation(tmp_path):
 
     one = read(whole / "contacts.parquet")
     split = read(first / "contacts.parquet")
-    np.testing.assert_allclose(split.normal_force, one.normal_force, rtol=1e-9)
+    # relative 1e-9 of each force and of the wheel load (50 kN): a patch being born starts from zero force, and
+    # the ulps the sample times differ by move a 716 N newborn by 1e-6 N (relative 1.4e-9)
+    np.testing.assert_allclose(split.normal_force, one.normal_force, rtol=1e-9, atol=1e-9 * 5e4)
     # the continuation equals the uninterrupted run on the contact forces (relative 1e-6)
     cont = read(second / "contacts.parquet")
     merged = cont.merge(one, on=keys, suffixes=("_cont", "_one"))

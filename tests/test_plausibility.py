@@ -62,6 +62,8 @@ def _accepted(tmp_path, text):
     ("[mesh]\ndx = 1e308\n", "mesh.dx = 1e+308 m is outside"),
     ("[roughness]\nshortest = 0.0\n", "roughness.shortest = 0 m is outside"),
     ("[roughness]\nlongest = -1.0\n", "roughness.longest = -1 m is outside"),
+    # the wear is ramped in and out at both ends: a section as long as its two ramps has no rail for the spectra
+    ("[section]\nlength = 0.6\n[mesh]\nramp_length = 0.3\n", "leaves no rail between its two ramps"),
 ])
 def test_values_outside_their_physical_range_are_refused_by_the_dry_run(tmp_path, text, message):
     line = _refused(tmp_path, text, message)
@@ -176,7 +178,9 @@ def test_values_at_the_edges_of_their_ranges_still_load(tmp_path):
     _accepted(tmp_path, "[study]\npasses = 100000000\npasses_per_iteration = 100000000\n")
     _accepted(tmp_path, "[vehicle]\ncar_mass = 1000.0\nhalf_wheelbase = 1.2\n")
     _accepted(tmp_path, "[contact]\nwheelsets = [1, 2, 3, 4]\n")
-    _accepted(tmp_path, "[section]\nlength = 0.024\n")
+    # the shortest section holds one re-evaluation grid (2.4 cm) and, with its ramps, 4 mesh spacings between them
+    _accepted(tmp_path, "[section]\nlength = 0.024\n[mesh]\nramp_length = 0.0\n")
+    _accepted(tmp_path, "[section]\nlength = 0.604\n")
 
 
 # --------------------------------------------------------------------------- 3. names that become directories

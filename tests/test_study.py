@@ -65,7 +65,8 @@ def reevaluation_inputs(study) -> dict:
     """What the re-evaluation's worker receives for the studied rail (the jobs of a synthetic passage)."""
     c = study.config
     m, sec = c.mesh, c.section
-    rail = RailState(sec.start, 0.4, m.dx, m.u_min, m.du, m.nu, m.ramp_length, m.transition_length)
+    # 0.8 m: longer than the two ramps of the wear (2 x 0.3 m), with rail between them
+    rail = RailState(sec.start, 0.8, m.dx, m.u_min, m.du, m.nu, m.ramp_length, m.transition_length)
     jobs = make_jobs(study, _contacts(study), rail, study.studied_side)
     assert jobs, "no re-evaluation job"
     job = jobs[0]
