@@ -24,6 +24,7 @@ import warnings  # noqa: E402
 import click  # noqa: E402
 
 from contact.errors import ConvergenceError, InputError  # noqa: E402
+from models.errors import DynamicsError  # noqa: E402
 
 
 def _error_line(message: str, caught: list) -> str:
@@ -49,6 +50,9 @@ class _Group(click.Group):
                 sys.exit(2)
             except ConvergenceError as exc:          # not the user's input: a solver gave up
                 click.echo(_error_line(f"{exc} (a solver did not converge)", caught), err=True)
+                sys.exit(1)
+            except DynamicsError as exc:             # nor is a derailment: the study ran, the vehicle did not
+                click.echo(_error_line(str(exc), caught), err=True)
                 sys.exit(1)
             except OSError as exc:      # a path the system refuses (a name too long, a file as a folder): input
                 where = f" {exc.filename!r:.120}" if exc.filename is not None else ""
@@ -271,7 +275,7 @@ def track_calibrate(measured, targets, config_file, out):
     if (measured is None) == (targets is None):
         raise click.UsageError("give a measured receptance file or --targets, one of them")
     if out is not None:                      # the output before the fit: a bad --out costs no minutes
-        from corrsim.receptance import writable_file
+        from corrsim.store import writable_file
 
         writable_file(out)
     if targets is not None:

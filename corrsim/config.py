@@ -425,31 +425,12 @@ class Config:
         return result
 
     def to_toml(self) -> str:
-        lines = []
-        for section, values in self.to_dict().items():
-            if section == "traffic":
-                continue
-            lines.append(f"[{section}]")
-            for key, value in values.items():
-                lines.append(f"{_toml_key(key)} = {_toml_value(value)}")
-            lines.append("")
-        for cls in self.to_dict().get("traffic", []):
-            lines.append("[[traffic]]")
-            lines += [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in cls.items() if k != "vehicle"]
-            if cls.get("vehicle"):
-                lines.append("[traffic.vehicle]")
-                lines += [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in cls["vehicle"].items()]
-            lines.append("")
-        return "\n".join(lines)
+        """The config as a TOML file (``tomli-w``), every value checked to be one TOML can hold."""
+        import tomli_w
 
-
-def _toml_key(key: str) -> str:
-    if key.replace("_", "").replace("-", "").isalnum() and key.isascii():
-        return key
-    return _toml_value(key)
-
-
-_TOML_ESCAPES = {"\\": "\\\\", '"': '\\"', "\n": "\\n", "\r": "\\r", "\b": "\\b", "\f": "\\f"}
+        data = self.to_dict()
+        _check_writable(data)
+        return tomli_w.dumps(data)
 
 
 def _toml_control(c: str) -> bool:
@@ -474,19 +455,35 @@ def toml_comment(text: str) -> list:
             for line in text.split("\n")]
 
 
-def _toml_value(value) -> str:
+def _check_writable(value) -> None:
+    """Refuse a config value TOML cannot hold: a non-finite number, text that is not UTF-8, another type."""
     if isinstance(value, bool):
-        return "true" if value else "false"
+        return
     if isinstance(value, (int, float)):
         if isinstance(value, float) and not math.isfinite(value):
             raise ConfigError(f"config value {value} is not finite")
-        return repr(value)
+        return
     if isinstance(value, str):
-        return '"' + "".join(_TOML_ESCAPES.get(c) or (f"\\u{ord(c):04X}" if _toml_control(c) else c)
-                             for c in _encodable(value)) + '"'
+        _encodable(value)
+        return
     if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+        for v in value:
+            _check_writable(v)
+        return
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _encodable(str(k))
+            _check_writable(v)
+        return
     raise ConfigError(f"config value {value!r} cannot be written to TOML")
+
+
+def toml_value(value) -> str:
+    """One value as TOML text (``tomli-w``), for a line ``key = value`` of a hand-made file."""
+    import tomli_w
+
+    _check_writable(value)
+    return tomli_w.dumps({"v": value})[len("v = "):].rstrip("\n")
 
 
 _SECTIONS = {f.name: f.type for f in fields(Config)}
@@ -837,9 +834,11 @@ def read_track_model_file(path) -> dict:
 
 def track_model_toml(parameters: dict, comment: str = "") -> str:
     """A ``[track_model]`` TOML file of moving-track parameters (SI units), readable as ``[track_model] file``."""
-    lines = (toml_comment(comment) if comment else []) + ["[track_model]"]
-    lines += [f"{k} = {_toml_value(float(v))}" for k, v in parameters.items()]
-    return "\n".join(lines) + "\n"
+    import tomli_w
+
+    values = {k: float(v) for k, v in parameters.items()}
+    _check_writable(values)
+    return "\n".join(toml_comment(comment) + [""] if comment else []) + tomli_w.dumps({"track_model": values})
 
 
 def class_config(config: Config, cls: TrafficClass) -> Config:

@@ -6,6 +6,15 @@ import numpy as np
 
 from contact.errors import InputError
 
+MIN_OWN_ENERGY = 0.3     # a mode of a wheelset's subsystem: this much of its energy in the wheelset and its track
+
+
+def own_energy(mode: dict, wheelset: int) -> float:
+    """Share of a mode row's kinetic energy (:func:`mode_rows`) in ``wheelset`` and the track under it (its rigid
+    motion, its bending and torsion, the rails and sleeper of its moving track)."""
+    return sum(e for g, e in mode.get("energy", {}).items()
+               if g.startswith(f"wheelset{wheelset} ") or g.startswith(f"track{wheelset} "))
+
 
 def wheelset_report(n_modes: int = 12, maxh: float = 0.05, axle_box_mass: float = 0.0) -> dict:
     """Mass (kg), inertia [Ixx, Iyy, Izz] (kg m^2, y along the axle) and the lowest free-free flexible modes

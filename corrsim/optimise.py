@@ -105,10 +105,9 @@ def objective_of(run: Path, summary: dict, objective: str, limit: str | None = N
     from .plan import Criterion, plan_run
 
     criterion = Criterion.parse(limit, (0.02, 0.64))
-    try:
-        return -plan_run(run, criterion, fit_last=2, horizon=horizon).passages
-    except ConfigError:
-        return -horizon * summary["passes"]     # not reached within the horizon: as good as the horizon
+    found = plan_run(run, criterion, fit_last=2, horizon=horizon)
+    # not reached within the horizon: as good as the horizon
+    return -(found.passages if found.reached else horizon * summary["passes"])
 
 
 def optimise(base: Config, vary: list, objective: str, budget: int, out, limit: str | None = None,

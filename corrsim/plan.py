@@ -13,8 +13,9 @@ least-squares fit over the last ``fit_last`` iterations: a level in dB grows lin
 the roughness grows exponentially (as it does in the linear regime of the thesis' model, where each passage
 adds a fixed fraction H of the roughness), and so does the log of a depth. The output says which, and gives the
 fit's standard error as a range of passages (one sigma of the crossing, from the fit's covariance). A fit that
-does not grow, or a crossing beyond ``horizon`` times the simulated passages, is refused: the limit cannot be
-trusted to be reached.
+does not grow, or a crossing beyond ``horizon`` times the simulated passages, is answered as not reached
+(``"reached": false`` with the horizon in passages): the extrapolation cannot promise it, and within that horizon
+no grinding is needed.
 
 For a sweep directory (``sweep.json``) every run is planned and one row per run is returned.
 """
@@ -80,14 +81,16 @@ class Plan:
 
     run: str
     criterion: str
-    passages: float
+    passages: float | None          # None: not reached within the horizon
     days: float | None
-    method: str                     # "within the simulation" or "extrapolated"
-    wavelength: float | None        # m, the band that meets it first (level criteria)
-    passages_range: tuple           # one sigma of the fit's crossing (extrapolated), or the two iterations
+    method: str                     # "within the simulation", "extrapolated" or "not reached within the horizon"
+    wavelength: float | None        # m, the band that meets it first (level criteria), or comes nearest
+    passages_range: tuple | None    # one sigma of the fit's crossing (extrapolated), or the two iterations
     simulated_passages: int
     fit: dict = field(default_factory=dict)
     history: dict = field(default_factory=dict)    # passes and the criterion's measure per iteration
+    reached: bool = True            # False: no band reaches the limit within horizon_passages (an answer)
+    horizon_passages: float | None = None           # how far the extrapolation is trusted (passages)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -238,19 +241,27 @@ def plan_run(run, criterion: Criterion, fit_last: int = 5, passages_per_day: flo
                 continue
         if best is None or crossing < best[0]:
             best = (crossing, span, method, fit, j)
-    if best is None:
-        raise ConfigError(f"{run}: {criterion.describe()} is not reached within {horizon:g} times the simulated "
-                          f"{simulated} passages (no band grows fast enough over the last {fit_last} iterations): "
-                          "the extrapolation cannot promise it")
-    crossing, span, method, fit, j = best
     depth = criterion.kind == "depth"
-    history = {"passes": passes.tolist(),
-               "measure": (np.exp(columns[:, j]) if depth else columns[:, j]).tolist(),
-               "target": float(math.exp(targets[j]) if depth else targets[j]),
-               "unit": "m (peak to peak)" if depth else "dB re 1 um", "log_fit": depth}
+
+    def history_of(j):
+        return {"passes": passes.tolist(), "measure": (np.exp(columns[:, j]) if depth else columns[:, j]).tolist(),
+                "target": float(math.exp(targets[j]) if depth else targets[j]),
+                "unit": "m (peak to peak)" if depth else "dB re 1 um", "log_fit": depth}
+
+    reach = float(horizon * max(simulated, 1))
+    if best is None:
+        # an answer, not an error: no band reaches the limit within the horizon (no grinding needed that long).
+        # The band nearest to its limit now is the one shown.
+        j = int(np.argmax(columns[-1] - targets))
+        return Plan(str(run), criterion.describe(), None, None,
+                    f"not reached within {horizon:g} times the simulated passages",
+                    None if centres is None else float(centres[j]), None, simulated,
+                    _crossing_fit(passes, columns[:, j], targets[j], fit_last)[2], history_of(j), False, reach)
+    crossing, span, method, fit, j = best
     return Plan(str(run), criterion.describe(), float(crossing),
                 None if passages_per_day is None else float(crossing / passages_per_day), method,
-                None if centres is None else float(centres[j]), tuple(float(v) for v in span), simulated, fit, history)
+                None if centres is None else float(centres[j]), tuple(float(v) for v in span), simulated, fit,
+                history_of(j), True, reach)
 
 
 def plan(path, criterion: Criterion, fit_last: int = 5, passages_per_day: float | None = None) -> dict:

@@ -21,13 +21,20 @@ def draw_plan(result: dict, path: Path) -> Path:
     if "rows" in result:
         labels = [",".join(f"{k}={r[k]:g}" for k in ("friction", "speed", "passes_per_iteration", "seed")
                            if k in r and isinstance(r[k], (int, float))) or Path(r["run"]).name for r in result["rows"]]
-        values = [r["passages"] for r in result["rows"]]
-        errors = [[r["passages"] - r["passages_range"][0] for r in result["rows"]],
-                  [r["passages_range"][1] - r["passages"] for r in result["rows"]]]
-        ax.bar(labels, values, yerr=errors, capsize=4,
-               color=["C0" if r["method"] != "extrapolated" else "C1" for r in result["rows"]])
+        reached = [r.get("reached", True) for r in result["rows"]]
+        # a run that does not reach the limit stands at its horizon, hatched: "at least this many"
+        values = [r["passages"] if ok else r["horizon_passages"] for r, ok in zip(result["rows"], reached)]
+        errors = [[r["passages"] - r["passages_range"][0] if ok else 0.0 for r, ok in zip(result["rows"], reached)],
+                  [r["passages_range"][1] - r["passages"] if ok else 0.0 for r, ok in zip(result["rows"], reached)]]
+        bars = ax.bar(labels, values, yerr=errors, capsize=4,
+                      color=["0.85" if not ok else "C1" if r["method"] == "extrapolated" else "C0"
+                             for r, ok in zip(result["rows"], reached)])
+        for bar, ok in zip(bars, reached):
+            if not ok:
+                bar.set_hatch("//")
         ax.set_ylabel("passages to the limit")
-        ax.set_title(f"{result['criterion']} (orange: extrapolated)", fontsize=9)
+        ax.set_title(f"{result['criterion']} (orange: extrapolated; hatched: not reached within the horizon)",
+                     fontsize=9)
     else:
         h = result["history"]
         n = np.asarray(h["passes"], dtype=float)
@@ -41,10 +48,15 @@ def draw_plan(result: dict, path: Path) -> Path:
             ax.plot(nn, (np.exp(line) if h["log_fit"] else line) * scale, "C1--",
                     label=f"fit over the last {fit['iterations']} iterations")
         ax.axhline(h["target"] * scale, color="k", lw=0.8, label="limit")
-        ax.axvline(result["passages"], color="C3", lw=0.8, label=f"{result['passages']:.3g} passages ({result['method']})")
-        lo, hi = result["passages_range"]
-        if hi > lo:
-            ax.axvspan(lo, hi, color="C3", alpha=0.15)
+        if result.get("reached", True):
+            ax.axvline(result["passages"], color="C3", lw=0.8,
+                       label=f"{result['passages']:.3g} passages ({result['method']})")
+            lo, hi = result["passages_range"]
+            if hi > lo:
+                ax.axvspan(lo, hi, color="C3", alpha=0.15)
+        else:
+            ax.axvline(result["horizon_passages"], color="0.5", lw=0.8, ls="--",
+                       label=f"not reached within {result['horizon_passages']:.3g} passages")
         if h["log_fit"]:
             ax.set_yscale("log")
         ax.set_xlabel("passages")

@@ -53,7 +53,7 @@ def calibration_report(path, out=None, start: TrackParameters | None = None) -> 
     from pathlib import Path
 
     from .config import track_model_toml
-    from .store import atomic_write_text
+    from .store import atomic_write_text, writable_file
 
     from models.track_model import fitted_names
 
@@ -73,19 +73,3 @@ def calibration_report(path, out=None, start: TrackParameters | None = None) -> 
         report["written"] = str(out)
     return report
 
-
-def writable_file(path):
-    """``path`` if its folder exists (or can be made) and is writable; else an InputError."""
-    from pathlib import Path
-
-    from contact.errors import InputError
-
-    path = Path(path)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"cannot write {path}: {exc.strerror or exc}") from None
-    from contact.files import check_write_target
-
-    check_write_target(path)                 # a regular file or a new path: never a device, a FIFO, a folder
-    return path

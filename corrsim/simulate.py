@@ -21,6 +21,8 @@ import numpy as np
 
 from contact.errors import InputError
 
+from models.errors import DynamicsError
+
 from .errors import ConfigError
 from .store import atomic_write_json
 
@@ -279,19 +281,24 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
         staged.unlink(missing_ok=True)
         raise
     except Exception as exc:
+        # a derailment, a wheel off its rail or a diverged state: the dynamics' failure, not bad input (exit 1)
         staged.unlink(missing_ok=True)
-        cause = system.element.failure or (str(exc).splitlines()[0] if str(exc) else repr(exc))
-        raise ConfigError(f"simulation failed: {cause}") from None
+        cause = system.element.failure
+        if cause is None:
+            first = str(exc).splitlines()[0] if str(exc) else repr(exc)
+            cause = f"{first} (near t = {system.mbs.systemData.GetTime():.4f} s, car at " \
+                    f"{float(np.mean(system.element.arc)) - centre_offset:.3f} m)"
+        raise DynamicsError(f"the dynamics failed: {cause}") from None
     wall = time.perf_counter() - wall
     if bar is not None:
         bar.close()
     df = recorder.to_pandas()
     if len(df) == 0 or not np.all(np.isfinite(df.normal_force)):
-        raise ConfigError("simulation produced no valid contact samples")
+        raise DynamicsError("the dynamics failed: the passage produced no finite contact samples")
     reached = float(np.mean(system.element.arc)) - centre_offset
     if reached < to - REACH_TOLERANCE:
-        raise ConfigError(f"the vehicle reached {reached:.3f} m, short of --to {to:g} m: it was not held at its "
-                          "speed")
+        raise DynamicsError(f"the dynamics failed: the vehicle reached {reached:.3f} m, short of --to {to:g} m "
+                            "(it was not held at its speed)")
     recorder.to_parquet(out / "contacts.parquet")
     os.replace(staged, out / "state.npz")
     tail = df[df.t >= df.t.max() - summary_length / speed]

@@ -303,7 +303,7 @@ def targets_report(targets_path, study, out=None, settle_from=None, settle_to=No
     parameters; the report lists each target before and after, the fitted parameters and the sensitivity. With
     ``out`` also a ``[track_model]`` TOML file of the fitted parameters."""
     from .config import track_model_toml
-    from .receptance import writable_file
+    from .store import writable_file
     from .store import atomic_write_text
 
     spec = read_targets(targets_path)

@@ -30,6 +30,7 @@ import numpy as np
 
 from .config import Config, load_config
 from .errors import ConfigError
+from .modes import MIN_OWN_ENERGY, own_energy
 from .rail_state import LEFT
 from .spectra import band_growth_db, fastest_growth
 from .store import atomic_write_json, atomic_write_text
@@ -47,7 +48,6 @@ FLANGE_ANGLE = 0.6                       # rad, as corrsim.simulate: a steeper p
 ROOT_ANGLE = 0.3                         # rad: a steeper patch is on the gauge corner or flange root (S1002/50E3)
 CROWN_HALF_WIDTH = 0.010                 # m: the rail crown, |u| below this (50E3's head is 72 mm wide)
 TIE_TOLERANCE = 0.05                     # frequency x wavelength = speed within 5 % (the issue's criterion)
-MIN_OWN_ENERGY = 0.3                     # a mode of a wheelset's subsystem: this much energy in it and its track
 PEAK_PROMINENCE = math.log(1.25)         # a distinct TF peak rises 25 % above the valleys beside it
 ABOUT = 0.10                             # the thesis' "about" a number: within +/-10 % of it (issue 25)
 ABOUT_POSITION = 10.0                    # m: "at about 110 m" along the track: within +/-10 m
@@ -141,13 +141,6 @@ def check_reference_run(path, base: Config) -> Path:
 
 
 # ---------------------------------------------------------------------------------------------- transfer functions
-def own_energy(mode: dict, wheelset: int) -> float:
-    """Share of a mode's kinetic energy in ``wheelset`` and the track under it (its rigid motion, its bending
-    and torsion, the rails and sleeper of its moving track)."""
-    return sum(e for g, e in mode.get("energy", {}).items()
-               if g.startswith(f"wheelset{wheelset} ") or g.startswith(f"track{wheelset} "))
-
-
 def tie_mode(frequency: float, modes: list, wheelset: int = 1, tolerance: float = TIE_TOLERANCE,
              min_energy: float = MIN_OWN_ENERGY):
     """The coupled mode (frequency in Hz) a TF peak of ``wheelset`` at ``frequency`` (Hz) is tied to: of the

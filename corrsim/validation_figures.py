@@ -142,7 +142,7 @@ def mode_figure(path: Path, modes: list, title: str, n: int = 8) -> Path:
     """Figs. 4.6-4.7 as the composition of the lowest ``n`` coupled modes above 30 Hz of the leading wheelset
     and its track (at least 30 % of their energy there): kinetic-energy shares of the wheelset (rigid motion,
     bending) and its track, per mode, with the mode's share in the wheelset's low-rail normal receptance."""
-    from .validate import MIN_OWN_ENERGY, own_energy
+    from .modes import MIN_OWN_ENERGY, own_energy
 
     plt = _plt()
     shown = [m for m in modes if m["frequency"] >= 30.0 and own_energy(m, 1) >= MIN_OWN_ENERGY][:n]

@@ -49,6 +49,7 @@ from contact.hertz import STEEL_POISSON_RATIO, STEEL_SHEAR_MODULUS
 from contact.search import (HERTZ_TABLE, MAX_PATCHES, P_A, P_ANGLE, P_B, P_RADIUS, P_S, P_U, P_X,
                             P_PEN, P_Y, P_Z, PATCH_FIELDS, SearchTables, hertz_unit, wheel_patches)
 
+from .errors import DynamicsError
 from .modal_wheels import ModalWheel, modal_wheel_forces, modal_wheel_states
 
 # the node type whose coordinates give the wheel states directly (velocity coordinates = local angular velocity;
@@ -723,7 +724,7 @@ class WheelRailElement:
     def _fail(self, message: str):
         # Exudyn reports an exception in a user function as its own error: keep the cause for the caller
         self.failure = message
-        raise InputError(message)
+        raise DynamicsError(message)
 
     def _where(self, wheel: int) -> str:
         return f", track position {self.arc[wheel // 2]:.3f} m" if self.layout is not None else ""

@@ -457,3 +457,18 @@ def test_simulate_with_the_second_vehicle_model(tmp_path):
     bad.write_text("PARAMETERS = {}\n")
     res = run("simulate", "--model", bad, "--out", tmp_path / "run2")
     assert res.exit_code == 2 and "lacks build" in res.output
+
+
+def test_a_study_that_derails_ends_with_exit_1_and_one_line(tmp_path):
+    """200 km/h on the reference curve's 120 m circle (25 m/s^2 of uncompensated lateral acceleration): the
+    leading wheelset leaves the high rail within 0.1 s. The study was valid input and ran; the vehicle did
+    not stay on the track: exit 1 (not 2, bad input), one line naming the wheelset, the time and the position,
+    and no restart state left behind."""
+    out = tmp_path / "derail"
+    res = subprocess.run([sys.executable, "-c", "import cli; cli.main()", "simulate", "--speed", "200", "--from",
+                          "150", "--to", "175", "--out", str(out)], capture_output=True, text=True, timeout=600)
+    lines = [line for line in res.stderr.splitlines() if line.strip()]
+    assert res.returncode == 1, res.stderr[-2000:]
+    assert len(lines) == 1 and lines[0].startswith("error: the dynamics failed: "), res.stderr[-2000:]
+    assert "wheelset 1" in lines[0] and "derailed at t = " in lines[0] and "track position" in lines[0]
+    assert not (out / "state.npz").exists() and not (out / "contacts.parquet").exists()

@@ -154,7 +154,7 @@ def test_the_atomic_writer_replaces_only_regular_files(tmp_path):
 def test_a_run_whose_profile_paths_hold_a_newline_del_and_x01_completes_and_stays_readable(tmp_path):
     """Rail and wheel files in a folder and under names with control characters: the run completes, and report,
     plan and resume read its directory."""
-    from corrsim.config import _toml_value
+    from corrsim.config import toml_value
 
     folder = tmp_path / "pro\nfiles\x7f\x01"
     folder.mkdir()
@@ -165,8 +165,8 @@ def test_a_run_whose_profile_paths_hold_a_newline_del_and_x01_completes_and_stay
     config = tmp_path / "study.toml"
     # the MBench UIC60 head spans -43.7 to 30.6 mm: a mesh of -30 to 30 mm
     config.write_text(SMALL.replace("[mesh]\n", "[mesh]\nu_min = -0.03\nnu = 61\n")
-                      + f"[profiles]\nrail_left = {_toml_value(str(rail))}\nrail_right = {_toml_value(str(rail))}\n"
-                      f"wheel = {_toml_value(str(wheel))}\n[track_model]\nrail_section = \"60E1\"\n")
+                      + f"[profiles]\nrail_left = {toml_value(str(rail))}\nrail_right = {toml_value(str(rail))}\n"
+                      f"wheel = {toml_value(str(wheel))}\n[track_model]\nrail_section = \"60E1\"\n")
     out = tmp_path / "run\n\x01"
     args = ["iterate", "--config", str(config), "--passes", "4000", "--out", str(out)]
     res = CliRunner().invoke(main, args)
@@ -207,11 +207,11 @@ def test_every_string_of_a_config_round_trips_through_its_toml(strings):
 
 
 def test_a_file_name_of_undecodable_bytes_is_refused_in_one_line():
-    from corrsim.config import _toml_value
+    from corrsim.config import toml_value
     from corrsim.errors import ConfigError
 
     with pytest.raises(ConfigError, match="not valid UTF-8"):
-        _toml_value(os.fsdecode(b"rail\xff.csv"))
+        toml_value(os.fsdecode(b"rail\xff.csv"))
 
 
 # ------------------------------------------------------------------------------- 4. one lock for every writer

@@ -113,7 +113,6 @@ def test_plan_on_a_sweep_directory_and_its_outputs(tmp_path):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--limit", "level:200"], "is not reached within 10 times"),
     (["--limit", "iso3095+x"], "--limit must be"),
     (["--limit", "depth:-1"], "must be finite and positive"),
     (["--limit", "level:10", "--bands", "0.5:0.1"], "--bands must be"),
@@ -125,3 +124,20 @@ def test_bad_plans(args, message, tmp_path):
     res = CliRunner().invoke(main, ["plan", str(run), *args])
     assert res.exit_code == 2 and res.output.startswith("error: ") and message in res.output, res.output
     assert len(res.output.strip().splitlines()) == 1
+
+
+def test_a_limit_not_reached_within_the_horizon_is_an_answer(tmp_path):
+    """A limit no band reaches within 10 times the simulated passages is not bad input: exit 0, "reached": false,
+    the horizon in passages and the band nearest to its limit, the figure drawn (it was exit 2 and an error)."""
+    run = tmp_path / "run"
+    _synthetic_run(run, iterations=3, growth=1e-6)
+    res = CliRunner().invoke(main, ["plan", str(run), "--limit", "level:200"])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    assert out["reached"] is False and out["passages"] is None and out["days"] is None
+    assert out["horizon_passages"] == 10 * out["simulated_passages"] and out["method"].startswith("not reached")
+    assert out["wavelength"] > 0 and out["history"]["target"] == 200.0
+    assert json.loads((run / "plan.json").read_text()) == out and (run / "plan.png").stat().st_size > 10_000
+    # a limit it does reach is still planned, and says so
+    reached = json.loads(CliRunner().invoke(main, ["plan", str(run), "--limit", "level:-100"]).stdout)
+    assert reached["reached"] is True and reached["passages"] == 0.0

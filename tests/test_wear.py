@@ -12,7 +12,9 @@ def test_archard_depth_per_element():
     assert archard_depth(1e9, -1e-5) == archard_depth(1e9, 1e-5)          # slip direction does not matter
     assert archard_depth(-1.0, 1e-5) == 0.0                              # no pressure, no wear
     assert slip_distance(3e-6, -4e-6) == pytest.approx(5e-6)
-    with pytest.raises(ValueError):
+    from contact.errors import InputError
+
+    with pytest.raises(InputError, match="hardness > 0"):        # the project's input error: one line, exit 2
         archard_depth(1.0, 1.0, hardness=0.0)
 
 

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from contact.errors import InputError
+
 WEAR_COEFFICIENT = 1e-4
 HARDNESS = 3.4e9
 
@@ -19,7 +21,7 @@ def archard_depth(pressure, slip_distance, wear_coefficient: float = WEAR_COEFFI
                   hardness: float = HARDNESS) -> np.ndarray:
     """Wear depth (m) per element: k p |s| / H, with pressure p (Pa) and slip distance |s| (m) per element."""
     if not (wear_coefficient >= 0 and hardness > 0):
-        raise ValueError("wear coefficient must be >= 0 and hardness > 0")
+        raise InputError("wear coefficient must be >= 0 and hardness > 0")
     p = np.asarray(pressure, dtype=float)
     s = np.abs(np.asarray(slip_distance, dtype=float))
     return wear_coefficient * np.maximum(p, 0.0) * s / hardness

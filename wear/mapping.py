@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
+from contact.errors import InputError
+
 
 @njit(cache=True)
 def _map_kernel(depth, x_centres, y_centres, element_area, x0, dx, y0, dy, out):
@@ -63,11 +65,11 @@ class WearMesh:
 
     def __post_init__(self):
         if not (self.dx > 0 and self.dy > 0 and self.nx >= 2 and self.ny >= 2):
-            raise ValueError("wear mesh needs positive spacings and at least 2 x 2 nodes")
+            raise InputError("wear mesh needs positive spacings and at least 2 x 2 nodes")
         if self.depth is None:
             self.depth = np.zeros((self.nx, self.ny))
         elif self.depth.shape != (self.nx, self.ny):
-            raise ValueError(f"wear depth shape {self.depth.shape} does not match the mesh ({self.nx}, {self.ny})")
+            raise InputError(f"wear depth shape {self.depth.shape} does not match the mesh ({self.nx}, {self.ny})")
 
     @property
     def x(self) -> np.ndarray:
@@ -85,7 +87,7 @@ class WearMesh:
         xc = np.ascontiguousarray(x_centres, dtype=float)
         yc = np.ascontiguousarray(y_centres, dtype=float)
         if depth.shape != (xc.size, yc.size):
-            raise ValueError(f"depth shape {depth.shape} does not match the centres ({xc.size}, {yc.size})")
+            raise InputError(f"depth shape {depth.shape} does not match the centres ({xc.size}, {yc.size})")
         lost = _map_kernel(depth, xc, yc, float(element_area), self.x0, self.dx, self.y0, self.dy, self.depth)
         self.lost_volume += lost
         return lost
