@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .creep import _TABLE, kalker_cij
+from .creep import COEFFICIENT_TABLE, kalker_cij
 from .errors import InputError
 from .hertz import check_material
 
@@ -111,7 +111,7 @@ fastsim_kernel = _fastsim_kernel
 
 def fastsim_flexibilities(a: float, b: float, shear_modulus: float, poisson_ratio: float):
     """FASTSIM flexibilities (L1, L2, L3) in m/Pa from Kalker's coefficients (equal creep stiffness)."""
-    c = kalker_cij(a / b, poisson_ratio, _TABLE)
+    c = kalker_cij(a / b, poisson_ratio, COEFFICIENT_TABLE)
     return (8.0 * a / (3.0 * c[0] * shear_modulus), 8.0 * a / (3.0 * c[1] * shear_modulus),
             math.pi * a * math.sqrt(a / b) / (4.0 * c[2] * shear_modulus))
 
@@ -243,4 +243,4 @@ def fastsim_batch(a, b, normal_force, xi, eta, phi, friction, shear_modulus: flo
     if np.any(arrs[6] < 0):
         raise InputError("friction coefficient must be >= 0")
     return _fastsim_batch_kernel(*arrs, float(shear_modulus), float(poisson_ratio), nx, ny,
-                                 traction_bound == "elliptic", _TABLE)
+                                 traction_bound == "elliptic", COEFFICIENT_TABLE)

@@ -220,7 +220,7 @@ class WheelsetContact:
                 "right": [p.to_dict() for p in self.right]}
 
 
-class _SideGeometry:
+class SideGeometry:
     """Precomputed rail placement and wheel samples for one (right-hand, local) wheel-rail pair."""
 
     def __init__(self, setup: TrackSetup, side: str = "right"):
@@ -298,9 +298,9 @@ class ContactGeometry:
                  separation: float = 2.0e-3):
         self.setup = setup or TrackSetup()
         # one rail placement per side; both sides share it when they have the same rail and inclination
-        right = _SideGeometry(self.setup, "right")
+        right = SideGeometry(self.setup, "right")
         same = self.setup.side("left") == self.setup.side("right")
-        self.sides = {"right": right, "left": right if same else _SideGeometry(self.setup, "left")}
+        self.sides = {"right": right, "left": right if same else SideGeometry(self.setup, "left")}
         self.contact_tolerance = contact_tolerance
         self.separation = separation
 

@@ -9,7 +9,7 @@ treatment of yaw, the same sampled rail and parabolic refinement), so that at a 
 that module's contact points, and between such poses the true local minima, each with its own gap, position,
 contact angle, rolling radius and curvatures.
 
-Frames (one wheel, "right-like" local frame of :class:`contact.geometry._SideGeometry`): Y lateral from the
+Frames (one wheel, "right-like" local frame of :class:`contact.geometry.SideGeometry`): Y lateral from the
 track centre towards this wheel's field side, Z up, top of rail at Z = 0; the wheelset's pose is its lateral
 shift (m, towards this wheel), the height of its axle centre above the top-of-rail plane (m), its roll (rad, +
 raises this wheel) and its yaw (rad, + moves this wheel forward... as ``ContactGeometry._local``).
@@ -68,9 +68,9 @@ class SearchTables:
     def of(cls, setup, side: str = "right") -> "SearchTables":
         """Tables of ``setup``'s wheel on its ``side`` rail, placed as :class:`contact.geometry.ContactGeometry`
         places them (gauge point at gauge / 2, inclination, flange back)."""
-        from .geometry import _SideGeometry
+        from .geometry import SideGeometry
 
-        sg = _SideGeometry(setup, side)
+        sg = SideGeometry(setup, side)
         wheel = np.column_stack([sg.radius, sg.df, setup.wheel.evaluate(sg.s)[2]])
         y_rot, z_rot = sg.rail_rot.sample(RAIL_SPACING)
         y, z = y_rot + sg.rail_offset_y, z_rot + sg.rail_offset_z

@@ -260,7 +260,7 @@ def run_iterate(study: Study, out, command: str = "corrsim iterate", scheduler: 
         if not rail0.exists():
             rail0.parent.mkdir(parents=True, exist_ok=True)
             (initial or initial_rail(study)).save(rail0)
-        results = [IterationResult.from_dict(run.read_json(f"iterations/{k:04d}/summary.json"))
+        results = [IterationResult.from_dict(run.iteration_summary(k))
                    for k in range(1, done + 1)]
         pool = None
         if done < n_iter:
@@ -492,7 +492,7 @@ def final_summary(study: Study, run: RunDirectory, results: list) -> dict:
     timings."""
     config = study.config
     n = len(results)
-    specs = [run.read_json(f"iterations/{k:04d}/spectra.json") for k in range(1, n + 1)]
+    specs = [run.spectra(k) for k in range(1, n + 1)]
     summary = {"iterations": n, "passes": n * config.study.passes_per_iteration, "complete": n == config.iterations,
                "timings": {"dynamics_s": sum(r.timings["dynamics_s"] for r in results),
                            "reevaluation_s": sum(r.timings["reevaluation_s"] for r in results)},
@@ -548,5 +548,5 @@ def final_summary(study: Study, run: RunDirectory, results: list) -> dict:
 
 def load_results(run: RunDirectory) -> list:
     """The :class:`IterationResult` of every completed iteration of a run directory."""
-    return [IterationResult.from_dict(run.read_json(f"iterations/{k:04d}/summary.json"))
+    return [IterationResult.from_dict(run.iteration_summary(k))
             for k in range(1, run.completed_iterations() + 1)]

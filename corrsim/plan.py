@@ -114,7 +114,7 @@ def _measures(run: Path, criterion: Criterion):
         raise ConfigError(f"{run}: {n} completed iteration(s); planning needs at least 2")
     band_u = float(rundir.spectra(1)["band_u"])
     try:
-        side = SIDES.index(rundir.read_json("iterations/0001/summary.json")["side"])
+        side = SIDES.index(rundir.iteration_summary(1, ("side",))["side"])
     except (KeyError, TypeError, ValueError):
         raise ConfigError(f"{run}: iteration 1's spectra.json or summary.json is incomplete") from None
     passes = np.arange(n + 1) * config.study.passes_per_iteration

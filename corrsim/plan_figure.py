@@ -15,7 +15,7 @@ def draw_plan(result: dict, path: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .report import _save
+    from .report import save_figure
 
     fig, ax = plt.subplots(figsize=(7, 4.2))
     if "rows" in result:
@@ -66,7 +66,7 @@ def draw_plan(result: dict, path: Path) -> Path:
         ax.legend(fontsize=7)
     ax.grid(True, lw=0.3)
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
     plt.close(fig)
     return path
 

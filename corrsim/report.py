@@ -22,13 +22,14 @@ from .spectra import band_mean, fastest_growth, kept, rail_line
 from .store import atomic_write_json
 
 
-def _save(fig, path: Path) -> None:
+def save_figure(fig, path: Path) -> None:
+    """Write a matplotlib figure as a PNG (120 dpi), atomically."""
     from .store import atomic_write
 
     atomic_write(path, lambda fh: fig.savefig(fh, dpi=120, format="png"))
 
 
-def _wear_file(path) -> dict:
+def read_wear(path) -> dict:
     """The arrays of an iteration's wear.npz (u, x, wheelset<k>), checked: a damaged file is an error line."""
     from contact.files import read_npz
 
@@ -47,8 +48,11 @@ def transfer_functions(config, run: Path, side: int, iteration: int = 1, prefix:
     that wheelset's wear depth, both along its own running band (thesis eq. 4.1, fig. 4.11)."""
     from .roughness import transfer_function
 
-    rail = RailState.load(run / "iterations" / f"{iteration - 1:04d}" / "rail.npz")
-    wear = _wear_file(run / "iterations" / f"{iteration:04d}" / "wear.npz")
+    from .rundir import RunDirectory
+
+    rundir = RunDirectory(run)
+    rail = RailState.load(rundir.rail_file(iteration - 1))
+    wear = read_wear(rundir.wear_file(iteration))
     keep = kept(rail)
     out = {}
     for key in sorted(k for k in wear if k.startswith(prefix)):
@@ -74,7 +78,7 @@ def tf_entry(wavelength, h) -> dict:
     return {"wavelength": np.asarray(wavelength)[ok], "magnitude": mag[ok], "phase": np.angle(h[ok])}
 
 
-def _wavelength_axis(ax) -> None:
+def wavelength_axis(ax) -> None:
     """Readable cm ticks on a log wavelength axis, long wavelengths on the left (as in the thesis)."""
     from matplotlib.ticker import NullFormatter
 
@@ -89,14 +93,14 @@ def _save_tf(fig, ax, path: Path, ylabel: str, title: str, legend_size: int) -> 
     """Finish and write a transfer-function figure (log wavelength axis, long waves on the left)."""
     import matplotlib.pyplot as plt
 
-    _wavelength_axis(ax)
+    wavelength_axis(ax)
     ax.set_xlabel("wavelength (cm)")
     ax.set_ylabel(ylabel)
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=legend_size)
     ax.grid(True, which="both", lw=0.3)
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
     plt.close(fig)
 
 
@@ -139,10 +143,10 @@ def tf_figure(path: Path, curves: list, title: str, annotate: bool = False) -> P
         axp.set_ylabel("phase of H (deg)")
         axp.grid(True, which="both", lw=0.3)
         bottom = axp
-    _wavelength_axis(bottom)
+    wavelength_axis(bottom)
     bottom.set_xlabel("wavelength (cm)")
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
     plt.close(fig)
     return path
 
@@ -172,14 +176,14 @@ def _class_growth_figure(growth: dict, path: Path) -> None:
         title += (f"\nat {dom['wavelength'] * 100:.1f} cm: classes {dom['min_db_per_iteration']:.2f} to "
                   f"{dom['max_db_per_iteration']:.2f} dB, mean {dom['mean_db_per_iteration']:.2f} +- "
                   f"{dom['std_db_per_iteration']:.2f} dB")
-    _wavelength_axis(ax)
+    wavelength_axis(ax)
     ax.set_xlabel("wavelength (cm)")
     ax.set_ylabel("level growth per iteration (dB)")
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7)
     ax.grid(True, which="both", lw=0.3)
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
     plt.close(fig)
 
 
@@ -214,7 +218,7 @@ def _make_report(run: Path, study) -> dict:
     specs = [rundir.spectra(k) for k in range(1, n + 1)]
     band_u = specs[0]["band_u"]
     shown = sorted({0, n // 4, n // 2, (3 * n) // 4, n})
-    rails = {k: RailState.load(run / "iterations" / f"{k:04d}" / "rail.npz") for k in shown}
+    rails = {k: RailState.load(rundir.rail_file(k)) for k in shown}
 
     fig, ax = plt.subplots(figsize=(9, 5))
     spread = max(np.ptp(rail_line(r, side, band_u, rolled=True)) for r in rails.values())
@@ -231,7 +235,7 @@ def _make_report(run: Path, study) -> dict:
                  f"(grey: ramps, not in the spectra)")
     ax.legend(fontsize=7, loc="upper right")
     fig.tight_layout()
-    _save(fig, out / "rail_surface.png")
+    save_figure(fig, out / "rail_surface.png")
     plt.close(fig)
 
     summary = final_summary(study, rundir, results)
@@ -248,13 +252,13 @@ def _make_report(run: Path, study) -> dict:
         ax.semilogx(c * 100, lim, "k--", lw=0.8, label="ISO 3095 limit")
     except ConfigError:
         pass
-    _wavelength_axis(ax)
+    wavelength_axis(ax)
     ax.set_xlabel("wavelength (cm)")
     ax.set_ylabel("roughness level (dB re 1 um)")
     ax.legend(fontsize=8)
     ax.grid(True, which="both", lw=0.3)
     fig.tight_layout()
-    _save(fig, out / "spectra.png")
+    save_figure(fig, out / "spectra.png")
     plt.close(fig)
 
     transfer = transfer_functions(config, run, side)
@@ -281,7 +285,7 @@ def _make_report(run: Path, study) -> dict:
                   "rail roughness -> wear depth per passage, 1/12-octave bands (iteration 1)")
 
     classes = sorted({k[len("class_"):].rsplit("_wheelset", 1)[0]
-                      for k in _wear_file(run / "iterations" / "0001" / "wear.npz") if k.startswith("class_")})
+                      for k in read_wear(rundir.wear_file(1)) if k.startswith("class_")})
     if classes:                  # a traffic mix: each class's own TF (its wear per passage, not weighted)
         fig, ax = plt.subplots(figsize=(7, 4.5))
         summary["transfer_function_peaks_by_class"] = {}
@@ -307,14 +311,14 @@ def _make_report(run: Path, study) -> dict:
     volumes = summary.get("wear_volume", {})
     a1.bar([f"wheelset {w}" for w in volumes], [v * 1e9 for v in volumes.values()])
     a1.set_ylabel("worn volume over the section (mm^3)")
-    last = _wear_file(run / "iterations" / f"{n:04d}" / "wear.npz")
+    last = read_wear(rundir.wear_file(n))
     for key in sorted(k for k in last if k.startswith("wheelset")):
         a2.plot(last["u"] * 1e3, last[key].mean(axis=0) * 1e9, label=f"{key} (one passage)")
     a2.set_xlabel("rail profile coordinate u (mm, + field side)")
     a2.set_ylabel("mean wear depth per passage (nm)")
     a2.legend(fontsize=8)
     fig.tight_layout()
-    _save(fig, out / "wear.png")
+    save_figure(fig, out / "wear.png")
     plt.close(fig)
 
     summary["figures"] = [str(out / f) for f in ("rail_surface.png", "spectra.png", "transfer_function.png",

@@ -56,7 +56,7 @@ def versions() -> dict:
     return out
 
 
-def _results_relevant(config: Config) -> dict:
+def results_relevant(config: Config) -> dict:
     """The config without what does not change results (the worker count may change on resume)."""
     d = config.to_dict()
     d["contact"].pop("workers")
@@ -120,8 +120,11 @@ def read_checked_json(path, keys: tuple = (), kind: type = dict, where: str = ""
     return data
 
 
+ITERATIONS = "iterations"        # the folder of the iterations: spelled here only
+
+
 class RunDirectory:
-    """Paths and state of one iterate run directory."""
+    """Paths and state of one iterate run directory: every path of its layout is one of its methods."""
 
     def __init__(self, path):
         self.path = Path(path)
@@ -139,10 +142,26 @@ class RunDirectory:
         return self.path / "run_in"
 
     def iteration(self, k: int) -> Path:
-        return self.path / "iterations" / f"{k:04d}"
+        return self.path / ITERATIONS / f"{k:04d}"
+
+    def rail_file(self, k: int) -> Path:
+        """The rail after iteration ``k`` (0: the initial rail)."""
+        return self.iteration(k) / "rail.npz"
+
+    def wear_file(self, k: int) -> Path:
+        """Iteration ``k``'s wear depth per wheelset and passage."""
+        return self.iteration(k) / "wear.npz"
+
+    def contacts_file(self, k: int) -> Path:
+        """Iteration ``k``'s contact histories of the dynamics (1 mm samples over the section)."""
+        return self.iteration(k) / "dynamics" / "contacts.parquet"
+
+    def iteration_summary(self, k: int, keys: tuple = ()) -> dict:
+        """Iteration ``k``'s ``summary.json``, checked (:meth:`read_json`)."""
+        return self.read_json(f"{ITERATIONS}/{k:04d}/summary.json", keys)
 
     def partial(self, k: int) -> Path:
-        return self.path / "iterations" / f".{k:04d}.partial"
+        return self.path / ITERATIONS / f".{k:04d}.partial"
 
     def completed_iterations(self) -> int:
         k = 0
@@ -272,7 +291,7 @@ class RunDirectory:
     def spectra(self, k: int) -> dict:
         """Iteration ``k``'s ``spectra.json``, its running band ``band_u`` checked: a finite position on the rail
         head (within 0.1 m of the profile origin), as the run wrote it."""
-        data = self.read_json(f"iterations/{k:04d}/spectra.json", keys=("band_u",))
+        data = self.read_json(f"{ITERATIONS}/{k:04d}/spectra.json", keys=("band_u",))
         band = data["band_u"]
         if isinstance(band, bool) or not isinstance(band, (int, float)) or not abs(band) < 0.1:
             raise ConfigError(f"{self.path}: iterations/{k:04d}/spectra.json's band_u ({band!r:.30}) is not a "
@@ -296,7 +315,7 @@ class RunDirectory:
         hashes = study.input_hashes()
         if self.is_initialised():
             previous = self.load_config()
-            mine, theirs = _results_relevant(config), _results_relevant(previous)
+            mine, theirs = results_relevant(config), results_relevant(previous)
             if mine != theirs:
                 diff = [s for s in set(mine) | set(theirs) if not isinstance(mine.get(s, {}), dict)
                         or not isinstance(theirs.get(s, {}), dict)]          # the traffic mix: a list

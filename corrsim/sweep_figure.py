@@ -32,7 +32,7 @@ def draw_sweep_map(summary: dict, path: Path) -> Path:
     import matplotlib.pyplot as plt
     from matplotlib.colors import LogNorm
 
-    from .report import _save
+    from .report import save_figure
 
     xname, yname = summary["parameters"]
     rows = [r for r in summary["runs"] if r.get("ok")]
@@ -73,6 +73,6 @@ def draw_sweep_map(summary: dict, path: Path) -> Path:
     ax.set_title("fastest-growing band after one iteration (growth per iteration); outlined: "
                  + ", ".join(f"{name} ({colour})" for _, colour, name in OUTLINED), fontsize=9)
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
     plt.close(fig)
     return path

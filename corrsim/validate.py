@@ -117,7 +117,7 @@ def _run_case(job: dict) -> dict:
 
 def check_reference_run(path, base: Config) -> Path:
     """An existing run directory of the complete reference study (same results-relevant config), or an error."""
-    from .rundir import RunDirectory, _results_relevant
+    from .rundir import RunDirectory, results_relevant
 
     path = Path(path)
     run = RunDirectory(path)
@@ -127,7 +127,7 @@ def check_reference_run(path, base: Config) -> Path:
         config = run.load_config()
     except ConfigError as exc:
         raise ConfigError(f"--reference-run {path}: {exc}") from None
-    mine, theirs = _results_relevant(base), _results_relevant(config)
+    mine, theirs = results_relevant(base), results_relevant(config)
     differ = sorted(f"{s}.{k}" for s in mine if isinstance(mine[s], dict)
                     for k in set(mine[s]) | set(theirs.get(s, {})) if mine[s].get(k) != theirs.get(s, {}).get(k))
     if "traffic" in theirs:
@@ -223,7 +223,7 @@ def phase_split_of(run: Path, wheelset: int = 1, iteration: int = 1) -> dict:
     import pandas as pd
 
     from .rail_state import RailState
-    from .report import _wear_file
+    from .report import read_wear
     from .rundir import RunDirectory
     from .spectra import band_mean, kept, rail_line
     from .transfer_split import contact_lines, split, split_table
@@ -231,11 +231,11 @@ def phase_split_of(run: Path, wheelset: int = 1, iteration: int = 1) -> dict:
     rundir = RunDirectory(run)
     study = rundir.study()
     side = study.studied_side
-    rail = RailState.load(rundir.iteration(iteration - 1) / "rail.npz")
-    depth = _wear_file(rundir.iteration(iteration) / "wear.npz")[f"wheelset{wheelset}"]
+    rail = RailState.load(rundir.rail_file(iteration - 1))
+    depth = read_wear(rundir.wear_file(iteration))[f"wheelset{wheelset}"]
     band = float(rail.u[int(np.argmax(depth.mean(axis=0)))])
     keep = kept(rail)
-    contacts = pd.read_parquet(rundir.iteration(iteration) / "dynamics" / "contacts.parquet",
+    contacts = pd.read_parquet(rundir.contacts_file(iteration),
                                columns=["t", "wheelset", "side", "contact_x", "normal_force", "xi", "eta", "fx",
                                         "fy", "semi_axis_a"])
     lines = contact_lines(contacts, wheelset, ("left", "right")[side], rail.x[keep])
@@ -294,9 +294,11 @@ def curving_history(run: Path):
     import pandas as pd
 
     from .iterate import RUN_IN_RECORD_DISTANCE
+    from .rundir import RunDirectory
 
-    run_in = pd.read_parquet(run / "run_in" / "contacts.parquet")
-    cont = pd.read_parquet(run / "iterations" / "0001" / "dynamics" / "contacts.parquet")
+    rundir = RunDirectory(run)
+    run_in = pd.read_parquet(rundir.run_in / "contacts.parquet")
+    cont = pd.read_parquet(rundir.contacts_file(1))
     a = per_wheel(run_in)
     b = per_wheel(cont, every=max(1, round(RUN_IN_RECORD_DISTANCE / 1e-3)))
     return pd.concat([a, b[b.s > a.s.max()] if len(a) else b], ignore_index=True)
@@ -460,12 +462,13 @@ def translation_per_iteration(run: Path, study, wavelength: float) -> list:
     from .rundir import RunDirectory
     from .spectra import kept, rail_line
 
-    specs = RunDirectory(run).spectra(1)
+    rundir = RunDirectory(run)
+    specs = rundir.spectra(1)
     band = specs["band_u"]
     out, previous = [], None
     k = 0
-    while (run / "iterations" / f"{k:04d}" / "rail.npz").exists():
-        rail = RailState.load(run / "iterations" / f"{k:04d}" / "rail.npz")
+    while rundir.rail_file(k).exists():
+        rail = RailState.load(rundir.rail_file(k))
         keep = kept(rail)
         phase = band_phase(rail_line(rail, study.studied_side, band)[keep], rail.x[keep], wavelength)
         if previous is not None:

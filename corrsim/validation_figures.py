@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .report import _save, _wavelength_axis, tf_figure
+from .report import save_figure, tf_figure, wavelength_axis
 
 _STYLE = {0.2: "-", 0.3: "-.", 0.4: ":", 0.6: "--"}
 
@@ -65,7 +65,7 @@ def curving_figures(out: Path, histories: dict, study, steady: dict | None = Non
     fig.suptitle("fig. 4.2: wheel-rail forces, leading bogie, 30 km/h", fontsize=10)
     fig.tight_layout()
     paths["fig4_2_forces"] = out / "fig4_2_forces.png"
-    _save(fig, paths["fig4_2_forces"])
+    save_figure(fig, paths["fig4_2_forces"])
     plt.close(fig)
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
@@ -81,7 +81,7 @@ def curving_figures(out: Path, histories: dict, study, steady: dict | None = Non
     fig.suptitle("fig. 4.3: creepages on the low rail", fontsize=10)
     fig.tight_layout()
     paths["fig4_3_creepages"] = out / "fig4_3_creepages.png"
-    _save(fig, paths["fig4_3_creepages"])
+    save_figure(fig, paths["fig4_3_creepages"])
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(7, 4))
@@ -94,7 +94,7 @@ def curving_figures(out: Path, histories: dict, study, steady: dict | None = Non
     ax.set_title("fig. 4.4: lateral contact position, low rail", fontsize=10)
     fig.tight_layout()
     paths["fig4_4_contact_position"] = out / "fig4_4_contact_position.png"
-    _save(fig, paths["fig4_4_contact_position"])
+    save_figure(fig, paths["fig4_4_contact_position"])
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(7, 4))
@@ -111,7 +111,7 @@ def curving_figures(out: Path, histories: dict, study, steady: dict | None = Non
     ax.set_title("fig. 4.5: yaw of the leading bogie's wheelsets and frame", fontsize=10)
     fig.tight_layout()
     paths["fig4_5_yaw"] = out / "fig4_5_yaw.png"
-    _save(fig, paths["fig4_5_yaw"])
+    save_figure(fig, paths["fig4_5_yaw"])
     plt.close(fig)
     return paths
 
@@ -166,7 +166,7 @@ def mode_figure(path: Path, modes: list, title: str, n: int = 8) -> Path:
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=6, loc="lower center", bbox_to_anchor=(0.5, 1.08), ncol=4)
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
     plt.close(fig)
     return path
 
@@ -196,7 +196,7 @@ def kalker_figure(path: Path, result: dict, study, figure: str) -> Path:
     for ax in (a, b):
         ax.grid(True, lw=0.3)
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
     plt.close(fig)
     return path
 
@@ -223,7 +223,7 @@ def long_term_figures(out: Path, long_term: dict) -> dict:
                  fontsize=9)
     fig.tight_layout()
     paths["fig4_16c_translation"] = out / "fig4_16c_translation.png"
-    _save(fig, paths["fig4_16c_translation"])
+    save_figure(fig, paths["fig4_16c_translation"])
     plt.close(fig)
     return paths
 
@@ -245,12 +245,12 @@ def phase_split_figure(path: Path, phase_split: dict) -> Path:
         ax.set_xlabel("wavelength (cm)")
         ax.set_ylabel("phase (deg); beyond +/-90 the band grows")
         ax.set_ylim(-180, 180)
-        _wavelength_axis(ax)
+        wavelength_axis(ax)
         ax.set_xlim(21, 3)
         ax.set_title(f"wheelset {w}: phase of H and its parts", fontsize=9)
         ax.legend(fontsize=7)
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
     plt.close(fig)
     return path
 

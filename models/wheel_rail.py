@@ -459,13 +459,13 @@ def rail_axes(setup: TrackSetup, track_parameters=None) -> np.ndarray:
     kernel's change of frame (2 sides, 2): the placed, inclined rail profile's crown (the highest point of the
     upright profile: its axis) lowered along the inclined axis by the head's height above the centroid
     (``rail_height - rail_centroid_height`` of the moving track; the crown itself on rigid track)."""
-    from contact.geometry import _SideGeometry
+    from contact.geometry import SideGeometry
 
     out = np.zeros((2, 2))
     below = 0.0 if track_parameters is None else (track_parameters.rail_height
                                                   - track_parameters.rail_centroid_height)
     for j, side in enumerate(("left", "right")):
-        sg = _SideGeometry(setup, side)
+        sg = SideGeometry(setup, side)
         u = np.linspace(sg.rail.lateral_min, sg.rail.lateral_max, 2001)
         crown = float(u[int(np.argmax(sg.rail.height(u)))])
         v = float(sg.rail.height(np.array([crown]))[0]) - below

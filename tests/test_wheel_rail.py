@@ -92,7 +92,10 @@ def test_non_finite_state_is_reported(cone_track):
     q = np.asarray(mbs.systemData.GetODE2Coordinates())
     q[1] = np.nan
     mbs.systemData.SetODE2Coordinates(list(q))
-    with pytest.raises(InputError, match="non-finite state"):
+    from models.errors import DynamicsError
+
+    # the dynamics' failure, not the user's input (exit 1, not 2)
+    with pytest.raises(DynamicsError, match="non-finite state"):
         element.evaluate(0.0)
     assert "wheel 0 (wheelset 1)" in element.failure
 
