@@ -58,7 +58,7 @@ def steady_linearisation(study, from_state=None, settle_from: float | None = Non
     from pathlib import Path
 
     from models.linearise import linearise_by_flow
-    from models.runner import load_state, solve_explicit
+    from models.runner import dynamics_failure, load_state, solve_explicit
 
     from .errors import ConfigError
 
@@ -109,9 +109,14 @@ def steady_linearisation(study, from_state=None, settle_from: float | None = Non
         t = (settle_to - settle_from) / speed
         # the last metre (at most half the settling) apart, to read the speed the leading wheelset had on it
         t_before = t - min(1.0, 0.5 * (settle_to - settle_from)) / speed
-        solve_explicit(system.mbs, t_before, step)
-        arc_before = float(system.element.arc[0])
-        solve_explicit(system.mbs, t, step, start_time=t_before)
+        try:
+            solve_explicit(system.mbs, t_before, step)
+            arc_before = float(system.element.arc[0])
+            solve_explicit(system.mbs, t, step, start_time=t_before)
+        except InputError:
+            raise
+        except Exception as exc:         # a derailment in the settling run: exit 1 and one line, no traceback
+            raise dynamics_failure(system.mbs, system.element, exc) from None
         measured = (float(system.element.arc[0]) - arc_before) / (t - t_before)
     position = float(system.element.arc.mean())
     # the low-rail wheel of each of the first two wheelsets (the leading bogie's): wheel index 2 (w - 1) + side

@@ -188,7 +188,7 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
     import exudyn as exu
 
     from models.recorder import ContactRecorder
-    from models.runner import load_state, save_state, solve_explicit
+    from models.runner import dynamics_failure, load_state, save_state, solve_explicit
 
     config = study.config
     friction, speed_kmh = config.study.friction, config.study.speed
@@ -283,12 +283,7 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
     except Exception as exc:
         # a derailment, a wheel off its rail or a diverged state: the dynamics' failure, not bad input (exit 1)
         staged.unlink(missing_ok=True)
-        cause = system.element.failure
-        if cause is None:
-            first = str(exc).splitlines()[0] if str(exc) else repr(exc)
-            cause = f"{first} (near t = {system.mbs.systemData.GetTime():.4f} s, car at " \
-                    f"{float(np.mean(system.element.arc)) - centre_offset:.3f} m)"
-        raise DynamicsError(f"the dynamics failed: {cause}") from None
+        raise dynamics_failure(system.mbs, system.element, exc, centre_offset) from None
     wall = time.perf_counter() - wall
     if bar is not None:
         bar.close()

@@ -19,6 +19,7 @@ from .vehicle import GRAVITY, VehicleBuilder, assemble_vehicle
 from .wheel_rail import WheelRailElement
 from .wheelset import add_flexible_wheelset, add_rigid_wheelset, flexible_wheelset_model
 from .wheelset_fe import WheelsetGeometry, axle_box_rings
+from .errors import DynamicsError
 
 
 @dataclass
@@ -149,6 +150,19 @@ def build_system(vehicle_module, layout, speed: float, s0: float, friction: floa
                                **element_kwargs)
     element.start_on_track([s0 + w[1] for w in builder.wheelsets])
     return SimulationSystem(sc, mbs, vehicle, element, setups, hold, float(s0))
+
+
+def dynamics_failure(mbs, element, exc: BaseException, centre_offset: float = 0.0) -> DynamicsError:
+    """The :class:`DynamicsError` for an integration that raised ``exc``: the wheel-rail element's own account
+    (a derailment, a wheel off its rail, a non-finite state: wheelset, time and position) where it has one, else
+    the exception's first line with the time reached and the car's position (its wheelsets' mean arc less
+    ``centre_offset``, m)."""
+    cause = getattr(element, "failure", None)
+    if cause is None:
+        first = str(exc).splitlines()[0] if str(exc) else repr(exc)
+        cause = f"{first} (near t = {mbs.systemData.GetTime():.4f} s, car at " \
+                f"{float(np.mean(element.arc)) - centre_offset:.3f} m)"
+    return DynamicsError(f"the dynamics failed: {cause}")
 
 
 def solve_explicit(mbs, end_time: float, step: float, sensor_period: float | None = None,

@@ -472,3 +472,14 @@ def test_a_study_that_derails_ends_with_exit_1_and_one_line(tmp_path):
     assert len(lines) == 1 and lines[0].startswith("error: the dynamics failed: "), res.stderr[-2000:]
     assert "wheelset 1" in lines[0] and "derailed at t = " in lines[0] and "track position" in lines[0]
     assert not (out / "state.npz").exists() and not (out / "contacts.parquet").exists()
+
+
+def test_a_derailment_while_settling_for_the_modes_is_one_line():
+    """`modes coupled` settles the car in the curve before it linearises: at 200 km/h it derails there. That was
+    a traceback; it is the same exit 1 and one line as a derailing passage."""
+    res = subprocess.run([sys.executable, "-c", "import cli; cli.main()", "modes", "coupled", "--rigid", "--speed",
+                          "200"], capture_output=True, text=True, timeout=600)
+    lines = [line for line in res.stderr.splitlines() if line.strip()]
+    assert res.returncode == 1, res.stderr[-2000:]
+    assert len(lines) == 1 and lines[0].startswith("error: the dynamics failed: wheel "), res.stderr[-2000:]
+    assert "derailed at t = " in lines[0] and "track position" in lines[0]
