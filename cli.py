@@ -24,6 +24,7 @@ import warnings  # noqa: E402
 import click  # noqa: E402
 
 from contact.errors import ConvergenceError, InputError  # noqa: E402
+from corrsim import defaults  # noqa: E402  (plain values: loads nothing else)
 from models.errors import DynamicsError  # noqa: E402
 
 
@@ -206,9 +207,9 @@ def modes_wheelset(n_modes, axle_box_mass, as_json):
 @click.option("--rigid", is_flag=True, default=None, help="All wheelsets rigid.")
 @click.option("--from-state", type=click.Path(exists=True, file_okay=False),
               help="Linearise about the restart state of a corrsim simulate run directory (of the same study).")
-@click.option("--model", help="Vehicle model: .py file, module name or entry point  [default: c20].")
-@click.option("--friction", type=float, help="Wheel-rail friction coefficient  [default: 0.6].")
-@click.option("--speed", type=float, help="Speed (km/h)  [default: 30].")
+@click.option("--model", help=f"Vehicle model: .py file, module name or entry point  [default: {defaults.MODEL}].")
+@click.option("--friction", type=float, help=f"Wheel-rail friction coefficient  [default: {defaults.FRICTION:g}].")
+@click.option("--speed", type=float, help=f"Speed (km/h)  [default: {defaults.SPEED:g}].")
 @click.option("--max-frequency", type=float, default=1000.0, show_default=True, help="Highest mode listed (Hz).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 def modes_coupled(config_file, rigid, from_state, model, friction, speed, max_frequency, as_json):
@@ -293,9 +294,9 @@ def track_calibrate(measured, targets, config_file, out):
 @main.command("simulate")
 @click.option("--config", "config_file", type=click.Path(dir_okay=False),
               help="Study configuration (TOML): track, profiles, material, track model, vehicle.")
-@click.option("--model", help="Vehicle model: .py file, module name or entry point  [default: c20].")
-@click.option("--friction", type=float, help="Wheel-rail friction coefficient  [default: 0.6].")
-@click.option("--speed", type=float, help="Speed (km/h)  [default: 30].")
+@click.option("--model", help=f"Vehicle model: .py file, module name or entry point  [default: {defaults.MODEL}].")
+@click.option("--friction", type=float, help=f"Wheel-rail friction coefficient  [default: {defaults.FRICTION:g}].")
+@click.option("--speed", type=float, help=f"Speed (km/h)  [default: {defaults.SPEED:g}].")
 @click.option("--from", "start", type=float, default=175.0, show_default=True, help="Start position (m).")
 @click.option("--to", type=float, default=205.0, show_default=True, help="End position (m).")
 @click.option("--from-state", type=click.Path(), help="Continue from a run directory's state.npz.")
@@ -387,13 +388,13 @@ def roughness_spectrum(path, shortest, longest, window, as_json):
 
 
 @main.command("iterate")
-@click.option("--passes", type=int, help="Train passages in total  [default: 40000].")
-@click.option("--passes-per-iteration", type=int, help="Passages per iteration (wear multiplier)  [default: 2000].")
-@click.option("--friction", type=float, help="Wheel-rail friction coefficient  [default: 0.6].")
-@click.option("--speed", type=float, help="Speed (km/h)  [default: 30].")
-@click.option("--model", help="Vehicle model: .py file, module name or entry point  [default: c20].")
+@click.option("--passes", type=int, help=f"Train passages in total  [default: {defaults.PASSES}].")
+@click.option("--passes-per-iteration", type=int, help=f"Passages per iteration (wear multiplier)  [default: {defaults.PASSES_PER_ITERATION}].")
+@click.option("--friction", type=float, help=f"Wheel-rail friction coefficient  [default: {defaults.FRICTION:g}].")
+@click.option("--speed", type=float, help=f"Speed (km/h)  [default: {defaults.SPEED:g}].")
+@click.option("--model", help=f"Vehicle model: .py file, module name or entry point  [default: {defaults.MODEL}].")
 @click.option("--config", "config_file", type=click.Path(dir_okay=False), help="Study configuration (TOML).")
-@click.option("--seed", type=int, help="Seed of the initial roughness  [default: 0].")
+@click.option("--seed", type=int, help=f"Seed of the initial roughness  [default: {defaults.SEED}].")
 @click.option("--rigid", is_flag=True, default=None, help="All wheelsets rigid.")
 @click.option("--out", default="corrsim-run", show_default=True, type=click.Path(file_okay=False),
               help="Run directory (re-running the same command resumes it).")

@@ -45,6 +45,7 @@ from contact.profiles import MAX_SMOOTHING
 from models.rail_section import BUILTIN_SECTIONS
 from models.track_model import RAIL_SECTION_FIELDS, TrackParameters, parameter_problem, section_parameters
 
+from . import defaults
 from .errors import ConfigError
 from .track import TrackLayout
 
@@ -118,12 +119,13 @@ class StudyConfig:
 
     # a busy metro or main line carries 100-500 trains a day on one track, 4e4-2e5 a year, and a rail is
     # replaced after some 1e6-1e7 passages: 1e8 passages are centuries of traffic
-    passes: int = _ranged(40000, 1, 1e8, "passages", "1e8 passages are centuries of traffic on one track")
-    passes_per_iteration: int = _ranged(2000, 1, 1e8, "passages", "at most the study's passages, 1e8")
-    friction: float = 0.6
-    speed: float = 30.0
-    model: str = "c20"
-    seed: int = 0
+    passes: int = _ranged(defaults.PASSES, 1, 1e8, "passages", "1e8 passages are centuries of traffic on one track")
+    passes_per_iteration: int = _ranged(defaults.PASSES_PER_ITERATION, 1, 1e8, "passages",
+                                        "at most the study's passages, 1e8")
+    friction: float = defaults.FRICTION
+    speed: float = defaults.SPEED
+    model: str = defaults.MODEL
+    seed: int = defaults.SEED
     flexible: bool = True
     time_step: float = 6e-5
 

@@ -329,19 +329,16 @@ class Study:
         return self._cache["tables"]
 
     # ------------------------------------------------------------------ dynamics
-    def build_system(self, speed: float, s0: float, friction: float | None = None, rigid: bool = False,
-                     modal_wheels: bool = True):
+    def build_system(self, speed: float, s0: float, modal_wheels: bool = True):
         """The Exudyn system of this study (:func:`models.runner.build_system`): the vehicle at ``s0`` (m,
-        vehicle centre) at ``speed`` (m/s); ``rigid`` makes every wheelset rigid; ``modal_wheels`` as
-        :class:`models.wheel_rail.WheelRailElement`."""
+        vehicle centre) at ``speed`` (m/s), with the study's friction and flexible wheelsets (one source: the
+        study config); ``modal_wheels`` as :class:`models.wheel_rail.WheelRailElement`."""
         from models.runner import build_system
 
-        flexible = tuple(False for _ in self.flexible_wheelsets) if rigid else self.flexible_wheelsets
-        return build_system(self.vehicle_module, self.layout, speed, s0,
-                            self.config.study.friction if friction is None else friction,
+        return build_system(self.vehicle_module, self.layout, speed, s0, self.config.study.friction,
                             parameters=self.vehicle_parameters, track_parameters=self.track_parameters,
-                            setups=self.setups(), material=self.material, flexible_wheelsets=flexible,
-                            modal_wheels=modal_wheels)
+                            setups=self.setups(), material=self.material,
+                            flexible_wheelsets=self.flexible_wheelsets, modal_wheels=modal_wheels)
 
     @property
     def rail_profile_slopes(self):
