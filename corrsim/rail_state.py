@@ -22,8 +22,8 @@ For the dynamics (:meth:`RailState.surface_grid`) the surface height above the d
 irregularity - rolled wear (- slope * lateral shift), is given from ``transition_length`` (4 m) before the
 section: over that stretch the section's first profile (the mean worn one) is ramped in linearly from the unworn
 rail (thesis section 5: "the 4 m long linear ramp from the nominal to the worn rail profile"), and its last one
-out again over as much after it. For the re-evaluation, :meth:`RailState.rail_surface` returns a
-:class:`contact.surface.RailSurface` of one rail with the same rolled wear.
+out again over as much after it. The re-evaluation sees the same surface
+(:meth:`RailState.extended`, :class:`corrsim.reevaluation.ReevaluationJob`).
 """
 
 from __future__ import annotations
@@ -141,14 +141,7 @@ class RailState:
         step of the irregularity and of the accumulated wear at the section's end (the normal force doubled on
         the short test section) while the trailing one still wore the section."""
         n_ramp = int(round(self.transition_length / self.dx))
-        dz = np.zeros((2, 2 * n_ramp + self.nx, self.nu))
-        for side in (LEFT, RIGHT):
-            h = self.height(side, profile_slope)
-            dz[side, n_ramp:n_ramp + self.nx] = h
-            if n_ramp:
-                ramp = np.arange(n_ramp) / n_ramp
-                dz[side, :n_ramp] = ramp[:, None] * h[0][None, :]
-                dz[side, n_ramp + self.nx:] = ramp[::-1, None] * h[-1][None, :]
+        dz = np.stack([self.extended(self.height(side, profile_slope), n_ramp) for side in (LEFT, RIGHT)])
         return self.start - n_ramp * self.dx, self.dx, self.u_min, self.du, dz
 
     def outside_factor(self, nodes: int) -> np.ndarray:
@@ -174,15 +167,6 @@ class RailState:
     def extended_x(self, nodes: int) -> np.ndarray:
         """The mesh's x nodes extended by ``nodes`` spacings on each side (m)."""
         return self.start + self.dx * np.arange(-nodes, self.nx + nodes)
-
-    def rail_surface(self, side: int, inclined_profile, inclination: float):
-        """A :class:`contact.surface.RailSurface` of one rail for the re-evaluation: the inclined profile with
-        this rail's irregularity along x and its rolled wear on the mesh (u converted to the inclined frame)."""
-        from contact.reevaluate import inclined_lateral
-        from contact.surface import RailSurface
-
-        y = inclined_lateral(inclined_profile, self.u, math.atan(inclination))
-        return RailSurface(inclined_profile, self.x, self.irregularity[side], self.rolled_wear(side), y)
 
     def copy(self) -> "RailState":
         return RailState(self.start, self.length, self.dx, self.u_min, self.du, self.nu, self.ramp_length,

@@ -42,6 +42,12 @@ def read_wear(path) -> dict:
     return arrays
 
 
+def running_band(rail: RailState, depth: np.ndarray) -> float:
+    """A wheelset's running band u (m): the mesh node across the head where its passage wear ``depth`` (nx, nu),
+    averaged along the section, is largest."""
+    return float(rail.u[int(np.argmax(depth.mean(axis=0)))])
+
+
 def transfer_functions(config, run: Path, side: int, iteration: int = 1, prefix: str = "wheelset") -> dict:
     """Per wheelset: its running band u (m, where its passage wear is largest across the head), the
     1/12-octave band centres (m) and H = dZ / R per passage between the rail roughness before the iteration and
@@ -57,10 +63,9 @@ def transfer_functions(config, run: Path, side: int, iteration: int = 1, prefix:
     out = {}
     for key in sorted(k for k in wear if k.startswith(prefix)):
         depth = wear[key]
-        profile = depth.mean(axis=0)
-        if not np.any(profile > 0):
+        if not np.any(depth.mean(axis=0) > 0):
             continue
-        band = float(rail.u[int(np.argmax(profile))])
+        band = running_band(rail, depth)
         r_line = rail_line(rail, side, band)
         dz = band_mean(rail, depth, band)
         wl, h = transfer_function(r_line[keep], dz[keep], rail.dx, config.roughness.shortest,

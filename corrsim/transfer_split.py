@@ -24,6 +24,8 @@ import math
 
 import numpy as np
 
+from .errors import ConfigError
+
 
 def contact_lines(contacts, wheelset: int, side: str, x: np.ndarray) -> dict:
     """One wheelset's contacts on one rail (``side`` "left"/"right"), one value per sample time over its patches,
@@ -33,7 +35,7 @@ def contact_lines(contacts, wheelset: int, side: str, x: np.ndarray) -> dict:
     normal_force, xi, eta, fx, fy, semi_axis_a."""
     c = contacts[(contacts.wheelset == wheelset) & (contacts.side == side)]
     if len(c) == 0:
-        raise ValueError(f"no contacts of wheelset {wheelset} on the {side} rail")
+        raise ConfigError(f"no contacts of wheelset {wheelset} on the {side} rail")
     n = c.normal_force.to_numpy()
     c = c.assign(wx=c.contact_x * n, wxi=c.xi * n, weta=c.eta * n, wa=c.semi_axis_a * n,
                  work=c.fx * c.xi + c.fy * c.eta)

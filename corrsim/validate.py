@@ -223,7 +223,7 @@ def phase_split_of(run: Path, wheelset: int = 1, iteration: int = 1) -> dict:
     import pandas as pd
 
     from .rail_state import RailState
-    from .report import read_wear
+    from .report import read_wear, running_band
     from .rundir import RunDirectory
     from .spectra import band_mean, kept, rail_line
     from .transfer_split import contact_lines, split, split_table
@@ -233,7 +233,7 @@ def phase_split_of(run: Path, wheelset: int = 1, iteration: int = 1) -> dict:
     side = study.studied_side
     rail = RailState.load(rundir.rail_file(iteration - 1))
     depth = read_wear(rundir.wear_file(iteration))[f"wheelset{wheelset}"]
-    band = float(rail.u[int(np.argmax(depth.mean(axis=0)))])
+    band = running_band(rail, depth)
     keep = kept(rail)
     contacts = pd.read_parquet(rundir.contacts_file(iteration),
                                columns=["t", "wheelset", "side", "contact_x", "normal_force", "xi", "eta", "fx",
