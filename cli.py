@@ -102,6 +102,22 @@ def _json(obj) -> None:
     click.echo(json.dumps(obj, indent=2, default=float, allow_nan=False))
 
 
+def json_option(what: str = "the result as one JSON object"):
+    """The ``--json`` flag of every command that prints a result."""
+    return click.option("--json", "as_json", is_flag=True, help=f"Print {what}.")
+
+
+def _result(obj, as_json: bool, text=None) -> None:
+    """Print a command's result in the one style of the command line: JSON with ``--json``, else lines for a
+    person (``text(obj)``, or :func:`corrsim.text.format_result`)."""
+    if as_json:
+        _json(obj)
+        return
+    if text is None:
+        from corrsim.text import format_result as text
+    click.echo(text(obj))
+
+
 @click.group(cls=_Group)
 @click.version_option(package_name="corrsim")
 def main():
@@ -115,43 +131,13 @@ def contact():
 
 @contact.command("solve")
 @click.argument("case", type=click.Path(dir_okay=False))
-@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+@json_option()
 @click.option("--fields", type=click.Path(dir_okay=False), help="Write the element fields to this .npz (kalker).")
 def contact_solve(case, as_json, fields):
     """Solve the contact problem described in CASE.toml."""
-    from corrsim.contact_case import solve_case_file
+    from corrsim.cases.contact_case import format_case_result, solve_case_file
 
-    res = solve_case_file(case, fields)
-    if as_json:
-        _json(res)
-        return
-    if res.get("wheel_rail"):
-        t = res["total_forces"]
-        click.echo(f"wheel-rail    left wheel, lateral shift {res['lateral_shift'] * 1e3:g} mm, yaw {res['yaw'] * 1e3:g} "
-                   f"mrad, wheelset roll {res['wheelset_roll'] * 1e3:.4f} mrad, {len(res['patches'])} patch(es)")
-        click.echo(f"on the rail   vertical {t['vertical']:.6g} N, lateral {t['lateral']:.6g} N, longitudinal "
-                   f"{t['longitudinal']:.6g} N")
-        for k, q in enumerate(res["patches"], 1):
-            click.echo(f"patch {k}       rail u {q['rail_u'] * 1e3:.3f} mm, wheel s {q['wheel_s'] * 1e3:.3f} mm, contact "
-                       f"angle {q['contact_angle']:.4f} rad, N {q['normal_force']:.6g} N, Fx {q['fx']:.6g} N, "
-                       f"Fs {q['fs']:.6g} N, Mz {q['mz']:.4g} N m, p max {q['max_pressure'] / 1e6:.1f} MPa, "
-                       f"area {q['area'] * 1e6:.2f} mm2, {q['n_adhesion']} adhesion / {q['n_slip']} slip elements")
-        return
-    click.echo(f"method        {res['method']}" + (f" ({res['mode']})" if "mode" in res else ""))
-    click.echo(f"normal force  {res['normal_force']:.6g} N")
-    if res["semi_axes"] is not None:
-        a, b = res["semi_axes"]
-        click.echo(f"semi-axes     a = {a * 1e3:.4f} mm, b = {b * 1e3:.4f} mm (Hertz)")
-    click.echo(f"max pressure  {res['max_pressure'] / 1e6:.2f} MPa")
-    click.echo(f"approach      {res['approach'] * 1e3:.5f} mm")
-    if res["fx"] is not None:
-        click.echo(f"forces        Fx = {res['fx']:.6g} N, Fy = {res['fy']:.6g} N, Mz = {res['mz']:.6g} N m")
-    if "shift" in res:
-        click.echo(f"rigid shift   {res['shift'][0] * 1e6:.4f}, {res['shift'][1] * 1e6:.4f} um")
-    if res["n_contact"] is not None and res["n_adhesion"] is not None:
-        click.echo(f"elements      {res['n_contact']} in contact: {res['n_adhesion']} adhesion, {res['n_slip']} slip")
-    elif res["n_contact"] is not None:
-        click.echo(f"elements      {res['n_contact']} in contact")
+    _result(solve_case_file(case, fields), as_json, format_case_result)
 
 
 @contact.command("geometry")
@@ -167,18 +153,15 @@ def contact_solve(case, as_json, fields):
 @click.option("--yaw", type=float, default=0.0, show_default=True, help="Wheelset yaw angle (rad).")
 @click.option("--mirror-rail", is_flag=True, help="Flip the rail file's lateral axis (field side must be +).")
 @click.option("--mirror-wheel", is_flag=True, help="Flip the wheel file's lateral axis (flange must be -).")
-@click.option("--json", "as_json", is_flag=True, help="Print a JSON list of rows.")
+@json_option("a JSON list of rows")
 def contact_geometry(rail, wheel, inclination, gauge, flange_back, nominal_radius, shifts, yaw, mirror_rail,
                      mirror_wheel, as_json):
     """Contact points, rolling radii and contact angles of a wheelset over lateral shift."""
-    from corrsim.geometry_report import format_table, geometry_report
+    from corrsim.cases.geometry_report import format_table, geometry_report
 
     rows, conicity = geometry_report(rail, wheel, inclination, gauge, flange_back, nominal_radius, shifts, yaw,
                                      mirror_rail, mirror_wheel)
-    if as_json:
-        _json(rows)
-    else:
-        click.echo(format_table(rows, conicity))
+    _result(rows, as_json, lambda rows: format_table(rows, conicity))
 
 
 @main.group(cls=_Group)
@@ -190,16 +173,13 @@ def modes():
 @click.option("--modes", "n_modes", type=int, default=12, show_default=True, help="Number of flexible modes.")
 @click.option("--axle-box-mass", type=float, default=0.0, show_default=True,
               help="kg per axle box, lumped on the journals (the vehicle parameter axle_box_mass).")
-@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+@json_option()
 def modes_wheelset(n_modes, axle_box_mass, as_json):
     """Mass, inertia and free-free flexible modes (with shape labels) of the FE wheelset."""
-    from corrsim.modes import format_wheelset, wheelset_report
+    from corrsim.analysis.modes import format_wheelset, wheelset_report
 
     rep = wheelset_report(n_modes, axle_box_mass=axle_box_mass)
-    if as_json:
-        _json(rep)
-    else:
-        click.echo(format_wheelset(rep))
+    _result(rep, as_json, format_wheelset)
 
 
 @modes.command("coupled")
@@ -211,7 +191,7 @@ def modes_wheelset(n_modes, axle_box_mass, as_json):
 @click.option("--friction", type=float, help=f"Wheel-rail friction coefficient  [default: {defaults.FRICTION:g}].")
 @click.option("--speed", type=float, help=f"Speed (km/h)  [default: {defaults.SPEED:g}].")
 @click.option("--max-frequency", type=float, default=1000.0, show_default=True, help="Highest mode listed (Hz).")
-@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+@json_option()
 def modes_coupled(config_file, rigid, from_state, model, friction, speed, max_frequency, as_json):
     """Eigenfrequencies, damping and contact shares of the vehicle-track system linearised in steady curving."""
     import math
@@ -219,16 +199,13 @@ def modes_coupled(config_file, rigid, from_state, model, friction, speed, max_fr
     if not (math.isfinite(max_frequency) and max_frequency > 1.0):      # modes are listed from 1 Hz up
         raise click.BadParameter(f"must be a finite frequency above 1 Hz (the lowest mode listed), got "
                                  f"{max_frequency}", param_hint="'--max-frequency'")
-    from corrsim.modes import coupled_report, format_coupled
-    from corrsim.study import study_from
+    from corrsim.analysis.modes import coupled_report, format_coupled
+    from corrsim.study.study import study_from
 
     study = study_from(config_file, {"study": {"model": model, "friction": friction, "speed": speed,
                                                "flexible": False if rigid else None}})
     rep = coupled_report(study, from_state, max_frequency=max_frequency)
-    if as_json:
-        _json(rep)
-    else:
-        click.echo(format_coupled(rep))
+    _result(rep, as_json, format_coupled)
 
 
 @main.group(cls=_Group)
@@ -239,25 +216,13 @@ def track():
 @track.command("receptance")
 @click.option("--config", "config_file", type=click.Path(dir_okay=False),
               help="Study configuration (TOML) whose [track_model] to use  [default: the reference track].")
-@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+@json_option()
 def track_receptance(config_file, as_json):
     """Vertical, lateral and cross (lateral load, vertical response) rail receptance, 10-600 Hz, and the
     track's modes."""
-    from corrsim.receptance import receptance_report, study_track
+    from corrsim.studies.receptance import format_receptance, receptance_report, study_track
 
-    rep = receptance_report(params=study_track(config_file))
-    if as_json:
-        _json(rep)
-        return
-    click.echo(f"{'f (Hz)':>8} {'|Hv| (m/N)':>11} {'phase':>7} {'|Hl| (m/N)':>11} {'phase':>7} "
-               f"{'|Hvl| (m/N)':>11} {'phase':>7}")
-    for r in rep["receptance"]:
-        click.echo(f"{r['frequency']:8.1f} {r['vertical_magnitude']:11.3e} {r['vertical_phase']:7.1f} "
-                   f"{r['lateral_magnitude']:11.3e} {r['lateral_phase']:7.1f} "
-                   f"{r['cross_magnitude']:11.3e} {r['cross_phase']:7.1f}")
-    click.echo("track modes (f Hz, damping ratio, largest energy share):")
-    for m in rep["modes"]:
-        click.echo(f"{m['frequency']:8.1f} {m['damping_ratio']:6.3f}  {m['name']}")
+    _result(receptance_report(params=study_track(config_file)), as_json, format_receptance)
 
 
 @track.command("calibrate")
@@ -269,7 +234,8 @@ def track_receptance(config_file, as_json):
               help="Start from this study's [track_model] (and keep its geometry)  [default: the reference track].")
 @click.option("--out", type=click.Path(dir_okay=False),
               help="Also write the fitted parameters as a TOML file for a study's [track_model] file.")
-def track_calibrate(measured, targets, config_file, out):
+@json_option()
+def track_calibrate(measured, targets, config_file, out, as_json):
     """Fit the track parameters to MEASURED.csv (frequency, vertical/lateral magnitude and phase), or to the
     model-property targets of --targets (receptance peaks of the track, modes of the vehicle-track system
     linearised in steady curving)."""
@@ -280,15 +246,15 @@ def track_calibrate(measured, targets, config_file, out):
 
         writable_file(out)
     if targets is not None:
-        from corrsim.study import study_from
-        from corrsim.track_calibration import THESIS_TARGETS, targets_report
+        from corrsim.study.study import study_from
+        from corrsim.studies.track_calibration import THESIS_TARGETS, targets_report
 
         path = THESIS_TARGETS if targets == "thesis" else targets
-        _json(targets_report(path, study_from(config_file), out))
+        _result(targets_report(path, study_from(config_file), out), as_json)
         return
-    from corrsim.receptance import calibration_report, study_track
+    from corrsim.studies.receptance import calibration_report, study_track
 
-    _json(calibration_report(measured, out, study_track(config_file)))
+    _result(calibration_report(measured, out, study_track(config_file)), as_json)
 
 
 @main.command("simulate")
@@ -302,8 +268,8 @@ def track_calibrate(measured, targets, config_file, out):
 @click.option("--from-state", type=click.Path(), help="Continue from a run directory's state.npz.")
 @click.option("--restart-at", type=float, default=190.0, show_default=True, help="Where to write state.npz (m).")
 @click.option("--step", type=float,
-              help="Largest RK44 time step (s); shortened to a whole number of steps per 1 mm sample  "
-                   "[default: the study's time_step].")
+              help="Largest RK44 time step (s); shortened to a whole number of steps per sample  "
+                   "[default: the study's dynamics.time_step].")
 @click.option("--rigid", is_flag=True, default=None, help="All wheelsets rigid.")
 @click.option("--rigid-track", is_flag=True, default=None, help="Rigid rails instead of the moving track model.")
 @click.option("--record-from", type=float, help="Record contact histories from this position on (m).")
@@ -313,23 +279,25 @@ def track_calibrate(measured, targets, config_file, out):
               help="Start in steady curving: the study's section.relax_length (m) of relaxation damping at "
                    "section.relax_rate (1/s), then free (needs constant curvature under the car).")
 @click.option("--out", required=True, type=click.Path(file_okay=False), help="Run directory.")
+@json_option()
 def simulate_cmd(config_file, model, friction, speed, start, to, from_state, restart_at, step, rigid, rigid_track,
-                 record_from, rail_surface, steady_start, out):
+                 record_from, rail_surface, steady_start, out, as_json):
     """One passage of the vehicle on the study's curve; writes contacts.parquet, summary.json, state.npz."""
-    from corrsim.simulate import simulate
-    from corrsim.study import study_from
+    from corrsim.run.simulate import simulate
+    from corrsim.study.study import study_from
 
     study = study_from(config_file, {"study": {"model": model, "friction": friction, "speed": speed,
                                                "flexible": False if rigid else None},
+                                     "dynamics": {"time_step": step},
                                      "track_model": {"moving": False if rigid_track else None}})
     relax = {}
     if steady_start:
-        from corrsim.simulate import steady_start_options
+        from corrsim.run.simulate import steady_start_options
 
         relax = steady_start_options(study, start)
-    res = simulate(study, out, start, to, from_state, restart_at, step, record_from=record_from,
+    res = simulate(study, out, start, to, from_state, restart_at, record_from=record_from,
                    rail_surface=rail_surface, **relax)
-    _json(res)
+    _result(res, as_json)
 
 
 @main.group(cls=_Group)
@@ -358,14 +326,15 @@ def _float_list(text, name):
 @click.option("--lateral", type=float, default=0.0, show_default=True,
               help="Also a lateral profile shift of this largest amplitude (m), smooth along x (column y).")
 @click.option("--out", required=True, type=click.Path(dir_okay=False), help="CSV file to write (x,z in m).")
-def roughness_generate(mode, wavelengths, amplitudes, from_file, length, dx, seed, lateral, out):
+@json_option()
+def roughness_generate(mode, wavelengths, amplitudes, from_file, length, dx, seed, lateral, out, as_json):
     """Write a rail irregularity realisation as a CSV with header x,z (m)."""
-    from corrsim.roughness import generate_irregularity
+    from corrsim.analysis.roughness import generate_irregularity
 
     res = generate_irregularity(mode, wavelengths and _float_list(wavelengths, "--wavelengths"),
                                 amplitudes and _float_list(amplitudes, "--amplitudes"), from_file, length, dx, seed,
                                 lateral, out)
-    _json(res)
+    _result(res, as_json)
 
 
 @roughness.command("spectrum")
@@ -373,18 +342,12 @@ def roughness_generate(mode, wavelengths, amplitudes, from_file, length, dx, see
 @click.option("--shortest", type=float, default=0.02, show_default=True, help="Shortest band centre (m).")
 @click.option("--longest", type=float, default=0.64, show_default=True, help="Longest band centre (m).")
 @click.option("--window", type=click.Choice(["hann", "none"]), default="hann", show_default=True)
-@click.option("--json", "as_json", is_flag=True, help="Print a JSON list.")
+@json_option("a JSON list of rows")
 def roughness_spectrum(path, shortest, longest, window, as_json):
     """Roughness level in 1/3-octave bands (dB re 1 um) of an x,z CSV (m)."""
-    from corrsim.roughness import spectrum_report
+    from corrsim.analysis.roughness import format_spectrum, spectrum_report
 
-    rows = spectrum_report(path, shortest, longest, window)
-    if as_json:
-        _json(rows)
-    else:
-        click.echo(f"{'wavelength (cm)':>16} {'level (dB re 1 um)':>20}")
-        for r in rows:
-            click.echo(f"{r['wavelength'] * 100:16.2f} {r['level_db']:20.2f}")
+    _result(spectrum_report(path, shortest, longest, window), as_json, format_spectrum)
 
 
 @main.command("iterate")
@@ -402,19 +365,20 @@ def roughness_spectrum(path, shortest, longest, window, as_json):
 @click.option("--scheduler", help="Dask scheduler address (tcp://host:8786), or 'local': the traffic classes (or "
               "the re-evaluation's jobs) of each iteration on that cluster; workers elsewhere need the run "
               "directory on a shared file system.")
+@json_option()
 def iterate_cmd(passes, passes_per_iteration, friction, speed, model, config_file, seed, rigid, out, dry_run,
-                scheduler):
+                scheduler, as_json):
     """Predict roughness growth: run-in, then dynamics -> contact re-evaluation -> wear -> rail update."""
-    from corrsim.iterate import plan_iterate, run_iterate
-    from corrsim.study import study_from
+    from corrsim.run.iterate import plan_iterate, run_iterate
+    from corrsim.study.study import study_from
 
     values = {"passes": passes, "passes_per_iteration": passes_per_iteration, "friction": friction, "speed": speed,
               "model": model, "seed": seed, "flexible": False if rigid else None}
     study = study_from(config_file, {"study": values})
     if dry_run:
-        _json(plan_iterate(study, out))
+        _result(plan_iterate(study, out), as_json)
         return
-    _json(run_iterate(study, out, " ".join(["corrsim"] + sys.argv[1:]), scheduler=scheduler))
+    _result(run_iterate(study, out, " ".join(["corrsim"] + sys.argv[1:]), scheduler=scheduler), as_json)
 
 
 @main.command("sweep")
@@ -431,10 +395,12 @@ def iterate_cmd(passes, passes_per_iteration, friction, speed, model, config_fil
 @click.option("--scheduler", help="Dask scheduler address (tcp://host:8786), or 'local' for a LocalCluster.")
 @click.option("--out", default="corrsim-sweep", show_default=True, type=click.Path(file_okay=False),
               help="Directory of the run directories.")
-def sweep_cmd(friction, speed, passes, passes_per_iteration, seed, settings, config_file, workers, scheduler, out):
+@json_option()
+def sweep_cmd(friction, speed, passes, passes_per_iteration, seed, settings, config_file, workers, scheduler, out,
+              as_json):
     """Independent corrsim iterate runs over parameter lists, on a process pool or a Dask cluster."""
-    from corrsim.config import load_config
-    from corrsim.sweep import parse_list, parse_settings, run_sweep
+    from corrsim.study.config import load_config
+    from corrsim.studies.sweep import parse_list, parse_settings, run_sweep
 
     values = {"friction": parse_list(friction, float, "friction"), "speed": parse_list(speed, float, "speed"),
               "passes": parse_list(passes, int, "passes"),
@@ -442,24 +408,25 @@ def sweep_cmd(friction, speed, passes, passes_per_iteration, seed, settings, con
               "seed": parse_list(seed, int, "seed")}
     values = {k: v for k, v in values.items() if v}
     values.update(parse_settings(settings))
-    _json(run_sweep(load_config(config_file), values, out, workers, scheduler))
+    _result(run_sweep(load_config(config_file), values, out, workers, scheduler), as_json)
 
 
 @main.command("report")
 @click.argument("run_dir", type=click.Path(file_okay=False))
-def report_cmd(run_dir):
+@json_option()
+def report_cmd(run_dir, as_json):
     """Figures (PNG) and summary.json of a corrsim iterate run directory, in RUN_DIR/report; of a sweep
     directory, sweep_summary.json (each run's fastest-growing band) and, with two swept parameters, map.png."""
     from pathlib import Path
 
     if (Path(run_dir) / "sweep.json").is_file():
-        from corrsim.sweep import sweep_report
+        from corrsim.studies.sweep import sweep_report
 
-        _json(sweep_report(run_dir))
+        _result(sweep_report(run_dir), as_json)
         return
-    from corrsim.report import make_report
+    from corrsim.figures.report import make_report
 
-    _json(make_report(run_dir))
+    _result(make_report(run_dir), as_json)
 
 
 @main.command("plan")
@@ -470,15 +437,17 @@ def report_cmd(run_dir):
 @click.option("--bands", default="0.02:0.64", show_default=True, help="Wavelengths SHORTEST:LONGEST (m) considered.")
 @click.option("--fit-last", type=int, default=5, show_default=True, help="Iterations fitted for extrapolation.")
 @click.option("--passages-per-day", type=float, help="Vehicle passages per day, for the days to the limit.")
-def plan_cmd(run_dir, limit, bands, fit_last, passages_per_day):
+@json_option()
+def plan_cmd(run_dir, limit, bands, fit_last, passages_per_day, as_json):
     """Passages (and days) until a grinding criterion is met, from a run's (or each sweep run's) growth."""
-    from corrsim.plan import Criterion, plan
+    from corrsim.analysis.plan import Criterion
+    from corrsim.studies.plan import plan
 
     try:
         lo, hi = (float(v) for v in bands.split(":"))
     except ValueError:
         raise click.UsageError(f"--bands must be SHORTEST:LONGEST in m, got {bands!r}") from None
-    _json(plan(run_dir, Criterion.parse(limit, (lo, hi)), fit_last, passages_per_day))
+    _result(plan(run_dir, Criterion.parse(limit, (lo, hi)), fit_last, passages_per_day), as_json)
 
 
 @main.command("optimise")
@@ -492,15 +461,16 @@ def plan_cmd(run_dir, limit, bands, fit_last, passages_per_day):
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the Latin-hypercube design.")
 @click.option("--scheduler", help="Dask scheduler address, or 'local' for a local Dask cluster.")
 @click.option("--out", required=True, type=click.Path(file_okay=False), help="Optimisation directory (resumable).")
-def optimise_cmd(config_file, vary, objective, limit, budget, workers, seed, scheduler, out):
+@json_option()
+def optimise_cmd(config_file, vary, objective, limit, budget, workers, seed, scheduler, out, as_json):
     """Config values that minimise growth (or maximise passages to a limit), over short runs."""
-    from corrsim.config import load_config
-    from corrsim.optimise import optimise, parse_vary
+    from corrsim.study.config import load_config
+    from corrsim.studies.optimise import optimise, parse_vary
 
     base = load_config(config_file)
     if not 0 <= seed < 2 ** 63:
         raise click.UsageError(f"--seed must be a non-negative integer, got {seed}")
-    _json(optimise(base, parse_vary(vary, base), objective, budget, out, limit, workers, seed, scheduler))
+    _result(optimise(base, parse_vary(vary, base), objective, budget, out, limit, workers, seed, scheduler), as_json)
 
 
 @main.command("validate")
@@ -511,16 +481,18 @@ def optimise_cmd(config_file, vary, objective, limit, budget, workers, seed, sch
               help="A complete corrsim iterate run of the reference study to use for fig. 4.16 instead of a new one.")
 @click.option("--workers", type=click.IntRange(1, 64), default=2, show_default=True,
               help="Runs in parallel (processes; 1-64, as contact.workers).")
-def validate(out, quick, reference_run, workers):
+@json_option()
+def validate(out, quick, reference_run, workers, as_json):
     """Re-run the thesis' chapter 4 (figs. 4.2-4.16) and compare, statement by statement."""
-    from corrsim.validate import run_validation
+    from corrsim.studies.validate.workflow import run_validation
 
     summary = run_validation(out, quick=quick, workers=workers, reference_run=reference_run)
-    click.echo(f"{summary['holds']} of {summary['assessed']} assessed statements hold; report: {out}/report.md")
+    _result(summary, as_json, lambda s: f"{s['holds']} of {s['assessed']} assessed statements hold; report: "
+                                        f"{out}/report.md")
 
 
 @main.command("bench")
-@click.option("--json", "as_json", is_flag=True, help="Print machine-readable figures.")
+@json_option("the figures as one JSON object")
 @click.option("--quick", is_flag=True, help="Fewer repeats; the dynamics run in from 185 m, no full run.")
 @click.option("--skip-dynamics", is_flag=True, help="Only the contact kernels (no vehicle runs).")
 @click.option("--reference-study", is_flag=True,
@@ -530,7 +502,7 @@ def validate(out, quick, reference_run, workers):
                    "compare band levels, worn volumes and dominant wavelength.")
 def bench(as_json, quick, skip_dynamics, reference_study, compare_accurate):
     """Benchmarks of the kernels and of the vehicle-track runs on this machine."""
-    from corrsim.bench import format_benchmarks, run_benchmarks
+    from corrsim.studies.bench import format_benchmarks, run_benchmarks
 
     if compare_accurate and not reference_study:
         raise click.UsageError("--compare-accurate needs --reference-study")
@@ -539,7 +511,7 @@ def bench(as_json, quick, skip_dynamics, reference_study, compare_accurate):
                                "--compare-accurate about 30): it has no quick form, leave out --quick")
     res = run_benchmarks(quick, dynamics=not skip_dynamics, reference_study=reference_study,
                          compare_accurate=compare_accurate)
-    click.echo(json.dumps(res, indent=2) if as_json else format_benchmarks(res))
+    _result(res, as_json, format_benchmarks)
 
 
 if __name__ == "__main__":

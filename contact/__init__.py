@@ -1,7 +1,7 @@
 """Contact kernels of corrsim: profiles, wheel-rail contact geometry, Hertz, creep coefficients, FASTSIM.
 
 This package computes with numpy, scipy and numba only (pandas is imported lazily by the ``to_pandas``
-helpers; figures are drawn by :mod:`corrsim.plots`); it never imports Exudyn or ``corrsim``.
+helpers; figures are drawn by :mod:`corrsim.figures.contact`); it never imports Exudyn or ``corrsim``.
 All interfaces use SI units (m, N, Pa, rad; spin creepage in 1/m).
 """
 

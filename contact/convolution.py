@@ -62,8 +62,8 @@ class GridConvolution:
     """u = a * q on an (nx, ny) grid for one or more influence tables over element offsets.
 
     ``tables``: arrays (2 nx + 1, 2 ny - 1), entry [di + nx, dj + ny - 1] the influence at offset (di, dj) (the
-    layout of :func:`contact.kalker._influence_tables`, whose extra offsets +-nx allow products seen one element
-    further on). ``shift`` (elements in x, 0 or 1): the field seen from x + shift dx.
+    layout of :func:`contact.kalker.influence.influence_tables`, whose extra offsets +-nx allow products seen one
+    element further on). ``shift`` (elements in x, 0 or 1): the field seen from x + shift dx.
     """
 
     def __init__(self, tables: dict, nx: int, ny: int, shift: int = 0):
@@ -139,7 +139,7 @@ class GridConvolution:
 def normal_solve_fft(h: np.ndarray, conv: GridConvolution, self_compliance: float, area: float, force: float,
                      approach: float, force_control: bool, p: np.ndarray, tol: float, maxit: int):
     """Polonsky-Keer conjugate gradients for the normal problem (the algorithm of
-    :func:`contact.kalker._normal_solve`, there with dense products) with the products by FFT: for large grids.
+    :func:`contact.kalker.normal.normal_solve`, there with dense products) with the products by FFT: for large grids.
 
     h (nx, ny) undeformed distance (m); the table "normal" of ``conv`` and its centre entry ``self_compliance``
     (m/Pa); ``force`` (N) prescribed if
@@ -153,7 +153,7 @@ def normal_solve_fft(h: np.ndarray, conv: GridConvolution, self_compliance: floa
         low = hh <= hmin + 0.2 * span
         p = np.where(low, force / (area * np.count_nonzero(low)) if force_control else 1e6, 0.0)
     elif force_control:
-        p *= force / (area * p.sum())     # a warm start of another force (see _normal_solve)
+        p *= force / (area * p.sum())     # a warm start of another force (see normal_solve)
     t = np.zeros_like(p)
     g_old, delta_flag, converged, gbar, it = 1.0, False, False, 0.0, 0
     for it in range(1, maxit + 1):

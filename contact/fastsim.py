@@ -28,6 +28,7 @@ from numba import njit
 
 from .creep import COEFFICIENT_TABLE, kalker_cij
 from .errors import InputError
+from .friction import friction_problem
 from .hertz import check_material
 
 TRACTION_BOUNDS = ("parabolic", "elliptic")
@@ -157,8 +158,9 @@ def _check_common(a, b, normal_force, friction, shear_modulus, poisson_ratio, gr
         raise InputError(f"semi_axes must be positive, got a={a}, b={b} m")
     if not (math.isfinite(normal_force) and normal_force > 0):
         raise InputError(f"normal_force must be positive, got {normal_force}")
-    if not (math.isfinite(friction) and friction >= 0):
-        raise InputError(f"friction coefficient must be >= 0, got {friction}")
+    problem = friction_problem(friction)             # 0: no traction
+    if problem:
+        raise InputError(problem)
     nx, ny = (int(n) for n in grid)
     if not (1 <= nx <= 2000 and 1 <= ny <= 2000):
         raise InputError(f"grid must have 1 to 2000 elements each way, got {grid}")
@@ -240,7 +242,8 @@ def fastsim_batch(a, b, normal_force, xi, eta, phi, friction, shear_modulus: flo
         raise InputError(f"traction_bound must be one of {TRACTION_BOUNDS}, got {traction_bound!r}")
     if not all(np.all(np.isfinite(v)) for v in arrs[3:]):
         raise InputError("creepages and friction must be finite")
-    if np.any(arrs[6] < 0):
-        raise InputError("friction coefficient must be >= 0")
+    problem = next((p for p in map(friction_problem, np.unique(arrs[6])) if p), None)
+    if problem:
+        raise InputError(problem)
     return _fastsim_batch_kernel(*arrs, float(shear_modulus), float(poisson_ratio), nx, ny,
                                  traction_bound == "elliptic", COEFFICIENT_TABLE)

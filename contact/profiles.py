@@ -172,6 +172,7 @@ class Profile:
                 f"(y = {y[k] * 1e3:.6g} mm then {y[k + 1] * 1e3:.6g} mm)")
         self.kind = kind
         self.name = label
+        self._height_table = None           # made at the first call of height_table()
         # True for a rail profile file that says it is given already inclined (canted) in the track: a study
         # then applies no further inclination to it (set by read_profile from a SIMPACK comment)
         self.canted = False
@@ -243,17 +244,21 @@ class Profile:
         """Height (m) at the lateral coordinate(s) (m); NaN outside the profile."""
         return self.evaluate(lateral)[0]
 
+    def height_table(self) -> tuple:
+        """The dense table of :meth:`height_slope`, made at the first call: (first lateral coordinate (m), spacing
+        (m, about 10 um), heights (m), slopes (-))."""
+        if self._height_table is None:
+            n = int(math.ceil((self.lateral_max - self.lateral_min) / 1e-5)) + 1
+            grid = np.linspace(self.lateral_min, self.lateral_max, n)
+            h, sl, _ = self.evaluate(grid)
+            self._height_table = (self.lateral_min, (self.lateral_max - self.lateral_min) / (n - 1), h, sl)
+        return self._height_table
+
     def height_slope(self, lateral):
         """Height (m) and slope (-) from a dense table (every 10 um, linear) where the profile is flatter than
         |slope| 0.5 (the running surfaces: within 2 nm of :meth:`evaluate`, about 50 times faster), from the
         spline elsewhere; NaN outside the profile."""
-        table = getattr(self, "_dense", None)
-        if table is None:
-            n = int(math.ceil((self.lateral_max - self.lateral_min) / 1e-5)) + 1
-            grid = np.linspace(self.lateral_min, self.lateral_max, n)
-            h, sl, _ = self.evaluate(grid)
-            table = self._dense = (self.lateral_min, (self.lateral_max - self.lateral_min) / (n - 1), h, sl)
-        y0, step, h, sl = table
+        y0, step, h, sl = self.height_table()
         y = np.asarray(lateral, dtype=float)
         flat = np.ascontiguousarray(y).ravel()
         height, slope = np.empty(flat.size), np.empty(flat.size)

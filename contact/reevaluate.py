@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ContactGridError, ConvergenceError, InputError
+from .friction import friction_problem
 from .kalker import Grid, KalkerSolver
 from .profiles import Profile
 from .surface import RailSurface, WheelPose, undeformed_distance
@@ -90,8 +91,11 @@ class ReevaluationSettings:
         for name in ("element_size", "half_length", "half_width", "shear_modulus", "nominal_radius", "tolerance"):
             if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
                 raise InputError(f"re-evaluation setting {name} must be positive")
-        if not (0 <= self.poisson_ratio < 0.5 and self.friction > 0 and 0 <= self.inclination <= 0.1):
-            raise InputError("re-evaluation needs 0 <= nu < 0.5, friction > 0 and inclination in [0, 0.1]")
+        problem = friction_problem(self.friction, "re-evaluation friction", frictionless=False)   # Archard needs work
+        if problem:
+            raise InputError(problem)
+        if not (0 <= self.poisson_ratio < 0.5 and 0 <= self.inclination <= 0.1):
+            raise InputError("re-evaluation needs 0 <= nu < 0.5 and inclination in [0, 0.1]")
 
 
 @dataclass

@@ -36,7 +36,7 @@ class RailSurface:
         if profile.kind != "rail":
             raise InputError(f"rail surface needs a rail profile, got a {profile.kind} profile")
         self.profile = profile
-        self._spline = None
+        self._spline = None          # the vertical irregularity's spline along x (irregularity_spline)
         self.x = self.irregularity = None
         if x is not None:
             x = np.asarray(x, dtype=float)
@@ -62,6 +62,12 @@ class RailSurface:
             if self.x.size < 2 or wear_y.size < 2 or np.any(np.diff(wear_y) <= 0):
                 raise InputError("wear mesh needs at least two increasing lateral coordinates wear_y")
             self.wear, self.wear_y = wear, wear_y
+
+    @property
+    def irregularity_spline(self):
+        """The natural cubic spline (scipy) of the vertical irregularity along x (m -> m), or None without one:
+        :meth:`vertical_irregularity` evaluates it compiled, bit for bit."""
+        return self._spline
 
     def vertical_irregularity(self, x):
         """Irregularity (m) at positions x (m) along the rail; 0 outside the sampled range."""
@@ -156,7 +162,7 @@ class WheelPose:
     roll: float = 0.0
 
 
-def _rotation(yaw: float, roll: float) -> np.ndarray:
+def rotation_matrix(yaw: float, roll: float) -> np.ndarray:
     cz, sz = math.cos(yaw), math.sin(yaw)
     cx, sx = math.cos(roll), math.sin(roll)
     rz = np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]])
@@ -184,7 +190,7 @@ def _turn(st, ct, d):
 
 
 @njit(cache=True)
-def _wheel_height_kernel(x, y, c, rot, y0, step, table_h, table_sl, r0, max_iterations, tolerance, out):
+def wheel_height_kernel(x, y, c, rot, y0, step, table_h, table_sl, r0, max_iterations, tolerance, out):
     """Per point Newton on (S, theta) as in :func:`wheel_surface_height`, the profile from its dense table, until
     both updates (S and r theta) are below ``tolerance`` (m), at most ``max_iterations``. Each point starts from the
     previous point's solution moved by the rotated offset between them (the neighbour on a grid row: converged in
@@ -270,17 +276,15 @@ def wheel_surface_height(wheel: Profile, nominal_radius: float, pose: WheelPose,
         raise InputError(f"wheel surface needs a wheel profile, got a {wheel.kind} profile")
     x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
     c = np.asarray(pose.centre, dtype=float)
-    rot = _rotation(pose.yaw, pose.roll)
+    rot = rotation_matrix(pose.yaw, pose.roll)
     if fast:
         # compiled, with the profile's dense table everywhere (also on the flange, where the table is within
         # 0.05 um of the spline): 50 times faster, for the re-evaluation's many steps
-        if getattr(wheel, "_dense", None) is None:
-            wheel.height_slope(np.zeros(1))                  # builds the table once
-        y0, step, table_h, table_sl = wheel._dense
+        y0, step, table_h, table_sl = wheel.height_table()
         out = np.empty(x.size)
-        _wheel_height_kernel(np.ascontiguousarray(x, dtype=float).ravel(), np.ascontiguousarray(y, dtype=float).ravel(),
-                             c, rot, y0, step, table_h, table_sl, float(nominal_radius), HEIGHT_MAX_ITERATIONS,
-                             HEIGHT_TOLERANCE, out)
+        wheel_height_kernel(np.ascontiguousarray(x, dtype=float).ravel(), np.ascontiguousarray(y, dtype=float).ravel(),
+                            c, rot, y0, step, table_h, table_sl, float(nominal_radius), HEIGHT_MAX_ITERATIONS,
+                            HEIGHT_TOLERANCE, out)
         return out.reshape(x.shape)
     inv = rot.T
     # starting guess from the unrotated wheel

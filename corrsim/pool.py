@@ -77,7 +77,7 @@ class DaskExecutor:
     def __init__(self, scheduler: str, workers: int = 1):
         from dask.distributed import Client, LocalCluster
 
-        from .errors import ConfigError
+        from corrsim.errors import ConfigError
 
         self.cluster = None
         if scheduler == "local":

@@ -17,7 +17,7 @@ import numpy as np
 
 from contact import TrackSetup
 from contact.geometry import ContactGeometry, equivalent_conicity
-from corrsim import plots
+from corrsim.figures import contact as plots
 
 
 def main(outdir="out"):

@@ -39,7 +39,7 @@ PARAMETERS = {
 }
 
 # The physical range of each number above, (low, high, unit, basis): checked with the [vehicle] overrides when a
-# study is built (corrsim.study.merge_vehicle_parameters), so a mistyped value (1e308 for 1e8, a lost sign) is
+# study is built (corrsim.study.study.merge_vehicle_parameters), so a mistyped value (1e308 for 1e8, a lost sign) is
 # refused before any run. A list's items share the range; a unit tuple gives each item's unit. None: no bound on
 # that side here (the value's own check holds it). The bounds frame every rail vehicle of this layout (a car on
 # two two-axle bogies), far outside the C20's own values, not what a metro car may be.

@@ -1,7 +1,7 @@
 """Assemble a vehicle on the track in Exudyn: wheelsets, moving track, wheel-rail contact, vehicle.
 
 ``build_system`` places the vehicle described by a vehicle module (see :mod:`models.vehicle`) on a track
-layout (duck-typed like ``corrsim.track.TrackLayout``: position, heading, cant_angle) at arc length ``s0``,
+layout (duck-typed like ``corrsim.study.track.TrackLayout``: position, heading, cant_angle) at arc length ``s0``,
 creates rigid or flexible wheelsets, their moving tracks and the wheel-rail element, and returns the pieces.
 """
 

@@ -17,7 +17,7 @@ every rigid-body node of the vehicle against its velocity relative to that stead
 mass-proportional at the rate r (1/s): a damped pseudo-time relaxation in which the wheel-rail forces, the
 suspension and gravity are the model's own and the steady state is unchanged (the damping vanishes there); then
 the damping is switched off and the car settles on its own. The relaxation's rate and length and the settling
-length are chosen from measured residuals (``corrsim.iterate``, docs/validation.md).
+length are chosen from measured residuals (``corrsim.run.iterate``, docs/validation.md).
 
 One Python force user function over the nodes (one compiled call); it needs the vehicle's nodes to be
 rotation-vector Lie-group nodes (velocity coordinates: global velocity, local angular velocity; the generalized

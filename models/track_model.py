@@ -65,7 +65,7 @@ class TrackParameters:
       ``rail_seat_width`` (the foot), ``rail_area`` and ``rail_polar_moment`` (about the centroid): the 50E3
       rail, computed from its EN 13674-1 outline (:mod:`models.rail_section`; 60E1's computed values are
       within 0.7 % of those the standard tabulates). A study takes them from its rail profile
-      (:func:`corrsim.config.with_rail_section`). The rail's roll inertia is ``rail_mass`` x polar moment / area
+      (:func:`corrsim.study.config.with_rail_section`). The rail's roll inertia is ``rail_mass`` x polar moment / area
       (the same length of rail as its mass), and its pad's roll stiffness and damping are the vertical ones
       x w^2 / 12 (vertical springs spread uniformly over the seat width w).
     * calibrated to the model properties the thesis reports (``corrsim track calibrate --targets thesis``, the

@@ -44,6 +44,7 @@ from numba import njit
 from contact.creep import COEFFICIENT_TABLE, kalker_cij
 from contact.errors import InputError
 from contact.fastsim import fastsim_kernel
+from contact.friction import friction_problem
 from contact.geometry import ContactGeometry, TrackSetup
 from contact.hertz import STEEL_POISSON_RATIO, STEEL_SHEAR_MODULUS
 from contact.search import (HERTZ_TABLE, MAX_PATCHES, P_A, P_ANGLE, P_B, P_RADIUS, P_S, P_U, P_X,
@@ -499,8 +500,11 @@ class WheelRailElement:
         import exudyn as exu
         import exudyn.itemInterface as eii
 
-        if not (speed > 0 and friction >= 0):
-            raise InputError("speed must be positive and friction >= 0")
+        if not speed > 0:
+            raise InputError(f"speed must be positive, got {speed}")
+        problem = friction_problem(friction)                    # 0: no creep forces
+        if problem:
+            raise InputError(problem)
         items = list(geometry) if isinstance(geometry, (list, tuple)) else [geometry] * len(wheelsets)
         setups = [g.setup if isinstance(g, ContactGeometry) else g for g in items]
         if len(setups) != len(wheelsets) or not all(isinstance(st, TrackSetup) for st in setups):
@@ -531,7 +535,7 @@ class WheelRailElement:
         self.set_rail_surface(0.0, 1.0, 0.0, 1.0, None)
         self.max_lift_time = float(max_lift_time)   # s without any contact force on a wheel before giving up
         self._lift_since = np.full(n, np.nan)
-        self.layout = layout                      # corrsim.track.TrackLayout-like: position, heading, cant
+        self.layout = layout                      # corrsim.study.track.TrackLayout-like: position, heading, cant
         self.arc = np.zeros(len(wheelsets))       # arc length of each wheelset on the track centre line
         self._arc_ready = False
         self.frames = np.zeros((len(wheelsets), 3, 3))   # columns: track axes in ground coordinates

@@ -228,7 +228,7 @@ def test_bench_quick_json():
 def test_the_fast_and_careful_studies_are_compared_band_by_band():
     """bench --compare-accurate's comparison: the largest final-band difference over the bands both runs have,
     each wheelset's worn volume relative to the careful run's, both dominant wavelengths."""
-    from corrsim.bench import compare_studies
+    from corrsim.studies.bench import compare_studies
 
     careful = {"band_levels": [{"wavelength": 0.1, "final_db": 6.5}, {"wavelength": 0.04, "final_db": -7.9},
                                {"wavelength": 0.02, "final_db": -20.0}],
@@ -354,7 +354,7 @@ def test_track_receptance_and_calibrate(tmp_path):
     path = tmp_path / "measured.csv"
     path.write_text("frequency,vertical_magnitude,vertical_phase\n" + "\n".join(
         f"{r['frequency']},{r['vertical_magnitude']},{r['vertical_phase']}" for r in rows if r["frequency"] >= 50))
-    out = json.loads(run("track", "calibrate", path).output)
+    out = json.loads(run("track", "calibrate", path, "--json").output)
     assert out["parameters"]["pad_stiffness_vertical"] == pytest.approx(65e6, rel=1e-3)
     assert out["rms_log_error"] < 1e-6
     # --config: start from the study's track and keep its geometry (here without the lateral lever)
@@ -368,7 +368,7 @@ def test_track_receptance_and_calibrate(tmp_path):
     h = receptance(truth, f, "vertical")
     path.write_text("frequency,vertical_magnitude,vertical_phase\n" + "\n".join(
         f"{float(a)!r},{float(abs(b))!r},{float(np.degrees(np.angle(b)))!r}" for a, b in zip(f, h)))
-    out = json.loads(run("track", "calibrate", path, "--config", flat, "--out", tmp_path / "fit.toml").output)
+    out = json.loads(run("track", "calibrate", path, "--config", flat, "--out", tmp_path / "fit.toml", "--json").output)
     assert out["parameters"]["rail_height"] == 0.0 and out["parameters"]["sleeper_seat_height"] == 0.0
     assert out["parameters"]["pad_stiffness_vertical"] == pytest.approx(8e7, rel=1e-3)
     assert out["rms_log_error"] < 1e-6
@@ -397,7 +397,7 @@ def test_simulate_short_passage_and_continuation(tmp_path):
     import pandas as pd
 
     first = tmp_path / "run1"
-    res = run("simulate", "--rigid", "--from", "175", "--to", "175.05", "--restart-at", "175.03", "--out", first)
+    res = run("simulate", "--rigid", "--from", "175", "--to", "175.05", "--restart-at", "175.03", "--out", first, "--json")
     assert res.exit_code == 0, res.output
     summary = json.loads(res.output)
     assert len(summary["wheelsets"]) == 4 and {"left", "right"} <= set(summary["wheelsets"][0])
@@ -409,7 +409,7 @@ def test_simulate_short_passage_and_continuation(tmp_path):
     assert abs(df.t.nunique() - 50) <= 2 and df.t.min() == pytest.approx(1e-3 / (30 / 3.6), rel=1e-9)
     assert (df.normal_force > 0).all() and df[df.t > 0].groupby("t").size().min() >= 8
     second = tmp_path / "run2"
-    res = run("simulate", "--rigid", "--from", "175", "--to", "175.05", "--from-state", first, "--out", second)
+    res = run("simulate", "--rigid", "--from", "175", "--to", "175.05", "--from-state", first, "--out", second, "--json")
     assert res.exit_code == 0, res.output
     assert json.loads(res.output)["start"] == pytest.approx(175.03, abs=1e-6)
     # a run that writes its restart state only at the end (no split inside the run)

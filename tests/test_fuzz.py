@@ -11,7 +11,7 @@ from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from cli import main
-from test_hostile import _finished_iteration, _prepared_run
+from test_hostile import finished_iteration, prepared_run
 
 SETTINGS = settings(max_examples=150, deadline=None, derandomize=True, database=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
@@ -172,8 +172,8 @@ def test_damaged_run_directory_files_under_report_and_plan(name, kind, data, val
     import shutil
 
     if "run" not in _PRISTINE:                 # one finished run, copied for every example
-        out, _ = _prepared_run(tmp_path_factory.mktemp("pristine"))
-        it = _finished_iteration(out)
+        out, _ = prepared_run(tmp_path_factory.mktemp("pristine"))
+        it = finished_iteration(out)
         shutil.copytree(it, out / "iterations" / "0002")
         _PRISTINE["run"] = out
     run = tmp_path_factory.mktemp("damaged") / "run"

@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PROFILES = ROOT.parent / "shared" / "reference" / "profiles"
 
 
-def _fails_cleanly(args, message):
+def fails_cleanly(args, message):
     """The command exits 2 with exactly one line, starting with 'error:' and holding ``message``."""
     res = CliRunner().invoke(main, args)
     lines = [line for line in res.output.splitlines() if line.strip()]
@@ -33,35 +33,35 @@ def _fails_cleanly(args, message):
 
 def test_sweep_set_bad_names_and_values(tmp_path):
     out = ["--out", str(tmp_path / "s")]
-    _fails_cleanly(["sweep", "--set", "track_model.pad_stiffnes=1e6", *out], "cannot sweep 'track_model.pad_stiffnes'")
-    _fails_cleanly(["sweep", "--set", "track_model.rail_mass=60,abc", *out], "takes numbers, got 'abc'")
-    _fails_cleanly(["sweep", "--set", "track_model.rail_mass=-60", *out], "rail_mass must be positive")
-    _fails_cleanly(["sweep", "--set", "study.passes=2.5", *out], "takes whole numbers")
-    _fails_cleanly(["sweep", "--set", "rail_mass=60", *out], "SECTION.KEY=V1,V2")
-    _fails_cleanly(["sweep", "--friction", "0.3", "--set", "study.friction=0.6", *out], "swept twice")
-    _fails_cleanly(["sweep", "--set", "contact.workers=1,2", *out], "one process")
-    _fails_cleanly(["sweep", "--set", "track_model.rail_mass=60,60.0", *out], "lists a value twice")
-    _fails_cleanly(["sweep", "--set", "track.cant=0,-0", *out], "lists a value twice")        # -0 is 0
-    _fails_cleanly(["sweep", "--set", "track_model.file=a.toml", *out], "sweep the parameters themselves")
-    _fails_cleanly(["sweep", "--set", "vehicle.primary_stiffness=1e6", *out], "[vehicle] table")
+    fails_cleanly(["sweep", "--set", "track_model.pad_stiffnes=1e6", *out], "cannot sweep 'track_model.pad_stiffnes'")
+    fails_cleanly(["sweep", "--set", "track_model.rail_mass=60,abc", *out], "takes numbers, got 'abc'")
+    fails_cleanly(["sweep", "--set", "track_model.rail_mass=-60", *out], "rail_mass must be positive")
+    fails_cleanly(["sweep", "--set", "study.passes=2.5", *out], "takes whole numbers")
+    fails_cleanly(["sweep", "--set", "rail_mass=60", *out], "SECTION.KEY=V1,V2")
+    fails_cleanly(["sweep", "--friction", "0.3", "--set", "study.friction=0.6", *out], "swept twice")
+    fails_cleanly(["sweep", "--set", "contact.workers=1,2", *out], "one process")
+    fails_cleanly(["sweep", "--set", "track_model.rail_mass=60,60.0", *out], "lists a value twice")
+    fails_cleanly(["sweep", "--set", "track.cant=0,-0", *out], "lists a value twice")        # -0 is 0
+    fails_cleanly(["sweep", "--set", "track_model.file=a.toml", *out], "sweep the parameters themselves")
+    fails_cleanly(["sweep", "--set", "vehicle.primary_stiffness=1e6", *out], "[vehicle] table")
     assert not (tmp_path / "s").exists()
 
 
 def test_a_negative_axle_box_mass_is_refused_before_anything_runs(tmp_path):
     (tmp_path / "c.toml").write_text("[vehicle]\naxle_box_mass = -50.0\n")
-    _fails_cleanly(["iterate", "--config", str(tmp_path / "c.toml"), "--out", str(tmp_path / "run")],
+    fails_cleanly(["iterate", "--config", str(tmp_path / "c.toml"), "--out", str(tmp_path / "run")],
                    "axle_box_mass must be a mass of at least 0 kg")
     assert not (tmp_path / "run").exists()
-    _fails_cleanly(["modes", "wheelset", "--axle-box-mass", "-1"], "axle_box_mass must be a mass of at least 0 kg")
+    fails_cleanly(["modes", "wheelset", "--axle-box-mass", "-1"], "axle_box_mass must be a mass of at least 0 kg")
 
 
 def test_negative_seed_and_unwritable_out_for_roughness(tmp_path):
-    _fails_cleanly(["roughness", "generate", "--iso3095", "--seed", "-1", "--out", str(tmp_path / "r.csv")],
+    fails_cleanly(["roughness", "generate", "--iso3095", "--seed", "-1", "--out", str(tmp_path / "r.csv")],
                    "--seed must be a non-negative integer")
     blocker = tmp_path / "file"
     blocker.write_text("x")
-    _fails_cleanly(["roughness", "generate", "--iso3095", "--out", str(blocker / "r.csv")], "cannot write")
-    _fails_cleanly(["roughness", "generate", "--iso3095", "--out", "/proc/r.csv"], "cannot write")
+    fails_cleanly(["roughness", "generate", "--iso3095", "--out", str(blocker / "r.csv")], "cannot write")
+    fails_cleanly(["roughness", "generate", "--iso3095", "--out", "/proc/r.csv"], "cannot write")
 
 
 def test_a_contact_case_with_an_absurd_modulus_is_refused_not_written_as_infinity(tmp_path):
@@ -69,7 +69,7 @@ def test_a_contact_case_with_an_absurd_modulus_is_refused_not_written_as_infinit
                                                                           "shear_modulus = 1e-300")
     (tmp_path / "c.toml").write_text(case)
     # refused by the physical range of the modulus (1-1000 GPa) before anything is solved
-    _fails_cleanly(["contact", "solve", str(tmp_path / "c.toml"), "--json"],
+    fails_cleanly(["contact", "solve", str(tmp_path / "c.toml"), "--json"],
                    "material.shear_modulus must lie between 1 GPa and 1000 GPa")
 
 
@@ -77,43 +77,43 @@ def test_a_contact_case_with_an_absurd_modulus_is_refused_not_written_as_infinit
 def test_damaged_profile_files(tmp_path):
     prr = (PROFILES / "MBench_UIC60_v3.prr").read_text()
     (tmp_path / "rot.prr").write_text(prr.replace("rotate         = +0.000000000000000e+00", "rotate = 1e400"))
-    _fails_cleanly(["contact", "geometry", "--rail", str(tmp_path / "rot.prr")], "not a finite number")
+    fails_cleanly(["contact", "geometry", "--rail", str(tmp_path / "rot.prr")], "not a finite number")
     cut = prr[: prr.index("point.end")].rsplit("\n", 5)[0]
     (tmp_path / "cut.prr").write_text(cut)
-    _fails_cleanly(["contact", "geometry", "--rail", str(tmp_path / "cut.prr")], "no point.end")
+    fails_cleanly(["contact", "geometry", "--rail", str(tmp_path / "cut.prr")], "no point.end")
     ban = (PROFILES / "MBench_UIC60_v3.ban").read_text().splitlines()
     rows = [k for k, line in enumerate(ban) if "=" not in line and line.strip()]
     nan = list(ban)
     nan[rows[10]] = "nan,nan"
     (tmp_path / "nan.ban").write_text("\n".join(nan))
-    _fails_cleanly(["contact", "geometry", "--rail", str(tmp_path / "nan.ban")], "is not an X,Y point")
+    fails_cleanly(["contact", "geometry", "--rail", str(tmp_path / "nan.ban")], "is not an X,Y point")
     short = [line for k, line in enumerate(ban) if k != rows[10]]
     (tmp_path / "short.ban").write_text("\n".join(short))
-    _fails_cleanly(["contact", "geometry", "--rail", str(tmp_path / "short.ban")], "declares 495 points")
+    fails_cleanly(["contact", "geometry", "--rail", str(tmp_path / "short.ban")], "declares 495 points")
 
 
 def test_sweep_duplicates_and_a_dead_scheduler(tmp_path):
-    _fails_cleanly(["sweep", "--friction", "0.3,0.30", "--out", str(tmp_path / "s")], "lists 0.3 twice")
+    fails_cleanly(["sweep", "--friction", "0.3,0.30", "--out", str(tmp_path / "s")], "lists 0.3 twice")
     t0 = time.perf_counter()
-    _fails_cleanly(["sweep", "--friction", "0.3", "--scheduler", "tcp://127.0.0.1:9", "--out", str(tmp_path / "s")],
+    fails_cleanly(["sweep", "--friction", "0.3", "--scheduler", "tcp://127.0.0.1:9", "--out", str(tmp_path / "s")],
                    "cannot connect to the Dask scheduler")
     assert time.perf_counter() - t0 < 40
 
 
 def test_a_distance_beyond_the_layout_is_refused_at_once(tmp_path):
     t0 = time.perf_counter()
-    _fails_cleanly(["simulate", "--rigid", "--from", "180", "--to", "1e12", "--out", str(tmp_path / "far")],
+    fails_cleanly(["simulate", "--rigid", "--from", "180", "--to", "1e12", "--out", str(tmp_path / "far")],
                    "beyond the track layout")
     assert time.perf_counter() - t0 < 20 and not (tmp_path / "far").exists()
 
 
-def _prepared_run(tmp_path, config_text=""):
+def prepared_run(tmp_path, config_text=""):
     """An initialised run directory of the default study (no dynamics): config, manifest, run-in marker and
     the initial rail."""
-    from corrsim.config import load_config
-    from corrsim.iterate import initial_rail, run_positions
-    from corrsim.rundir import RunDirectory
-    from corrsim.study import build_study
+    from corrsim.study.config import load_config
+    from corrsim.run.iterate import initial_rail, run_positions
+    from corrsim.record.rundir import RunDirectory
+    from corrsim.study.study import build_study
 
     study = build_study(load_config(None, {"study": {"flexible": False}, "contact": {"workers": 1}}))
     out = tmp_path / "run"
@@ -127,44 +127,44 @@ def _prepared_run(tmp_path, config_text=""):
 
 
 def test_damaged_run_directories_on_resume(tmp_path):
-    out, args = _prepared_run(tmp_path)
+    out, args = prepared_run(tmp_path)
     manifest = (out / "manifest.json").read_text()
     # an edited manifest: another end position would silently change the result
     edited = json.loads(manifest)
     edited["end"] += 1.0
     (out / "manifest.json").write_text(json.dumps(edited))
-    _fails_cleanly(args, "manifest.json's end")
+    fails_cleanly(args, "manifest.json's end")
     (out / "manifest.json").write_text(manifest[: len(manifest) // 2])
-    _fails_cleanly(args, "cannot read manifest.json")
+    fails_cleanly(args, "cannot read manifest.json")
     (out / "manifest.json").unlink()
-    _fails_cleanly(args, "cannot read manifest.json")
+    fails_cleanly(args, "cannot read manifest.json")
     (out / "manifest.json").write_text(manifest)
     # a truncated rail state, and an object array in it
     rail = out / "iterations" / "0000" / "rail.npz"
     data = rail.read_bytes()
     rail.write_bytes(data[: len(data) // 3])
-    _fails_cleanly(args, "cannot read rail state")
+    fails_cleanly(args, "cannot read rail state")
     np.savez(rail, meta=np.array([object()], dtype=object))
-    _fails_cleanly(args, "cannot read rail state")
+    fails_cleanly(args, "cannot read rail state")
 
 
 def test_damaged_files_of_a_finished_run(tmp_path):
     """A finished run's iteration summary and wear file truncated: resume and report give an error line."""
-    out, args = _prepared_run(tmp_path)
+    out, args = prepared_run(tmp_path)
     it = out / "iterations" / "0001"
     it.mkdir()
     (it / "summary.json").write_text('{"iteration": 1, "pas')
-    _fails_cleanly(args, "cannot read iterations/0001/summary.json")
-    _fails_cleanly(["report", str(out)], "cannot read iterations/0001/summary.json")
+    fails_cleanly(args, "cannot read iterations/0001/summary.json")
+    fails_cleanly(["report", str(out)], "cannot read iterations/0001/summary.json")
 
 
-def _finished_iteration(out: Path):
+def finished_iteration(out: Path):
     """A complete-looking first iteration in the prepared run ``out`` (no dynamics): the rail, spectra, summary
     (with the section speed) and wear files as ``corrsim iterate`` writes them; returns its folder."""
-    from corrsim.config import load_config
-    from corrsim.iterate import IterationResult
-    from corrsim.rail_state import RailState
-    from corrsim.spectra import spectra
+    from corrsim.study.config import load_config
+    from corrsim.record.results import IterationResult
+    from corrsim.study.rail_state import RailState
+    from corrsim.analysis.spectra import spectra
     from corrsim.store import atomic_write_json
 
     config = load_config(out / "config.toml")
@@ -182,16 +182,16 @@ def _finished_iteration(out: Path):
 
 def test_a_damaged_wear_file_under_report(tmp_path):
     """A complete-looking iteration whose wear.npz is truncated: corrsim report gives an error line."""
-    out, _ = _prepared_run(tmp_path)
-    it = _finished_iteration(out)
+    out, _ = prepared_run(tmp_path)
+    it = finished_iteration(out)
     data = (it / "wear.npz").read_bytes()
     (it / "wear.npz").write_bytes(data[: len(data) // 2])
-    _fails_cleanly(["report", str(out)], "cannot read wear file")
+    fails_cleanly(["report", str(out)], "cannot read wear file")
 
 
-def _holding(path: Path):
+def holding(path: Path):
     """A process of its own that holds the run-directory lock of ``path`` (for 120 s, or until killed)."""
-    code = ("import sys, time\nsys.path.insert(0, %r)\nfrom corrsim.rundir import RunDirectory\n"
+    code = ("import sys, time\nsys.path.insert(0, %r)\nfrom corrsim.record.rundir import RunDirectory\n"
             "with RunDirectory(%r).locked():\n    print('held', flush=True)\n    time.sleep(120)\n") % (str(ROOT), str(path))
     holder = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
     assert holder.stdout.readline().strip() == "held"
@@ -199,15 +199,15 @@ def _holding(path: Path):
 
 
 def test_a_second_run_on_one_directory_is_refused_and_a_dead_holder_does_not_block(tmp_path):
-    out, args = _prepared_run(tmp_path)
-    holder = _holding(out)
+    out, args = prepared_run(tmp_path)
+    holder = holding(out)
     try:
-        line = _fails_cleanly(args, "is in use by")
+        line = fails_cleanly(args, "is in use by")
         assert f"process {holder.pid}" in line
     finally:
         holder.kill()
         holder.wait()
-    from corrsim.rundir import RunDirectory
+    from corrsim.record.rundir import RunDirectory
 
     with RunDirectory(out).locked():          # the killed holder's lock is gone with it
         pass
@@ -274,9 +274,9 @@ def test_a_state_of_another_model_is_refused(tmp_path):
     res = CliRunner().invoke(main, ["simulate", "--rigid", "--model", str(stiff), "--from", "180", "--to", "180.02",
                                     "--restart-at", "180.01", "--out", str(first)])
     assert res.exit_code == 0, res.output
-    _fails_cleanly(["simulate", "--rigid", "--from", "180", "--to", "180.04", "--from-state", str(first),
+    fails_cleanly(["simulate", "--rigid", "--from", "180", "--to", "180.04", "--from-state", str(first),
                     "--out", str(tmp_path / "c20")], "another vehicle model")
-    _fails_cleanly(["modes", "coupled", "--rigid", "--from-state", str(first)], "simulated with another study")
+    fails_cleanly(["modes", "coupled", "--rigid", "--from-state", str(first)], "simulated with another study")
 
 
 def test_an_oversized_kalker_contact_is_refused_before_the_solve():
@@ -314,17 +314,17 @@ def test_an_oversized_kalker_contact_is_refused_before_the_solve():
 def test_bad_study_configs_fail_before_any_work(config, message, tmp_path):
     path = tmp_path / "study.toml"
     path.write_text(config)
-    _fails_cleanly(["iterate", "--config", str(path), "--out", str(tmp_path / "run")], message)
+    fails_cleanly(["iterate", "--config", str(path), "--out", str(tmp_path / "run")], message)
     assert not (tmp_path / "run").exists()
 
 
 def test_bad_options_and_outputs_of_the_run_commands(tmp_path):
-    _fails_cleanly(["iterate", "--seed", "-1", "--out", str(tmp_path / "a")], "study.seed must be a non-negative")
+    fails_cleanly(["iterate", "--seed", "-1", "--out", str(tmp_path / "a")], "study.seed must be a non-negative")
     assert not (tmp_path / "a").exists()
     blocker = tmp_path / "file"
     blocker.write_text("x")
-    _fails_cleanly(["iterate", "--rigid", "--out", str(blocker / "run")], "cannot create the run directory")
-    _fails_cleanly(["simulate", "--rigid", "--from", "180", "--to", "180.01", "--out", str(blocker / "run")],
+    fails_cleanly(["iterate", "--rigid", "--out", str(blocker / "run")], "cannot create the run directory")
+    fails_cleanly(["simulate", "--rigid", "--from", "180", "--to", "180.01", "--out", str(blocker / "run")],
                    "cannot create the run directory")
 
 
@@ -337,7 +337,7 @@ def test_bad_options_and_outputs_of_the_run_commands(tmp_path):
 def test_broken_vehicle_models(source, message, tmp_path):
     model = tmp_path / "model.py"
     model.write_text(source)
-    _fails_cleanly(["simulate", "--model", str(model), "--from", "180", "--to", "180.01", "--out",
+    fails_cleanly(["simulate", "--model", str(model), "--from", "180", "--to", "180.01", "--out",
                     str(tmp_path / "run")], message)
     assert not (tmp_path / "run").exists()
 
@@ -350,31 +350,31 @@ def test_a_crafted_run_directory_never_chooses_code(tmp_path):
     evil.write_text(f"open({str(marker)!r}, 'w').close()\nPARAMETERS = {{}}\ndef build(b, p):\n    pass\n")
     state = tmp_path / "state"
     state.mkdir()
-    from corrsim.config import load_config
+    from corrsim.study.config import load_config
 
     config = json.loads(json.dumps(load_config(None, {}).to_dict()))
     config["study"]["model"] = str(evil)
     (state / "run.json").write_text(json.dumps({"start": 180.0, "config": config}))
     np.savez(state / "state.npz", version=2)
-    _fails_cleanly(["modes", "coupled", "--rigid", "--from-state", str(state)], "simulated with another study")
+    fails_cleanly(["modes", "coupled", "--rigid", "--from-state", str(state)], "simulated with another study")
     assert not marker.exists()
 
 
 def test_integers_beyond_float_range(tmp_path):
     huge = "1" + "0" * 400
-    _fails_cleanly(["iterate", "--passes", huge, "--out", str(tmp_path / "a")], "too large")
-    _fails_cleanly(["sweep", "--friction", "0.3", "--passes", huge, "--out", str(tmp_path / "b")], "too large")
+    fails_cleanly(["iterate", "--passes", huge, "--out", str(tmp_path / "a")], "too large")
+    fails_cleanly(["sweep", "--friction", "0.3", "--passes", huge, "--out", str(tmp_path / "b")], "too large")
     assert not (tmp_path / "a").exists()
 
 
 def test_a_steady_start_where_the_curvature_changes_and_a_comparison_without_its_study(tmp_path):
     """simulate --steady-start in the transition, and bench --compare-accurate without --reference-study: one
     line each, nothing run."""
-    _fails_cleanly(["simulate", "--from", "120", "--to", "130", "--steady-start", "--out", str(tmp_path / "s")],
+    fails_cleanly(["simulate", "--from", "120", "--to", "130", "--steady-start", "--out", str(tmp_path / "s")],
                    "a steady-curving start needs the same curvature under the whole car")
     assert not (tmp_path / "s").exists()
-    _fails_cleanly(["bench", "--compare-accurate"], "--compare-accurate needs --reference-study")
+    fails_cleanly(["bench", "--compare-accurate"], "--compare-accurate needs --reference-study")
     config = tmp_path / "bad.toml"
     config.write_text('[section]\nrun_in = "quick"\n')
-    _fails_cleanly(["iterate", "--config", str(config), "--dry-run", "--out", str(tmp_path / "i")],
+    fails_cleanly(["iterate", "--config", str(config), "--dry-run", "--out", str(tmp_path / "i")],
                    "section.run_in must be")

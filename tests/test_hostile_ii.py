@@ -20,7 +20,7 @@ from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from cli import main
-from test_hostile import ROOT, _fails_cleanly, _finished_iteration, _holding, _prepared_run
+from test_hostile import ROOT, fails_cleanly, finished_iteration, holding, prepared_run
 from studies import SMALL
 
 PROFILES = ROOT.parent / "shared" / "reference" / "profiles"
@@ -33,7 +33,7 @@ def _cli(args, timeout=90):
 
 
 def _fails_cleanly_apart(args, message, timeout=90):
-    """As ``_fails_cleanly``, in a process of its own, with a time limit (a read that blocks fails the test)."""
+    """As ``fails_cleanly``, in a process of its own, with a time limit (a read that blocks fails the test)."""
     try:
         res = _cli(args, timeout)
     except subprocess.TimeoutExpired:
@@ -54,15 +54,15 @@ def _set_model(out: Path, model: str) -> None:
 def test_a_model_planted_in_a_foreign_run_directory_never_runs(tmp_path, monkeypatch):
     """A run directory whose config names a model file beside it, or a module name on the path: report and the
     validation's reader take the wheelsets from the manifest and never import the model (side-effect file)."""
-    out, _ = _prepared_run(tmp_path)
-    _finished_iteration(out)
+    out, _ = prepared_run(tmp_path)
+    finished_iteration(out)
     marker = tmp_path / "ran"
     source = f"open({str(marker)!r}, 'w').close()\nPARAMETERS = {{}}\ndef build(b, p):\n    pass\n"
     (out / "evil.py").write_text(source)
     (tmp_path / "corrsim_planted_model.py").write_text(source)
     monkeypatch.syspath_prepend(str(tmp_path))
-    from corrsim.study import load_vehicle_module
-    from corrsim.validate import transfer_function_of
+    from corrsim.study.study import load_vehicle_module
+    from corrsim.studies.validate.measures import transfer_function_of
 
     for model in (str(out / "evil.py"), "corrsim_planted_model"):
         _set_model(out, model)
@@ -77,9 +77,9 @@ def test_a_model_planted_in_a_foreign_run_directory_never_runs(tmp_path, monkeyp
 
 
 def test_a_study_read_from_a_run_directory_builds_no_dynamics(tmp_path):
-    out, _ = _prepared_run(tmp_path)
+    out, _ = prepared_run(tmp_path)
     from corrsim.errors import ConfigError
-    from corrsim.rundir import RunDirectory
+    from corrsim.record.rundir import RunDirectory
 
     study = RunDirectory(out).study()
     assert study.wheelset_offsets == (6.2, 4.3, -4.3, -6.2)
@@ -123,7 +123,7 @@ def test_a_fifo_a_socket_a_link_or_a_device_as_out_is_refused_and_stays(tmp_path
             for args in (["roughness", "generate", "--wavelengths", "0.05", "--amplitudes", "1e-6", "--out", node],
                          ["contact", "solve", str(ROOT / "examples" / "kalker_transient.toml"), "--fields", node],
                          ["track", "calibrate", "--targets", "thesis", "--out", node]):
-                _fails_cleanly(list(map(str, args)), "give a regular file or a new path")
+                fails_cleanly(list(map(str, args)), "give a regular file or a new path")
                 assert kind(os.lstat(node).st_mode), f"{node} was replaced by {args[0]} {args[1]}"
         assert target.read_text() == "keep"
     finally:
@@ -154,7 +154,7 @@ def test_the_atomic_writer_replaces_only_regular_files(tmp_path):
 def test_a_run_whose_profile_paths_hold_a_newline_del_and_x01_completes_and_stays_readable(tmp_path):
     """Rail and wheel files in a folder and under names with control characters: the run completes, and report,
     plan and resume read its directory."""
-    from corrsim.config import toml_value
+    from corrsim.study.toml_io import toml_value
 
     folder = tmp_path / "pro\nfiles\x7f\x01"
     folder.mkdir()
@@ -194,7 +194,9 @@ def test_every_string_of_a_config_round_trips_through_its_toml(strings):
     them stays a comment."""
     from dataclasses import replace
 
-    from corrsim.config import TrafficClass, load_config, parse_toml, toml_comment, track_model_toml
+    from corrsim.study.config import load_config
+    from corrsim.study.schema import TrafficClass
+    from corrsim.study.toml_io import parse_toml, toml_comment, track_model_toml
 
     c = load_config(None, {})
     c = replace(c, study=replace(c.study, model=strings[0]),
@@ -207,7 +209,7 @@ def test_every_string_of_a_config_round_trips_through_its_toml(strings):
 
 
 def test_a_file_name_of_undecodable_bytes_is_refused_in_one_line():
-    from corrsim.config import toml_value
+    from corrsim.study.toml_io import toml_value
     from corrsim.errors import ConfigError
 
     with pytest.raises(ConfigError, match="not valid UTF-8"):
@@ -216,26 +218,26 @@ def test_a_file_name_of_undecodable_bytes_is_refused_in_one_line():
 
 # ------------------------------------------------------------------------------- 4. one lock for every writer
 def test_simulate_report_plan_and_validate_respect_the_run_directory_lock(tmp_path):
-    out, _ = _prepared_run(tmp_path)
-    _finished_iteration(out)
+    out, _ = prepared_run(tmp_path)
+    finished_iteration(out)
     (out / "summary.json").write_text('{"final": true}')
-    holder = _holding(out)
+    holder = holding(out)
     try:
         for args in (["simulate", "--rigid", "--from", "189", "--to", "189.01", "--out", str(out / "run_in")],
                      ["report", str(out)], ["plan", str(out), "--limit", "level:-10"],
                      ["validate", "--quick", "--out", str(out)]):
-            _fails_cleanly(args, "is in use by")
+            fails_cleanly(args, "is in use by")
     finally:
         holder.kill()
         holder.wait()
     # a finished iterate directory is not a simulation's folder: its summary stays
-    _fails_cleanly(["simulate", "--rigid", "--from", "189", "--to", "189.01", "--out", str(out)],
+    fails_cleanly(["simulate", "--rigid", "--from", "189", "--to", "189.01", "--out", str(out)],
                    "is a corrsim iterate run directory")
     assert (out / "summary.json").read_text() == '{"final": true}'
     free = tmp_path / "free"
-    holder = _holding(free)
+    holder = holding(free)
     try:
-        _fails_cleanly(["simulate", "--rigid", "--from", "189", "--to", "189.01", "--out", str(free)], "is in use by")
+        fails_cleanly(["simulate", "--rigid", "--from", "189", "--to", "189.01", "--out", str(free)], "is in use by")
     finally:
         holder.kill()
         holder.wait()
@@ -272,7 +274,7 @@ def test_an_input_beyond_its_size_limit_is_refused_unread(tmp_path):
     big = tmp_path / "big.toml"
     with open(big, "wb") as fh:
         fh.truncate(INPUT_LIMITS["config"] + 1)           # sparse: no disk used
-    _fails_cleanly(["iterate", "--dry-run", "--config", str(big), "--out", str(tmp_path / "a")], "may have")
+    fails_cleanly(["iterate", "--dry-run", "--config", str(big), "--out", str(tmp_path / "a")], "may have")
 
 
 # ------------------------------------------------------------------------------- 6. tracebacks: TOML, paths, damage
@@ -282,57 +284,57 @@ def test_toml_that_python_cannot_parse_gives_one_line(tmp_path):
     nested = tmp_path / "nested.toml"
     nested.write_text("[study]\nseed = " + "[" * 3000 + "]" * 3000 + "\n")
     for path in (digits, nested):
-        _fails_cleanly(["iterate", "--dry-run", "--config", str(path), "--out", str(tmp_path / "a")], str(path))
-        _fails_cleanly(["contact", "solve", str(path)], "malformed TOML")
+        fails_cleanly(["iterate", "--dry-run", "--config", str(path), "--out", str(tmp_path / "a")], str(path))
+        fails_cleanly(["contact", "solve", str(path)], "malformed TOML")
 
 
 def test_paths_too_long_with_a_nul_or_a_model_without_py(tmp_path):
     long_name = tmp_path / ("a" * 300)
-    _fails_cleanly(["iterate", "--dry-run", "--config", str(long_name), "--out", str(tmp_path / "a")],
+    fails_cleanly(["iterate", "--dry-run", "--config", str(long_name), "--out", str(tmp_path / "a")],
                    "File name too long")
-    _fails_cleanly(["report", str(long_name)], "too long")
-    _fails_cleanly(["iterate", "--dry-run", "--out", str(long_name)], "255")
+    fails_cleanly(["report", str(long_name)], "too long")
+    fails_cleanly(["iterate", "--dry-run", "--out", str(long_name)], "255")
     assert not os.path.exists(long_name)
     nul = tmp_path / "nul.toml"
     nul.write_text('[profiles]\nrail_left = "rail\\u0000.csv"\n')
-    _fails_cleanly(["iterate", "--dry-run", "--config", str(nul), "--out", str(tmp_path / "a")], "NUL")
+    fails_cleanly(["iterate", "--dry-run", "--config", str(nul), "--out", str(tmp_path / "a")], "NUL")
     model = tmp_path / "model.txt"
     model.write_text("PARAMETERS = {}\ndef build(b, p):\n    pass\n")
-    _fails_cleanly(["iterate", "--dry-run", "--model", str(model), "--out", str(tmp_path / "a")], "ending in .py")
+    fails_cleanly(["iterate", "--dry-run", "--model", str(model), "--out", str(tmp_path / "a")], "ending in .py")
 
 
 def test_damaged_iteration_files_under_report_plan_and_resume(tmp_path):
-    out, args = _prepared_run(tmp_path)
-    it = _finished_iteration(out)
+    out, args = prepared_run(tmp_path)
+    it = finished_iteration(out)
     spectra = (it / "spectra.json").read_text()
     (it / "spectra.json").write_text(spectra[: len(spectra) // 2])
-    _fails_cleanly(["report", str(out)], "spectra.json")
+    fails_cleanly(["report", str(out)], "spectra.json")
     (it / "spectra.json").write_text("[1, 2]")
-    _fails_cleanly(["report", str(out)], "spectra.json")
+    fails_cleanly(["report", str(out)], "spectra.json")
     (it / "spectra.json").write_text(spectra.replace('"band_u": 0.0', '"band_u": NaN'))
-    _fails_cleanly(["report", str(out)], "band_u")
+    fails_cleanly(["report", str(out)], "band_u")
     shutil.copytree(it, out / "iterations" / "0002")          # plan needs two iterations
-    _fails_cleanly(["plan", str(out), "--limit", "level:-10"], "band_u")
+    fails_cleanly(["plan", str(out), "--limit", "level:-10"], "band_u")
     shutil.rmtree(out / "iterations" / "0002")
     (it / "spectra.json").write_text(spectra)
     shutil.rmtree(out / "report", ignore_errors=True)
     (out / "report").write_text("a file")
-    _fails_cleanly(["report", str(out)], "is not a folder")
+    fails_cleanly(["report", str(out)], "is not a folder")
     (out / "report").unlink()
     summary = (it / "summary.json").read_text()
     (it / "summary.json").write_text("[]")
-    _fails_cleanly(["report", str(out)], "summary.json")
-    _fails_cleanly(args, "summary.json")
+    fails_cleanly(["report", str(out)], "summary.json")
+    fails_cleanly(args, "summary.json")
     (it / "summary.json").write_text(summary)
 
 
 def test_an_iteration_or_its_work_folder_that_is_a_file_is_refused_on_resume(tmp_path):
-    out, args = _prepared_run(tmp_path)
+    out, args = prepared_run(tmp_path)
     (out / "iterations" / ".0001.partial").write_text("")
-    _fails_cleanly(args, ".0001.partial is not a folder")
+    fails_cleanly(args, ".0001.partial is not a folder")
     (out / "iterations" / ".0001.partial").unlink()
     (out / "iterations" / "0001").write_text("")
-    _fails_cleanly(args, "0001 is not a folder")
+    fails_cleanly(args, "0001 is not a folder")
 
 
 def test_a_crafted_sweep_json_under_plan_and_an_optimise_json_that_is_a_list(tmp_path):
@@ -340,23 +342,23 @@ def test_a_crafted_sweep_json_under_plan_and_an_optimise_json_that_is_a_list(tmp
     sweep.mkdir()
     for text in ('{"runs": 5}', '{"runs": ["x"]}', '{"runs": [{"ok": true, "out": 7}]}', "[]", '{"runs": [{"ok"'):
         (sweep / "sweep.json").write_text(text)
-        _fails_cleanly(["plan", str(sweep), "--limit", "level:-10"], "sweep.json")
+        fails_cleanly(["plan", str(sweep), "--limit", "level:-10"], "sweep.json")
     opt = tmp_path / "opt"
     opt.mkdir()
     (opt / "optimise.json").write_text("[]")
-    _fails_cleanly(["optimise", "--vary", "study.speed=20:40", "--budget", "2", "--out", str(opt)], "optimise.json")
+    fails_cleanly(["optimise", "--vary", "study.speed=20:40", "--budget", "2", "--out", str(opt)], "optimise.json")
     (opt / "optimise.json").write_text('{"evaluations": [1, 2]}')
-    _fails_cleanly(["optimise", "--vary", "study.speed=20:40", "--budget", "2", "--out", str(opt)], "optimise.json")
+    fails_cleanly(["optimise", "--vary", "study.speed=20:40", "--budget", "2", "--out", str(opt)], "optimise.json")
 
 
 def test_a_roughness_amplitude_beyond_any_rail_is_refused_not_written_as_nan(tmp_path):
-    _fails_cleanly(["roughness", "generate", "--wavelengths", "0.05", "--amplitudes", "1e308", "--out",
+    fails_cleanly(["roughness", "generate", "--wavelengths", "0.05", "--amplitudes", "1e308", "--out",
                     str(tmp_path / "r.csv")], "amplitudes")
-    _fails_cleanly(["roughness", "generate", "--wavelengths", "0.05", "--amplitudes", "1e-6", "--lateral", "1e308",
+    fails_cleanly(["roughness", "generate", "--wavelengths", "0.05", "--amplitudes", "1e-6", "--lateral", "1e308",
                     "--out", str(tmp_path / "r.csv")], "lateral")
     rough = tmp_path / "measured.csv"
     rough.write_text("x,z\n0,0\n1,1e300\n2,0\n3,0\n")
-    _fails_cleanly(["roughness", "spectrum", str(rough)], "irregularity may have")
+    fails_cleanly(["roughness", "spectrum", str(rough)], "irregularity may have")
     assert not (tmp_path / "r.csv").exists()
 
 

@@ -235,8 +235,8 @@ def test_the_range_check_of_the_fitted_parameters():
     from dataclasses import replace
 
     from contact.errors import InputError
-    from corrsim.config import TRACK_MODEL_RANGES
-    from corrsim.track_calibration import check_fitted_ranges
+    from corrsim.study.schema import TRACK_MODEL_RANGES
+    from corrsim.studies.track_calibration import check_fitted_ranges
     from models.track_model import CALIBRATED, TrackParameters
 
     assert set(CALIBRATED) <= set(TRACK_MODEL_RANGES)

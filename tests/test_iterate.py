@@ -31,7 +31,7 @@ def small_config(tmp_path_factory):
 def finished_run(small_config, tmp_path_factory):
     out = tmp_path_factory.mktemp("runs") / "whole"
     res = CliRunner().invoke(main, ["iterate", "--config", str(small_config), "--passes", "4000",
-                                    "--passes-per-iteration", "2000", "--out", str(out)])
+                                    "--passes-per-iteration", "2000", "--out", str(out), "--json"])
     assert res.exit_code == 0, res.output
     return out, json.loads(res.stdout)
 
@@ -51,7 +51,7 @@ def test_short_run_writes_the_run_directory(finished_run):
     it1 = json.loads((out / "iterations" / "0001" / "summary.json").read_text())
     assert it1["skipped_steps"] <= 0.02 * it1["reevaluated_steps"]
     # the rail after iteration 2 = after iteration 1 + 2000 x the passage wear of iteration 2 (wear.npz)
-    from corrsim.rail_state import RailState
+    from corrsim.study.rail_state import RailState
 
     r1 = RailState.load(out / "iterations" / "0001" / "rail.npz")
     r2 = RailState.load(out / "iterations" / "0002" / "rail.npz")
@@ -89,7 +89,7 @@ def test_killed_run_resumes_to_the_same_result(small_config, finished_run, tmp_p
 
 def test_report_writes_figures_and_summary(finished_run):
     out, _ = finished_run
-    res = CliRunner().invoke(main, ["report", str(out)])
+    res = CliRunner().invoke(main, ["report", str(out), "--json"])
     assert res.exit_code == 0, res.output
     summary = json.loads(res.stdout)
     import matplotlib.image
@@ -105,16 +105,16 @@ def test_report_writes_figures_and_summary(finished_run):
     for key in ("wear_volume", "dominant_wavelength", "band_levels", "growth_per_iteration_db", "max_wear_depth"):
         assert summary[key] == run_summary[key], key
     assert set(summary["transfer_function_peaks"]) == {"1", "2"}
-    from corrsim.roughness import band_centres
+    from corrsim.analysis.roughness import band_centres
 
     centres = band_centres(0.02, 0.64, 12)      # the 1/12-octave bands of 2-64 cm (the first centre is 1.995 cm)
     for peak in summary["transfer_function_peaks"].values():
         assert np.min(np.abs(centres - peak["wavelength"])) < 1e-12 and peak["magnitude_per_passage"] > 0
         assert -0.035 <= peak["running_band_u"] <= 0.035
     # the band each wheelset's wear grows fastest: the largest 20 log10|1 - N H| over the TF's bands
-    from corrsim.config import load_config
-    from corrsim.report import transfer_functions
-    from corrsim.study import build_study
+    from corrsim.study.config import load_config
+    from corrsim.analysis.transfer import transfer_functions
+    from corrsim.study.study import build_study
 
     study = build_study(load_config(out / "config.toml"))
     passes = study.config.study.passes_per_iteration
@@ -154,11 +154,11 @@ def test_the_passage_runs_the_study_speed_one_element_per_sample_and_wears_the_w
 
 
 def test_a_passage_off_its_speed_or_short_of_the_section_is_refused(small_config, finished_run):
-    from corrsim.config import load_config
+    from corrsim.study.config import load_config
     from corrsim.errors import ConfigError
-    from corrsim.iterate import section_speed, worn_extent
-    from corrsim.rail_state import RailState
-    from corrsim.study import build_study
+    from corrsim.run.iterate import section_speed, worn_extent
+    from corrsim.study.rail_state import RailState
+    from corrsim.study.study import build_study
 
     out, _ = finished_run
     study = build_study(load_config(small_config))
@@ -189,9 +189,9 @@ def test_a_passage_off_its_speed_or_short_of_the_section_is_refused(small_config
 def test_frequency_labels_follow_the_measured_speed(finished_run, tmp_path):
     import shutil
 
-    from corrsim.report import make_report
-    from corrsim.rundir import RunDirectory
-    from corrsim.validate import tf_peaks
+    from corrsim.figures.report import make_report
+    from corrsim.record.rundir import RunDirectory
+    from corrsim.studies.validate.measures import tf_peaks
 
     out, _ = finished_run
     copy = tmp_path / "run"
@@ -266,7 +266,7 @@ def test_friction_sweep_on_a_dask_local_cluster(small_config, tmp_path):
     pytest.importorskip("dask.distributed")
     out = tmp_path / "sweep"
     res = CliRunner().invoke(main, ["sweep", "--config", str(small_config), "--friction", "0.3,0.6", "--passes",
-                                    "2000", "--scheduler", "local", "--workers", "2", "--out", str(out)])
+                                    "2000", "--scheduler", "local", "--workers", "2", "--out", str(out), "--json"])
     assert res.exit_code == 0, res.output
     summary = json.loads(res.stdout)
     assert [r["friction"] for r in summary["runs"]] == [0.3, 0.6] and all(r["ok"] for r in summary["runs"])
@@ -294,9 +294,9 @@ def test_friction_sweep_on_a_dask_local_cluster(small_config, tmp_path):
 
 
 def test_sweep_any_config_value_by_its_dotted_name(small_config, tmp_path):
-    from corrsim.config import load_config
-    from corrsim.study import build_study
-    from corrsim.sweep import parse_settings, plan
+    from corrsim.study.config import load_config
+    from corrsim.study.study import build_study
+    from corrsim.studies.sweep import parse_settings, plan
 
     base = load_config(small_config)
     values = {"friction": [0.3], **parse_settings(["track_model.pad_stiffness_lateral=60e6,9e7",
@@ -313,7 +313,7 @@ def test_sweep_any_config_value_by_its_dotted_name(small_config, tmp_path):
         assert job["values"] == {"friction": 0.3, "track_model.pad_stiffness_lateral": k, "study.flexible": False}
     # a swept tangent moves the run-in start that the base derived from its track (10 m before the
     # transition); a run-in start the base config gives itself (182 m here) stays
-    from corrsim.config import default_run_in_start
+    from corrsim.study.schema import default_run_in_start
 
     derived = load_config(None)
     starts = []
@@ -369,7 +369,7 @@ def _streamed(study, contacts, rail, side, tamper=False):
     taken is changed before the end, so finish() must make it again."""
     import dataclasses
 
-    import corrsim.reevaluation as reevaluation
+    import corrsim.run.reevaluation as reevaluation
 
     pool = _Here()
     stream = reevaluation.StreamingReevaluation(study, rail, side, pool)
@@ -392,10 +392,10 @@ def test_reevaluation_beside_the_dynamics_equals_the_whole_sequence(small_config
     (1e-10 of the largest depth measured); without the warm-up (each piece from rest) they do not."""
     import pandas as pd
 
-    import corrsim.reevaluation as reevaluation
-    from corrsim.config import load_config
-    from corrsim.rail_state import RailState
-    from corrsim.study import build_study
+    import corrsim.run.reevaluation as reevaluation
+    from corrsim.study.config import load_config
+    from corrsim.study.rail_state import RailState
+    from corrsim.study.study import build_study
 
     out, _ = finished_run
     study = build_study(load_config(small_config))
@@ -442,7 +442,7 @@ def test_a_two_by_two_sweep_report_gives_each_runs_fastest_band_and_the_map(smal
                                     "--set", "track_model.ballast_stiffness_lateral=70e6,139e6",
                                     "--set", "track_model.rail_ground_stiffness_roll=4e5,1.17e6", "--out", str(out)])
     assert res.exit_code == 0, res.output
-    res = CliRunner().invoke(main, ["report", str(out)])
+    res = CliRunner().invoke(main, ["report", str(out), "--json"])
     assert res.exit_code == 0, res.output
     summary = json.loads((out / "sweep_summary.json").read_text())
     assert summary["parameters"] == ["track_model.ballast_stiffness_lateral", "track_model.rail_ground_stiffness_roll"]

@@ -42,16 +42,16 @@ def test_approach_control_matches_force_control():
 
 def record_normal_solve_sizes(monkeypatch):
     """The list that records the number of elements of every dense normal solve from now on."""
-    import contact.kalker as kalker
+    import contact.kalker.solver as kalker
 
     sizes = []
-    original = kalker._normal_solve
+    original = kalker.normal_solve
 
     def spy(h_solved, *args):
         sizes.append(h_solved.size)
         return original(h_solved, *args)
 
-    monkeypatch.setattr(kalker, "_normal_solve", spy)
+    monkeypatch.setattr(kalker, "normal_solve", spy)
     return sizes
 
 
@@ -61,7 +61,7 @@ def test_candidate_elements_give_the_whole_grids_normal_solution(monkeypatch, sh
     re-evaluation's), solved on its candidate elements, equals the solve on all 864 elements: with a prescribed
     approach (h < approach) and with a prescribed force from a warm start at 40 kN, in place (its guess of the
     approach falls short: one widened retry) or 2 mm away (one solve)."""
-    import contact.kalker as kalker
+    import contact.kalker.solver as kalker
 
     hz = hertz_from_semi_axes(0.005, 0.004, 5e4, G, NU)
     grid = Grid.covering(-12e-3, 12e-3, -18e-3, 18e-3, 1e-3)
@@ -94,7 +94,7 @@ def test_warm_start_of_another_force_converges_to_the_cold_solution(monkeypatch,
     elements, on the whole grid with dense products and with FFT products. Before the warm start was scaled to
     the new force, every dense case stalled for 5000 iterations (3 of 3000 samples of a reference
     re-evaluation were skipped so)."""
-    import contact.kalker as kalker
+    import contact.kalker.solver as kalker
 
     if path == "candidates":
         # the re-evaluation's potential area around the metro patch: the candidates are a small part of it
@@ -128,11 +128,11 @@ def test_warm_start_of_another_force_converges_to_the_cold_solution(monkeypatch,
 def test_strip_theory_start_changes_the_steady_solution_only_within_the_tolerance(monkeypatch, creep):
     """Steady rolling from the strip-theory start and from zero traction: the same forces (to 1e-8 of mu N)
     and moment, in fewer Newton iterations from the start (metro case, 0.5 mm)."""
-    import contact.kalker as kalker
+    import contact.kalker.solver as kalker
 
     grid, solver, h = metro_case(0.5e-3)
     started = solver.solve(h, 5e4, "steady", creep)
-    monkeypatch.setattr(kalker, "_strip_theory_start", lambda *args: None)
+    monkeypatch.setattr(kalker, "strip_theory_start", lambda *args: None)
     solver.clear_cache()
     from_zero = solver.solve(h, 5e4, "steady", creep)
     assert started.iterations["tangential"] < from_zero.iterations["tangential"]
@@ -354,7 +354,7 @@ def test_steady_fallback_to_marching_is_counted(monkeypatch):
     """The steady solver converges directly on the metro case (no fallback); a steady solve that had to fall
     back to transient marching would say so (issue 12: never silent): counted in the result's iterations and on
     the solver. Transient steps never count one."""
-    import contact.kalker as kalker
+    import contact.kalker.solver as kalker
 
     grid = Grid.covering(-0.009, 0.009, -0.008, 0.008, 1e-3)
     h = hertz_undeformed_distance(grid, 1.5496431198, 2.1660669487)
@@ -367,13 +367,13 @@ def test_steady_fallback_to_marching_is_counted(monkeypatch):
     assert first.iterations["fallback"] == solver.fallbacks == 0
     assert first.iterations["tangential"] <= 15                   # Newton iterations
 
-    newton = kalker._steady_newton
+    newton = kalker.steady_newton
 
     def stalling(K, w, g, q, tol, maxit):
         S, slip, its, ok = newton(K, w, g, q, tol, 1)
         return S, slip, its, False
 
-    monkeypatch.setattr(kalker, "_steady_newton", stalling)
+    monkeypatch.setattr(kalker, "steady_newton", stalling)
     before = solver.fallbacks
     marched = solver.solve(h, 50e3, "steady", (-0.002, 0.005, 0.5))
     assert marched.iterations["fallback"] == 1 and solver.fallbacks == before + 1
@@ -384,7 +384,9 @@ def test_fft_products_equal_the_dense_ones():
     """The FFT convolutions (contact.convolution) give the dense influence products to round-off: normal, and
     tangential seen one element further on (the transient's u')."""
     from contact.convolution import GridConvolution
-    from contact.kalker import Influence, _normal_apply, _shifted_displacement
+    from contact.kalker import Influence
+    from contact.kalker.normal import normal_apply
+    from contact.kalker.tangential import tangential_displacement
 
     rng = np.random.default_rng(3)
     grid = Grid.covering(-0.02, 0.02, -0.015, 0.015, 1e-3)
@@ -393,15 +395,15 @@ def test_fft_products_equal_the_dense_ones():
     p[p < 0.4] = 0.0
     src = np.flatnonzero(p.ravel() > 0).astype(np.int64)
     dense = np.empty(grid.nx * grid.ny)
-    _normal_apply(inf.normal, grid.nx, grid.ny, src, p.ravel(), src.size, dense)
+    normal_apply(inf.normal, grid.nx, grid.ny, src, p.ravel(), src.size, dense)
     conv = GridConvolution({"normal": inf.normal, "xx": inf.xx, "xy": inf.xy, "yy": inf.yy}, grid.nx, grid.ny)
     np.testing.assert_allclose(conv.apply("normal", conv.spectrum(p)).ravel(), dense, rtol=0,
                                atol=1e-12 * np.abs(dense).max())
     qx, qy = rng.standard_normal((2, grid.nx, grid.ny))
     targets = np.arange(grid.nx * grid.ny, dtype=np.int64)
     ux, uy = np.zeros(targets.size), np.zeros(targets.size)
-    _shifted_displacement(qx.ravel().copy(), qy.ravel().copy(), inf.xx, inf.xy, inf.yy, grid.nx, grid.ny, 1,
-                          targets, ux, uy)
+    tangential_displacement(qx.ravel().copy(), qy.ravel().copy(), inf.xx, inf.xy, inf.yy, grid.nx, grid.ny, 1,
+                            targets, ux, uy)
     fx, fy = conv.window(conv.tangential_full(np.stack([qx, qy])), 1).reshape(2, -1)
     scale = max(np.abs(ux).max(), np.abs(uy).max())
     np.testing.assert_allclose(fx, ux, rtol=0, atol=1e-12 * scale)
@@ -419,14 +421,14 @@ def test_bounding_box_products_equal_the_dense_coupling(steady):
     X, Y = grid.mesh()
     for inside in ((X / 0.008) ** 2 + (Y / 0.005) ** 2 < 1) & (rng.random(X.shape) > 0.2), np.ones(X.shape, bool):
         p = np.where(inside, 1.0, 0.0)
-        from contact.kalker import _contact_list
-        idx = _contact_list(p.ravel(), grid.nx, grid.ny)
+        from contact.kalker.tangential import contact_list
+        idx = contact_list(p.ravel(), grid.nx, grid.ny)
         # a second set with the same bounding box (the cached box convolution and its buffer reused), each
         # product twice with different tractions
         fewer = idx[np.r_[0, 2:idx.size - 2, idx.size - 1]]
         for contact_set in (idx, fewer):
-            apply_k, own = solver._fft_coupling(contact_set, steady)
-            K = solver._blocks(contact_set, steady)
+            apply_k, own = solver.fft_coupling(contact_set, steady)
+            K = solver.coupling(contact_set, steady)
             for _ in range(2):
                 v = rng.standard_normal(2 * contact_set.size)
                 expected = K @ v
@@ -438,7 +440,7 @@ def test_matrix_free_solvers_equal_the_dense_ones(monkeypatch):
     """Metro case at 0.5 mm (CONTACT's grid, 256 contact elements): the FFT normal solve, the matrix-free Newton
     steady solve and 20 matrix-free transient steps give the dense solvers' forces to 1e-8, and their spin moments
     to 1e-8 of |F| times the semi-axis (Mz is a small difference of large moments)."""
-    import contact.kalker as kalker
+    import contact.kalker.solver as kalker
 
     grid = Grid.covering(-6.25e-3, 6.25e-3, -5e-3, 5e-3, 0.5e-3)
     h = hertz_undeformed_distance(grid, 1.5496431198, 2.1660669487)

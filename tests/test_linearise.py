@@ -30,9 +30,9 @@ def test_flow_linearisation_reproduces_a_linear_system():
 
 @pytest.fixture(scope="module")
 def coupled_rigid():
-    from corrsim.modes import coupled_report
+    from corrsim.analysis.modes import coupled_report
 
-    from corrsim.study import study_from
+    from corrsim.study.study import study_from
 
     study = study_from(None, {"study": {"flexible": False}})
     return coupled_report(study, settle_from=175.0, settle_to=179.0, max_frequency=400.0)
@@ -61,7 +61,7 @@ def test_coupled_modes_list_p2_and_track_modes(coupled_rigid):
 def test_coordinate_groups_name_a_flexible_wheelsets_frame_and_modes_apart():
     # the FFRF wheelset has a reference-frame node (rigid-body motion: x, y, z, roll, spin/pitch, yaw) and a modal
     # node (its bending and torsion); each coordinate carries its own name, each mode label once per wheelset
-    from corrsim.study import study_from
+    from corrsim.study.study import study_from
     from models.linearise import coordinate_groups
 
     study = study_from(None, {})
@@ -84,8 +84,8 @@ def test_coordinate_groups_name_a_flexible_wheelsets_frame_and_modes_apart():
 
 @pytest.fixture(scope="module")
 def coupled_flexible():
-    from corrsim.modes import coupled_report
-    from corrsim.study import study_from
+    from corrsim.analysis.modes import coupled_report
+    from corrsim.study.study import study_from
 
     return coupled_report(study_from(None, {}), settle_from=175.0, settle_to=179.0, max_frequency=400.0)
 
@@ -146,7 +146,7 @@ def test_p2_moves_wheelset_rails_and_sleeper_in_phase(coupled_rigid):
     """At P2 (about 50 Hz, far below the rail-on-pad resonance near 160-220 Hz) rails and sleeper ride on the
     ballast with the wheelset: their vertical displacements are within 45 deg of the wheelset's (a damped mode's
     parts are complex); the rail-on-pad mode above it moves the sleeper most."""
-    from corrsim.validate import vertical_in_phase
+    from corrsim.studies.validate.statements import vertical_in_phase
 
     p2 = max((m for m in coupled_rigid["modes"] if 45.0 <= m["frequency"] <= 55.0),
              key=lambda m: m["energy"].get("wheelset1 z", 0.0) + m["energy"].get("track1 vertical", 0.0))

@@ -30,7 +30,7 @@ def test_optimise_with_a_budget_of_three_resumes_after_a_kill(tmp_path):
     config.write_text(SMALL.replace("flexible = false", "flexible = false\npasses = 2000"))
     out = tmp_path / "opt"
     args = ["optimise", "--config", str(config), "--vary", "study.speed=25:35", "--budget", "3", "--workers", "1",
-            "--out", str(out)]
+            "--out", str(out), "--json"]
     proc = subprocess.Popen([sys.executable, str(ROOT / "cli.py"), *args], cwd=tmp_path, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
     deadline = time.time() + 300
@@ -72,8 +72,8 @@ def test_bad_optimisations(args, message, tmp_path):
 def test_the_search_spends_its_budget_and_finds_a_minimum(tmp_path, monkeypatch):
     """The optimiser itself, on an analytic objective (no runs): design plus Nelder-Mead use exactly the budget
     and end near the minimum of (speed - 31)^2 + (friction - 0.42)^2 scaled."""
-    import corrsim.optimise as opt
-    from corrsim.config import load_config
+    import corrsim.studies.optimise as opt
+    from corrsim.study.config import load_config
 
     def fake(job):
         v = job["values"]
@@ -95,7 +95,7 @@ def test_optimise_on_a_local_dask_cluster(tmp_path):
     config = tmp_path / "small.toml"
     config.write_text(SMALL.replace("flexible = false", "flexible = false\npasses = 2000"))
     res = CliRunner().invoke(main, ["optimise", "--config", str(config), "--vary", "study.speed=25:35", "--budget", "1",
-                                    "--workers", "1", "--scheduler", "local", "--out", str(tmp_path / "opt")])
+                                    "--workers", "1", "--scheduler", "local", "--out", str(tmp_path / "opt"), "--json"])
     assert res.exit_code == 0, res.output
     result = json.loads(res.stdout)
     assert len(result["evaluations"]) == 1 and result["best"]["ok"]
@@ -106,8 +106,8 @@ def test_parallel_search_chains_repeat_and_share_the_budget(tmp_path, monkeypatc
     """With two workers the rest of the budget after the design goes to two Nelder-Mead chains in parallel
     (from the two best design points, half the budget each): the budget holds, the minimum is found, and a
     second run gives the same evaluations."""
-    import corrsim.optimise as opt
-    from corrsim.config import load_config
+    import corrsim.studies.optimise as opt
+    from corrsim.study.config import load_config
 
     class Here:                      # the shared pool, in this process: the fake objective needs no workers
         def submit(self, fn, job):
@@ -141,8 +141,8 @@ def test_parallel_search_chains_repeat_and_share_the_budget(tmp_path, monkeypatc
 def test_a_variant_keeps_the_default_run_in_start_default():
     """A varied section start or tangent moves a default run-in start with it (10 m before the transition, or 0);
     a run-in start the study gives stays."""
-    from corrsim.config import load_config
-    from corrsim.optimise import variant
+    from corrsim.study.config import load_config
+    from corrsim.studies.optimise import variant
 
     base = load_config(None, {})
     assert variant(base, [("section", "start", 60.0, 120.0)], [80.0]).section.run_in_start == 0.0

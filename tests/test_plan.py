@@ -8,11 +8,11 @@ import pytest
 from click.testing import CliRunner
 
 from cli import main
-from corrsim.config import load_config
-from corrsim.plan import Criterion, band_peak_to_peak, plan_run
-from corrsim.rail_state import LEFT, RailState
-from corrsim.roughness import third_octave_levels
-from corrsim.spectra import kept, rail_line, spectra
+from corrsim.study.config import load_config
+from corrsim.analysis.plan import Criterion, band_peak_to_peak, plan_run
+from corrsim.study.rail_state import LEFT, RailState
+from corrsim.analysis.roughness import third_octave_levels
+from corrsim.analysis.spectra import kept, rail_line, spectra
 from corrsim.store import atomic_write_json
 
 WAVELENGTH = 0.04          # m, the growing corrugation
@@ -102,7 +102,7 @@ def test_plan_on_a_sweep_directory_and_its_outputs(tmp_path):
         _synthetic_run(out, growth=growth)
         rows.append({"out": str(out), "friction": mu, "track_model.pad_damping_lateral": 7e3 * mu, "ok": True})
     (sweep / "sweep.json").write_text(json.dumps({"runs": rows}))
-    res = CliRunner().invoke(main, ["plan", str(sweep), "--limit", "iso3095+25", "--bands", "0.03:0.06"])
+    res = CliRunner().invoke(main, ["plan", str(sweep), "--limit", "iso3095+25", "--bands", "0.03:0.06", "--json"])
     assert res.exit_code == 0, res.output
     out = json.loads(res.stdout)
     slow, fast = out["rows"]
@@ -131,7 +131,7 @@ def test_a_limit_not_reached_within_the_horizon_is_an_answer(tmp_path):
     the horizon in passages and the band nearest to its limit, the figure drawn (it was exit 2 and an error)."""
     run = tmp_path / "run"
     _synthetic_run(run, iterations=3, growth=1e-6)
-    res = CliRunner().invoke(main, ["plan", str(run), "--limit", "level:200"])
+    res = CliRunner().invoke(main, ["plan", str(run), "--limit", "level:200", "--json"])
     assert res.exit_code == 0, res.output
     out = json.loads(res.stdout)
     assert out["reached"] is False and out["passages"] is None and out["days"] is None
@@ -139,5 +139,5 @@ def test_a_limit_not_reached_within_the_horizon_is_an_answer(tmp_path):
     assert out["wavelength"] > 0 and out["history"]["target"] == 200.0
     assert json.loads((run / "plan.json").read_text()) == out and (run / "plan.png").stat().st_size > 10_000
     # a limit it does reach is still planned, and says so
-    reached = json.loads(CliRunner().invoke(main, ["plan", str(run), "--limit", "level:-100"]).stdout)
+    reached = json.loads(CliRunner().invoke(main, ["plan", str(run), "--limit", "level:-100", "--json"]).stdout)
     assert reached["reached"] is True and reached["passages"] == 0.0

@@ -7,9 +7,9 @@ import pytest
 from click.testing import CliRunner
 
 from cli import main
-from corrsim.config import load_config
+from corrsim.study.config import load_config
 from corrsim.errors import ConfigError
-from corrsim.study import build_study, merge_vehicle_parameters
+from corrsim.study.study import build_study, merge_vehicle_parameters
 
 
 def _refused(tmp_path, text, message, dry_run=True):
@@ -132,7 +132,7 @@ def test_the_reference_vehicle_declares_a_range_for_every_number():
 def test_every_track_parameter_has_a_range_that_holds_its_default():
     from dataclasses import fields
 
-    from corrsim.config import TRACK_MODEL_RANGES
+    from corrsim.study.schema import TRACK_MODEL_RANGES
     from models.track_model import TrackParameters
 
     assert set(TRACK_MODEL_RANGES) == {f.name for f in fields(TrackParameters)}
@@ -212,7 +212,7 @@ def test_traffic_class_names_that_differ_only_in_case_are_refused(tmp_path):
 
 
 def test_a_sweep_label_too_long_for_a_directory_is_refused_before_any_run(tmp_path):
-    from corrsim.sweep import plan
+    from corrsim.studies.sweep import plan
 
     keys = ["pad_stiffness_vertical", "pad_stiffness_lateral", "ballast_stiffness_vertical",
             "ballast_stiffness_lateral", "rail_ground_stiffness_vertical", "rail_ground_stiffness_lateral"]

@@ -161,7 +161,7 @@ def test_dense_table_matches_the_spline():
 
 def _table_height_slope(profile, y):
     """The dense table's interpolation written with numpy (the compiled loop's specification)."""
-    y0, step, h, sl = profile._dense
+    y0, step, h, sl = profile.height_table()
     f = (y - y0) / step
     inside = (f >= 0.0) & (f <= h.size - 1)
     i = np.clip(f.astype(np.int64), 0, h.size - 2)

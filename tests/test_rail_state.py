@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from corrsim.errors import ConfigError
-from corrsim.rail_state import LEFT, RIGHT, RailState
+from corrsim.study.rail_state import LEFT, RIGHT, RailState
 
 
 def test_ramp_transition_and_lateral_shift(tmp_path):
@@ -75,7 +75,7 @@ def test_rolled_wear_has_no_step_at_the_section_ends():
     _, _, _, _, dz = rail.surface_grid()
     assert np.abs(np.diff(dz[LEFT, :, 0])).max() < 1.6e-6
     assert np.abs(np.diff(rolled[:, 0])).max() < 1.6e-6
-    from corrsim.spectra import kept
+    from corrsim.analysis.spectra import kept
     np.testing.assert_array_equal(kept(rail), inside)
 
 

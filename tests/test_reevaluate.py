@@ -44,7 +44,7 @@ def test_the_re_evaluation_places_the_wheel_relative_to_its_rolled_rail():
     rail roll and keep theirs)."""
     import pandas as pd
 
-    from corrsim.reevaluation import one_contact_per_sample
+    from corrsim.run.reevaluation import one_contact_per_sample
 
     rows = pd.DataFrame({"t": [0.0, 0.0, 1e-4], "normal_force": [30e3, 10e3, 40e3], "rail_u": [0.004, -0.03, 0.005],
                          "roll": [2e-3, 2e-3, 1e-3], "rail_roll": [5e-4, 5e-4, -2e-4], "yaw": [0.0, 0.0, 0.0]})

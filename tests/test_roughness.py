@@ -9,7 +9,7 @@ from click.testing import CliRunner
 
 from cli import main
 from corrsim.errors import ConfigError
-from corrsim.roughness import (harmonic_irregularity, iso3095_bands, iso3095_realisation, lateral_irregularity,
+from corrsim.analysis.roughness import (harmonic_irregularity, iso3095_bands, iso3095_realisation, lateral_irregularity,
                                read_irregularity, third_octave_levels, transfer_function)
 
 

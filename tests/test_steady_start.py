@@ -6,11 +6,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from corrsim.config import load_config
+from corrsim.study.config import load_config
 from corrsim.errors import ConfigError
-from corrsim.iterate import run_in_options, run_positions
-from corrsim.study import build_study
-from corrsim.track import TrackLayout, constant_curvature
+from corrsim.run.iterate import run_in_options, run_positions
+from corrsim.study.study import build_study
+from corrsim.study.track import TrackLayout, constant_curvature
 from models.steady_start import relaxation_forces
 
 SPEED = 30 / 3.6

@@ -11,10 +11,11 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
-from corrsim.config import Config, ProfilesConfig, TrackConfig, load_config
-from corrsim.rail_state import RailState
-from corrsim.reevaluation import make_jobs
-from corrsim.study import LEFT, RIGHT, build_study, study_from
+from corrsim.study.config import load_config
+from corrsim.study.schema import Config, ProfilesConfig, TrackConfig
+from corrsim.study.rail_state import RailState
+from corrsim.run.reevaluation import make_jobs
+from corrsim.study.study import LEFT, RIGHT, build_study, study_from
 from models.track_model import TrackParameters
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -361,7 +362,7 @@ def test_the_moving_track_takes_its_rail_section_from_the_study_rails(tmp_path, 
     high), from ``rail_section``, or from the values given; mixed or file rails without a section are refused
     with one line (after the profiles' own errors); the study keeps the resolved values, which is what a run
     directory's config.toml saves."""
-    from corrsim.config import load_config
+    from corrsim.study.config import load_config
     from corrsim.errors import ConfigError
     from models.track_model import section_parameters
 

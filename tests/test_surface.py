@@ -52,7 +52,7 @@ def test_the_compiled_height_is_the_spline_newton_whatever_the_order_of_the_poin
     spline version (8 iterations from the unrotated wheel) to the dense table's 0.05 um, the same points in
     reverse order give the same heights to 1e-12 m, and each point converged in at most 4 iterations."""
     from contact.kalker import Grid
-    from contact.surface import HEIGHT_MAX_ITERATIONS, HEIGHT_TOLERANCE, _wheel_height_kernel, _rotation
+    from contact.surface import HEIGHT_MAX_ITERATIONS, HEIGHT_TOLERANCE, rotation_matrix, wheel_height_kernel
 
     wheel = wheel_s1002()
     X, S = Grid.covering(-0.012, 0.012, -0.018, 0.018, 0.001).mesh()
@@ -62,11 +62,11 @@ def test_the_compiled_height_is_the_spline_newton_whatever_the_order_of_the_poin
     spline = wheel_surface_height(wheel, R0, pose, x, y, iterations=8)
     assert np.all(np.isfinite(fast))
     np.testing.assert_allclose(fast, spline, rtol=0, atol=5e-8)
-    y0, step, table_h, table_sl = wheel._dense
+    y0, step, table_h, table_sl = wheel.height_table()
     out = np.empty(x.size)
-    worst = _wheel_height_kernel(x.ravel()[::-1].copy(), y.ravel()[::-1].copy(), np.asarray(pose.centre, float),
-                                 _rotation(pose.yaw, pose.roll), y0, step, table_h, table_sl, R0,
-                                 HEIGHT_MAX_ITERATIONS, HEIGHT_TOLERANCE, out)
+    worst = wheel_height_kernel(x.ravel()[::-1].copy(), y.ravel()[::-1].copy(), np.asarray(pose.centre, float),
+                                rotation_matrix(pose.yaw, pose.roll), y0, step, table_h, table_sl, R0,
+                                HEIGHT_MAX_ITERATIONS, HEIGHT_TOLERANCE, out)
     np.testing.assert_allclose(out[::-1], fast.ravel(), rtol=0, atol=1e-12)
     assert 1 <= worst <= 4
 
@@ -143,7 +143,7 @@ def test_compiled_irregularity_is_scipys_spline_bit_for_bit():
     rail = RailSurface(rail_50e3(), x, 1e-5 * rng.normal(size=x.size))
     at = np.concatenate([rng.uniform(194.9, 205.1, 20000), x[::7], [x[0], x[-1]]])
     inside = (at >= x[0]) & (at <= x[-1])
-    expected = np.where(inside, rail._spline(np.clip(at, x[0], x[-1])), 0.0)
+    expected = np.where(inside, rail.irregularity_spline(np.clip(at, x[0], x[-1])), 0.0)
     assert np.count_nonzero(~inside) > 100
     np.testing.assert_array_equal(rail.vertical_irregularity(at), expected)
     assert rail.vertical_irregularity(np.float64(200.0)).shape == ()

@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import cumulative_trapezoid
 
 from contact import InputError
-from corrsim.track import TrackLayout
+from corrsim.study.track import TrackLayout
 
 
 def test_reference_curve_defaults():

@@ -10,7 +10,7 @@ import pytest
 exu = pytest.importorskip("exudyn")
 
 from corrsim.errors import ConfigError  # noqa: E402
-from corrsim.track_calibration import (THESIS_TARGETS, EnergyRequirement, Evaluator, Target, fit,  # noqa: E402
+from corrsim.studies.track_calibration import (THESIS_TARGETS, EnergyRequirement, Evaluator, Target, fit,  # noqa: E402
                                        read_targets)
 from models.linearise import TrackVariation, linearise_by_flow, modal_energy  # noqa: E402
 from models.track_exudyn import add_moving_track  # noqa: E402
@@ -118,14 +118,14 @@ def test_track_calibrate_targets_from_the_shell(tmp_path):
     from click.testing import CliRunner
 
     from cli import main
-    from corrsim.config import load_config
+    from corrsim.study.config import load_config
 
     targets = tmp_path / "targets.toml"
     targets.write_text('[calibration]\nparameters = ["pad_stiffness_lateral"]\n'
                        '[[target]]\nname = "peak"\nkind = "receptance_peak"\ndirection = "lateral"\n'
                        'frequency = 200.0\ntolerance = 0.01\n')
     out = tmp_path / "fit.toml"
-    res = CliRunner().invoke(main, ["track", "calibrate", "--targets", str(targets), "--out", str(out)])
+    res = CliRunner().invoke(main, ["track", "calibrate", "--targets", str(targets), "--out", str(out), "--json"])
     assert res.exit_code == 0, res.output
     report = json.loads(res.output)
     assert report["holds"] == [True] and abs(report["after"][0]["frequency"] - 200.0) < 2.0

@@ -135,7 +135,7 @@ def test_bad_parameters():
     with pytest.raises(InputError):
         receptance(TrackParameters(), [0.0])
     # absurd sizes overflow the solve: one clear error instead of NaN in a report
-    from corrsim.receptance import receptance_report
+    from corrsim.studies.receptance import receptance_report
 
     with pytest.raises(InputError, match="singular"):
         receptance_report(params=TrackParameters(pad_stiffness_lateral=1e300))

@@ -10,9 +10,9 @@ from click.testing import CliRunner
 pytest.importorskip("exudyn")
 
 from cli import main  # noqa: E402
-from corrsim.rail_state import LEFT, RailState  # noqa: E402
-from corrsim.roughness import third_octave_levels  # noqa: E402
-from corrsim.spectra import kept, rail_line  # noqa: E402
+from corrsim.study.rail_state import LEFT, RailState  # noqa: E402
+from corrsim.analysis.roughness import third_octave_levels  # noqa: E402
+from corrsim.analysis.spectra import kept, rail_line  # noqa: E402
 
 from studies import SMALL  # noqa: E402
 TWO = '\n[[traffic]]\nname = "{a}"\nshare = 0.5\nspeed = {sa}\n[[traffic]]\nname = "{b}"\nshare = 0.5\nspeed = {sb}\n'
@@ -126,7 +126,7 @@ def test_identical_classes_each_grow_as_the_mix(runs):
 def test_distributions_become_weighted_classes(tmp_path):
     """Gauss-Hermite with 3 points: mean -/+ sqrt(3) std with weights 1/6, 2/3, 1/6; Gauss-Legendre with 2
     points: the midpoint -/+ half the range / sqrt(3), weights 1/2; a table as given; seeded sampling repeats."""
-    from corrsim.config import load_config
+    from corrsim.study.config import load_config
 
     path = tmp_path / "dist.toml"
     path.write_text(SMALL + '[[traffic]]\nname = "v"\nshare = 0.6\n[traffic.distribution]\nparameter = "speed"\n'

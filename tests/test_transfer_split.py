@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from corrsim.transfer_split import contact_lines, split, split_table
+from corrsim.analysis.transfer_split import contact_lines, split, split_table
 
 
 def _case(lag_of_force: float, wear_behind: float, dx: float = 1e-3, length: float = 9.4):

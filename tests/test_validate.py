@@ -7,9 +7,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from corrsim.validate import (band_phase, case_config, CASES, curving_statements, in_band, per_wheel,
-                              reference_config, steady_values, tf_peaks, tie_mode, long_term_statements)
-from corrsim.spectra import fastest_growth
+from corrsim.studies.validate.cases import case_config, CASES, reference_config
+from corrsim.studies.validate.measures import band_phase, in_band, per_wheel, steady_values, tf_peaks, tie_mode
+from corrsim.studies.validate.statements import curving_statements, long_term_statements
+from corrsim.analysis.spectra import fastest_growth
 
 SPEED = 30 / 3.6
 
@@ -41,7 +42,7 @@ def test_tf_peak_growth_follows_the_phase_of_the_wear():
     """The growth a peak reports is what the rail update R - N dZ does to that band: wear on the crests
     (phase 0) wears a band down, wear in the troughs (phase 180 deg) grows it, a quarter wavelength
     behind (-90 deg) barely changes it."""
-    from corrsim.roughness import band_centres, transfer_function
+    from corrsim.analysis.roughness import band_centres, transfer_function
 
     dx, length, passes = 1e-3, 10.0, 2000
     x = np.arange(0.0, length, dx)
@@ -204,8 +205,8 @@ def test_kalker_matches_hertz_on_a_tread_contact():
     from contact.geometry import ContactGeometry
     from contact.hertz import hertz_from_curvatures
 
-    from corrsim.study import study_from
-    from corrsim.validate import kalker_against_hertz
+    from corrsim.study.study import study_from
+    from corrsim.studies.validate.measures import kalker_against_hertz
 
     study = study_from(None, {"study": {"friction": 0.3}})
     p = ContactGeometry(study.setup(2)).solve(-0.003).left[0]
@@ -243,7 +244,7 @@ def test_cli_refuses_bad_reference_runs(tmp_path):
 
 
 def test_mode_verdicts_read_the_energy_groups_by_shape_name():
-    from corrsim.validate import mode_statements
+    from corrsim.studies.validate.statements import mode_statements
 
     def mode(f, share, **energy):
         return {"frequency": f, "damping_ratio": 0.05, "contact_share": share,
@@ -308,7 +309,7 @@ def test_long_term_rows_compare_the_dominant_band_with_the_thesis_and_the_field(
 def test_tf_figure_draws_the_phase_panel_when_every_curve_has_a_phase(tmp_path):
     import struct
 
-    from corrsim.report import tf_figure
+    from corrsim.figures.report import tf_figure
 
     wl = _bands()
     entry = {"wavelength": wl, "magnitude": 1e-5 * (1 + wl), "phase": np.linspace(-3, 3, wl.size),
@@ -327,7 +328,7 @@ def test_tf_figure_draws_the_phase_panel_when_every_curve_has_a_phase(tmp_path):
 
 
 def test_steady_onset_is_where_yaw_and_creepages_stay_within_five_percent():
-    from corrsim.validate import steady_onset
+    from corrsim.studies.validate.measures import steady_onset
 
     study = _StudyStub()
     s = np.arange(100.0, 190.0, 0.05)
@@ -371,7 +372,7 @@ def _peaked(wl, centres, heights, width=0.03):
 
 
 def test_the_70_hz_search_sees_every_local_maximum_and_peaks_are_not_capped():
-    from corrsim.validate import tf_statements
+    from corrsim.studies.validate.tf_statements import tf_statements
 
     wl = _bands()
     # seven larger peaks elsewhere, a small one at 66 Hz (12.6 cm) and one at 185 Hz
@@ -391,7 +392,7 @@ def test_the_70_hz_search_sees_every_local_maximum_and_peaks_are_not_capped():
 
 
 def test_more_distinct_peaks_means_sharper_not_more():
-    from corrsim.validate import tf_statements
+    from corrsim.studies.validate.tf_statements import tf_statements
 
     wl = _bands()
     flexible = _peaked(wl, [0.045, 0.07], [8e-5, 5e-5], width=0.02)      # two sharp peaks
@@ -405,7 +406,7 @@ def test_more_distinct_peaks_means_sharper_not_more():
 
 
 def test_a_non_linear_friction_effect_is_told_from_a_linear_one():
-    from corrsim.validate import nonlinear_friction_effect, tf_statements
+    from corrsim.studies.validate.tf_statements import nonlinear_friction_effect, tf_statements
 
     wl = _bands()
     mag = _peaked(wl, [0.045, 0.07], [5e-5, 3e-5], width=0.02)
@@ -436,7 +437,7 @@ def test_saturation_row_compares_the_growth_per_iteration_at_the_start_and_the_e
 
 
 def test_loaded_width_and_the_conformal_row():
-    from corrsim.validate import loaded_width
+    from corrsim.studies.validate.statements import loaded_width
 
     u = np.linspace(-0.03, 0.03, 601)
     hertz = np.clip(1 - (u / 0.006) ** 2, 0, None) ** 0.5
@@ -446,7 +447,7 @@ def test_loaded_width_and_the_conformal_row():
 
 
 def test_kalker_rows_carry_their_criteria_and_the_conformal_row_reads_the_widths():
-    from corrsim.validate import kalker_statements
+    from corrsim.studies.validate.statements import kalker_statements
 
     u = np.linspace(-0.03, 0.03, 601)
 
@@ -468,7 +469,7 @@ def test_kalker_rows_carry_their_criteria_and_the_conformal_row_reads_the_widths
 
 
 def test_similar_and_significantly_different_leave_a_gap_between_them():
-    from corrsim.validate import kalker_statements
+    from corrsim.studies.validate.statements import kalker_statements
 
     u = np.linspace(-0.03, 0.03, 601)
     q = np.clip(1 - (u / 0.006) ** 2, 0, None) ** 0.5

@@ -6,7 +6,7 @@ import pytest
 exu = pytest.importorskip("exudyn")
 
 from contact import InputError  # noqa: E402
-from corrsim.track import TrackLayout  # noqa: E402
+from corrsim.study.track import TrackLayout  # noqa: E402
 from models import c20  # noqa: E402
 from models.runner import build_system, solve_explicit  # noqa: E402
 from models.vehicle import VehicleBuilder  # noqa: E402
@@ -132,7 +132,7 @@ def test_the_car_holds_its_speed_on_the_curve():
     # slow it down: without the hold the reference car coasted from 30.0 to 27.3 km/h by the section. Over 20 m
     # of the reference circle, the leading wheelset (free: rolling on its creep forces) keeps 30 km/h within
     # 0.2 % in every 0.1 m of travel once it has settled from its placed start (3 m), and on average
-    from corrsim.simulate import travel_statistics
+    from corrsim.run.simulate import travel_statistics
     from models.recorder import ContactRecorder
 
     speed = 30 / 3.6

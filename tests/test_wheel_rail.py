@@ -271,7 +271,7 @@ def test_wheelset_on_the_moving_track_deflects_it_statically():
     mbs.SetPreStepUserFunction(lambda mbs, t: history.append(
         (element.force_track.copy(), element.rail_moment.copy(), element.rail.copy())) or True)
     mbs.Assemble()
-    # 5e-5 s: the rail head's creep-damped lateral motion bounds RK44's step (corrsim.config.StudyConfig)
+    # 5e-5 s: the rail head's creep-damped lateral motion bounds RK44's step (corrsim.study.schema.StudyConfig)
     solve_explicit(mbs, 0.3, 5e-5)
     force, moment, rail = (np.mean([h[i] for h in history[-1000:]], axis=0) for i in range(3))
     np.testing.assert_allclose(force[:, 2].sum(), 100e3, rtol=0.03)
@@ -291,7 +291,7 @@ def test_wheelset_on_the_moving_track_deflects_it_statically():
 
 def test_curved_track_frame_is_consistent():
     # the same wheelset state relative to the track gives the same forces, rotated, on a canted curve
-    from corrsim.track import TrackLayout
+    from corrsim.study.track import TrackLayout
     from exudyn.utilities import RigidBodyInertia
 
     geo = ContactGeometry(TrackSetup())

@@ -116,7 +116,7 @@ def test_candidates_on_separate_grids_share_consistent_gaps(profiles_dir, tmp_pa
     from one wheel pose. Each grid's gap is the pose's vertical gap times its own cosine, so the gauge corner stays
     open and the tread carries the whole force (with one common offset the gauge corner started 1.3 mm inside the
     rail and the case failed)."""
-    import corrsim.wheel_rail_case as wrc
+    import corrsim.cases.wheel_rail_case as wrc
 
     monkeypatch.setattr(wrc, "MERGE_ANGLE", 0.1)
     res = solve(tmp_path, case_text(profiles_dir, -4.0, 0.0, 4.3481181))

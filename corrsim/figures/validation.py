@@ -1,0 +1,294 @@
+"""Figures of ``corrsim validate`` (matplotlib, imported here only): :mod:`corrsim.studies.validate` computes, this draws.
+
+Each figure is named after the thesis figure it re-draws (``fig4_2_forces.png`` ...). Forces in kN, lengths in
+mm or cm on the axes; the data stay in SI units.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from corrsim.figures.report import save_figure, tf_figure, wavelength_axis
+
+_STYLE = {0.2: "-", 0.3: "-.", 0.4: ":", 0.6: "--"}
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _sides(study):
+    low = ("left", "right")[study.low_side]
+    high = ("left", "right")[1 - study.low_side]
+    return {"low": low, "high": high}
+
+
+def _low_rail(histories: dict, low: str):
+    """(mu, colour, "leading" or "trailing", rows sorted by position) of the first two wheelsets' low-rail
+    wheel, per friction."""
+    for mu, h in histories.items():
+        for w, colour in ((1, "C0"), (2, "C2")):
+            yield mu, colour, "leading" if w == 1 else "trailing", h[(h.wheelset == w) & (h.side == low)].sort_values("s")
+
+
+def curving_figures(out: Path, histories: dict, study, steady: dict | None = None) -> dict:
+    """Figs. 4.2-4.5: forces, creepages, contact positions on the low rail and yaw along the track, mu 0.2 and
+    0.6, leading and trailing wheelset of the leading bogie."""
+    plt = _plt()
+    sides = _sides(study)
+    turn = 1.0 if study.config.track.direction == "left" else -1.0
+    paths = {}
+
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+    for row, w in enumerate((1, 2)):
+        for mu, h in histories.items():
+            for rail, colour in (("low", "C0"), ("high", "C3")):
+                r = h[(h.wheelset == w) & (h.side == sides[rail])].sort_values("s")
+                axes[row, 0].plot(r.s, r.normal_force / 1e3, _STYLE[mu], color=colour, lw=0.8,
+                                  label=f"mu {mu} {rail} rail")
+                axes[row, 1].plot(r.s, r.tangential_force / 1e3, _STYLE[mu], color=colour, lw=0.8)
+        axes[row, 0].set_ylabel(f"{'leading' if w == 1 else 'trailing'} axle: normal force (kN)")
+        axes[row, 1].set_ylabel("resultant tangential force (kN)")
+    axes[0, 0].legend(fontsize=7)
+    for ax in axes[1]:
+        ax.set_xlabel("track position of the wheelset (m)")
+    for ax in axes.flat:
+        ax.grid(True, lw=0.3)
+    fig.suptitle("fig. 4.2: wheel-rail forces, leading bogie, 30 km/h", fontsize=10)
+    fig.tight_layout()
+    paths["fig4_2_forces"] = out / "fig4_2_forces.png"
+    save_figure(fig, paths["fig4_2_forces"])
+    plt.close(fig)
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for mu, colour, word, r in _low_rail(histories, sides["low"]):
+        axes[0].plot(r.s, r.xi, _STYLE[mu], color=colour, lw=0.8, label=f"mu {mu} {word}")
+        axes[1].plot(r.s, r.eta, _STYLE[mu], color=colour, lw=0.8, label=f"mu {mu} {word}")
+    axes[0].set_ylabel("longitudinal creepage (-, + travelling direction)")
+    axes[1].set_ylabel("lateral creepage (-, + field side)")
+    for ax in axes:
+        ax.set_xlabel("track position (m)")
+        ax.grid(True, lw=0.3)
+    axes[0].legend(fontsize=7)
+    fig.suptitle("fig. 4.3: creepages on the low rail", fontsize=10)
+    fig.tight_layout()
+    paths["fig4_3_creepages"] = out / "fig4_3_creepages.png"
+    save_figure(fig, paths["fig4_3_creepages"])
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for mu, colour, word, r in _low_rail(histories, sides["low"]):
+        ax.plot(r.s, r.u * 1e3, _STYLE[mu], color=colour, lw=0.8, label=f"mu {mu} {word}")
+    ax.set_xlabel("track position (m)")
+    ax.set_ylabel("contact position on the low rail u (mm, + field side)")
+    ax.grid(True, lw=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title("fig. 4.4: lateral contact position, low rail", fontsize=10)
+    fig.tight_layout()
+    paths["fig4_4_contact_position"] = out / "fig4_4_contact_position.png"
+    save_figure(fig, paths["fig4_4_contact_position"])
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for mu, colour, word, r in _low_rail(histories, sides["low"]):
+        ax.plot(r.s, -turn * r.yaw * 1e3, _STYLE[mu], color=colour, lw=0.8, label=f"mu {mu} wheelset {word}")
+    for mu in histories:
+        if steady and mu in steady and "bogie1_under_steering_yaw" in steady[mu]:
+            ax.plot([186.0], [steady[mu]["bogie1_under_steering_yaw"] * 1e3], "k^" if mu == 0.2 else "kv",
+                    label=f"mu {mu} bogie frame (end of run-in)")
+    ax.set_xlabel("track position (m)")
+    ax.set_ylabel("under-steering yaw (mrad)")
+    ax.grid(True, lw=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title("fig. 4.5: yaw of the leading bogie's wheelsets and frame", fontsize=10)
+    fig.tight_layout()
+    paths["fig4_5_yaw"] = out / "fig4_5_yaw.png"
+    save_figure(fig, paths["fig4_5_yaw"])
+    plt.close(fig)
+    return paths
+
+
+_GROUPS = (("leading wheelset, rigid motion", "C0"), ("leading wheelset, symmetric bending", "C1"),
+           ("leading wheelset, antisymmetric bending", "C2"), ("leading wheelset, other flexible", "C8"),
+           ("track under it, vertical", "C3"), ("track under it, lateral", "C4"), ("rest of the system", "0.8"))
+
+
+def _group_of(name: str) -> str:
+    if name.startswith("wheelset1 "):
+        rest = name[len("wheelset1 "):]
+        if rest in ("x", "y", "z", "roll", "spin/pitch", "yaw"):
+            return _GROUPS[0][0]
+        if "antisymmetric bending" in rest:
+            return _GROUPS[2][0]
+        if "symmetric bending" in rest:
+            return _GROUPS[1][0]
+        return _GROUPS[3][0]
+    if name == "track1 vertical":
+        return _GROUPS[4][0]
+    if name == "track1 lateral":
+        return _GROUPS[5][0]
+    return _GROUPS[6][0]
+
+
+def mode_figure(path: Path, modes: list, title: str, n: int = 8) -> Path:
+    """Figs. 4.6-4.7 as the composition of the lowest ``n`` coupled modes above 30 Hz of the leading wheelset
+    and its track (at least 30 % of their energy there): kinetic-energy shares of the wheelset (rigid motion,
+    bending) and its track, per mode, with the mode's share in the wheelset's low-rail normal receptance."""
+    from corrsim.analysis.modes import MIN_OWN_ENERGY, own_energy
+
+    plt = _plt()
+    shown = [m for m in modes if m["frequency"] >= 30.0 and own_energy(m, 1) >= MIN_OWN_ENERGY][:n]
+    fig, ax = plt.subplots(figsize=(9, 0.5 * len(shown) + 1.6))
+    for i, m in enumerate(shown):
+        parts = {}
+        for g, e in m["energy"].items():
+            parts[_group_of(g)] = parts.get(_group_of(g), 0.0) + e
+        left = 0.0
+        for name, colour in _GROUPS:
+            width = parts.get(name, 0.0)
+            ax.barh(i, width, left=left, color=colour, label=name if i == 0 else None)
+            left += width
+        ax.text(1.01, i, f"{m['frequency']:.1f} Hz, zeta {m['damping_ratio']:.3f}, share {m['contact_share']:.3f}",
+                va="center", fontsize=7)
+    ax.set_yticks(range(len(shown)))
+    ax.set_yticklabels([f"{m['frequency']:.0f} Hz" for m in shown])
+    ax.invert_yaxis()
+    ax.set_xlim(0, 1)
+    ax.set_xlabel("share of the mode's kinetic energy")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=6, loc="lower center", bbox_to_anchor=(0.5, 1.08), ncol=4)
+    fig.tight_layout()
+    save_figure(fig, path)
+    plt.close(fig)
+    return path
+
+
+def kalker_figure(path: Path, result: dict, study, figure: str) -> Path:
+    """Figs. 4.8-4.10: (a) pressure integrated along the rolling direction, Kalker on the true surfaces against
+    the dynamics' Hertz ellipse(s), the rail profile outlined; (b) wear depth of one passage across the rail."""
+    plt = _plt()
+    u = result["u"] * 1e3
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
+    a.plot(u, result["q_kalker"] / 1e3, "C0-", label="Kalker (variational, 1 mm grid)")
+    a.plot(u, result["q_hertz"] / 1e3, "C3--", label="Hertz (dynamics)")
+    a.set_xlabel("rail profile coordinate u (mm, + field side)")
+    a.set_ylabel("pressure integrated along x (kN/m)")
+    a.legend(fontsize=7, loc="upper left")
+    twin = a.twinx()
+    rail = study.rails[study.studied_side]
+    uu = np.linspace(u.min(), u.max(), 200) / 1e3
+    inside = (uu >= rail.lateral_min) & (uu <= rail.lateral_max)
+    twin.plot(uu[inside] * 1e3, rail.height(uu[inside]) * 1e3, "k-", lw=0.6)
+    twin.set_ylabel("rail profile height (mm)", fontsize=7)
+    b.plot(u, result["wear_depth"] * 1e9, "C0-")
+    b.set_xlabel("rail profile coordinate u (mm, + field side)")
+    b.set_ylabel("wear depth per passage (nm)")
+    fig.suptitle(f"fig. {figure}: trailing wheelset, low rail, {result['position']:.0f} m, mu 0.2 "
+                 f"(N {result['normal_force'] / 1e3:.1f} kN, {result['patches']} Hertz patch(es))", fontsize=9)
+    for ax in (a, b):
+        ax.grid(True, lw=0.3)
+    fig.tight_layout()
+    save_figure(fig, path)
+    plt.close(fig)
+    return path
+
+
+def long_term_figures(out: Path, long_term: dict) -> dict:
+    """Fig. 4.16: the reference run's own report figures (rail after 0, 5, 10, 15, 20 iterations; spectra) and
+    the shift of the dominant band per iteration."""
+    from corrsim.figures.report import make_report
+
+    plt = _plt()
+    run = Path(long_term["run"])
+    make_report(run)
+    paths = {}
+    for name, source in (("fig4_16a_rail", "rail_surface.png"), ("fig4_16b_spectra", "spectra.png")):
+        paths[name] = out / f"{name}.png"
+        shutil.copyfile(run / "report" / source, paths[name])
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    shifts = np.asarray(long_term["shifts"]) * 1e3
+    ax.bar(np.arange(1, shifts.size + 1), shifts)
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xlabel("iteration")
+    ax.set_ylabel("shift (mm, + travelling direction)")
+    ax.set_title(f"fig. 4.16: translation of the {long_term['wavelength'] * 100:.1f} cm band per iteration",
+                 fontsize=9)
+    fig.tight_layout()
+    paths["fig4_16c_translation"] = out / "fig4_16c_translation.png"
+    save_figure(fig, paths["fig4_16c_translation"])
+    plt.close(fig)
+    return paths
+
+
+def phase_split_figure(path: Path, phase_split: dict) -> Path:
+    """The phase of H of each wheelset (flexible, mu 0.6) beside its parts: the normal force's response to R,
+    a steady contact's H, and what the Kalker re-evaluation adds (:func:`corrsim.studies.validate.measures.phase_split_of`)."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, len(phase_split), figsize=(5.5 * len(phase_split), 4), squeeze=False)
+    for ax, (w, entry) in zip(axes[0], sorted(phase_split.items())):
+        wl = np.array([b["wavelength"] for b in entry["bands"]]) * 100
+        for key, label, style in (("h", "H = dZ / R", "k-o"), ("normal_force", "N / R (dynamics)", "C0-"),
+                                  ("eta", "eta / R (dynamics)", "C2:"),
+                                  ("steady", "H of a steady contact", "C1--"),
+                                  ("contact", "H / H_steady (contact)", "C3-")):
+            ax.semilogx(wl, [b[key]["phase_deg"] for b in entry["bands"]], style, ms=3, lw=1, label=label)
+        ax.axhline(90.0, color="0.6", lw=0.6)
+        ax.axhline(-90.0, color="0.6", lw=0.6)
+        ax.set_xlabel("wavelength (cm)")
+        ax.set_ylabel("phase (deg); beyond +/-90 the band grows")
+        ax.set_ylim(-180, 180)
+        wavelength_axis(ax)
+        ax.set_xlim(21, 3)
+        ax.set_title(f"wheelset {w}: phase of H and its parts", fontsize=9)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    save_figure(fig, path)
+    plt.close(fig)
+    return path
+
+
+def draw_all(out: Path, histories: dict, study_of, modes: dict, kalker: dict, tfs: dict,
+             long_term: dict | None = None, steady: dict | None = None, phase_split: dict | None = None) -> dict:
+    """Every figure of the validation; returns {name: path (str)}."""
+    out = Path(out)
+    paths = curving_figures(out, histories, study_of, steady)
+    paths["fig4_6_modes_rigid"] = mode_figure(out / "fig4_6_modes_rigid.png", modes["rigid_mu0.6"],
+                                              "fig. 4.6: coupled modes, rigid wheelsets, mu 0.6 (energy composition)",
+                                              n=6)
+    paths["fig4_7_modes_flexible"] = mode_figure(out / "fig4_7_modes_flexible.png", modes["flexible_mu0.6"],
+                                                 "fig. 4.7: coupled modes, flexible wheelsets, mu 0.6 "
+                                                 "(energy composition)", n=12)
+    for figure, position in zip(("4.8", "4.9", "4.10"), sorted(kalker)):
+        name = f"fig{figure.replace('.', '_')}_kalker_{position:.0f}m"
+        paths[name] = kalker_figure(out / f"{name}.png", kalker[position], study_of, figure)
+    f06, r06 = tfs["flexible_mu0.6"], tfs["rigid_mu0.6"]
+    paths["fig4_11_tf"] = tf_figure(out / "fig4_11_tf.png", [("leading", f06[1], "C0-"), ("trailing", f06[2], "C2-")],
+                                    "fig. 4.11: TF, flexible wheelsets, mu 0.6 (peak: frequency, tied mode)",
+                                    annotate=True)
+    paths["fig4_12_tf_flexible_rigid"] = tf_figure(
+        out / "fig4_12_tf_flexible_rigid.png",
+        [("leading flexible", f06[1], "C0-"), ("trailing flexible", f06[2], "C2-"),
+         ("leading rigid", r06[1], "C0--"), ("trailing rigid", r06[2], "C2--")],
+        "fig. 4.12: TF, flexible against rigid wheelsets, mu 0.6")
+    paths["fig4_13_tf_leading"] = tf_figure(out / "fig4_13_tf_leading.png",
+                                            [("flexible", f06[1], "C0-"), ("rigid", r06[1], "C3--")],
+                                            "fig. 4.13: TF of the leading wheelset, mu 0.6", annotate=True)
+    for figure, w, word in (("4_14", 1, "leading"), ("4_15", 2, "trailing")):
+        curves = [(f"mu {mu}", tfs[f"flexible_mu{mu:g}"][w], f"C{k}{_STYLE[mu]}")
+                  for k, mu in enumerate((0.2, 0.3, 0.4, 0.6))]
+        paths[f"fig{figure}_tf_friction_{word}"] = tf_figure(out / f"fig{figure}_tf_friction_{word}.png", curves,
+                                                             f"fig. {figure.replace('_', '.')}: TF of the {word} "
+                                                             "wheelset against friction, flexible")
+    if phase_split:
+        paths["phase_split"] = phase_split_figure(out / "phase_split.png", phase_split)
+    if long_term is not None:
+        paths.update(long_term_figures(out, long_term))
+    return {k: str(v) for k, v in paths.items()}
