@@ -17,6 +17,7 @@ def _interrupted_hook(kind, value, traceback):
 
 
 sys.excepthook = _interrupted_hook
+os.environ.setdefault("MPLBACKEND", "Agg")     # the commands write figures to files and never open a window
 
 import json  # noqa: E402  (after the hook: an interrupt while these load is one line too)
 import warnings  # noqa: E402

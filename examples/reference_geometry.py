@@ -30,7 +30,7 @@ def main(outdir="out"):
     cone = equivalent_conicity(geo, 0.003)
 
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 7), sharex=True)
-    plots.contact_table(table, ax1)
+    plots.contact_table_figure(table, ax1)
     ax1.set_title("S1002 on 50E3, 1:40, gauge 1435 mm")
     y = table.lateral_shift * 1e3
     ax2.plot(y, table.primary("wheel_lateral")[:, 1] * 1e3, label="right wheel S")

@@ -18,6 +18,7 @@ import numpy as np
 
 from contact import hertz_from_semi_axes
 from contact.kalker import Grid, KalkerSolver, hertz_undeformed_distance
+from corrsim.figures.contact import kalker_result_figure
 
 G, NU, MU, N = 8.2e10, 0.28, 0.6, 5.0e4
 CREEPAGES = (-0.002, 0.005, 0.5)
@@ -48,6 +49,10 @@ def main(outdir="out", steps: int = 60):
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
     fig.savefig(outdir / "transient_rolling.png", dpi=120)
+    plt.close(fig)
+    fig = kalker_result_figure(run.step(h, N, CREEPAGES), quantity="traction")     # the settled patch
+    fig.axes[0].set_title("tangential traction after the run, slip area outlined")
+    fig.savefig(outdir / "transient_rolling_patch.png", dpi=120)
     plt.close(fig)
     err = np.maximum(np.abs(history[:, 1] / steady.fx - 1), np.abs(history[:, 2] / steady.fy - 1))
     settled = distance[np.flatnonzero(err > 5e-3)[-1] + 1] / patch

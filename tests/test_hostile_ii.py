@@ -61,7 +61,7 @@ def test_a_model_planted_in_a_foreign_run_directory_never_runs(tmp_path, monkeyp
     (out / "evil.py").write_text(source)
     (tmp_path / "corrsim_planted_model.py").write_text(source)
     monkeypatch.syspath_prepend(str(tmp_path))
-    from corrsim.study.study import load_vehicle_module
+    from corrsim.study.vehicle import load_vehicle_module
     from corrsim.studies.validate.measures import transfer_function_of
 
     for model in (str(out / "evil.py"), "corrsim_planted_model"):

@@ -9,7 +9,8 @@ from click.testing import CliRunner
 from cli import main
 from corrsim.study.config import load_config
 from corrsim.errors import ConfigError
-from corrsim.study.study import build_study, merge_vehicle_parameters
+from corrsim.study.study import build_study
+from corrsim.study.vehicle import merge_vehicle_parameters
 
 
 def _refused(tmp_path, text, message, dry_run=True):

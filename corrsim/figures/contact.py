@@ -1,6 +1,6 @@
 """Figures of the kernels' results: the kernels compute, this module draws (matplotlib, imported here only).
 
-Each function takes a result object and an optional axes and returns the axes.
+Each ``*_figure`` function takes a result object and an optional axes and returns the figure it drew on.
 """
 
 from __future__ import annotations
@@ -13,20 +13,20 @@ def _axes(ax):
         return ax
     import matplotlib.pyplot as plt
 
-    return plt.subplots()[1]
+    return plt.subplots()[1]     # a new figure
 
 
-def contact_table(table, ax=None):
+def contact_table_figure(table, ax=None):
     """Rolling radius difference (mm) over lateral shift (mm) of a :class:`contact.geometry.ContactTable`."""
     ax = _axes(ax)
     ax.plot(table.lateral_shift * 1e3, table.rolling_radius_difference * 1e3, ".-")
     ax.set_xlabel("lateral shift (mm)")
     ax.set_ylabel("r_right - r_left (mm)")
     ax.grid(True)
-    return ax
+    return ax.figure
 
 
-def kalker_result(result, ax=None, quantity: str = "pressure"):
+def kalker_result_figure(result, ax=None, quantity: str = "pressure"):
     """Colour map of ``quantity`` ("pressure" or "traction") of a :class:`contact.kalker.KalkerResult` over its
     grid, the slip area outlined in red."""
     from contact.kalker import SLIP
@@ -40,10 +40,10 @@ def kalker_result(result, ax=None, quantity: str = "pressure"):
     ax.figure.colorbar(im, ax=ax, label=f"{quantity} (MPa)")
     ax.set_xlabel("x, rolling direction (mm)")
     ax.set_ylabel("y (mm)")
-    return ax
+    return ax.figure
 
 
-def fastsim_result(result, ax=None):
+def fastsim_result_figure(result, ax=None):
     """Tangential traction magnitude of a :class:`contact.fastsim.FastsimResult` (solved with fields) over the
     patch, the slip elements marked."""
     df = result.to_pandas()
@@ -57,4 +57,4 @@ def fastsim_result(result, ax=None):
     ax.set_aspect("equal")
     ax.figure.colorbar(sc, ax=ax, label="|p_t| (MPa)")
     ax.legend(loc="upper right")
-    return ax
+    return ax.figure

@@ -7,17 +7,16 @@ from pathlib import Path
 import numpy as np
 
 
-def draw_plan(result: dict, path: Path) -> Path:
-    """One run: the criterion's measure per iteration, the fit (if extrapolated) up to the crossing, the limit.
-    A sweep: the passages to the limit per run."""
-    import matplotlib
-
-    matplotlib.use("Agg")
+def plan_figure(result: dict, ax=None):
+    """The figure of a plan (``plan.json``'s content): for one run, the criterion's measure per iteration, the
+    fit (if extrapolated) up to the crossing, the limit; for a sweep, the passages to the limit per run. Draws on
+    ``ax`` (a new figure when None); returns the figure."""
     import matplotlib.pyplot as plt
 
-    from corrsim.figures.report import save_figure
-
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7, 4.2))
+    else:
+        fig = ax.figure
     if "rows" in result:
         labels = [",".join(f"{k}={r[k]:g}" for k in ("friction", "speed", "passes_per_iteration", "seed")
                            if k in r and isinstance(r[k], (int, float))) or Path(r["run"]).name for r in result["rows"]]
@@ -66,9 +65,4 @@ def draw_plan(result: dict, path: Path) -> Path:
         ax.legend(fontsize=7)
     ax.grid(True, lw=0.3)
     fig.tight_layout()
-    save_figure(fig, path)
-    plt.close(fig)
-    return path
-
-
-__all__ = ["draw_plan"]
+    return fig

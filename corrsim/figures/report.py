@@ -27,6 +27,15 @@ def save_figure(fig, path: Path) -> None:
     atomic_write(path, lambda fh: fig.savefig(fh, dpi=120, format="png"))
 
 
+def write_figure(fig, path: Path) -> Path:
+    """Write a figure that a ``*_figure`` function drew (:func:`save_figure`), close it, return ``path``."""
+    import matplotlib.pyplot as plt
+
+    save_figure(fig, path)
+    plt.close(fig)
+    return path
+
+
 def wavelength_axis(ax) -> None:
     """Readable cm ticks on a log wavelength axis, long wavelengths on the left (as in the thesis)."""
     from matplotlib.ticker import NullFormatter
@@ -39,14 +48,23 @@ def wavelength_axis(ax) -> None:
 
 
 def tf_figure(path: Path, curves: list, title: str, annotate: bool = False) -> Path:
+    """:func:`transfer_function_figure` written to ``path``."""
+    return write_figure(transfer_function_figure(curves, title, annotate), path)
+
+
+def transfer_function_figure(curves: list, title: str, annotate: bool = False, axes=None):
     """A TF figure: ``curves`` = [(label, entry, style)], entry {"wavelength", "magnitude", "peaks"} and, if
     every entry has it, "phase" (rad), drawn in a second panel. The rail loses N H R per iteration, so a band
     grows where cos(phase) < N |H| / 2: for N |H| << 1 (0.1-0.3 here), where the phase lies beyond about
-    +/-90 degrees. The panel shades +/-90 degrees, where such a band wears down."""
+    +/-90 degrees. The panel shades +/-90 degrees, where such a band wears down. ``axes``: the magnitude's axes
+    (and the phase's, when every curve has a phase), or None for a new figure; returns the figure."""
     import matplotlib.pyplot as plt
 
     with_phase = all("phase" in entry for _, entry, _ in curves)
-    if with_phase:
+    if axes is not None:
+        ax, axp = (axes if with_phase else (axes[0] if isinstance(axes, (tuple, list)) else axes, None))
+        fig = ax.figure
+    elif with_phase:
         fig, (ax, axp) = plt.subplots(2, 1, figsize=(7.5, 6.5), sharex=True, height_ratios=(3, 2))
     else:
         fig, ax = plt.subplots(figsize=(7.5, 4.5))
@@ -80,22 +98,19 @@ def tf_figure(path: Path, curves: list, title: str, annotate: bool = False) -> P
     wavelength_axis(bottom)
     bottom.set_xlabel("wavelength (cm)")
     fig.tight_layout()
-    save_figure(fig, path)
-    plt.close(fig)
-    return path
+    return fig
 
 
-def _class_growth_figure(growth: dict, path: Path) -> None:
+def class_growth_figure(growth: dict, ax=None):
     """Growth per iteration of every 1/3-octave level, per traffic class alone and for the mix, with the
-    classes' range shaded: the spread of growth that a traffic mix or an input distribution implies."""
-    import matplotlib.pyplot as plt
-
+    classes' range shaded: the spread of growth that a traffic mix or an input distribution implies
+    (``summary["class_spread"]["growth"]``). Draws on ``ax`` (a new figure when None); returns the figure."""
     wl = np.array(growth["wavelength"]) * 100
 
     def arr(values):
         return np.array([np.nan if v is None else v for v in values])
 
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = _axes(ax, (7, 4.5))
     rows = np.array([arr(v) for v in growth["classes_db_per_iteration"].values()])
     with np.errstate(invalid="ignore"), warnings.catch_warnings():     # a band without content stays blank
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -117,8 +132,7 @@ def _class_growth_figure(growth: dict, path: Path) -> None:
     ax.legend(fontsize=7)
     ax.grid(True, which="both", lw=0.3)
     fig.tight_layout()
-    save_figure(fig, path)
-    plt.close(fig)
+    return fig
 
 
 def _axes(ax, figsize):
@@ -247,7 +261,7 @@ def _make_report(run: Path, study) -> dict:
         write(class_transfer_figure(report), "transfer_function_classes.png")
         growth = summary.get("class_spread", {}).get("growth")
         if growth:
-            _class_growth_figure(growth, out / "growth_classes.png")
+            write(class_growth_figure(growth), "growth_classes.png")
     write(wear_figure(report), "wear.png")
     summary["figures"] = [str(out / f) for f in ("rail_surface.png", "spectra.png", "transfer_function.png",
                                                  "wear.png", "transfer_function_classes.png", "growth_classes.png")

@@ -3,7 +3,6 @@ this draws."""
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 
@@ -22,17 +21,13 @@ def _axis_values(rows, name):
     return values
 
 
-def draw_sweep_map(summary: dict, path: Path) -> Path:
-    """The two varied parameters as a grid of cells, each coloured by the leading wheelset's fastest-growing
-    wavelength (log scale, the thesis' and the field's wavelengths marked on the colour bar) and labelled with it
-    and its growth per iteration (dB); failed or missing runs blank."""
-    import matplotlib
-
-    matplotlib.use("Agg")
+def sweep_map_figure(summary: dict, ax=None):
+    """A sweep over two parameters (``sweep_summary.json``'s content) as a grid of cells, each coloured by the
+    leading wheelset's fastest-growing wavelength (log scale, the thesis' and the field's wavelengths marked on
+    the colour bar) and labelled with it and its growth per iteration (dB); failed or missing runs blank. Draws on
+    ``ax`` (a new figure when None); returns the figure."""
     import matplotlib.pyplot as plt
     from matplotlib.colors import LogNorm
-
-    from corrsim.figures.report import save_figure
 
     xname, yname = summary["parameters"]
     rows = [r for r in summary["runs"] if r.get("ok")]
@@ -43,7 +38,10 @@ def draw_sweep_map(summary: dict, path: Path) -> Path:
         if r.get(xname) in xs and r.get(yname) in ys:
             i, j = ys.index(r[yname]), xs.index(r[xname])
             wavelength[i, j], growth[i, j] = r["fastest_band_wavelength"], r["fastest_band_growth_db"]
-    fig, ax = plt.subplots(figsize=(7.5, 5.2))
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7.5, 5.2))
+    else:
+        fig = ax.figure
     norm = LogNorm(vmin=0.02, vmax=0.32)
     image = ax.imshow(wavelength, origin="lower", cmap="viridis", norm=norm, aspect="auto")
     from matplotlib.patches import Rectangle
@@ -73,6 +71,4 @@ def draw_sweep_map(summary: dict, path: Path) -> Path:
     ax.set_title("fastest-growing band after one iteration (growth per iteration); outlined: "
                  + ", ".join(f"{name} ({colour})" for _, colour, name in OUTLINED), fontsize=9)
     fig.tight_layout()
-    save_figure(fig, path)
-    plt.close(fig)
-    return path
+    return fig

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from corrsim.figures.report import save_figure, tf_figure, wavelength_axis
+from corrsim.figures.report import save_figure, tf_figure, wavelength_axis, write_figure
 
 _STYLE = {0.2: "-", 0.3: "-.", 0.4: ":", 0.6: "--"}
 
@@ -138,15 +138,19 @@ def _group_of(name: str) -> str:
     return _GROUPS[6][0]
 
 
-def mode_figure(path: Path, modes: list, title: str, n: int = 8) -> Path:
+def modes_figure(modes: list, title: str, n: int = 8, ax=None):
     """Figs. 4.6-4.7 as the composition of the lowest ``n`` coupled modes above 30 Hz of the leading wheelset
     and its track (at least 30 % of their energy there): kinetic-energy shares of the wheelset (rigid motion,
-    bending) and its track, per mode, with the mode's share in the wheelset's low-rail normal receptance."""
+    bending) and its track, per mode, with the mode's share in the wheelset's low-rail normal receptance. Draws on
+    ``ax`` (a new figure when None); returns the figure."""
     from corrsim.analysis.modes import MIN_OWN_ENERGY, own_energy
 
     plt = _plt()
     shown = [m for m in modes if m["frequency"] >= 30.0 and own_energy(m, 1) >= MIN_OWN_ENERGY][:n]
-    fig, ax = plt.subplots(figsize=(9, 0.5 * len(shown) + 1.6))
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(9, 0.5 * len(shown) + 1.6))
+    else:
+        fig = ax.figure
     for i, m in enumerate(shown):
         parts = {}
         for g, e in m["energy"].items():
@@ -166,17 +170,19 @@ def mode_figure(path: Path, modes: list, title: str, n: int = 8) -> Path:
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=6, loc="lower center", bbox_to_anchor=(0.5, 1.08), ncol=4)
     fig.tight_layout()
-    save_figure(fig, path)
-    plt.close(fig)
-    return path
+    return fig
 
 
-def kalker_figure(path: Path, result: dict, study, figure: str) -> Path:
+def kalker_figure(result: dict, study, figure: str, axes=None):
     """Figs. 4.8-4.10: (a) pressure integrated along the rolling direction, Kalker on the true surfaces against
-    the dynamics' Hertz ellipse(s), the rail profile outlined; (b) wear depth of one passage across the rail."""
+    the dynamics' Hertz ellipse(s), the rail profile outlined; (b) wear depth of one passage across the rail.
+    ``axes``: two axes, or None for a new figure; returns the figure."""
     plt = _plt()
     u = result["u"] * 1e3
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
+    if axes is None:
+        fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
+    else:
+        (a, b), fig = axes, axes[0].figure
     a.plot(u, result["q_kalker"] / 1e3, "C0-", label="Kalker (variational, 1 mm grid)")
     a.plot(u, result["q_hertz"] / 1e3, "C3--", label="Hertz (dynamics)")
     a.set_xlabel("rail profile coordinate u (mm, + field side)")
@@ -196,9 +202,7 @@ def kalker_figure(path: Path, result: dict, study, figure: str) -> Path:
     for ax in (a, b):
         ax.grid(True, lw=0.3)
     fig.tight_layout()
-    save_figure(fig, path)
-    plt.close(fig)
-    return path
+    return fig
 
 
 def long_term_figures(out: Path, long_term: dict) -> dict:
@@ -206,14 +210,24 @@ def long_term_figures(out: Path, long_term: dict) -> dict:
     the shift of the dominant band per iteration."""
     from corrsim.figures.report import make_report
 
-    plt = _plt()
     run = Path(long_term["run"])
     make_report(run)
     paths = {}
     for name, source in (("fig4_16a_rail", "rail_surface.png"), ("fig4_16b_spectra", "spectra.png")):
         paths[name] = out / f"{name}.png"
         shutil.copyfile(run / "report" / source, paths[name])
-    fig, ax = plt.subplots(figsize=(7, 3.5))
+    paths["fig4_16c_translation"] = write_figure(translation_figure(long_term), out / "fig4_16c_translation.png")
+    return paths
+
+
+def translation_figure(long_term: dict, ax=None):
+    """Fig. 4.16: the shift of the dominant band per iteration (mm, + travelling direction). Draws on ``ax`` (a
+    new figure when None); returns the figure."""
+    plt = _plt()
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7, 3.5))
+    else:
+        fig = ax.figure
     shifts = np.asarray(long_term["shifts"]) * 1e3
     ax.bar(np.arange(1, shifts.size + 1), shifts)
     ax.axhline(0.0, color="k", lw=0.6)
@@ -222,15 +236,13 @@ def long_term_figures(out: Path, long_term: dict) -> dict:
     ax.set_title(f"fig. 4.16: translation of the {long_term['wavelength'] * 100:.1f} cm band per iteration",
                  fontsize=9)
     fig.tight_layout()
-    paths["fig4_16c_translation"] = out / "fig4_16c_translation.png"
-    save_figure(fig, paths["fig4_16c_translation"])
-    plt.close(fig)
-    return paths
+    return fig
 
 
-def phase_split_figure(path: Path, phase_split: dict) -> Path:
+def phase_split_figure(phase_split: dict):
     """The phase of H of each wheelset (flexible, mu 0.6) beside its parts: the normal force's response to R,
-    a steady contact's H, and what the Kalker re-evaluation adds (:func:`corrsim.studies.validate.measures.phase_split_of`)."""
+    a steady contact's H, and what the Kalker re-evaluation adds (:func:`corrsim.studies.validate.measures.
+    phase_split_of`). One panel per wheelset; returns the figure."""
     plt = _plt()
     fig, axes = plt.subplots(1, len(phase_split), figsize=(5.5 * len(phase_split), 4), squeeze=False)
     for ax, (w, entry) in zip(axes[0], sorted(phase_split.items())):
@@ -250,9 +262,7 @@ def phase_split_figure(path: Path, phase_split: dict) -> Path:
         ax.set_title(f"wheelset {w}: phase of H and its parts", fontsize=9)
         ax.legend(fontsize=7)
     fig.tight_layout()
-    save_figure(fig, path)
-    plt.close(fig)
-    return path
+    return fig
 
 
 def draw_all(out: Path, histories: dict, study_of, modes: dict, kalker: dict, tfs: dict,
@@ -260,15 +270,15 @@ def draw_all(out: Path, histories: dict, study_of, modes: dict, kalker: dict, tf
     """Every figure of the validation; returns {name: path (str)}."""
     out = Path(out)
     paths = curving_figures(out, histories, study_of, steady)
-    paths["fig4_6_modes_rigid"] = mode_figure(out / "fig4_6_modes_rigid.png", modes["rigid_mu0.6"],
-                                              "fig. 4.6: coupled modes, rigid wheelsets, mu 0.6 (energy composition)",
-                                              n=6)
-    paths["fig4_7_modes_flexible"] = mode_figure(out / "fig4_7_modes_flexible.png", modes["flexible_mu0.6"],
-                                                 "fig. 4.7: coupled modes, flexible wheelsets, mu 0.6 "
-                                                 "(energy composition)", n=12)
+    paths["fig4_6_modes_rigid"] = write_figure(
+        modes_figure(modes["rigid_mu0.6"], "fig. 4.6: coupled modes, rigid wheelsets, mu 0.6 (energy composition)",
+                     n=6), out / "fig4_6_modes_rigid.png")
+    paths["fig4_7_modes_flexible"] = write_figure(
+        modes_figure(modes["flexible_mu0.6"], "fig. 4.7: coupled modes, flexible wheelsets, mu 0.6 (energy "
+                     "composition)", n=12), out / "fig4_7_modes_flexible.png")
     for figure, position in zip(("4.8", "4.9", "4.10"), sorted(kalker)):
         name = f"fig{figure.replace('.', '_')}_kalker_{position:.0f}m"
-        paths[name] = kalker_figure(out / f"{name}.png", kalker[position], study_of, figure)
+        paths[name] = write_figure(kalker_figure(kalker[position], study_of, figure), out / f"{name}.png")
     f06, r06 = tfs["flexible_mu0.6"], tfs["rigid_mu0.6"]
     paths["fig4_11_tf"] = tf_figure(out / "fig4_11_tf.png", [("leading", f06[1], "C0-"), ("trailing", f06[2], "C2-")],
                                     "fig. 4.11: TF, flexible wheelsets, mu 0.6 (peak: frequency, tied mode)",
@@ -288,7 +298,7 @@ def draw_all(out: Path, histories: dict, study_of, modes: dict, kalker: dict, tf
                                                              f"fig. {figure.replace('_', '.')}: TF of the {word} "
                                                              "wheelset against friction, flexible")
     if phase_split:
-        paths["phase_split"] = phase_split_figure(out / "phase_split.png", phase_split)
+        paths["phase_split"] = write_figure(phase_split_figure(phase_split), out / "phase_split.png")
     if long_term is not None:
         paths.update(long_term_figures(out, long_term))
     return {k: str(v) for k, v in paths.items()}

@@ -147,7 +147,8 @@ def bench_wheel_rail() -> dict:
     """A wheel-rail case from profiles (``corrsim contact solve``): S1002 on 50E3 at 1:40, the left wheel of a
     wheelset 2 mm to the right, 50 kN, steady rolling at 30 km/h on 0.2 mm elements; the whole case (geometry,
     vertical approach, re-centred patch, steady solve) in seconds, and its contact elements."""
-    from corrsim.cases.contact_case import parse_case, solve_case
+    from corrsim.cases.case_file import parse_case
+    from corrsim.cases.contact_case import solve_case
 
     case = parse_case({"material": {"shear_modulus": _G, "poisson_ratio": _NU}, "friction": {"coefficient": 0.6},
                        "geometry": {"wheel": "S1002", "rail": "50E3", "inclination": 0.025, "nominal_radius": 0.4125,

@@ -39,8 +39,9 @@ def _plan(path: Path, criterion: Criterion, fit_last: int, passages_per_day: flo
         result = {"sweep": str(path), "criterion": criterion.describe(), "rows": rows}
     else:
         result = plan_run(path, criterion, fit_last, passages_per_day).to_dict()
-    from corrsim.figures.plan import draw_plan
+    from corrsim.figures.plan import plan_figure
+    from corrsim.figures.report import write_figure
 
-    result["figure"] = str(draw_plan(result, path / "plan.png"))
+    result["figure"] = str(write_figure(plan_figure(result), path / "plan.png"))
     atomic_write_json(path / "plan.json", result)
     return result

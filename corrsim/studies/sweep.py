@@ -273,9 +273,10 @@ def sweep_report(path) -> dict:
         summary = summarise_sweep(path)
         summary["map"] = None
         if len(summary["parameters"]) == 2 and any(r["ok"] for r in summary["runs"]):
-            from corrsim.figures.sweep import draw_sweep_map
+            from corrsim.figures.report import write_figure
+            from corrsim.figures.sweep import sweep_map_figure
 
-            summary["map"] = str(draw_sweep_map(summary, path / "map.png"))
+            summary["map"] = str(write_figure(sweep_map_figure(summary), path / "map.png"))
         atomic_write_json(path / "sweep_summary.json", summary)
     return summary
 
