@@ -6,7 +6,8 @@ All interfaces use SI units (m, N, Pa, rad; spin creepage in 1/m).
 """
 
 from .errors import ContactGeometryError, ContactGridError, ConvergenceError, InputError, ProfileError
-from .profiles import Profile, read_profile, rail_50e3, wheel_s1002
+from .profile_files import read_profile
+from .profiles import Profile, rail_50e3, wheel_s1002
 from .hertz import HertzContact, hertz_from_curvatures, hertz_from_semi_axes, combined_modulus
 from .creep import kalker_coefficients, linear_creep_forces, KalkerCoefficients
 from .fastsim import FastsimResult, fastsim, fastsim_batch, fastsim_flexibilities

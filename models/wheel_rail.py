@@ -28,9 +28,15 @@ function over the wheelsets' and the moving tracks' nodes (:meth:`WheelRailEleme
 states are computed from the bodies' coordinates (:mod:`models.modal_wheels`, the kinematics of Exudyn's ring
 markers), so the contact sees a flexible (FFRF) wheel's own motion including the deformation modes; the rigid
 wheelsets' states come from their nodes by the same kinematics without modes (other wheel markers: Exudyn's
-marker outputs and force and torque loads). Integrate with an explicit method (RK44, about 2e-4 s steps).
+marker outputs and force and torque loads). Integrate with an explicit method (RK44; the study's
+``dynamics.time_step``, 6e-5 s, is bound by the stability of the rail head's creep-damped lateral motion).
 Verified against Klingel's kinematic oscillation of a free conical wheelset and against
 :class:`contact.geometry.ContactGeometry` at rigid-contact poses (tests/test_wheel_rail.py).
+
+Why one module of some 870 lines: it is a compiled kernel. The element's numba kernels (wheel states, contact
+search of all wheels, Hertz and FASTSIM loads, generalized forces) call one another and compile as one unit,
+and numba keys their on-disk cache on this file alone (:func:`_drop_stale_kernel_cache` watches the files they
+compile in): kernels spread over several files could keep a stale cache of one part after another changed.
 """
 
 from __future__ import annotations

@@ -25,7 +25,8 @@ import numpy as np
 
 from contact.errors import InputError
 from contact.geometry import ContactGeometry, TrackSetup, check_profile_orientation
-from contact.profiles import Profile, rail_50e3, rail_60e1, read_profile, wheel_s1002
+from contact.profile_files import read_profile
+from contact.profiles import Profile, rail_50e3, rail_60e1, wheel_s1002
 
 from corrsim.study.schema import Config
 from corrsim.study.values import BUILTIN_RAILS, BUILTIN_WHEELS, is_builtin_profile
