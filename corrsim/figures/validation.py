@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from corrsim.figures.report import save_figure, tf_figure, wavelength_axis, write_figure
+from corrsim.figures.report import tf_figure, wavelength_axis, write_figure
 
 _STYLE = {0.2: "-", 0.3: "-.", 0.4: ":", 0.6: "--"}
 
@@ -40,14 +40,42 @@ def _low_rail(histories: dict, low: str):
 
 
 def curving_figures(out: Path, histories: dict, study, steady: dict | None = None) -> dict:
-    """Figs. 4.2-4.5: forces, creepages, contact positions on the low rail and yaw along the track, mu 0.2 and
-    0.6, leading and trailing wheelset of the leading bogie."""
-    plt = _plt()
-    sides = _sides(study)
-    turn = 1.0 if study.config.track.direction == "left" else -1.0
-    paths = {}
+    """Figs. 4.2-4.5 written into ``out``: forces, creepages, contact positions on the low rail and yaw along the
+    track, mu 0.2 and 0.6, leading and trailing wheelset of the leading bogie; returns {name: path}."""
+    return {"fig4_2_forces": write_figure(forces_figure(histories, study), out / "fig4_2_forces.png"),
+            "fig4_3_creepages": write_figure(creepages_figure(histories, study), out / "fig4_3_creepages.png"),
+            "fig4_4_contact_position": write_figure(contact_position_figure(histories, study),
+                                                    out / "fig4_4_contact_position.png"),
+            "fig4_5_yaw": write_figure(yaw_figure(histories, study, steady), out / "fig4_5_yaw.png")}
 
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+
+def _figure(ax, nrows: int, ncols: int, figsize, **kwargs):
+    """The axes to draw on (a new figure's when ``ax`` is None) and their figure."""
+    if ax is None:
+        fig, ax = _plt().subplots(nrows, ncols, figsize=figsize, **kwargs)
+        return fig, ax
+    first = np.asarray(ax, dtype=object).flat[0]
+    return first.figure, ax
+
+
+def _finish(fig, axes, title: str) -> None:
+    """Grid every panel; the title over the figure (several panels) or over its one panel; tight layout."""
+    panels = list(np.asarray(axes, dtype=object).flat)
+    for ax in panels:
+        ax.grid(True, lw=0.3)
+    if len(panels) > 1:
+        fig.suptitle(title, fontsize=10)
+    else:
+        panels[0].set_title(title, fontsize=10)
+    fig.tight_layout()
+
+
+def forces_figure(histories: dict, study, axes=None):
+    """Fig. 4.2: normal and resultant tangential force on the low and the high rail along the track, leading
+    (top) and trailing axle, for each friction of ``histories`` ({mu: run-in contact history}). ``axes``: 2 x 2
+    axes or None; returns the figure."""
+    sides = _sides(study)
+    fig, axes = _figure(axes, 2, 2, (11, 7), sharex=True)
     for row, w in enumerate((1, 2)):
         for mu, h in histories.items():
             for rail, colour in (("low", "C0"), ("high", "C3")):
@@ -60,45 +88,44 @@ def curving_figures(out: Path, histories: dict, study, steady: dict | None = Non
     axes[0, 0].legend(fontsize=7)
     for ax in axes[1]:
         ax.set_xlabel("track position of the wheelset (m)")
-    for ax in axes.flat:
-        ax.grid(True, lw=0.3)
-    fig.suptitle("fig. 4.2: wheel-rail forces, leading bogie, 30 km/h", fontsize=10)
-    fig.tight_layout()
-    paths["fig4_2_forces"] = out / "fig4_2_forces.png"
-    save_figure(fig, paths["fig4_2_forces"])
-    plt.close(fig)
+    _finish(fig, axes, "fig. 4.2: wheel-rail forces, leading bogie, 30 km/h")
+    return fig
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-    for mu, colour, word, r in _low_rail(histories, sides["low"]):
+
+def creepages_figure(histories: dict, study, axes=None):
+    """Fig. 4.3: longitudinal and lateral creepage on the low rail along the track. ``axes``: two axes or None;
+    returns the figure."""
+    fig, axes = _figure(axes, 1, 2, (11, 4))
+    for mu, colour, word, r in _low_rail(histories, _sides(study)["low"]):
         axes[0].plot(r.s, r.xi, _STYLE[mu], color=colour, lw=0.8, label=f"mu {mu} {word}")
         axes[1].plot(r.s, r.eta, _STYLE[mu], color=colour, lw=0.8, label=f"mu {mu} {word}")
     axes[0].set_ylabel("longitudinal creepage (-, + travelling direction)")
     axes[1].set_ylabel("lateral creepage (-, + field side)")
     for ax in axes:
         ax.set_xlabel("track position (m)")
-        ax.grid(True, lw=0.3)
     axes[0].legend(fontsize=7)
-    fig.suptitle("fig. 4.3: creepages on the low rail", fontsize=10)
-    fig.tight_layout()
-    paths["fig4_3_creepages"] = out / "fig4_3_creepages.png"
-    save_figure(fig, paths["fig4_3_creepages"])
-    plt.close(fig)
+    _finish(fig, axes, "fig. 4.3: creepages on the low rail")
+    return fig
 
-    fig, ax = plt.subplots(figsize=(7, 4))
-    for mu, colour, word, r in _low_rail(histories, sides["low"]):
+
+def contact_position_figure(histories: dict, study, ax=None):
+    """Fig. 4.4: the contact point's position across the low rail along the track; returns the figure."""
+    fig, ax = _figure(ax, 1, 1, (7, 4))
+    for mu, colour, word, r in _low_rail(histories, _sides(study)["low"]):
         ax.plot(r.s, r.u * 1e3, _STYLE[mu], color=colour, lw=0.8, label=f"mu {mu} {word}")
     ax.set_xlabel("track position (m)")
     ax.set_ylabel("contact position on the low rail u (mm, + field side)")
-    ax.grid(True, lw=0.3)
     ax.legend(fontsize=7)
-    ax.set_title("fig. 4.4: lateral contact position, low rail", fontsize=10)
-    fig.tight_layout()
-    paths["fig4_4_contact_position"] = out / "fig4_4_contact_position.png"
-    save_figure(fig, paths["fig4_4_contact_position"])
-    plt.close(fig)
+    _finish(fig, ax, "fig. 4.4: lateral contact position, low rail")
+    return fig
 
-    fig, ax = plt.subplots(figsize=(7, 4))
-    for mu, colour, word, r in _low_rail(histories, sides["low"]):
+
+def yaw_figure(histories: dict, study, steady: dict | None = None, ax=None):
+    """Fig. 4.5: the under-steering yaw of the leading bogie's wheelsets along the track, with the bogie
+    frame's at the end of the run-in (``steady``); returns the figure."""
+    turn = 1.0 if study.config.track.direction == "left" else -1.0
+    fig, ax = _figure(ax, 1, 1, (7, 4))
+    for mu, colour, word, r in _low_rail(histories, _sides(study)["low"]):
         ax.plot(r.s, -turn * r.yaw * 1e3, _STYLE[mu], color=colour, lw=0.8, label=f"mu {mu} wheelset {word}")
     for mu in histories:
         if steady and mu in steady and "bogie1_under_steering_yaw" in steady[mu]:
@@ -106,14 +133,9 @@ def curving_figures(out: Path, histories: dict, study, steady: dict | None = Non
                     label=f"mu {mu} bogie frame (end of run-in)")
     ax.set_xlabel("track position (m)")
     ax.set_ylabel("under-steering yaw (mrad)")
-    ax.grid(True, lw=0.3)
     ax.legend(fontsize=7)
-    ax.set_title("fig. 4.5: yaw of the leading bogie's wheelsets and frame", fontsize=10)
-    fig.tight_layout()
-    paths["fig4_5_yaw"] = out / "fig4_5_yaw.png"
-    save_figure(fig, paths["fig4_5_yaw"])
-    plt.close(fig)
-    return paths
+    _finish(fig, ax, "fig. 4.5: yaw of the leading bogie's wheelsets and frame")
+    return fig
 
 
 _GROUPS = (("leading wheelset, rigid motion", "C0"), ("leading wheelset, symmetric bending", "C1"),
