@@ -416,10 +416,16 @@ def sweep_cmd(friction, speed, passes, passes_per_iteration, seed, settings, con
 @click.argument("run_dir", type=click.Path(file_okay=False))
 @json_option()
 def report_cmd(run_dir, as_json):
-    """Figures (PNG) and summary.json of a corrsim iterate run directory, in RUN_DIR/report; of a sweep
-    directory, sweep_summary.json (each run's fastest-growing band) and, with two swept parameters, map.png."""
+    """Figures (PNG), summary.json and report.html (one self-contained page) of a corrsim iterate run directory,
+    in RUN_DIR/report; of a sweep directory, sweep_summary.json (each run's fastest-growing band), with two swept
+    parameters map.png, and report.html; of a corrsim validate directory, its report.html again."""
     from pathlib import Path
 
+    if (Path(run_dir) / "report.md").is_file() and not (Path(run_dir) / "config.toml").is_file():
+        from corrsim.figures.page import validation_page
+
+        _result({"page": str(validation_page(run_dir))}, as_json)
+        return
     if (Path(run_dir) / "sweep.json").is_file():
         from corrsim.studies.sweep import sweep_report
 

@@ -433,6 +433,29 @@ def test_reevaluation_beside_the_dynamics_equals_the_whole_sequence(small_config
     assert max(np.abs(cold[w] - r.depth).max() / np.abs(r.depth).max() for w, r in whole.items()) > 1e-3
 
 
+def test_report_writes_one_self_contained_page(finished_run):
+    """corrsim report writes report/report.html: it parses with Python's html.parser, embeds at least four
+    figures as PNG data URIs, references no http(s) resource and runs no script; it holds the study's table, the
+    run's own dominant wavelength and worn volumes, and the manifest's versions."""
+    from test_page import read_page, self_contained
+
+    out, _ = finished_run
+    res = CliRunner().invoke(main, ["report", str(out), "--json"])
+    assert res.exit_code == 0, res.output
+    summary = json.loads(res.stdout)
+    assert summary["page"] == str(out / "report" / "report.html")
+    page = read_page(out / "report" / "report.html")
+    self_contained(page)
+    images = [v for t, k, v in page.attributes if t == "img" and k == "src"]
+    assert len(images) >= 4
+    cells = {r[0]: r[1:] for r in page.rows if len(r) >= 2}
+    assert cells["speed"] == ["30 km/h"] and cells["friction"] == ["0.6"] and cells["version: exudyn"]
+    text = " ".join(page.text)
+    assert f"{summary['dominant_wavelength'] * 100:.3g} cm" in text
+    for w, v in summary["wear_volume"].items():
+        assert f"worn volume, wheelset {w}" in text and f"{v * 1e9:.4g} mm³" in text
+
+
 def test_a_two_by_two_sweep_report_gives_each_runs_fastest_band_and_the_map(small_config, tmp_path):
     """corrsim sweep over two track parameters (2 x 2, one iteration each), then corrsim report on the sweep
     directory: sweep_summary.json holds each run's swept values, its leading wheelset's fastest-growing band and

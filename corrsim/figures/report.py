@@ -266,5 +266,9 @@ def _make_report(run: Path, study) -> dict:
     summary["figures"] = [str(out / f) for f in ("rail_surface.png", "spectra.png", "transfer_function.png",
                                                  "wear.png", "transfer_function_classes.png", "growth_classes.png")
                           if (out / f).is_file() and (classes or "classes" not in f)]
+    summary["page"] = str(out / "report.html")
     atomic_write_json(out / "summary.json", summary)
+    from corrsim.figures.page import run_page
+
+    run_page(run)
     return summary

@@ -277,6 +277,10 @@ def sweep_report(path) -> dict:
             from corrsim.figures.sweep import sweep_map_figure
 
             summary["map"] = str(write_figure(sweep_map_figure(summary), path / "map.png"))
+        summary["page"] = str(path / "report.html")
         atomic_write_json(path / "sweep_summary.json", summary)
+        from corrsim.figures.page import sweep_page
+
+        sweep_page(path)
     return summary
 

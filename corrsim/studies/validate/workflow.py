@@ -176,4 +176,7 @@ def _run_validation(out: Path, quick: bool, workers: int, reference, base: Confi
                "wall_time_s": time.perf_counter() - started}
     atomic_write_json(out / "summary.json", summary)
     atomic_write_text(out / "report.md", report_markdown(summary))
+    from corrsim.figures.page import validation_page
+
+    validation_page(out)
     return summary
