@@ -192,8 +192,10 @@ def modes_wheelset(n_modes, axle_box_mass, as_json):
 @click.option("--friction", type=float, help=f"Wheel-rail friction coefficient  [default: {defaults.FRICTION:g}].")
 @click.option("--speed", type=float, help=f"Speed (km/h)  [default: {defaults.SPEED:g}].")
 @click.option("--max-frequency", type=float, default=1000.0, show_default=True, help="Highest mode listed (Hz).")
+@click.option("--plot", "plot_dir", type=click.Path(file_okay=False),
+              help="Draw each listed mode's shape (axle line and wheels, rails, sleeper) as one PNG in this folder.")
 @json_option()
-def modes_coupled(config_file, rigid, from_state, model, friction, speed, max_frequency, as_json):
+def modes_coupled(config_file, rigid, from_state, model, friction, speed, max_frequency, plot_dir, as_json):
     """Eigenfrequencies, damping and contact shares of the vehicle-track system linearised in steady curving."""
     import math
 
@@ -205,7 +207,16 @@ def modes_coupled(config_file, rigid, from_state, model, friction, speed, max_fr
 
     study = study_from(config_file, {"study": {"model": model, "friction": friction, "speed": speed,
                                                "flexible": False if rigid else None}})
+    if plot_dir is not None:                     # the folder before the linearisation: a bad one costs no minutes
+        from pathlib import Path
+
+        if Path(plot_dir).exists() and not Path(plot_dir).is_dir():
+            raise click.BadParameter(f"{plot_dir} exists and is not a folder", param_hint="'--plot'")
     rep = coupled_report(study, from_state, max_frequency=max_frequency)
+    if plot_dir is not None:
+        from corrsim.figures.modes import write_mode_shapes
+
+        rep["figures"] = write_mode_shapes(rep, plot_dir)
     _result(rep, as_json, format_coupled)
 
 

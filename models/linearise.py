@@ -276,27 +276,109 @@ def mode_shapes(modes: LinearModes, groups: list, heading: float) -> list:
     ``heading`` (rad), + to the left as the track's y. Empty where the system has no wheelset1 or track1."""
     if "wheelset1 z" not in groups or not any(g.startswith("track1 ") for g in groups):
         return [{} for _ in range(modes.eigenvalues.size)]
-    wz = groups.index("wheelset1 z")
-    wx, wy = groups.index("wheelset1 x"), groups.index("wheelset1 y")
-    track = next(i for i, g in enumerate(groups) if g.startswith("track1 "))
-    c, s = np.cos(heading), np.sin(heading)
     out = []
     for r in range(modes.eigenvalues.size):
-        q = modes.eigenvectors[: modes.n_ode2, r]
-        values = {}
-        for name, group, offset, _ in SHAPE_POINTS:
-            if offset is not None:
-                values[name] = q[track + offset]
-            elif group.endswith(" z"):
-                values[name] = q[wz]
-            else:
-                values[name] = -s * q[wx] + c * q[wy]
+        values = _shape_values(modes.eigenvectors[: modes.n_ode2, r], groups, heading)
         ref = max(values.values(), key=abs)
         if abs(ref) == 0:
             out.append({})
             continue
         out.append({name: (float(abs(v / ref)), float(np.degrees(np.angle(v / ref)))) for name, v in values.items()})
     return out
+
+
+# stations (m) along the leading wheelset's axle at which its deformed centre line is read: the axle's length in
+# 0.1 m steps, the wheels' rim centres and the journals' ends among them (the reference wheelset's 2.28 m axle)
+AXLE_STATIONS = tuple(np.round(np.linspace(-1.14, 1.14, 23), 4)) + (-0.745, 0.745)
+AXLE_CORE = 0.05     # m: FE nodes within this of the axle's centre line stand for it (a bending section stays plane)
+
+
+def axle_lines(system, modes: LinearModes, groups: list, heading: float) -> list:
+    """Per mode, the leading wheelset's axle centre line displaced by the mode shape: at each of
+    :data:`AXLE_STATIONS` (m along the axle, + to the left) its vertical and longitudinal displacement in track
+    axes, complex, as (real, imaginary) pairs, in the same units as :func:`mode_shapes` (relative to the largest of
+    the shape's points, whose phase is 0). The line is the rigid motion (translation; roll and yaw from the
+    rotation increments, which a Lie-group node's velocity coordinates give in the body frame as its angular
+    velocity, omega_b / lambda, turned to ground by the frame's rotation and to the track at ``heading``) plus, for
+    a flexible (FFRF) wheelset, its modal displacements at the FE nodes near the centre line, turned from the body
+    frame the same way. Empty where the system has no wheelset1 or track1."""
+    import exudyn as exu
+
+    if "wheelset1 z" not in groups or not any(g.startswith("track1 ") for g in groups):
+        return [{} for _ in range(modes.eigenvalues.size)]
+    mbs = system.mbs
+    ws = system.vehicle.wheelsets[0]
+    index = {d: groups.index(f"wheelset1 {d}") for d in ("x", "y", "z", "roll", "spin/pitch", "yaw")}
+    c, s_ = np.cos(heading), np.sin(heading)
+    stations = np.array(sorted(set(AXLE_STATIONS)))
+    frame_rotation = np.asarray(mbs.GetNodeOutput(int(ws.node), exu.OutputVariableType.RotationMatrix)).reshape(3, 3)
+    bending = None
+    if ws.kind == "flexible":
+        obj = mbs.GetObject(ws.body)
+        frame, modal = (int(n) for n in obj["nodeNumbers"])
+        basis = np.asarray(obj["modeBasis"])                    # (3 n_nodes, n_modes), body frame
+        positions = np.asarray(obj["referencePositions"]).reshape(-1, 3)
+        rotation = np.asarray(mbs.GetNodeOutput(frame, exu.OutputVariableType.RotationMatrix)).reshape(3, 3)
+        # the axle lies along the body's y; a node of the core belongs to the nearest station
+        core = np.flatnonzero(np.hypot(positions[:, 0], positions[:, 2]) <= AXLE_CORE)
+        nearest = np.abs(positions[core, 1][:, None] - stations[None, :]).argmin(axis=1)
+        shapes = np.zeros((stations.size, 3, basis.shape[1]))
+        for j in range(stations.size):
+            nodes = core[nearest == j]
+            if nodes.size == 0:
+                raise ValueError(f"no FE node of the axle's core near y = {stations[j]} m")
+            rows = basis.reshape(-1, 3, basis.shape[1])[nodes]        # (nodes, 3, modes)
+            shapes[j] = rows.mean(axis=0)
+        first = mbs.GetNodeODE2Index(modal)
+        # body frame -> ground -> track axes (x along, y left, z up)
+        to_track = np.array([[c, s_, 0.0], [-s_, c, 0.0], [0.0, 0.0, 1.0]]) @ rotation
+        bending = (to_track @ shapes.transpose(1, 0, 2).reshape(3, -1)).reshape(3, stations.size, -1)
+        bending = (bending, first, basis.shape[1])
+    out = []
+    for r in range(modes.eigenvalues.size):
+        q = modes.eigenvectors[: modes.n_ode2, r]
+        ref = _shape_reference(q, groups, heading)
+        if ref == 0:
+            out.append({})
+            continue
+        along = c * q[index["x"]] + s_ * q[index["y"]]
+        v = modes.eigenvectors[modes.n_ode2:, r]
+        turn = frame_rotation @ (v[index["roll"]:index["roll"] + 3] / modes.eigenvalues[r])   # ground axes
+        roll = c * turn[0] + s_ * turn[1]                                # about the track's x
+        vertical = q[index["z"]] + roll * stations
+        longitudinal = along - turn[2] * stations
+        if bending is not None:
+            shape, first, n = bending
+            eta = q[first:first + n]
+            longitudinal = longitudinal + shape[0] @ eta
+            vertical = vertical + shape[2] @ eta
+        out.append({"y": [float(v) for v in stations],
+                    "vertical": [[float(v.real), float(v.imag)] for v in vertical / ref],
+                    "longitudinal": [[float(v.real), float(v.imag)] for v in longitudinal / ref]})
+    return out
+
+
+def _shape_reference(q: np.ndarray, groups: list, heading: float) -> complex:
+    """The complex value of the largest of a mode's :data:`SHAPE_POINTS` (0 where it has none): what
+    :func:`mode_shapes` and :func:`axle_lines` give their amplitudes and phases relative to."""
+    values = _shape_values(q, groups, heading)
+    return max(values.values(), key=abs) if values else 0
+
+
+def _shape_values(q: np.ndarray, groups: list, heading: float) -> dict:
+    wz = groups.index("wheelset1 z")
+    wx, wy = groups.index("wheelset1 x"), groups.index("wheelset1 y")
+    track = next(i for i, g in enumerate(groups) if g.startswith("track1 "))
+    c, s = np.cos(heading), np.sin(heading)
+    values = {}
+    for name, group, offset, _ in SHAPE_POINTS:
+        if offset is not None:
+            values[name] = q[track + offset]
+        elif group.endswith(" z"):
+            values[name] = q[wz]
+        else:
+            values[name] = -s * q[wx] + c * q[wy]
+    return values
 
 
 def phase_difference(a: float, b: float) -> float:

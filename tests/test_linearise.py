@@ -153,3 +153,37 @@ def test_p2_moves_wheelset_rails_and_sleeper_in_phase(coupled_rigid):
     worst, in_phase = vertical_in_phase(p2)
     assert in_phase, (p2["frequency"], p2["shape"])
     assert p2["shape"]["wheelset z"][0] > 0.5 and p2["shape"]["sleeper z"][0] > 0.2
+
+
+def test_the_drawn_axle_line_of_a_bending_mode_is_its_eigenvector(coupled_flexible, tmp_path):
+    """The flexible wheelset's first symmetric bending in the coupled system: its axle centre line (from the FE
+    mode basis and the eigenvector's modal coordinates) is symmetric about the axle's middle with one node (zero
+    crossing) between the middle and each wheel; the figure draws exactly that line (the drawn deformation is the
+    eigenvector's real part, scaled), so the drawn axle crosses zero where the mode shape does."""
+    from corrsim.figures.modes import axle_line, mode_file_name, mode_shape_figure, write_mode_shapes
+
+    def share(m):
+        return sum(e for g, e in m["energy"].items() if g.startswith("wheelset1 first symmetric bending"))
+
+    mode = max(coupled_flexible["modes"], key=share)
+    assert share(mode) > 0.3, (mode["frequency"], mode["label"])
+    y, vertical, longitudinal = axle_line(mode)
+    # the bending lies in the plane where the line moves most
+    part, panel = (vertical, 0) if np.abs(vertical).max() >= np.abs(longitudinal).max() else (longitudinal, 1)
+    line = np.real(part)
+    inner = np.abs(y) <= 0.745                         # between the wheels
+    crossings = y[inner][:-1][np.diff(np.sign(line[inner])) != 0]
+    assert len(crossings) == 2 and crossings[0] < 0 < crossings[1], (y[inner], line[inner])
+    assert abs(crossings[0] + crossings[1]) <= 0.11 and 0.15 <= crossings[1] <= 0.7      # symmetric, inboard
+    fig = mode_shape_figure(mode)
+    drawn = next(ln for ln in fig.axes[panel].get_lines() if ln.get_label() == "axle, the mode")
+    drawn_y = np.asarray(drawn.get_xdata())
+    drawn_z = np.asarray(drawn.get_ydata())
+    if panel == 0:                                     # the cross-section also shifts the line by the lateral motion
+        drawn_y = drawn_y - (drawn_y[0] - y[0])
+    np.testing.assert_allclose(drawn_y, y, atol=1e-12)
+    scale = np.abs(drawn_z).max() / np.abs(line).max()
+    np.testing.assert_allclose(drawn_z, scale * line, atol=1e-9 * np.abs(drawn_z).max())
+    paths = write_mode_shapes({"modes": [mode]}, tmp_path / "shapes")
+    assert [p.rsplit("/", 1)[1] for p in paths] == [mode_file_name(1, mode)]
+    assert f"{mode['frequency']:.1f}Hz" in paths[0]

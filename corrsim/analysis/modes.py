@@ -130,14 +130,16 @@ def mode_rows(study, lin: dict, modes=None, max_frequency: float = 1000.0) -> li
     """The oscillating modes (1 Hz to ``max_frequency``) of a linearisation (``modes``: another set of the same
     system's modes, e.g. with a varied track), sorted by frequency: frequency, damping, wavelength at the measured
     speed, contact shares, the kinetic energy per coordinate group and the leading wheelset's and its track's
-    displacements in the shape (:func:`models.linearise.mode_shapes`)."""
-    from models.linearise import coordinate_groups, modal_energy, mode_shapes
+    displacements in the shape (:func:`models.linearise.mode_shapes`) and its axle's centre line
+    (:func:`models.linearise.axle_lines`)."""
+    from models.linearise import axle_lines, coordinate_groups, modal_energy, mode_shapes
 
     modes = lin["modes"] if modes is None else modes
     groups = coordinate_groups(lin["system"])
     heading = float(study.layout.heading(lin["position"]))
     energy = modal_energy(modes, modes.mass, groups, heading)
     shapes = mode_shapes(modes, groups, heading)
+    axles = axle_lines(lin["system"], modes, groups, heading)
     rows = []
     for r in np.argsort(modes.frequency):
         lam = modes.eigenvalues[r]
@@ -153,7 +155,10 @@ def mode_rows(study, lin: dict, modes=None, max_frequency: float = 1000.0) -> li
                      "label": ", ".join(f"{g} {100 * e:.0f} %" for g, e in top if e >= 0.05),
                      "energy": {g: float(e) for g, e in energy[r].items() if e >= 0.01},
                      # the leading wheelset's and its track's displacements: (relative amplitude, phase deg)
-                     "shape": {k: [a, p] for k, (a, p) in shapes[r].items()}})
+                     "shape": {k: [a, p] for k, (a, p) in shapes[r].items()},
+                     # the leading wheelset's axle centre line in the shape: stations (m) and complex
+                     # vertical and longitudinal displacements, on the scale of "shape"
+                     "axle": axles[r]})
     return rows
 
 

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from corrsim.figures.modes import mode_shapes_figure
 from corrsim.figures.report import tf_figure, wavelength_axis, write_figure
 
 _STYLE = {0.2: "-", 0.3: "-.", 0.4: ":", 0.6: "--"}
@@ -160,15 +161,21 @@ def _group_of(name: str) -> str:
     return _GROUPS[6][0]
 
 
+def _shown_modes(modes: list, lowest: float) -> list:
+    """The modes of the leading wheelset's subsystem (at least :data:`corrsim.analysis.modes.MIN_OWN_ENERGY` of
+    their energy in the wheelset and its track) from ``lowest`` (Hz) up, in order."""
+    from corrsim.analysis.modes import MIN_OWN_ENERGY, own_energy
+
+    return [m for m in modes if m["frequency"] >= lowest and own_energy(m, 1) >= MIN_OWN_ENERGY]
+
+
 def modes_figure(modes: list, title: str, n: int = 8, ax=None):
     """Figs. 4.6-4.7 as the composition of the lowest ``n`` coupled modes above 30 Hz of the leading wheelset
     and its track (at least 30 % of their energy there): kinetic-energy shares of the wheelset (rigid motion,
     bending) and its track, per mode, with the mode's share in the wheelset's low-rail normal receptance. Draws on
     ``ax`` (a new figure when None); returns the figure."""
-    from corrsim.analysis.modes import MIN_OWN_ENERGY, own_energy
-
     plt = _plt()
-    shown = [m for m in modes if m["frequency"] >= 30.0 and own_energy(m, 1) >= MIN_OWN_ENERGY][:n]
+    shown = _shown_modes(modes, 30.0)[:n]
     if ax is None:
         fig, ax = plt.subplots(figsize=(9, 0.5 * len(shown) + 1.6))
     else:
@@ -298,6 +305,14 @@ def draw_all(out: Path, histories: dict, study_of, modes: dict, kalker: dict, tf
     paths["fig4_7_modes_flexible"] = write_figure(
         modes_figure(modes["flexible_mu0.6"], "fig. 4.7: coupled modes, flexible wheelsets, mu 0.6 (energy "
                      "composition)", n=12), out / "fig4_7_modes_flexible.png")
+    for name, key, n, what in (("fig4_6_mode_shapes", "rigid_mu0.6", 6, "rigid"),
+                               ("fig4_7_mode_shapes", "flexible_mu0.6", 6, "flexible")):
+        shown = [m for m in _shown_modes(modes[key], 30.0) if m.get("axle")][:n]
+        if shown:                  # the shapes (modes.json of this corrsim; an older one has compositions only)
+            paths[name] = write_figure(mode_shapes_figure(shown, f"fig. {name[3:6].replace('_', '.')}: coupled "
+                                                                 f"modes of the leading wheelset, {what} "
+                                                                 "wheelsets, mu 0.6, as shapes"),
+                                       out / f"{name}.png")
     for figure, position in zip(("4.8", "4.9", "4.10"), sorted(kalker)):
         name = f"fig{figure.replace('.', '_')}_kalker_{position:.0f}m"
         paths[name] = write_figure(kalker_figure(kalker[position], study_of, figure), out / f"{name}.png")
