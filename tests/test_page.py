@@ -70,8 +70,8 @@ def test_a_sweep_page_has_a_row_per_run_and_the_map(tmp_path):
     _png(tmp_path / "map.png")
     page = read_page(sweep_page(tmp_path))
     self_contained(page)
-    body = [r for r in page.rows[1:] if r and r[0].startswith("run")]          # the first row: the header
-    assert [r[0] for r in body] == ["run0", "run1", "run2", "run3"]
+    body = page.rows[1:]                               # the first row: the header
+    assert [r[0] for r in body] == ["1", "2", "3", "4"]
     assert body[2][-1] == "error: boom" and body[1][1:3] == ["0.3", "40"]
     assert sum(1 for t, k, v in page.attributes if t == "img" and k == "src") == 1
 

@@ -31,7 +31,8 @@ h1 { font-size: 1.6em; margin-bottom: 0.2em; }
 h2 { font-size: 1.25em; margin-top: 1.8em; border-bottom: 1px solid #ccc; padding-bottom: 0.2em; }
 p.lead { color: #555; margin-top: 0; }
 table { border-collapse: collapse; margin: 0.6em 0 1em; font-size: 0.92em; }
-th, td { border: 1px solid #d0d0d0; padding: 0.25em 0.6em; text-align: left; vertical-align: top; }
+th, td { border: 1px solid #d0d0d0; padding: 0.25em 0.6em; text-align: left; vertical-align: top;
+         overflow-wrap: break-word; }
 th { background: #f2f2f2; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; }
 .holds { background: #e3f4e1; } .fails { background: #fbe3e1; } .open { background: #f4f4f4; }
@@ -246,13 +247,14 @@ def sweep_page(sweep_dir) -> Path:
     runs = summary.get("runs") or []
     header = ("run", *parameters, "fastest band (cm)", "growth (dB per iteration)", "dominant (cm)", "status")
     rows = []
-    for r in runs:
-        rows.append((r.get("run", "-"), *(_number(r.get(k)) for k in parameters),
+    for k, r in enumerate(runs, 1):      # the runs' folder names spell every value: the columns do that here
+        rows.append((str(k), *(_number(r.get(name)) for name in parameters),
                      _number((r.get("fastest_band_wavelength") or math.nan) * 100, "", 3),
                      _number(r.get("fastest_band_growth_db"), "", 3),
                      _number((r.get("dominant_wavelength") or math.nan) * 100, "", 3),
                      "ok" if r.get("ok") else (r.get("error") or "failed")))
-    sections = [("The runs", table(rows, header, numeric=tuple(range(1, len(header) - 1))))]
+    sections = [("The runs", table(rows, header, numeric=tuple(range(0, len(header) - 1)))
+                 + "<p>Run k is the k-th folder that <code>sweep.json</code> lists.</p>")]
     if (folder / "map.png").is_file():
         sections.append(("The map", figure(folder / "map.png", "Each cell one run of the two swept parameters, "
                                            "coloured by the leading wheelset's fastest-growing wavelength and "
