@@ -97,3 +97,19 @@ def test_a_validation_page_gives_each_statement_its_verdict(tmp_path):
     classes = [v for t, k, v in page.attributes if t == "tr" and k == "class"]
     assert classes == ["holds", "fails", "open"]
     assert sum(1 for t, k, v in page.attributes if t == "img" and k == "src") == 2     # absolute and relative
+
+
+def test_a_moved_validation_directory_keeps_its_figures(tmp_path):
+    """summary.json stores the figures' absolute paths: in a moved directory the page finds them beside it."""
+    import shutil
+
+    from corrsim.figures.page import validation_page
+
+    before = tmp_path / "before"
+    before.mkdir()
+    _png(before / "fig4_11_tf.png")
+    (before / "summary.json").write_text(json.dumps({"statements": [], "holds": 0, "assessed": 0,
+                                                     "figures": {"fig4_11_tf": str(before / "fig4_11_tf.png")}}))
+    shutil.move(before, tmp_path / "after")
+    page = read_page(validation_page(tmp_path / "after"))
+    assert [v[:22] for t, k, v in page.attributes if t == "img" and k == "src"] == ["data:image/png;base64,"]

@@ -285,7 +285,12 @@ def validation_page(out_dir) -> Path:
         klass = {True: "holds", False: "fails"}.get(st.get("holds"), "open")
         body.append(f'<tr class="{klass}">' + "".join(f"<td>{_e(c)}</td>" for c in row) + "</tr>")
     body.append("</table>")
-    figures = "".join(figure(Path(path) if Path(path).is_absolute() else folder / path, name.replace("_", " "))
+    def located(path) -> Path:
+        """A figure where summary.json says, else beside it (a validation directory that was moved)."""
+        path = Path(path) if Path(path).is_absolute() else folder / path
+        return path if path.is_file() else folder / path.name
+
+    figures = "".join(figure(located(path), name.replace("_", " "))
                       for name, path in (summary.get("figures") or {}).items())
     lead = (f"{summary.get('holds')} of {summary.get('assessed')} assessed statements hold"
             + (" (quick: without the 40,000-passage study)" if summary.get("quick") else ""))
