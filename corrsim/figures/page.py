@@ -183,7 +183,11 @@ def run_page(run_dir) -> Path:
     if fastest:
         items.append(("fastest-growing band (TF)", f"{_number(fastest.get('wavelength', 0) * 100, 'cm', 3)}, "
                                                     f"{_number(fastest.get('growth_db_per_iteration'), 'dB', 3)}"))
-    sections = [("The study", table(study_rows)),
+    track_rows = [(k, _number(v, "", 6)) for k, v in config.to_dict()["track_model"].items()
+                  if k not in ("moving", "file", "rail_section") and isinstance(v, (int, float))]
+    track = ("<p>The moving track's parameters (SI units: kg, kg m², N/m, N s/m, N m/rad, m), as the run used "
+             "them:</p>" + table(track_rows)) if tm.moving and track_rows else ""
+    sections = [("The study", table(study_rows) + track),
                 ("What came out", _headline(items) + _band_table(summary))]
     plan_file = run.path / "plan.json"
     if plan_file.is_file():
