@@ -454,6 +454,18 @@ def test_report_writes_one_self_contained_page(finished_run):
     assert f"{summary['dominant_wavelength'] * 100:.3g} cm" in text
     for w, v in summary["wear_volume"].items():
         assert f"worn volume, wheelset {w}" in text and f"{v * 1e9:.4g} mm³" in text
+    assert "Passages to the grinding limit" not in text
+    # once corrsim plan has run, the page gives its answer and embeds its figure
+    plan = CliRunner().invoke(main, ["plan", str(out), "--limit", "level:-100", "--json"])
+    assert plan.exit_code == 0, plan.output
+    answer = json.loads(plan.stdout)
+    res = CliRunner().invoke(main, ["report", str(out), "--json"])
+    assert res.exit_code == 0, res.output
+    page = read_page(out / "report" / "report.html")
+    self_contained(page)
+    text = " ".join(page.text)
+    assert "Passages to the grinding limit" in text and answer["criterion"] in text and answer["method"] in text
+    assert len([v for t, k, v in page.attributes if t == "img" and k == "src"]) == len(images) + 1
 
 
 def test_a_two_by_two_sweep_report_gives_each_runs_fastest_band_and_the_map(small_config, tmp_path):
