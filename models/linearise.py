@@ -315,10 +315,9 @@ def axle_lines(system, modes: LinearModes, groups: list, heading: float) -> list
     bending = None
     if ws.kind == "flexible":
         obj = mbs.GetObject(ws.body)
-        frame, modal = (int(n) for n in obj["nodeNumbers"])
+        modal = int(obj["nodeNumbers"][1])          # [0] is the frame: ws.node
         basis = np.asarray(obj["modeBasis"])                    # (3 n_nodes, n_modes), body frame
         positions = np.asarray(obj["referencePositions"]).reshape(-1, 3)
-        rotation = np.asarray(mbs.GetNodeOutput(frame, exu.OutputVariableType.RotationMatrix)).reshape(3, 3)
         # the axle lies along the body's y; a node of the core belongs to the nearest station
         core = np.flatnonzero(np.hypot(positions[:, 0], positions[:, 2]) <= AXLE_CORE)
         nearest = np.abs(positions[core, 1][:, None] - stations[None, :]).argmin(axis=1)
@@ -331,7 +330,7 @@ def axle_lines(system, modes: LinearModes, groups: list, heading: float) -> list
             shapes[j] = rows.mean(axis=0)
         first = mbs.GetNodeODE2Index(modal)
         # body frame -> ground -> track axes (x along, y left, z up)
-        to_track = np.array([[c, s_, 0.0], [-s_, c, 0.0], [0.0, 0.0, 1.0]]) @ rotation
+        to_track = np.array([[c, s_, 0.0], [-s_, c, 0.0], [0.0, 0.0, 1.0]]) @ frame_rotation
         bending = (to_track @ shapes.transpose(1, 0, 2).reshape(3, -1)).reshape(3, stations.size, -1)
         bending = (bending, first, basis.shape[1])
     out = []

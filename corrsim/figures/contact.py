@@ -7,13 +7,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from corrsim.figures.canvas import figure_axes
+
 
 def _axes(ax):
-    if ax is not None:
-        return ax
-    import matplotlib.pyplot as plt
-
-    return plt.subplots()[1]     # a new figure
+    return figure_axes(ax, None)[1]
 
 
 def contact_table_figure(table, ax=None):

@@ -15,6 +15,8 @@ import math
 
 import numpy as np
 
+from corrsim.figures.canvas import figure_axes
+
 WHEEL_RADIUS = 0.4125      # m, the drawn wheels (the reference wheel's nominal rolling radius)
 WHEEL_Y = 0.745            # m, the wheels' rim centres on the axle
 RAIL_Y = 0.75              # m, the rails' running circles (half the rail distance)
@@ -64,12 +66,9 @@ def mode_shape_figure(mode: dict, axes=None, title: str | None = None):
     line, wheels, rails, sleeper) and in plan (longitudinal: axle line and wheels). ``axes``: two axes, or None
     for a new figure; the title gives the frequency, damping and the largest energy shares. Returns the
     figure."""
-    import matplotlib.pyplot as plt
 
     own = axes is None
-    if own:
-        fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
-    fig = axes[0].figure
+    fig, axes = figure_axes(axes, (11, 4.2), 1, 2)
     section, plan = axes
     shape = mode.get("shape") or {}
     line = axle_line(mode)
@@ -164,7 +163,7 @@ def write_mode_shapes(report: dict, folder) -> list:
     from pathlib import Path
 
     from corrsim.errors import ConfigError
-    from corrsim.figures.report import write_figure
+    from corrsim.figures.canvas import write_figure
 
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():

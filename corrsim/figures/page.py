@@ -10,12 +10,10 @@ from __future__ import annotations
 
 import base64
 import html
-import json
 import math
 from pathlib import Path
 from string import Template
 
-from corrsim.errors import ConfigError
 from corrsim.store import atomic_write_text
 
 _PAGE = Template("""<!DOCTYPE html>
@@ -101,13 +99,11 @@ def page(title: str, lead: str, sections: list) -> str:
 
 
 def _read_json(path: Path, what: str) -> dict:
-    try:
-        data = json.loads(Path(path).read_text())
-    except (OSError, ValueError) as exc:
-        raise ConfigError(f"{path}: cannot read the {what} ({exc})") from None
-    if not isinstance(data, dict):
-        raise ConfigError(f"{path}: the {what} is not a JSON object")
-    return data
+    """A JSON object of the directory, through the project's one checked reader (a damaged, oversized or special
+    file is one error line)."""
+    from corrsim.record.rundir import read_checked_json
+
+    return read_checked_json(path, name=f"the {what} {path}")
 
 
 def _headline(items: list) -> str:

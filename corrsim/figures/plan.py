@@ -6,17 +6,15 @@ from pathlib import Path
 
 import numpy as np
 
+from corrsim.figures.canvas import figure_axes
+
 
 def plan_figure(result: dict, ax=None):
     """The figure of a plan (``plan.json``'s content): for one run, the criterion's measure per iteration, the
     fit (if extrapolated) up to the crossing, the limit; for a sweep, the passages to the limit per run. Draws on
     ``ax`` (a new figure when None); returns the figure."""
-    import matplotlib.pyplot as plt
 
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(7, 4.2))
-    else:
-        fig = ax.figure
+    fig, ax = figure_axes(ax, (7, 4.2))
     if "rows" in result:
         labels = [",".join(f"{k}={r[k]:g}" for k in ("friction", "speed", "passes_per_iteration", "seed")
                            if k in r and isinstance(r[k], (int, float))) or Path(r["run"]).name for r in result["rows"]]

@@ -16,35 +16,9 @@ import numpy as np
 
 from corrsim.analysis.run_report import RunReport, run_report
 from corrsim.errors import ConfigError
+from corrsim.figures.canvas import figure_axes, save_figure, wavelength_axis, write_figure
 from corrsim.record.rundir import RunDirectory
 from corrsim.store import atomic_write_json
-
-
-def save_figure(fig, path: Path) -> None:
-    """Write a matplotlib figure as a PNG (120 dpi), atomically."""
-    from corrsim.store import atomic_write
-
-    atomic_write(path, lambda fh: fig.savefig(fh, dpi=120, format="png"))
-
-
-def write_figure(fig, path: Path) -> Path:
-    """Write a figure that a ``*_figure`` function drew (:func:`save_figure`), close it, return ``path``."""
-    import matplotlib.pyplot as plt
-
-    save_figure(fig, path)
-    plt.close(fig)
-    return path
-
-
-def wavelength_axis(ax) -> None:
-    """Readable cm ticks on a log wavelength axis, long wavelengths on the left (as in the thesis)."""
-    from matplotlib.ticker import NullFormatter
-
-    ticks = [2, 3.15, 5, 8, 12.5, 20, 31.5, 50]
-    ax.set_xticks(ticks)
-    ax.set_xticklabels([f"{t:g}" for t in ticks])
-    ax.xaxis.set_minor_formatter(NullFormatter())
-    ax.invert_xaxis()
 
 
 def tf_figure(path: Path, curves: list, title: str, annotate: bool = False) -> Path:
@@ -110,7 +84,7 @@ def class_growth_figure(growth: dict, ax=None):
     def arr(values):
         return np.array([np.nan if v is None else v for v in values])
 
-    fig, ax = _axes(ax, (7, 4.5))
+    fig, ax = figure_axes(ax, (7, 4.5))
     rows = np.array([arr(v) for v in growth["classes_db_per_iteration"].values()])
     with np.errstate(invalid="ignore"), warnings.catch_warnings():     # a band without content stays blank
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -135,20 +109,10 @@ def class_growth_figure(growth: dict, ax=None):
     return fig
 
 
-def _axes(ax, figsize):
-    """The axes to draw on and the figure that owns them: a new figure when ``ax`` is None."""
-    import matplotlib.pyplot as plt
-
-    if ax is None:
-        fig, ax = plt.subplots(figsize=figsize)
-        return fig, ax
-    return ax.figure, ax
-
-
 def rail_surface_figure(report: RunReport, ax=None):
     """The rail roughness the wheels roll on along the running band after 0, 1/4, 1/2, 3/4 and all iterations,
     offset like the thesis' fig. 4.16a; the ramps (not in the spectra) shaded. Returns the figure."""
-    fig, ax = _axes(ax, (9, 5))
+    fig, ax = figure_axes(ax, (9, 5))
     spread = max(np.ptp(line) for _, line in report.rail_lines.values())
     for j, (k, (x, line)) in enumerate(report.rail_lines.items()):
         ax.plot(x, (line - line.mean()) * 1e6 + j * spread * 1e6, lw=0.6,
@@ -166,7 +130,7 @@ def rail_surface_figure(report: RunReport, ax=None):
 
 def spectra_figure(report: RunReport, ax=None):
     """1/3-octave roughness levels, initial and final, with the ISO 3095 limit. Returns the figure."""
-    fig, ax = _axes(ax, (7, 4.5))
+    fig, ax = figure_axes(ax, (7, 4.5))
     summary = report.summary
     if summary.get("band_levels"):
         wl = np.array([b["wavelength"] for b in summary["band_levels"]])
@@ -188,7 +152,7 @@ def spectra_figure(report: RunReport, ax=None):
 def class_transfer_figure(report: RunReport, ax=None):
     """Each traffic class's own transfer function |H| per passage (its wear, not weighted by its share); solid
     the leading wheelset, dashed the others. Returns the figure."""
-    fig, ax = _axes(ax, (7, 4.5))
+    fig, ax = figure_axes(ax, (7, 4.5))
     names = sorted({name for name, _ in report.class_transfer})
     for (name, w), (wl, mag) in report.class_transfer.items():
         ax.loglog(wl * 100, mag, color=f"C{names.index(name)}", ls="-" if w == "1" else "--",
@@ -206,12 +170,7 @@ def class_transfer_figure(report: RunReport, ax=None):
 def wear_figure(report: RunReport, axes=None):
     """Worn volume per wheelset over the section, and the last iteration's mean wear depth per passage across the
     rail head. ``axes``: two axes, or None for a new figure. Returns the figure."""
-    import matplotlib.pyplot as plt
-
-    if axes is None:
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
-    else:
-        (a1, a2), fig = axes, axes[0].figure
+    fig, (a1, a2) = figure_axes(axes, (10, 4), 1, 2)
     volumes = report.summary.get("wear_volume", {})
     a1.bar([f"wheelset {w}" for w in volumes], [v * 1e9 for v in volumes.values()])
     a1.set_ylabel("worn volume over the section (mm^3)")

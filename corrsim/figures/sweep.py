@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from corrsim.figures.canvas import figure_axes
+
 # wavelengths (m) marked on the colour scale: the thesis' dominant 4 cm after 40,000 passages, and the measured
 # corrugation of its section 4.1 (5 and 10 cm; earlier campaigns 4.5-5 and 8 cm)
 MARKED_WAVELENGTHS = {0.04: "thesis 4 cm", 0.05: "field 5 cm", 0.08: "field 8 cm", 0.10: "field 10 cm"}
@@ -26,7 +28,6 @@ def sweep_map_figure(summary: dict, ax=None):
     leading wheelset's fastest-growing wavelength (log scale, the thesis' and the field's wavelengths marked on
     the colour bar) and labelled with it and its growth per iteration (dB); failed or missing runs blank. Draws on
     ``ax`` (a new figure when None); returns the figure."""
-    import matplotlib.pyplot as plt
     from matplotlib.colors import LogNorm
 
     xname, yname = summary["parameters"]
@@ -38,10 +39,7 @@ def sweep_map_figure(summary: dict, ax=None):
         if r.get(xname) in xs and r.get(yname) in ys:
             i, j = ys.index(r[yname]), xs.index(r[xname])
             wavelength[i, j], growth[i, j] = r["fastest_band_wavelength"], r["fastest_band_growth_db"]
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(7.5, 5.2))
-    else:
-        fig = ax.figure
+    fig, ax = figure_axes(ax, (7.5, 5.2))
     norm = LogNorm(vmin=0.02, vmax=0.32)
     image = ax.imshow(wavelength, origin="lower", cmap="viridis", norm=norm, aspect="auto")
     from matplotlib.patches import Rectangle

@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from corrsim.figures.modes import mode_shapes_figure
-from corrsim.figures.report import tf_figure, wavelength_axis, write_figure
+from corrsim.figures.canvas import figure_axes, wavelength_axis, write_figure
+from corrsim.figures.report import tf_figure
 
 _STYLE = {0.2: "-", 0.3: "-.", 0.4: ":", 0.6: "--"}
 
@@ -50,15 +51,6 @@ def curving_figures(out: Path, histories: dict, study, steady: dict | None = Non
             "fig4_5_yaw": write_figure(yaw_figure(histories, study, steady), out / "fig4_5_yaw.png")}
 
 
-def _figure(ax, nrows: int, ncols: int, figsize, **kwargs):
-    """The axes to draw on (a new figure's when ``ax`` is None) and their figure."""
-    if ax is None:
-        fig, ax = _plt().subplots(nrows, ncols, figsize=figsize, **kwargs)
-        return fig, ax
-    first = np.asarray(ax, dtype=object).flat[0]
-    return first.figure, ax
-
-
 def _finish(fig, axes, title: str) -> None:
     """Grid every panel; the title over the figure (several panels) or over its one panel; tight layout."""
     panels = list(np.asarray(axes, dtype=object).flat)
@@ -76,7 +68,7 @@ def forces_figure(histories: dict, study, axes=None):
     (top) and trailing axle, for each friction of ``histories`` ({mu: run-in contact history}). ``axes``: 2 x 2
     axes or None; returns the figure."""
     sides = _sides(study)
-    fig, axes = _figure(axes, 2, 2, (11, 7), sharex=True)
+    fig, axes = figure_axes(axes, (11, 7), 2, 2, sharex=True)
     for row, w in enumerate((1, 2)):
         for mu, h in histories.items():
             for rail, colour in (("low", "C0"), ("high", "C3")):
@@ -96,7 +88,7 @@ def forces_figure(histories: dict, study, axes=None):
 def creepages_figure(histories: dict, study, axes=None):
     """Fig. 4.3: longitudinal and lateral creepage on the low rail along the track. ``axes``: two axes or None;
     returns the figure."""
-    fig, axes = _figure(axes, 1, 2, (11, 4))
+    fig, axes = figure_axes(axes, (11, 4), 1, 2)
     for mu, colour, word, r in _low_rail(histories, _sides(study)["low"]):
         axes[0].plot(r.s, r.xi, _STYLE[mu], color=colour, lw=0.8, label=f"mu {mu} {word}")
         axes[1].plot(r.s, r.eta, _STYLE[mu], color=colour, lw=0.8, label=f"mu {mu} {word}")
@@ -111,7 +103,7 @@ def creepages_figure(histories: dict, study, axes=None):
 
 def contact_position_figure(histories: dict, study, ax=None):
     """Fig. 4.4: the contact point's position across the low rail along the track; returns the figure."""
-    fig, ax = _figure(ax, 1, 1, (7, 4))
+    fig, ax = figure_axes(ax, (7, 4))
     for mu, colour, word, r in _low_rail(histories, _sides(study)["low"]):
         ax.plot(r.s, r.u * 1e3, _STYLE[mu], color=colour, lw=0.8, label=f"mu {mu} {word}")
     ax.set_xlabel("track position (m)")
@@ -125,7 +117,7 @@ def yaw_figure(histories: dict, study, steady: dict | None = None, ax=None):
     """Fig. 4.5: the under-steering yaw of the leading bogie's wheelsets along the track, with the bogie
     frame's at the end of the run-in (``steady``); returns the figure."""
     turn = 1.0 if study.config.track.direction == "left" else -1.0
-    fig, ax = _figure(ax, 1, 1, (7, 4))
+    fig, ax = figure_axes(ax, (7, 4))
     for mu, colour, word, r in _low_rail(histories, _sides(study)["low"]):
         ax.plot(r.s, -turn * r.yaw * 1e3, _STYLE[mu], color=colour, lw=0.8, label=f"mu {mu} wheelset {word}")
     for mu in histories:
@@ -174,12 +166,9 @@ def modes_figure(modes: list, title: str, n: int = 8, ax=None):
     and its track (at least 30 % of their energy there): kinetic-energy shares of the wheelset (rigid motion,
     bending) and its track, per mode, with the mode's share in the wheelset's low-rail normal receptance. Draws on
     ``ax`` (a new figure when None); returns the figure."""
-    plt = _plt()
+    _plt()                 # the Agg backend
     shown = _shown_modes(modes, 30.0)[:n]
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(9, 0.5 * len(shown) + 1.6))
-    else:
-        fig = ax.figure
+    fig, ax = figure_axes(ax, (9, 0.5 * len(shown) + 1.6))
     for i, m in enumerate(shown):
         parts = {}
         for g, e in m["energy"].items():
@@ -206,12 +195,9 @@ def kalker_figure(result: dict, study, figure: str, axes=None):
     """Figs. 4.8-4.10: (a) pressure integrated along the rolling direction, Kalker on the true surfaces against
     the dynamics' Hertz ellipse(s), the rail profile outlined; (b) wear depth of one passage across the rail.
     ``axes``: two axes, or None for a new figure; returns the figure."""
-    plt = _plt()
+    _plt()                 # the Agg backend
     u = result["u"] * 1e3
-    if axes is None:
-        fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
-    else:
-        (a, b), fig = axes, axes[0].figure
+    fig, (a, b) = figure_axes(axes, (11, 4), 1, 2)
     a.plot(u, result["q_kalker"] / 1e3, "C0-", label="Kalker (variational, 1 mm grid)")
     a.plot(u, result["q_hertz"] / 1e3, "C3--", label="Hertz (dynamics)")
     a.set_xlabel("rail profile coordinate u (mm, + field side)")
@@ -252,11 +238,8 @@ def long_term_figures(out: Path, long_term: dict) -> dict:
 def translation_figure(long_term: dict, ax=None):
     """Fig. 4.16: the shift of the dominant band per iteration (mm, + travelling direction). Draws on ``ax`` (a
     new figure when None); returns the figure."""
-    plt = _plt()
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(7, 3.5))
-    else:
-        fig = ax.figure
+    _plt()                 # the Agg backend
+    fig, ax = figure_axes(ax, (7, 3.5))
     shifts = np.asarray(long_term["shifts"]) * 1e3
     ax.bar(np.arange(1, shifts.size + 1), shifts)
     ax.axhline(0.0, color="k", lw=0.6)

@@ -22,7 +22,7 @@ import time
 import numpy as np
 
 from corrsim.analysis.growth import class_growth, final_summary
-from corrsim.analysis.spectra import band_mean, band_u, rail_line, spectra
+from corrsim.analysis.spectra import band_mean, rail_line, spectra
 from corrsim.errors import ConfigError
 from corrsim.record.results import IterationResult, load_results
 from corrsim.record.rundir import RunDirectory
@@ -255,8 +255,6 @@ def run_iteration(study: Study, run: RunDirectory, manifest: dict, k: int, side:
     mix, every class runs its continuation and re-evaluation on the same rail, and the rail update is the
     share-weighted sum of their wear times the passages per iteration (a single class: exactly the study). With
     a process pool the classes run in parallel, one per worker."""
-    import pandas as pd
-
     config = study.config
     it_dir = run.iteration(k)
     if it_dir.exists():
@@ -271,7 +269,6 @@ def run_iteration(study: Study, run: RunDirectory, manifest: dict, k: int, side:
     per_wheelset, per_class, all_jobs, speeds, extents = {}, {}, [], {}, {}
     t_dyn = t_re = 0.0
     band = None
-    sec = config.section
     legs = traffic_legs(study, run, manifest)
     done = {}
     if len(legs) > 1 and pool is not None:
@@ -292,8 +289,7 @@ def run_iteration(study: Study, run: RunDirectory, manifest: dict, k: int, side:
                               f"{list(config.contact.wheelsets)} in the section"
                               + ("" if leg.name is None else f" (traffic class {leg.name!r})"))
         if band is None:                 # the running band of the (first class's) leading wheelset
-            band = band_u(pd.read_parquet(out / "contacts.parquet"), SIDES[side], min(config.contact.wheelsets),
-                          sec.start, sec.start + sec.length)
+            band = passage.band_u
         mine = passage_wear(jobs, rail.wear[side].shape)
         for w, d in mine.items():
             per_wheelset.setdefault(w, np.zeros_like(rail.wear[side]))

@@ -10,7 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
+from corrsim.analysis.spectra import band_u
 from corrsim.record.rundir import RunDirectory
+from corrsim.study.study import SIDES
 
 
 @dataclass(frozen=True)
@@ -48,11 +50,14 @@ def traffic_legs(study, run: RunDirectory, manifest: dict) -> list:
 @dataclass(frozen=True)
 class LegPassage:
     """What a leg's passage gave: the re-evaluation's results (:class:`corrsim.run.reevaluation.JobResult`, by
-    wheelset and piece), the dynamics' wall time and what the re-evaluation added after it (s)."""
+    wheelset and piece), the dynamics' wall time and what the re-evaluation added after it (s), and the running
+    band of its leading studied wheelset on the studied rail (``band_u``, m across the head: where its contacts
+    lay over the section, :func:`corrsim.analysis.spectra.band_u`)."""
 
     jobs: list
     dynamics_s: float
     reevaluation_s: float
+    band_u: float
 
 
 def run_leg(leg: Leg, rail, side: int, out: Path, surface: Path, pool=None, in_flight: int = 1) -> LegPassage:
@@ -75,7 +80,11 @@ def run_leg(leg: Leg, rail, side: int, out: Path, surface: Path, pool=None, in_f
     contacts = pd.read_parquet(Path(out) / "contacts.parquet")
     t0 = time.perf_counter()
     jobs = stream.finish(contacts)
-    return LegPassage(jobs, dynamics_s, time.perf_counter() - t0)
+    reevaluation_s = time.perf_counter() - t0
+    config = leg.study.config
+    sec = config.section
+    band = band_u(contacts, SIDES[side], min(config.contact.wheelsets), sec.start, sec.start + sec.length)
+    return LegPassage(jobs, dynamics_s, reevaluation_s, band)
 
 
 def leg_job(leg: Leg, rail_file: Path, surface: Path, out: Path, side: int) -> dict:

@@ -40,7 +40,7 @@ def _plan(path: Path, criterion: Criterion, fit_last: int, passages_per_day: flo
     else:
         result = plan_run(path, criterion, fit_last, passages_per_day).to_dict()
     from corrsim.figures.plan import plan_figure
-    from corrsim.figures.report import write_figure
+    from corrsim.figures.canvas import write_figure
 
     result["figure"] = str(write_figure(plan_figure(result), path / "plan.png"))
     atomic_write_json(path / "plan.json", result)

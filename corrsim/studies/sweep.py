@@ -273,7 +273,7 @@ def sweep_report(path) -> dict:
         summary = summarise_sweep(path)
         summary["map"] = None
         if len(summary["parameters"]) == 2 and any(r["ok"] for r in summary["runs"]):
-            from corrsim.figures.report import write_figure
+            from corrsim.figures.canvas import write_figure
             from corrsim.figures.sweep import sweep_map_figure
 
             summary["map"] = str(write_figure(sweep_map_figure(summary), path / "map.png"))
