@@ -124,7 +124,9 @@ class ContactRecorder:
         el = self.element
         # the accepted state at t: the first Runge-Kutta stage of the coming step evaluates exactly this state,
         # so it takes this evaluation from the element's cache and the sample costs nothing extra (without it
-        # the sample would show the last stage of the previous step, y_n + h k3 instead of y_n)
+        # the sample would show the last stage of the previous step, y_n + h k3 instead of y_n); velocity Verlet
+        # evaluates its forces at the half step's velocity, so here the sample costs one evaluation of its own
+        # and shows the accepted velocities, not those
         el.evaluate(t)
         pos, axle = el.wheel_position, el.wheel_axle            # track axes, from the last evaluation
         arc = self.wheelset_arcs()

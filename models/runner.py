@@ -165,11 +165,19 @@ def dynamics_failure(mbs, element, exc: BaseException, centre_offset: float = 0.
     return DynamicsError(f"the dynamics failed: {cause}")
 
 
+# Exudyn's name of each explicit integrator a study may use (corrsim.study.schema.DynamicsConfig)
+EXUDYN_INTEGRATORS = {"verlet": "VelocityVerlet", "rk44": "RK44"}
+
+
 def solve_explicit(mbs, end_time: float, step: float, sensor_period: float | None = None,
-                   start_time: float = 0.0) -> None:
-    """Integrate an assembled system with RK44 (the wheel-rail loads need an explicit method) from
-    ``start_time`` to ``end_time`` (s) in steps of ``step``."""
+                   start_time: float = 0.0, integrator: str = "rk44") -> None:
+    """Integrate an assembled system with an explicit method (the wheel-rail loads are user functions of the
+    state, which an implicit method would differentiate numerically) from ``start_time`` to ``end_time`` (s) in
+    steps of ``step``: ``integrator`` "rk44" (classical Runge-Kutta) or "verlet" (Exudyn's velocity Verlet)."""
     import exudyn as exu
+
+    if integrator not in EXUDYN_INTEGRATORS:
+        raise ValueError(f"unknown integrator {integrator!r}")
 
     # Exudyn's solver starts from the initial configuration: make it the current state, so a second call on
     # the same system continues where the first ended instead of restarting from t = 0's state
@@ -182,8 +190,9 @@ def solve_explicit(mbs, end_time: float, step: float, sensor_period: float | Non
     sim.timeIntegration.endTime = end_time
     sim.timeIntegration.verboseMode = 0
     # Exudyn's default evaluates the right-hand side once more after each step only to report end-of-step
-    # accelerations (5 evaluations per RK44 step instead of 4); nothing here reads accelerations, and positions
-    # and velocities are bit for bit the same without it
+    # accelerations (5 evaluations per RK44 step instead of 4; after a Verlet step Exudyn's part of one again,
+    # 18 % of the step); nothing here reads accelerations, and positions and velocities are bit for bit the same
+    # without it (for both: Verlet carries its own accelerations from step to step)
     sim.timeIntegration.explicit.computeEndOfStepAccelerations = False
     sim.solution.file.write = False
     if sensor_period is not None:
@@ -192,7 +201,7 @@ def solve_explicit(mbs, end_time: float, step: float, sensor_period: float | Non
     previous = exu.config.printToConsole
     exu.config.printToConsole = False
     try:
-        exu.SolveDynamic(mbs, sim, solverType=exu.DynamicSolverType.RK44)
+        exu.SolveDynamic(mbs, sim, solverType=getattr(exu.DynamicSolverType, EXUDYN_INTEGRATORS[integrator]))
     finally:
         exu.config.printToConsole = previous
 

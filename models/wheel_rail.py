@@ -23,13 +23,14 @@ at zero force):
 Frames: the track frame of each wheelset (x forward along the track, y left, z up, origin on the centre line at
 top-of-rail height); the moving track model's rail displacements are subtracted from the wheel's pose, and the
 forces act on the wheel markers at the contact points (lever arms from the marker, including the lead).
-The loads are evaluated at every Runge-Kutta stage and reach Exudyn as generalized forces through one force user
+The loads are evaluated at every evaluation of the integrator (each Runge-Kutta stage, each Verlet step) and reach Exudyn as generalized forces through one force user
 function over the wheelsets' and the moving tracks' nodes (:meth:`WheelRailElement._load_object`). The wheel
 states are computed from the bodies' coordinates (:mod:`models.modal_wheels`, the kinematics of Exudyn's ring
 markers), so the contact sees a flexible (FFRF) wheel's own motion including the deformation modes; the rigid
 wheelsets' states come from their nodes by the same kinematics without modes (other wheel markers: Exudyn's
-marker outputs and force and torque loads). Integrate with an explicit method (RK44; the study's
-``dynamics.time_step``, 6e-5 s, is bound by the stability of the rail head's creep-damped lateral motion).
+marker outputs and force and torque loads). Integrate with an explicit method (velocity Verlet or RK44; the
+study's step, 4e-5 or 6e-5 s at 30 km/h, is bound by the stability of the rail head's creep-damped lateral motion,
+:class:`corrsim.study.schema.DynamicsConfig`).
 Verified against Klingel's kinematic oscillation of a free conical wheelset and against
 :class:`contact.geometry.ContactGeometry` at rigid-contact poses (tests/test_wheel_rail.py).
 

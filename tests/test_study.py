@@ -253,6 +253,8 @@ def test_canted_profile_file_is_used_without_inclination(profiles_dir):
     ('[mesh]\nnu = 90\n', "reaches beyond profiles.rail_left"),
     ('[profiles]\nnominal_radius = 0.46\n', "flexible (FE) wheelset"),
     ('[roughness]\nkind = "file"\nfile = "bad.csv"\n', "bad.csv"),
+    ('[dynamics]\nintegrator = "euler"\n', "dynamics.integrator must be one of verlet, rk44"),
+    ('[dynamics]\ntime_step = 1e-6\n', "dynamics.time_step must be 0"),
 ])
 def test_bad_study_input_writes_nothing(tmp_path, toml, message):
     from cli import main
@@ -385,3 +387,23 @@ def test_the_moving_track_takes_its_rail_section_from_the_study_rails(tmp_path, 
     path = tmp_path / "config.toml"
     path.write_text(text := uic.config.to_toml())
     assert "rail_height = 0.172" in text and load_config(path).track_model == uic.config.track_model
+
+
+def test_the_time_step_follows_the_integrator_and_the_speed():
+    """Not given, the step is the integrator's stable one at the run's speed: it scales with the speed, as the
+    creep damping that bounds it falls as 1 / V (test_wheel_rail.test_each_integrator_is_steady_below_its_step);
+    a traffic class at another speed takes its own; a step given is kept; the time step of a config.toml written
+    before [dynamics] (under [study]) was RK44's and stays with it."""
+    from corrsim.study.config import class_config
+    from corrsim.study.schema import TrafficClass
+
+    config = load_config()
+    assert config.dynamics.integrator == "rk44" and config.dynamics.time_step == 0
+    assert config.dynamics.step_at(30.0) == pytest.approx(6e-5, rel=1e-12)
+    assert config.dynamics.step_at(15.0) == pytest.approx(3e-5, rel=1e-12)
+    assert load_config(None, {"dynamics": {"integrator": "verlet"}}).dynamics.step_at(30.0) == pytest.approx(4e-5)
+    assert load_config(None, {"dynamics": {"time_step": 3e-5}}).dynamics.step_at(15.0) == 3e-5
+    slow = class_config(config, TrafficClass(name="slow", share=0.5, speed=15.0))
+    assert slow.dynamics.step_at(slow.study.speed) == pytest.approx(3e-5, rel=1e-12)
+    legacy = load_config(None, {"study": {"time_step": 6e-5}})
+    assert (legacy.dynamics.integrator, legacy.dynamics.time_step) == ("rk44", 6e-5)

@@ -289,6 +289,62 @@ def test_wheelset_on_the_moving_track_deflects_it_statically():
         assert rail[side][0] == pytest.approx(u[y], rel=0.03, abs=2e-8)
 
 
+def _loaded_wheelset_on_moving_track(integrator, step, axle_load, speed, t_end=0.3):
+    """A rigid wheelset carrying ``axle_load`` (N) rolling at ``speed`` (m/s) on the straight moving track,
+    integrated with ``integrator`` in steps of ``step`` (s): the largest lateral creepage (-), the mean rail
+    displacements (m, (2, 3)) and the mean vertical wheel forces (N) over the last 0.1 s."""
+    from models.track_model import TrackParameters
+
+    geo = ContactGeometry(TrackSetup())
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    ws = add_rigid_wheelset(mbs, 800.0, (400.0, 50.0, 400.0), WheelsetGeometry(), [0.0, 0.0, geo.solve(0.0).vertical],
+                            velocity=(speed, 0.0, 0.0), angular_velocity=(0.0, speed / 0.4125, 0.0))
+    element = WheelRailElement(mbs, [ws], geo.setup, speed, 0.6, track_parameters=TrackParameters())
+    centre = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=ws.node))
+    mbs.AddLoad(eii.LoadForceVector(markerNumber=centre, loadVector=[0.0, 0.0, -axle_load]))
+    eta = CONTACT_FIELDS.index("eta")
+    history = []
+    mbs.SetPreStepUserFunction(lambda mbs, t: history.append(
+        (np.abs(element.contact[:, :, eta]).max(), element.rail.copy(), element.force_track[:, 2].copy())) or True)
+    mbs.Assemble()
+    solve_explicit(mbs, t_end, step, integrator=integrator)
+    last = history[-int(round(0.1 / step)):]
+    return (max(h[0] for h in last), np.mean([h[1] for h in last], axis=0), np.mean([h[2] for h in last], axis=0))
+
+
+@pytest.mark.parametrize("integrator, step, axle_load, speed, steady", [
+    ("verlet", 4e-5, 110e3, 8.0, True),       # the default at 30 km/h
+    ("verlet", 4e-5, 130e3, 8.0, False),
+    ("verlet", 5e-5, 100e3, 8.0, False),
+    ("rk44", 6e-5, 100e3, 8.0, True),         # the default before 2026-12-24
+    ("rk44", 6e-5, 120e3, 8.0, False),
+    ("verlet", 2e-5, 100e3, 4.0, True),       # half the speed: the creep damping doubles, half the step
+    ("verlet", 4e-5, 100e3, 4.0, False),
+])
+def test_each_integrator_is_steady_below_its_step(integrator, step, axle_load, speed, steady):
+    """The stable steps of corrsim.study.schema.DynamicsConfig: the rail head's lateral motion under a wheel,
+    damped by unsaturated lateral creep (f22 / V), is the stiffest real eigenvalue of the moving track. Below the
+    integrator's bound a loaded wheelset on the straight track rolls steadily (lateral creepage below 1e-5: its
+    steady value is 4e-7); above it the creepage goes into a limit cycle (1e-3 and more). The bound falls with
+    the load and rises with the speed."""
+    creepage, _, _ = _loaded_wheelset_on_moving_track(integrator, step, axle_load, speed)
+    if steady:
+        assert creepage < 1e-5
+    else:
+        assert creepage > 1e-4
+
+
+def test_verlet_at_its_step_gives_the_statics_of_rk44_at_a_fine_step():
+    """Velocity Verlet at the default step and RK44 at 2.5e-5 s (well below its bound) give the same steady
+    rail displacements (to 1e-4 of the largest) and wheel loads (to 1e-4 relative): the first-order error of
+    Verlet's velocity-dependent forces vanishes where the motion is steady."""
+    _, rail_verlet, load_verlet = _loaded_wheelset_on_moving_track("verlet", 4e-5, 100e3, 8.0)
+    _, rail_rk, load_rk = _loaded_wheelset_on_moving_track("rk44", 2.5e-5, 100e3, 8.0)
+    np.testing.assert_allclose(rail_verlet, rail_rk, rtol=0, atol=1e-4 * np.abs(rail_rk).max())
+    np.testing.assert_allclose(load_verlet, load_rk, rtol=1e-4)
+
+
 def test_curved_track_frame_is_consistent():
     # the same wheelset state relative to the track gives the same forces, rotated, on a canted curve
     from corrsim.study.track import TrackLayout

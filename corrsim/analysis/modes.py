@@ -88,7 +88,7 @@ def steady_linearisation(study, from_state=None, settle_from: float | None = Non
     if settle_to is None:
         settle_to = settle_from + 12.0
     speed = study.config.study.speed / 3.6
-    step = study.config.dynamics.time_step if step is None else step
+    step = study.config.dynamics.step_at(study.config.study.speed) if step is None else step
     period = study.config.dynamics.sample_distance / speed
     step = period / math.ceil(period / step - 1e-9)
     system = study.build_system(speed, settle_from)
@@ -110,9 +110,9 @@ def steady_linearisation(study, from_state=None, settle_from: float | None = Non
         # the last metre (at most half the settling) apart, to read the speed the leading wheelset had on it
         t_before = t - min(1.0, 0.5 * (settle_to - settle_from)) / speed
         try:
-            solve_explicit(system.mbs, t_before, step)
+            solve_explicit(system.mbs, t_before, step, integrator=study.config.dynamics.integrator)
             arc_before = float(system.element.arc[0])
-            solve_explicit(system.mbs, t, step, start_time=t_before)
+            solve_explicit(system.mbs, t, step, start_time=t_before, integrator=study.config.dynamics.integrator)
         except InputError:
             raise
         except Exception as exc:         # a derailment in the settling run: exit 1 and one line, no traceback

@@ -15,6 +15,7 @@ from pathlib import Path
 from string import Template
 
 from corrsim.store import atomic_write_text
+from corrsim.study.schema import INTEGRATOR_NAMES
 
 _PAGE = Template("""<!DOCTYPE html>
 <html lang="en">
@@ -163,7 +164,8 @@ def run_page(run_dir) -> Path:
                          + (f"parameters from {tm.file}" if tm.file else
                             "the defaults of models.track_model.TrackParameters, fitted to the seed thesis' "
                             "receptance and mode targets")) if tm.moving else "rigid rails"),
-        ("dynamics", f"RK44, step {config.dynamics.time_step:g} s, a contact sample every "
+        ("dynamics", f"{INTEGRATOR_NAMES[config.dynamics.integrator]}, step {config.dynamics.step_at(s.speed):g} s, a "
+                     "contact sample every "
                      f"{config.dynamics.sample_distance * 1e3:g} mm"),
         ("initial roughness", f"{config.roughness.kind}, seed {s.seed}"),
     ]

@@ -33,8 +33,9 @@ from corrsim.errors import ConfigError
 from corrsim.store import atomic_write_json, atomic_write_text
 
 # 3: the car held at the study speed (a version-2 directory holds a coasting car's states and results);
-# 4: the rails roll on their pads and the wheel load acts where it touches (other states, another track)
-MANIFEST_VERSION = 5
+# 4: the rails roll on their pads and the wheel load acts where it touches (other states, another track);
+# 5: the steady-curving run-in; 6: velocity Verlet and a 1 m worn-profile transition by default (other states)
+MANIFEST_VERSION = 6
 LOCK_FILE = ".corrsim.lock"
 _HELD: set = set()        # run directories this process holds (absolute paths): a nested hold is the same one
 
@@ -315,6 +316,16 @@ class RunDirectory:
         self.check_path()
         hashes = study.input_hashes()
         if self.is_initialised():
+            # the version first: an earlier corrsim's config.toml resolves to other defaults today, and "made with a
+            # different config" would name them instead of the reason
+            manifest = self.read_json("manifest.json")          # a JSON object, or one line naming it
+            if manifest.get("version") != MANIFEST_VERSION:
+                raise ConfigError(f"{self.path} was made by an earlier corrsim (manifest version "
+                                  f"{manifest.get('version')!r:.20}, this one writes {MANIFEST_VERSION}: before 3 "
+                                  "the car coasted instead of holding its speed, before 4 the rails did not roll "
+                                  "on their pads, before 5 the run-in always started on the tangent, before 6 the "
+                                  "dynamics integrated with RK44 and the worn profile ramped in over 4 m); run it "
+                                  "again in a new directory")
             previous = self.load_config()
             mine, theirs = results_relevant(config), results_relevant(previous)
             if mine != theirs:
@@ -327,13 +338,6 @@ class RunDirectory:
                          if k not in mine.get(s, {})]
                 raise ConfigError(f"{self.path} was made with a different config ({', '.join(diff)} differ); use "
                                   "another --out or the same options")
-            manifest = self.read_json("manifest.json")          # a JSON object, or one line naming it
-            if manifest.get("version") != MANIFEST_VERSION:
-                raise ConfigError(f"{self.path} was made by an earlier corrsim (manifest version "
-                                  f"{manifest.get('version')!r:.20}, this one writes {MANIFEST_VERSION}: before 3 "
-                                  "the car coasted instead of holding its speed, before 4 the rails did not roll "
-                                  "on their pads, before 5 the run-in always started on the tangent); run it again "
-                                  "in a new directory")
             _check_derived(self.path, manifest, positions, study.describe())
             saved = manifest.get("inputs", {})
             changed = [k for k, v in hashes.items() if k in saved and saved[k].get("sha256") != v["sha256"]]
@@ -350,7 +354,9 @@ class RunDirectory:
         manifest = {"version": MANIFEST_VERSION, "command": command, "seed": config.study.seed,
                     "versions": versions(), "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
                     "inputs": hashes, "study": study.describe(),
-                    "dynamics": {"time_step": config.dynamics.time_step,          # s, largest RK44 step
+                    "dynamics": {"integrator": config.dynamics.integrator,
+                                 # s, the largest step at the study speed (a traffic class at another speed: its own)
+                                 "time_step": config.dynamics.step_at(config.study.speed),
                                  "sample_distance": config.dynamics.sample_distance},  # m of travel per sample
                     **positions}
         atomic_write_json(self.manifest_file, manifest)

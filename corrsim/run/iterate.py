@@ -37,7 +37,7 @@ from corrsim.study.track import constant_curvature
 # 4.2-4.5) at 20 samples per metre. The time step stays the study's (a whole number per 1 mm sample): a coarser
 # step for the run-in alone gave another curving state (at 2e-4 s against 1.2e-4 s, on the track before its rails
 # rolled: the flexible bogie's trailing wheelset 0.8 mm further out, the leading wheelset's yaw 2 % larger, its
-# wear 30 % more), and on the rolling rails the step is bound by stability (StudyConfig)
+# wear 30 % more), and on the rolling rails the step is bound by stability (corrsim.study.schema.DynamicsConfig)
 RUN_IN_RECORD_DISTANCE = 0.05
 
 

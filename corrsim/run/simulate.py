@@ -176,8 +176,8 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
     """Run one passage of the study's vehicle from ``start`` (or from the state in ``from_state``) to ``to``
     (m, vehicle centre), its car body held at the study's speed (:mod:`models.speed_hold`), at the study's
     friction, on its track; the run ends where the held vehicle reaches ``to`` (its wheelsets' arc lengths
-    are checked to be there within :data:`REACH_TOLERANCE`); the largest RK44 step is the study's
-    ``dynamics.time_step`` (s), shortened to a whole number of steps per ``sample_distance`` (m of travel,
+    are checked to be there within :data:`REACH_TOLERANCE`), integrated by the study's ``dynamics.integrator``; the
+    largest step is its ``dynamics.step_at(speed)`` (s), shortened to a whole number of steps per ``sample_distance`` (m of travel,
     default the study's ``dynamics.sample_distance``). The histories keep one
     sample per ``record_distance`` (m, a whole multiple of ``sample_distance``; default ``sample_distance``):
     a coarser record of a long run that leaves the time step, and so the motion, unchanged. Returns the
@@ -195,7 +195,7 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
     friction, speed_kmh = config.study.friction, config.study.speed
     if not (to > start >= 0):
         raise ConfigError(f"--to ({to} m) must lie beyond the start ({start} m)")
-    step = config.dynamics.time_step
+    step, integrator = config.dynamics.step_at(speed_kmh), config.dynamics.integrator
     if sample_distance is None:
         sample_distance = config.dynamics.sample_distance
     layout_end = study.layout.end - max(study.wheelset_offsets, default=0.0)   # the leading wheelset's end
@@ -264,18 +264,18 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
         if damper is not None:
             # whole steps: the relaxation ends at a step boundary
             t_relax = min(t_end, t0 + round(relax_length / speed / step) * step)
-            solve_explicit(system.mbs, t_relax, step, start_time=t0)
+            solve_explicit(system.mbs, t_relax, step, start_time=t0, integrator=integrator)
             damper.switch_off()
             t0_run = t_relax
         else:
             t0_run = t0
         if t0_run < t_restart < t_end:
-            solve_explicit(system.mbs, t_restart, step, start_time=t0_run)
+            solve_explicit(system.mbs, t_restart, step, start_time=t0_run, integrator=integrator)
             save_state(system, t_restart, staged, study.state_fingerprint())
-            solve_explicit(system.mbs, t_end, step, start_time=t_restart)
+            solve_explicit(system.mbs, t_end, step, start_time=t_restart, integrator=integrator)
         else:
             if t_end > t0_run + 0.5 * step:
-                solve_explicit(system.mbs, t_end, step, start_time=t0_run)
+                solve_explicit(system.mbs, t_end, step, start_time=t0_run, integrator=integrator)
             save_state(system, t_end, staged, study.state_fingerprint())
     except InputError:
         staged.unlink(missing_ok=True)
@@ -315,7 +315,8 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
     summary["section"] = {"start": sec.start, "end": sec.start + sec.length,
                           "wheelsets": travel_statistics(df, sec.start, sec.start + sec.length)}
     steps = int(round((t_end - t0) / step))
-    summary.update(start=position0, end=to, speed=speed, friction=friction, wall_time_s=wall, step=step,
+    summary.update(start=position0, end=to, speed=speed, friction=friction, wall_time_s=wall, integrator=integrator,
+                   step=step,
                    steps=steps, samples=int(df.t.nunique()), us_per_step=wall / steps * 1e6,
                    contact_element_s=system.element.evaluation_time,
                    contact_evaluations=system.element.evaluations)

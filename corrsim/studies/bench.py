@@ -19,7 +19,8 @@ Figures (JSON keys):
 * ``reference_study_wall_s`` (with ``--reference-study``): the whole reference study, ``corrsim iterate
   --passes 40000`` on 2 workers, with its results for comparing faster variants;
 * with ``--compare-accurate`` as well: ``accurate_wall_s``, the same study with the careful settings the fast
-  defaults replaced (the full run-in from the tangent, equal 2 m re-evaluation pieces), and the fast run's
+  defaults replaced (the full run-in from the tangent, equal 2 m re-evaluation pieces, the worn profile's 4 m
+  transition), and the fast run's
   ``max_band_difference_db`` (final 1/3-octave levels), ``worn_volume_difference`` (relative, per wheelset) and
   both ``dominant_wavelength`` (:func:`compare_studies`);
 * ``continuation_190_205_wall_s``: ``corrsim simulate`` continuation run 190 -> 205 m at 30 km/h, mu = 0.6,
@@ -247,16 +248,16 @@ def compare_studies(fast: dict, accurate: dict) -> dict:
 
 def bench_compare_accurate() -> dict:
     """The reference study with the fast defaults and with the careful settings it replaced: the full run-in
-    from the tangent (``section.run_in = "full"``) and the re-evaluation in equal 2 m pieces to the section's end
-    (no short tail pieces). Both run here, one after the other; returns both runs' figures and
-    :func:`compare_studies`."""
+    from the tangent (``section.run_in = "full"``), the re-evaluation in equal 2 m pieces to the section's end
+    (no short tail pieces) and the worn profile ramped in over 4 m (``mesh.transition_length``, 1 m now). Both run
+    here, one after the other; returns both runs' figures and :func:`compare_studies`."""
     from corrsim.run import reevaluation
 
     fast = _study_figures(*_reference_run({}, "corrsim bench --reference-study"))
     tail = reevaluation.TAIL_PIECE_LENGTH
     reevaluation.TAIL_PIECE_LENGTH = reevaluation.PIECE_LENGTH
     try:
-        accurate = _study_figures(*_reference_run({"section": {"run_in": "full"}},
+        accurate = _study_figures(*_reference_run({"section": {"run_in": "full"}, "mesh": {"transition_length": 4.0}},
                                                   "corrsim bench --reference-study --compare-accurate"))
     finally:
         reevaluation.TAIL_PIECE_LENGTH = tail

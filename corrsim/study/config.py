@@ -4,8 +4,9 @@ A TOML file overrides the defaults (sections as below), command-line flags overr
 configuration is saved with every run (``config.toml``): that file alone describes (and reproduces) the run::
 
     [study]       passes, passes_per_iteration, friction, speed (km/h), model, seed, flexible
-    [dynamics]    time_step (s, largest RK44 step), sample_distance (m of travel per recorded contact sample;
-                  not given: contact.element_size, which it must equal)
+    [dynamics]    integrator ("verlet" | "rk44"), time_step (s, largest step; 0: the integrator's stable step
+                  at the run's speed), sample_distance (m of travel per recorded contact sample; not given:
+                  contact.element_size, which it must equal)
     [section]     start, length (m), run_in_start (m, vehicle centre), margin (m), run_in ("steady" | "full" | ""
                   for steady where it can be), relax_length (m), relax_rate (1/s), settle_length (m)
     [track]       direction ("left" | "right"), tangent_length, transition_length, radius, cant, rail_distance,
@@ -44,7 +45,7 @@ from models.track_model import RAIL_SECTION_FIELDS, TrackParameters, parameter_p
 
 from corrsim.errors import ConfigError
 from corrsim.study.schema import TrafficClass
-from corrsim.study.schema import Config, default_run_in_start, number_text
+from corrsim.study.schema import STABLE_TIME_STEP, Config, default_run_in_start, number_text
 from corrsim.study.toml_io import read_toml, read_track_model_file
 from corrsim.study.traffic import traffic_classes
 from corrsim.study.values import is_builtin_profile, section_config, SECTION_CLASSES, SECTIONS, vehicle_config
@@ -144,14 +145,20 @@ def with_rail_section(config: Config) -> Config:
     return replace(config, track_model=replace(tm, **{n: values[n] for n in missing}))
 
 
+def read_config_table(path) -> dict:
+    """A config file's tables as plain data (:func:`corrsim.study.toml_io.read_toml`), its file names made
+    absolute relative to its folder: what :func:`load_config` starts from, and an overlay to merge onto another
+    config's data (``corrsim network``'s per-curve ``config``)."""
+    path = Path(path)
+    data = read_toml(path)
+    _resolve_paths(data, path.resolve().parent)
+    return data
+
+
 def load_config(path=None, overrides: dict | None = None) -> Config:
     """Defaults <- TOML file <- ``overrides`` ({"study": {"friction": 0.3}, ...}); validated. File names in the
     file are relative to its folder, those in ``overrides`` to the working directory."""
-    data = {}
-    if path is not None:
-        path = Path(path)
-        data = read_toml(path)
-        _resolve_paths(data, path.resolve().parent)
+    data = {} if path is None else read_config_table(path)
     given = {}
     for section, values in (overrides or {}).items():
         if isinstance(values, list):            # the traffic mix (a config's dict, e.g. for a worker)
@@ -178,6 +185,7 @@ def load_config(path=None, overrides: dict | None = None) -> Config:
         dynamics = data.setdefault("dynamics", {})
         if isinstance(dynamics, dict):
             dynamics.setdefault("time_step", study_table["time_step"])
+            dynamics.setdefault("integrator", "rk44")       # their integrator, whose step it was
         data["study"] = {k: v for k, v in study_table.items() if k != "time_step"}
     parts = {}
     for section, values in data.items():
@@ -221,8 +229,11 @@ def validate(c: Config) -> None:
     if s.seed < 0:
         raise ConfigError(f"study.seed must be a non-negative integer, got {s.seed}")
     d = c.dynamics
-    if not (1e-5 <= d.time_step <= 1e-3):
-        raise ConfigError(f"dynamics.time_step must lie between 1e-5 and 1e-3 s, got {d.time_step}")
+    if d.integrator not in STABLE_TIME_STEP:
+        raise ConfigError(f"dynamics.integrator must be one of {', '.join(STABLE_TIME_STEP)}, got {d.integrator!r}")
+    if not (d.time_step == 0 or 1e-5 <= d.time_step <= 1e-3):
+        raise ConfigError(f"dynamics.time_step must be 0 (the integrator's stable step at the run's speed) or lie "
+                          f"between 1e-5 and 1e-3 s, got {d.time_step}")
     if not s.model:
         raise ConfigError("study.model is empty")
     t = c.track

@@ -93,25 +93,65 @@ class StudyConfig:
     flexible: bool = True
 
 
+# the explicit integrators a study may use (models.runner.EXUDYN_INTEGRATORS names them in Exudyn), and the
+# step (s) each is stable at at STABLE_STEP_SPEED (km/h) on the reference vehicle-track system (DynamicsConfig)
+STABLE_TIME_STEP = {"verlet": 4e-5, "rk44": 6e-5}
+STABLE_STEP_SPEED = 30.0
+
+
+def stable_time_step(integrator: str, speed_kmh: float) -> float:
+    """The step (s) of ``integrator`` at ``speed_kmh`` (km/h) when a study gives none: the stable step at
+    :data:`STABLE_STEP_SPEED` scaled with the speed, as the creep damping that bounds it falls as 1 / V
+    (:class:`DynamicsConfig`)."""
+    return STABLE_TIME_STEP[integrator] * speed_kmh / STABLE_STEP_SPEED
+
+
+INTEGRATOR_NAMES = {"verlet": "velocity Verlet", "rk44": "RK44 (classical Runge-Kutta)"}
+
+
 @dataclass(frozen=True)
 class DynamicsConfig:
     """How the dynamics is integrated and sampled.
 
-    ``time_step`` (s): the largest RK44 step of the dynamics, shortened to a whole number of steps per
-    ``sample_distance`` (6e-5 s: two steps per sample at 30 km/h). Its bound is stability, not accuracy: with the rails
-    rolling on their pads the rail head's lateral motion under a wheel has a small effective mass
+    ``integrator``: the classical Runge-Kutta method ("rk44", the default: four evaluations of the forces per
+    step, fourth order) or Exudyn's velocity Verlet ("verlet": one evaluation per step, second order in the
+    positions, first order in velocity-dependent forces such as creep; for screening studies). The wheel-rail
+    loads are user functions of the state, which an implicit method differentiates numerically: Exudyn's
+    generalized-alpha at one 1.2e-4 s step per sample took 4-6 Newton iterations (each an evaluation of the forces)
+    per step and numerical Jacobians, 2.0-2.7 ms per sample against RK44's 2.1, so both are explicit. Verlet
+    runs the dynamics 2.6 times as fast (one iteration of the reference study: 16.1 s against 41.5 s); over the
+    whole reference study it left the worn volumes within 0.08 % of RK44's, the final 1/3-octave levels from 4 cm up
+    within 0.052 dB, and those of the 2-3.2 cm bands (which fall by 3.6-14 dB in it) 0.17-0.33 dB off
+    (docs/validation.md, "The integrator").
+
+    ``time_step`` (s): the largest step, shortened to a whole number of steps per ``sample_distance``; 0 (the
+    default): the integrator's stable step at the run's speed (:func:`stable_time_step`; at 30 km/h 4e-5 s for
+    "verlet", three steps per 1 mm sample, and 6e-5 s for "rk44", two). Its bound is stability, not accuracy:
+    with the rails rolling on their pads the rail head's lateral motion under a wheel has a small effective mass
     (1 / (1 / m + e^2 / I_roll), 23 kg for 50E3, e the head above the centroid) damped by the wheel's lateral
-    creep (f22 / V, about 8e5 N s/m at 30 km/h), a real eigenvalue near -3.6e4 1/s; RK44 is stable for
-    h |lambda| below 2.79. A wheelset loaded with 100 kN on the moving track at 8 m/s oscillated at 8e-5 s and
-    above and was steady at 6e-5 s (its lateral creepage 6e-6 against 0.03).
+    creep (f22 / V, about 8e5 N s/m at 30 km/h), a real eigenvalue near -3.6e4 1/s that grows as 1 / V and with
+    the wheel load. RK44 is stable for h |lambda| below 2.79, velocity Verlet for h |lambda| below about 2. A
+    rigid wheelset carrying 100 kN on the moving track at 8 m/s, creeping unsaturated on a straight track
+    (tests/test_wheel_rail.py), is steady with Verlet at 4e-5 s up to 110 kN and with RK44 at 6e-5 s up to 100 kN;
+    above, its creepages go into a limit cycle (lateral creepage 1e-3 instead of 4e-7); at 4 m/s both need half
+    the step. The reference car's wheelsets carry 100-107 kN, where its creep is saturated in the curve. Per 1 mm
+    sample Verlet evaluates the forces three times and RK44 eight times; the accuracy study behind the default
+    is in docs/validation.md ("The integrator"). The same holds for a car on the 1000 m curve (wheel loads
+    46-53 kN, lateral creepages 4e-4 to 1.2e-3): RK44 at 6e-5 s rolls steadily there.
 
     ``sample_distance`` (m): travel between two recorded contact samples of a continuation run. The
     re-evaluation rolls its Kalker grid one element per sample (transient rolling), so it equals
     ``contact.element_size`` (1 mm), which it takes when not given; the run-in samples the same way and keeps
     its curving histories every 5 cm."""
 
-    time_step: float = 6e-5
+    integrator: str = "rk44"
+    time_step: float = 0.0                  # 0: stable_time_step(integrator, the run's speed)
     sample_distance: float = math.nan       # not given: contact.element_size (resolved by load_config)
+
+    def step_at(self, speed_kmh: float) -> float:
+        """The largest step (s) of a run at ``speed_kmh`` (km/h): the given ``time_step``, or with 0 the
+        integrator's stable step at that speed."""
+        return self.time_step if self.time_step > 0 else stable_time_step(self.integrator, speed_kmh)
 
 
 @dataclass(frozen=True)
@@ -346,7 +386,11 @@ class MeshConfig:
     ramp_length: float = _ranged(0.3, 0.0, 10.0, "m", "the irregularity's ramp-in at the section start (and the "
                                                       "wear's in and out at both ends): 0.3 m in the seed thesis, "
                                                       "a section is metres long")
-    transition_length: float = _ranged(4.0, 0.0, 100.0, "m", "the worn profile ramped in before the section (4 m); "
+    # 1 m: the worn profile's ramp is a vertical slope of about 1e-4 (the deepest wear of the 40,000-passage
+    # reference study is 0.1 mm), met over 0.12 s at 30 km/h, far below the track's and the wheelset's resonances;
+    # the whole reference study with 1 m and with 4 m (the default before 2026-12-24; the thesis took 5 m, its
+    # sec. 3.4.2) gave final band levels within 0.015 dB and worn volumes within 0.11 %, at 18 % fewer steps
+    transition_length: float = _ranged(1.0, 0.0, 100.0, "m", "the worn profile ramped in before the section (1 m); "
                                                              "beyond 100 m it reaches back past any run-in")
 
 
