@@ -280,8 +280,8 @@ def track_calibrate(measured, targets, config_file, out, as_json):
 @click.option("--from-state", type=click.Path(), help="Continue from a run directory's state.npz.")
 @click.option("--restart-at", type=float, default=190.0, show_default=True, help="Where to write state.npz (m).")
 @click.option("--step", type=float,
-              help="Largest RK44 time step (s); shortened to a whole number of steps per sample  "
-                   "[default: the study's dynamics.time_step].")
+              help="Largest time step (s); shortened to a whole number of steps per sample  "
+                   "[default: the study's dynamics.time_step; 0, its integrator's stable step at the speed].")
 @click.option("--rigid", is_flag=True, default=None, help="All wheelsets rigid.")
 @click.option("--rigid-track", is_flag=True, default=None, help="Rigid rails instead of the moving track model.")
 @click.option("--record-from", type=float, help="Record contact histories from this position on (m).")
@@ -421,6 +421,48 @@ def sweep_cmd(friction, speed, passes, passes_per_iteration, seed, settings, con
     values = {k: v for k, v in values.items() if v}
     values.update(parse_settings(settings))
     _result(run_sweep(load_config(config_file), values, out, workers, scheduler), as_json)
+
+
+@main.command("network")
+@click.argument("curves_file", type=click.Path(dir_okay=False))
+@click.option("--out", required=True, type=click.Path(file_okay=False),
+              help="Network directory: curves/<name>/ run directories, network.csv, network.json, network.png.")
+@click.option("--config", "config_file", type=click.Path(dir_okay=False), help="Base study configuration (TOML).")
+@click.option("--passes", type=click.IntRange(1, None),
+              help="A study of this many passages per curve, with the base config's integrator [default: the "
+                   "screening, 8000 passages with velocity Verlet].")
+@click.option("--limit", help="Grinding criterion for passages and days to it (as corrsim plan: iso3095+DB, level:DB, "
+                              "depth:M).")
+@click.option("--bands", default="0.02:0.64", show_default=True, help="Wavelengths SHORTEST:LONGEST (m) of --limit.")
+@click.option("--passages-per-day", type=float, help="Vehicle passages per day (a row's passages_per_day wins).")
+@click.option("--workers", type=click.IntRange(1, 64), default=2, show_default=True,
+              help="Curves in parallel on this machine (1-64).")
+@click.option("--scheduler", help="Dask scheduler address (tcp://host:8786), or 'local' for a LocalCluster.")
+@click.option("--rerun-changed", is_flag=True,
+              help="Run a curve again whose values changed since its run directory was made (the old one goes to "
+                   "OUT/replaced/).")
+@json_option("the table as one JSON object")
+def network_cmd(curves_file, out, config_file, passes, limit, bands, passages_per_day, workers, scheduler,
+                rerun_changed, as_json):
+    """Every curve of CURVES_FILE (CSV: name, radius, direction, cant, transition_length, speed, friction; optional
+    rail, inclination, wheel, model, passages_per_day, config) as a study, ranked by growth and days to grinding.
+    Exit 1 when any curve failed (its error is in the table)."""
+    from corrsim.analysis.plan import Criterion
+    from corrsim.study.config import load_config
+    from corrsim.studies.network import run_network, text_table
+
+    criterion = None
+    if limit is not None:
+        try:
+            lo, hi = (float(v) for v in bands.split(":"))
+        except ValueError:
+            raise click.UsageError(f"--bands must be SHORTEST:LONGEST in m, got {bands!r}") from None
+        criterion = Criterion.parse(limit, (lo, hi))
+    result = run_network(curves_file, out, load_config(config_file), passes, criterion, passages_per_day, workers,
+                         scheduler, rerun_changed)
+    _result(result, as_json, text_table)
+    if result["failed"]:
+        sys.exit(1)
 
 
 @main.command("report")

@@ -79,11 +79,16 @@ class DaskExecutor:
 
         from corrsim.errors import ConfigError
 
+        import importlib.util
+
         self.cluster = None
+        self.dashboard = None
         if scheduler == "local":
             single_threaded_workers()
+            # the dashboard needs bokeh (not a dependency): served on a free port where it is installed
+            served = importlib.util.find_spec("bokeh") is not None
             self.cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
-                                        dashboard_address=None)
+                                        dashboard_address=":0" if served else None)
             self.client = Client(self.cluster)
         else:
             try:
@@ -91,9 +96,13 @@ class DaskExecutor:
             except (OSError, TimeoutError, ValueError) as exc:
                 raise ConfigError(f"cannot connect to the Dask scheduler at {scheduler} "
                                   f"({(str(exc).splitlines() or [type(exc).__name__])[0]})") from None
+            served = True                   # a remote scheduler serves its own, if it has bokeh
+        if served:
+            self.dashboard = getattr(self.client, "dashboard_link", None)
 
-    def submit(self, function, *args):
-        return self.client.submit(function, *args, pure=False)      # a future with .result()
+    def submit(self, function, *args, retries: int = 0):
+        """A future with ``.result()``; ``retries``: how often Dask runs the task again where its worker died."""
+        return self.client.submit(function, *args, pure=False, retries=retries)
 
     def map(self, function, jobs):
         return self.client.gather(self.client.map(function, list(jobs), pure=False))
