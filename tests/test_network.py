@@ -11,7 +11,7 @@ from click.testing import CliRunner
 
 from corrsim.errors import ConfigError
 from corrsim.study.config import load_config
-from corrsim.studies.network import SCREENING_PASSES, Curve, curve_config
+from corrsim.studies.network import SCREENING_PASSES, Curve, curve_config, read_curves
 
 from studies import SMALL  # noqa: E402
 
@@ -140,3 +140,50 @@ def test_one_bad_curve_stops_nothing_and_a_second_run_recomputes_nothing(tmp_pat
     assert [r["status"] for r in json.loads(rerun.stdout)["curves"]] == ["complete", "complete"]
     assert load_config(out / "curves" / "A" / "config.toml").study.friction == 0.4
     assert _digests(out / "replaced" / "A-1") == before["A"]
+
+
+def test_the_example_line_is_a_valid_network():
+    """examples/network_line.csv: every curve builds its study (R 120-1000 m, the speeds and cants of a metro
+    line, every section in its circle)."""
+    from corrsim.study.track import constant_curvature
+    from corrsim.study.study import build_study
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "network_line.csv"
+    curves = read_curves(path)
+    assert 6 <= len(curves) <= 10
+    radii = []
+    for curve in curves:
+        _, config, per_day = curve_config(load_config(), curve, path.parent, None)
+        study = build_study(config)
+        sec = config.section
+        assert constant_curvature(study.layout, sec.start - 10.0, sec.start + sec.length + 10.0)
+        radii.append(config.track.radius)
+        assert per_day > 0
+    assert min(radii) == 120.0 and max(radii) == 1000.0
+
+
+def test_a_dask_cluster_gives_the_numbers_of_the_process_pool(tmp_path):
+    """--scheduler local (one Dask task per curve) and --workers 2 (a process pool) give the same run
+    directories, array for array, and the same table."""
+    import numpy as np
+
+    from cli import main
+
+    base = _write(tmp_path / "small.toml", SMALL)
+    curves = _write(tmp_path / "two.csv", HEADER + "\nA,120,left,0.09,50,30,0.6\nB,200,right,0.08,50,30,0.5\n")
+    results = {}
+    for how in (["--workers", "2"], ["--workers", "2", "--scheduler", "local"]):
+        out = tmp_path / how[-1]
+        res = CliRunner().invoke(main, ["network", str(curves), "--out", str(out), "--config", str(base),
+                                        "--passes", "2000", "--json", *how])
+        assert res.exit_code == 0, res.output
+        results[how[-1]] = (out, json.loads(res.stdout))
+    (pool, a), (dask, b) = results["2"], results["local"]
+    keys = ("status", "growth_db_per_1000", "fastest_band_wavelength", "dominant_wavelength", "leading_wear_volume",
+            "trailing_wear_volume")
+    assert [[r[k] for k in keys] for r in a["curves"]] == [[r[k] for k in keys] for r in b["curves"]]
+    arrays = sorted(p.relative_to(pool) for p in pool.rglob("*.npz"))
+    assert len(arrays) >= 6
+    for name in arrays:
+        with np.load(pool / name) as x, np.load(dask / name) as y:
+            assert x.files == y.files and all(np.array_equal(x[k], y[k]) for k in x.files), name

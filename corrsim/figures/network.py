@@ -15,6 +15,7 @@ def network_figure(result: dict, ax=None):
     horizon stands at the horizon, hatched; curves that failed are listed in the title. Draws on ``ax`` (two
     axes; a new figure when None); returns the figure."""
     import matplotlib as mpl
+    from matplotlib.ticker import FuncFormatter, NullFormatter
 
     by_name = {r["name"]: r for r in result["curves"]}
     ranked = [by_name[n] for n in result["ranking"]]
@@ -41,7 +42,7 @@ def network_figure(result: dict, ax=None):
     else:
         def value(r):
             return r.get("growth_db_per_1000"), True
-        label = "fastest growth, leading wheelset (dB per 1000 passages)"
+        label = "fastest growth, leading wheelset (dB / 1000 passages)"
     y = np.arange(len(ranked))[::-1]
     for k, r in zip(y, ranked):
         v, reached = value(r)
@@ -50,6 +51,8 @@ def network_figure(result: dict, ax=None):
         bar = left.barh(k, v, color=colour(r.get("dominant_wavelength")), edgecolor="k", lw=0.4)
         if not reached:
             bar[0].set_hatch("//")
+        if result.get("criterion") and r.get("limit_method") == "met by the initial rail":
+            left.annotate("met by the initial rail", (0.0, k), fontsize=7, xytext=(4, -3), textcoords="offset points")
     left.set_yticks(y)
     left.set_yticklabels([f"{r['name']}  (R {r['radius']:g} m)" for r in ranked], fontsize=8)
     left.set_xlabel(label)
@@ -65,12 +68,22 @@ def network_figure(result: dict, ax=None):
             right.scatter(r["radius"], g, color=colour(r.get("dominant_wavelength")), edgecolor="k", lw=0.4, s=40)
             right.annotate(r["name"], (r["radius"], g), fontsize=7, xytext=(3, 3), textcoords="offset points")
     right.set_xscale("log")
+    radii = [r["radius"] for r in ranked if r.get("growth_db_per_1000") is not None]
+    if radii:
+        ticks = [t for t in (50, 100, 150, 200, 300, 500, 700, 1000, 1500, 2000, 3000, 5000)
+                 if min(radii) / 1.5 <= t <= max(radii) * 1.5]
+        right.set_xticks(ticks)
+        right.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        right.xaxis.set_minor_formatter(NullFormatter())
     right.set_xlabel("radius (m)")
-    right.set_ylabel("fastest growth, leading wheelset (dB per 1000 passages)")
+    right.set_ylabel("fastest growth, leading wheelset\n(dB / 1000 passages)")
     right.axhline(0.0, color="k", lw=0.6)
     right.grid(True, lw=0.3)
     if norm is not None:
         bar = fig.colorbar(mpl.cm.ScalarMappable(norm=norm, cmap=cmap), ax=right)
-        bar.set_label("dominant wavelength (m)")
+        centimetres = FuncFormatter(lambda v, _: f"{v * 100:.3g}")
+        bar.ax.yaxis.set_major_formatter(centimetres)
+        bar.ax.yaxis.set_minor_formatter(centimetres)
+        bar.set_label("dominant wavelength (cm)")
     fig.tight_layout()
     return fig
