@@ -68,11 +68,25 @@ def process_pool(workers: int):
 SCHEDULER_TIMEOUT = 10.0     # s to reach a Dask scheduler before giving up
 
 
+def in_dask_task() -> bool:
+    """Whether this code runs inside a task on a Dask worker."""
+    try:
+        from dask.distributed import get_worker
+
+        get_worker()
+        return True
+    except (ImportError, ValueError):
+        return False
+
+
 class DaskExecutor:
     """The part of ``concurrent.futures.Executor`` that corrsim uses (``submit``, ``map``, ``shutdown``) on a
     Dask cluster: ``scheduler`` is an address (tcp://host:8786) or "local" for a ``LocalCluster`` of
     ``workers`` processes on this machine. Workers elsewhere must see the run directory's paths (a shared file
-    system), as the jobs pass paths, not files."""
+    system), as the jobs pass paths, not files. Made inside a task of that cluster (a ``corrsim network`` curve
+    whose traffic classes are tasks of their own), it submits to the same cluster through the worker's client,
+    and the task leaves its worker's thread pool while it waits for them (Dask's ``worker_client``), so tasks
+    waiting on tasks cannot hold every worker."""
 
     def __init__(self, scheduler: str, workers: int = 1):
         from dask.distributed import Client, LocalCluster
@@ -83,6 +97,13 @@ class DaskExecutor:
 
         self.cluster = None
         self.dashboard = None
+        self._in_task = None
+        if in_dask_task():
+            from dask.distributed import worker_client
+
+            self._in_task = worker_client()
+            self.client = self._in_task.__enter__()
+            return
         if scheduler == "local":
             single_threaded_workers()
             # the dashboard needs bokeh (not a dependency): served on a free port where it is installed
@@ -108,6 +129,10 @@ class DaskExecutor:
         return self.client.gather(self.client.map(function, list(jobs), pure=False))
 
     def shutdown(self) -> None:
+        if self._in_task is not None:           # the worker's own client: leave it open, rejoin the pool
+            context, self._in_task = self._in_task, None
+            context.__exit__(None, None, None)
+            return
         self.client.close()
         if self.cluster is not None:
             self.cluster.close()

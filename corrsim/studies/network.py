@@ -17,8 +17,8 @@ gives a study of that many passages with the base config's own integrator instea
 A row with bad input (a radius of 5 m, an unknown rail) or a study that fails (a derailment) is recorded with its
 ``error:`` line; the other rows run. Only plain data crosses process boundaries (each curve's config as a dict
 and its directory), so the rows run on a process pool (one curve per worker) or on a Dask cluster (one task per
-curve, the run directories on a shared file system), as ``corrsim sweep`` runs; a worker that dies is retried
-once, and its curve resumes from its run directory.
+curve and per traffic class of a curve's mix, the run directories on a shared file system), as ``corrsim sweep``
+runs; a worker that dies is retried once, and its curve resumes from its run directory.
 """
 
 from __future__ import annotations
@@ -217,8 +217,11 @@ def run_curve(job: dict) -> dict:
 
     try:
         Path(job["log"]).parent.mkdir(parents=True, exist_ok=True)
+        study = build_study(load_config(None, job["config"]))
+        # on a Dask cluster a traffic mix's classes are tasks of their own; a study of one vehicle stays in its task
+        scheduler = job.get("scheduler") if study.traffic else None
         with open(job["log"], "a") as log, contextlib.redirect_stderr(log):
-            run_iterate(build_study(load_config(None, job["config"])), job["out"], job["command"])
+            run_iterate(study, job["out"], job["command"], scheduler)
         return {"name": job["name"], "ok": True}
     except (ConfigError, InputError) as exc:
         return {"name": job["name"], "ok": False, "kind": STATUS_BAD_INPUT, "error": _line(exc)}
@@ -324,7 +327,7 @@ def _run_jobs(jobs: list, workers: int, scheduler: str | None, on_done) -> None:
             print(f"Dask scheduler {pool.client.scheduler.address}, " +
                   (f"dashboard {pool.dashboard}" if pool.dashboard else "no dashboard (it needs bokeh)"),
                   file=sys.stderr, flush=True)
-            futures = [pool.submit(run_curve, job, retries=1) for job in jobs]
+            futures = [pool.submit(run_curve, dict(job, scheduler=scheduler), retries=1) for job in jobs]
             from dask.distributed import as_completed as dask_completed
 
             for future in dask_completed(futures):
