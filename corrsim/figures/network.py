@@ -58,7 +58,8 @@ def network_figure(result: dict, ax=None):
     left.set_xlabel(label)
     left.grid(True, axis="x", lw=0.3)
     failed = [r["name"] for r in result["curves"] if r.get("status") != "complete"]
-    title = result.get("criterion") or "ranked by growth (no grinding limit given)"
+    title = (f"{result['criterion']} (hatched: not reached by the horizon)" if result.get("criterion")
+             else "ranked by growth (no grinding limit given)")
     if failed:
         title += f"; not complete: {', '.join(failed[:6])}" + (" ..." if len(failed) > 6 else "")
     left.set_title(title, fontsize=9)

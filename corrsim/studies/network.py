@@ -49,7 +49,7 @@ _FILES = ("rail", "wheel", "model", "config")        # may name files, relative 
 
 # the screening study: four iterations of the reference study's 2000 passages (its growth rates settle in
 # them: docs/network.md), with velocity Verlet (worn volumes and the bands from 4 cm up as RK44's, the dynamics
-# 2.6 times as fast)
+# twice as fast)
 SCREENING_PASSES = 8000
 SCREENING_INTEGRATOR = "verlet"
 MAX_CURVES = 10000

@@ -119,7 +119,8 @@ class DynamicsConfig:
     loads are user functions of the state, which an implicit method differentiates numerically: Exudyn's
     generalized-alpha at one 1.2e-4 s step per sample took 4-6 Newton iterations (each an evaluation of the forces)
     per step and numerical Jacobians, 2.0-2.7 ms per sample against RK44's 2.1, so both are explicit. Verlet
-    runs the dynamics 2.6 times as fast (one iteration of the reference study: 16.1 s against 41.5 s); over the
+    runs the dynamics twice as fast (a 2 m continuation of the reference study: 2.4 s against 4.8 s, 402 against
+    1202 us per step; the whole process 0.70 of RK44's, median of 5 pairs); over the
     whole reference study it left the worn volumes within 0.08 % of RK44's, the final 1/3-octave levels from 4 cm up
     within 0.052 dB, and those of the 2-3.2 cm bands (which fall by 3.6-14 dB in it) 0.17-0.33 dB off
     (docs/validation.md, "The integrator").
