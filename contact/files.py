@@ -139,6 +139,16 @@ def read_input_bytes(path, what: str, kind: str = "config", error=InputError) ->
     return data
 
 
+def read_input_text(path, what: str, kind: str = "config", error=InputError) -> str:
+    """The content of an input file (:func:`read_input_bytes`) as UTF-8 text; other bytes are one ``error``
+    naming the file and where its text breaks."""
+    data = read_input_bytes(path, what, kind, error)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise error(f"cannot read {what} {path}: not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
+
+
 def read_npz(path, what: str = "file", error=InputError) -> dict:
     """All arrays of an ``.npz`` file, read eagerly without pickle; a missing, truncated or damaged file (or
     one with object arrays) raises ``error`` (an :class:`InputError` kind) naming ``what`` and the path."""

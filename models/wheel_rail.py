@@ -23,9 +23,9 @@ at zero force):
 Frames: the track frame of each wheelset (x forward along the track, y left, z up, origin on the centre line at
 top-of-rail height); the moving track model's rail displacements are subtracted from the wheel's pose, and the
 forces act on the wheel markers at the contact points (lever arms from the marker, including the lead).
-The loads are evaluated at every evaluation of the integrator (each Runge-Kutta stage, each Verlet step) and reach Exudyn as generalized forces through one force user
-function over the wheelsets' and the moving tracks' nodes (:meth:`WheelRailElement._load_object`). The wheel
-states are computed from the bodies' coordinates (:mod:`models.modal_wheels`, the kinematics of Exudyn's ring
+The loads are evaluated at every evaluation of the integrator (each Runge-Kutta stage, each Verlet step) and
+reach Exudyn as generalized forces through one force user function over the wheelsets' and the moving tracks'
+nodes (:meth:`WheelRailElement._load_object`). The wheel states are computed from the bodies' coordinates (:mod:`models.modal_wheels`, the kinematics of Exudyn's ring
 markers), so the contact sees a flexible (FFRF) wheel's own motion including the deformation modes; the rigid
 wheelsets' states come from their nodes by the same kinematics without modes (other wheel markers: Exudyn's
 marker outputs and force and torque loads). Integrate with an explicit method (velocity Verlet or RK44; the

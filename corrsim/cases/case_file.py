@@ -318,16 +318,12 @@ def _parse_case(data: dict, source: str = "case") -> ContactCase:
 
 def load_case(path) -> ContactCase:
     """Read and validate a CASE.toml file."""
-    from contact.files import read_input_bytes
+    from contact.files import read_input_text
 
     from corrsim.study.toml_io import parse_toml
 
     path = Path(path)
-    data = read_input_bytes(path, "contact case", "config", ConfigError)
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError:
-        raise ConfigError(f"{path.name}: not a UTF-8 text file") from None
+    text = read_input_text(path, "contact case", "config", ConfigError)
     try:
         data = parse_toml(text)
     except ConfigError as exc:

@@ -34,7 +34,8 @@ from corrsim.store import atomic_write_json, atomic_write_text
 
 # 3: the car held at the study speed (a version-2 directory holds a coasting car's states and results);
 # 4: the rails roll on their pads and the wheel load acts where it touches (other states, another track);
-# 5: the steady-curving run-in; 6: velocity Verlet and a 1 m worn-profile transition by default (other states)
+# 5: the steady-curving run-in; 6: the step scaled with the speed and a 1 m worn-profile transition by default
+# (other steps and restart positions)
 MANIFEST_VERSION = 6
 LOCK_FILE = ".corrsim.lock"
 _HELD: set = set()        # run directories this process holds (absolute paths): a nested hold is the same one
@@ -323,9 +324,9 @@ class RunDirectory:
                 raise ConfigError(f"{self.path} was made by an earlier corrsim (manifest version "
                                   f"{manifest.get('version')!r:.20}, this one writes {MANIFEST_VERSION}: before 3 "
                                   "the car coasted instead of holding its speed, before 4 the rails did not roll "
-                                  "on their pads, before 5 the run-in always started on the tangent, before 6 the "
-                                  "dynamics integrated with RK44 and the worn profile ramped in over 4 m); run it "
-                                  "again in a new directory")
+                                  "on their pads, before 5 the run-in always started on the tangent, before 6 every "
+                                  "speed ran at the step of 30 km/h and the worn profile ramped in over 4 m); run "
+                                  "it again in a new directory")
             previous = self.load_config()
             mine, theirs = results_relevant(config), results_relevant(previous)
             if mine != theirs:

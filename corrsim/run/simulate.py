@@ -177,8 +177,8 @@ def simulate(study, out, start: float = 175.0, to: float = 205.0, from_state=Non
     (m, vehicle centre), its car body held at the study's speed (:mod:`models.speed_hold`), at the study's
     friction, on its track; the run ends where the held vehicle reaches ``to`` (its wheelsets' arc lengths
     are checked to be there within :data:`REACH_TOLERANCE`), integrated by the study's ``dynamics.integrator``; the
-    largest step is its ``dynamics.step_at(speed)`` (s), shortened to a whole number of steps per ``sample_distance`` (m of travel,
-    default the study's ``dynamics.sample_distance``). The histories keep one
+    largest step is its ``dynamics.step_at(speed)`` (s), shortened to a whole number of steps per
+    ``sample_distance`` (m of travel, default the study's ``dynamics.sample_distance``). The histories keep one
     sample per ``record_distance`` (m, a whole multiple of ``sample_distance``; default ``sample_distance``):
     a coarser record of a long run that leaves the time step, and so the motion, unchanged. Returns the
     summary (also written to ``out/summary.json``). ``on_sample(t, recorder)``, if given, is called at every

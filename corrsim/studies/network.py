@@ -71,16 +71,12 @@ def read_curves(path) -> list:
     """The curves of a CURVES.csv, checked as a file: a readable regular file of at most 4 MiB, a header with
     every :data:`REQUIRED` column and no unknown one, and a unique name per row that can be a folder's name. A
     value's own problems (a radius of 5 m) belong to its row (:func:`curve_config`)."""
-    from contact.files import read_input_bytes
+    from contact.files import read_input_text
 
     from corrsim.study.traffic import directory_name_problem
 
     path = Path(path)
-    raw = read_input_bytes(path, "curves file", "config", ConfigError)
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        raise ConfigError(f"{path}: not a UTF-8 text file") from None
+    text = read_input_text(path, "curves file", "config", ConfigError).removeprefix("\ufeff")   # a spreadsheet's BOM
     try:
         rows = list(csv.reader(text.splitlines()))
     except csv.Error as exc:
@@ -117,6 +113,8 @@ def read_curves(path) -> list:
 
 
 def _number(curve: Curve, column: str) -> float | None:
+    from corrsim.study.values import finite_number
+
     text = curve.cells.get(column, "")
     if text == "":
         return None
@@ -124,9 +122,7 @@ def _number(curve: Curve, column: str) -> float | None:
         value = float(text)
     except ValueError:
         raise ConfigError(f"{column} must be a number, got {text!r}") from None
-    if not math.isfinite(value):
-        raise ConfigError(f"{column} must be a finite number, got {text!r}")
-    return value + 0.0
+    return finite_number(value, column) + 0.0
 
 
 def _file_cell(text: str, folder: Path) -> str:
@@ -395,9 +391,9 @@ def run_network(curves_file, out, base=None, passes: int | None = None, criterio
                     changed = [f"its config.toml ({_line(exc)})"]
                 if changed and not rerun_changed:
                     rows[curve.name] = dict(row, status=STATUS_BAD_INPUT,
-                                            error=f"its values changed since {target} was made ({', '.join(changed[:6])} "
-                                                  "differ): run with --rerun-changed to run it again (the old run "
-                                                  "is kept in replaced/), or use another --out")
+                                            error=f"its values changed since {target} was made "
+                                                  f"({', '.join(changed[:6])} differ): run with --rerun-changed to run "
+                                                  "it again (the old run is kept in replaced/), or use another --out")
                     continue
                 if changed:
                     _set_aside(target, out)
@@ -416,8 +412,9 @@ def run_network(curves_file, out, base=None, passes: int | None = None, criterio
             except ConfigError as exc:
                 row.update(status=STATUS_FAILED, error=f"its results cannot be read: {_line(exc)}")
 
+        pending = {job["name"] for job in jobs}
         for name, row in rows.items():
-            if row["status"] is None and not any(j["name"] == name for j in jobs):
+            if row["status"] is None and name not in pending:
                 finish(name)                         # complete before: read, not recomputed
         bar = _progress(len(curves), sum(r["status"] is not None for r in rows.values()))
         started = time.perf_counter()
@@ -522,19 +519,21 @@ def text_table(result: dict) -> str:
     """The network's result as lines for a person: the curves in ranked order (rank, name, radius, fastest band,
     its growth, dominant wavelength, passages and days to the limit), then those that did not complete with their
     error lines, and where the table is."""
-    def number(v, fmt):
-        return "-" if v is None else format(v, fmt)
+    def number(v, fmt, scale=1.0):
+        return "-" if v is None else format(v * scale, fmt)
+
+    by_name = {row["name"]: row for row in result["curves"]}
 
     lines = [f"{'rank':>4}  {'curve':<16} {'R (m)':>7} {'fastest band (cm)':>17} {'dB/1000':>8} "
              f"{'dominant (cm)':>13} {'passages to limit':>17} {'days':>8}"]
     for k, name in enumerate(result["ranking"], 1):
-        r = next(row for row in result["curves"] if row["name"] == name)
+        r = by_name[name]
         reach = r.get("passages_to_limit")
         reach_text = number(reach, ".3g") if r.get("limit_reached", True) else f">{r.get('horizon_passages'):.3g}"
         lines.append(f"{k:>4}  {name:<16.16} {r['radius']:>7g} "
-                     f"{number(None if r.get('fastest_band_wavelength') is None else r['fastest_band_wavelength'] * 100, '.3g'):>17} "
+                     f"{number(r.get('fastest_band_wavelength'), '.3g', 100.0):>17} "
                      f"{number(r.get('growth_db_per_1000'), '+.3f'):>8} "
-                     f"{number(None if r.get('dominant_wavelength') is None else r['dominant_wavelength'] * 100, '.3g'):>13} "
+                     f"{number(r.get('dominant_wavelength'), '.3g', 100.0):>13} "
                      f"{reach_text if result.get('criterion') else '-':>17} {number(r.get('days_to_limit'), '.4g'):>8}")
     for r in result["curves"]:
         if r.get("status") != STATUS_COMPLETE:

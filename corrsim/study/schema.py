@@ -135,12 +135,12 @@ class DynamicsConfig:
     rigid wheelset carrying 100 kN on the moving track at 8 m/s, creeping unsaturated on a straight track
     (tests/test_wheel_rail.py), is steady with Verlet at 4e-5 s up to 110 kN and with RK44 at 6e-5 s up to 100 kN;
     above, its creepages go into a limit cycle (lateral creepage 1e-3 instead of 4e-7); at 4 m/s both need half
-    the step. The reference car at 15 km/h on the 1000 m curve had lateral creepages of 5.7e-3 at 6e-5 s against
-    6.3e-4 at 3e-5 s: a limit cycle at the step's frequency, which the 1 mm samples, four steps apart, show as an
-    offset. The reference car's wheelsets carry 100-107 kN, where its creep is saturated in the curve. Per 1 mm
-    sample Verlet evaluates the forces three times and RK44 eight times; the accuracy study behind the default
-    is in docs/validation.md ("The integrator"). The same holds for a car on the 1000 m curve (wheel loads
-    46-53 kN, lateral creepages 4e-4 to 1.2e-3): RK44 at 6e-5 s rolls steadily there.
+    the step. The reference car's wheelsets carry 100-107 kN; at 30 km/h RK44 at 6e-5 s rolls steadily with it in
+    the 120 m curve (creep saturated) and on the 1000 m curve (wheel loads 46-53 kN, lateral creepages 4e-4 to
+    1.2e-3). At 15 km/h on the 1000 m curve it had lateral creepages of 5.7e-3 at 6e-5 s against 6.3e-4 at
+    3e-5 s: a limit cycle at the step's frequency, which the 1 mm samples, four steps apart, show as an offset.
+    Per 1 mm sample Verlet evaluates the forces three times and RK44 eight times; the accuracy study behind the
+    default is in docs/validation.md ("The integrator and its step").
 
     ``sample_distance`` (m): travel between two recorded contact samples of a continuation run. The
     re-evaluation rolls its Kalker grid one element per sample (transient rolling), so it equals

@@ -69,14 +69,12 @@ def toml_value(value) -> str:
 
 def read_toml(path, what: str = "config") -> dict:
     """A TOML file's tables, or one ConfigError line saying why it cannot be read."""
-    from contact.files import read_input_bytes
+    from contact.files import read_input_text
 
     path = Path(path)
-    data = read_input_bytes(path, what, "config", ConfigError)
+    text = read_input_text(path, what, "config", ConfigError)
     try:
-        return parse_toml(data.decode("utf-8"))
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"cannot read {what} {path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+        return parse_toml(text)
     except ConfigError as exc:
         raise ConfigError(f"{what} {path} is not valid TOML: {exc}") from None
 
